@@ -1,0 +1,91 @@
+"""inertial_dr: inertial-space disturbance rejection for manipulators on moving platforms.
+
+A reproduction and extension of CIRSSE report #130 (1992): a PUMA 560 on a 3-DOF
+platform cart holds its end-effector fixed in inertial space while the platform moves.
+"""
+
+from .attitude import attitude_error_matrix, equivalent_axis_angle, small_angle_vector
+from .errors import (
+    ConfigurationError,
+    InertialDRError,
+    ModelFileNotFoundError,
+    NotSphericalWristError,
+    ShapeError,
+    SimulationDivergedError,
+    SingularMatrixError,
+    UnknownFrameError,
+    UnstableGainWarning,
+    URDFError,
+)
+from .inverses import (
+    approx_pseudo_inverse,
+    approximation_error_bound,
+    generalized_inverse_error,
+    inverse,
+    inverse_jacobian_3_E,
+    pseudo_inverse,
+)
+from .kinematics import (
+    condition_number,
+    coordinate_frame_transform,
+    det_closed_form,
+    forward_dynamics,
+    frame_pose,
+    gravity,
+    inverse_dynamics,
+    jacobian,
+    jacobian_3_9_in_6_closed_form,
+    manipulability,
+    mass_matrix,
+    relative_pose,
+    singular_angle,
+    singular_configuration,
+    singularities_at,
+    singularity_factors,
+    velocity_frame_transform,
+)
+from .model import Robot, default_urdf_path, load_robot
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "ConfigurationError",
+    "InertialDRError",
+    "ModelFileNotFoundError",
+    "NotSphericalWristError",
+    "Robot",
+    "ShapeError",
+    "SimulationDivergedError",
+    "SingularMatrixError",
+    "URDFError",
+    "UnknownFrameError",
+    "UnstableGainWarning",
+    "approx_pseudo_inverse",
+    "approximation_error_bound",
+    "attitude_error_matrix",
+    "condition_number",
+    "coordinate_frame_transform",
+    "default_urdf_path",
+    "det_closed_form",
+    "equivalent_axis_angle",
+    "forward_dynamics",
+    "frame_pose",
+    "generalized_inverse_error",
+    "gravity",
+    "inverse",
+    "inverse_dynamics",
+    "inverse_jacobian_3_E",
+    "jacobian",
+    "jacobian_3_9_in_6_closed_form",
+    "load_robot",
+    "manipulability",
+    "mass_matrix",
+    "pseudo_inverse",
+    "relative_pose",
+    "singular_angle",
+    "singular_configuration",
+    "singularities_at",
+    "singularity_factors",
+    "small_angle_vector",
+    "velocity_frame_transform",
+]

@@ -1,0 +1,1 @@
+../../../urdf/cart_puma.urdf

@@ -36,3 +36,26 @@ def equivalent_axis_angle(dR) -> tuple[np.ndarray, float]:
     angle = float(np.linalg.norm(w))
     axis = w / angle if angle > 0.0 else np.array([0.0, 0.0, 1.0])
     return axis, angle
+
+
+def rotation_angles(dR) -> np.ndarray:
+    """Equivalent angles φ_e of a batch of rotations (..., 3, 3), vectorised.
+
+    φ = atan2(|vee(R − Rᵀ)|/2, (tr R − 1)/2) is accurate near 0 and near π alike.
+    """
+    dR = np.asarray(dR, dtype=float)
+    if dR.shape[-2:] != (3, 3):
+        raise ShapeError(f"dR must have shape (..., 3, 3), got {dR.shape}")
+    vee = np.stack([dR[..., 2, 1] - dR[..., 1, 2], dR[..., 0, 2] - dR[..., 2, 0], dR[..., 1, 0] - dR[..., 0, 1]], -1)
+    cos = (np.trace(dR, axis1=-2, axis2=-1) - 1.0) / 2.0
+    return np.arctan2(np.linalg.norm(vee, axis=-1) / 2.0, cos)
+
+
+def inertial_error(T_0_E_desired, T_0_E) -> np.ndarray:
+    """⁰u_d − ⁰u_k of Eq. 3.37 with the angular part from ΔR (Eq. 3.40): [p_d − p; dφ], shape (6,)."""
+    Td = np.asarray(T_0_E_desired, dtype=float)
+    T = np.asarray(T_0_E, dtype=float)
+    if Td.shape != (4, 4) or T.shape != (4, 4):
+        raise ShapeError(f"poses must be 4×4 homogeneous matrices, got {Td.shape} and {T.shape}")
+    dR = Td[:3, :3] @ T[:3, :3].T
+    return np.concatenate([Td[:3, 3] - T[:3, 3], [dR[2, 1], dR[0, 2], dR[1, 0]]])

@@ -49,6 +49,13 @@ CART_PUMA_MDH: tuple[MDHRow, ...] = (
 #: Tool transform ⁹T_E: origin of E between the gripper jaws, 23.9 cm along z_9 (Section 4.1.2).
 TOOL_OFFSET_M = 0.239
 
+#: The nominal pose of the reproduction (our choice; the report does not give one): platform at
+#: η0 = 0 and the arm at θ = (4, −20, −200, 0, 40, 0) deg, gripper pointing down, away from all
+#: three singularities. The end-effector then sits 0.69 m (X) and 0.20 m (Y) from the pan axis,
+#: so a 10° pan sweeps it by ≈ 12 cm in Y and ≈ 4.5 cm in X, the magnitudes of Table 5.4.
+NOMINAL_ETA0 = (0.0, 0.0, 0.0)
+NOMINAL_THETA_DEG = (4.0, -20.0, -200.0, 0.0, 40.0, 0.0)
+
 FRAME_NAMES: tuple[str, ...] = tuple(str(i) for i in range(10)) + ("E",)
 PLATFORM_JOINTS: tuple[str, ...] = ("joint_1", "joint_2", "joint_3")
 ARM_JOINTS: tuple[str, ...] = tuple(f"joint_{i}" for i in range(4, 10))

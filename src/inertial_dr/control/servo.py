@@ -1,0 +1,119 @@
+"""The joint servo of Eq. 4.1: PID on each joint, scaled by diag M(θ), plus gravity
+compensation, on a velocity estimate from backward differences through a first-order
+low-pass filter. The platform servo is the same law with M = I and g = 0.
+
+Discrete, one call per servo period T:
+    v_raw = (θ_k − θ_{k−1}) / T,   v_f += a (v_raw − v_f),   a = 1 − exp(−2π f_c T)
+    e = θ_d − θ_k,   I += e T,   u = K_P e + K_I I + K_D (θ̇_d − v_f)
+    τ = diag(M) u + g   (arm),    τ = u   (platform)
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ConfigurationError
+
+
+@dataclass(frozen=True, eq=False)
+class PIDGains:
+    """Per-joint gains. For the arm, ``u`` is an acceleration (it is multiplied by M_ii), so
+    K_P is in s⁻², K_I in s⁻³, K_D in s⁻¹; for the platform (M = I) they are torque gains."""
+
+    kp: np.ndarray
+    ki: np.ndarray
+    kd: np.ndarray
+    velocity_filter_hz: float = 20.0
+
+    def __post_init__(self):
+        arrays = []
+        for name in ("kp", "ki", "kd"):
+            arr = np.atleast_1d(np.asarray(getattr(self, name), dtype=float))
+            if arr.ndim != 1 or not np.all(np.isfinite(arr)):
+                raise ConfigurationError(f"{name} must be a finite 1-D array, got {getattr(self, name)!r}")
+            if np.any(arr < 0):
+                raise ConfigurationError(f"{name} must be >= 0, got {arr}")
+            arrays.append(arr)
+        n = max(a.size for a in arrays)
+        for name, arr in zip(("kp", "ki", "kd"), arrays):
+            if arr.size not in (1, n):
+                raise ConfigurationError(f"gain arrays must have equal lengths, got {[a.size for a in arrays]}")
+            object.__setattr__(self, name, np.broadcast_to(arr, (n,)).copy())
+        if np.any(self.kp <= 0):
+            raise ConfigurationError(f"kp must be > 0 for every joint, got {self.kp}")
+        fc = float(self.velocity_filter_hz)
+        if not math.isfinite(fc) or fc <= 0:
+            raise ConfigurationError(f"velocity_filter_hz must be > 0, got {self.velocity_filter_hz!r}")
+
+    @property
+    def n(self) -> int:
+        return self.kp.size
+
+    @classmethod
+    def from_bandwidth(cls, omega: float, zeta: float, n: int, integral_ratio: float = 0.2,
+                       inertia=1.0, velocity_filter_hz: float = 20.0) -> "PIDGains":
+        """Gains placing the continuous PD poles at ω, ζ (times ``inertia``), with an integral
+        zero at ``integral_ratio``·ω."""
+        inertia = np.broadcast_to(np.asarray(inertia, dtype=float), (n,))
+        kp = inertia * omega**2
+        return cls(kp=kp, ki=kp * integral_ratio * omega, kd=inertia * 2 * zeta * omega,
+                   velocity_filter_hz=velocity_filter_hz)
+
+    def scaled(self, factor: float) -> "PIDGains":
+        """All three gains times ``factor`` (a servo-gain scale for stability maps)."""
+        return PIDGains(self.kp * factor, self.ki * factor, self.kd * factor, self.velocity_filter_hz)
+
+
+def servo_loop_poles(gains: PIDGains, period_s: float, inertia=1.0) -> np.ndarray:
+    """Closed-loop poles (z-plane), per joint, of the discrete servo on ``inertia``·θ̈ = τ
+    with the torque held over the period (zero-order hold). Shape (n, 5).
+
+    State: [θ, θ̇, θ_{k−1}, v_f, I]. With τ = inertia·u this is the decoupled loop the
+    diag-M scaling aims for; the platform servo (M = I) passes its true joint inertia.
+    """
+    T = float(period_s)
+    a = 1.0 - math.exp(-2 * math.pi * gains.velocity_filter_hz * T)
+    inertia = np.broadcast_to(np.asarray(inertia, dtype=float), (gains.n,))
+    poles = []
+    for kp, ki, kd, m in zip(gains.kp, gains.ki, gains.kd, inertia):
+        # v_f' = (1-a) v_f + (a/T)(θ - θ_prev);  I' = I - T θ;  u = -kp θ + ki I' - kd v_f'
+        vf_row = np.array([a / T, 0.0, -a / T, 1 - a, 0.0])
+        i_row = np.array([-T, 0.0, 0.0, 0.0, 1.0])
+        u_row = -kp * np.array([1.0, 0, 0, 0, 0]) + ki * i_row - kd * vf_row
+        acc = u_row / m  # θ̈ = τ/m = u/m
+        A = np.zeros((5, 5))
+        A[0] = np.array([1.0, T, 0, 0, 0]) + 0.5 * T**2 * acc
+        A[1] = np.array([0.0, 1.0, 0, 0, 0]) + T * acc
+        A[2] = [1.0, 0, 0, 0, 0]
+        A[3] = vf_row
+        A[4] = i_row
+        poles.append(np.linalg.eigvals(A))
+    return np.array(poles)
+
+
+class PIDServo:
+    """Stateful discrete PID of Eq. 4.1 (the bracket); the caller applies diag M and g."""
+
+    def __init__(self, gains: PIDGains, period_s: float, q0: np.ndarray, integral0: np.ndarray | None = None):
+        q0 = np.asarray(q0, dtype=float)
+        if q0.shape != (gains.n,):
+            raise ConfigurationError(f"servo for {gains.n} joints got an initial position of shape {q0.shape}")
+        self.gains = gains
+        self.period_s = float(period_s)
+        self._alpha = 1.0 - math.exp(-2 * math.pi * gains.velocity_filter_hz * self.period_s)
+        self._prev = q0.copy()
+        self.velocity = np.zeros_like(q0)  # filtered estimate v_f
+        self.integral = np.zeros_like(q0) if integral0 is None else np.array(integral0, dtype=float)
+
+    def update(self, q_measured: np.ndarray, q_desired: np.ndarray, qd_desired: float | np.ndarray = 0.0) -> np.ndarray:
+        T = self.period_s
+        v_raw = (q_measured - self._prev) / T
+        self._prev = q_measured.copy()
+        self.velocity += self._alpha * (v_raw - self.velocity)
+        e = q_desired - q_measured
+        self.integral += e * T
+        g = self.gains
+        return g.kp * e + g.ki * self.integral + g.kd * (qd_desired - self.velocity)

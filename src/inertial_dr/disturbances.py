@@ -1,0 +1,238 @@
+"""Platform disturbance signals δ(t): offsets of the platform joints from their nominal
+position η0, as ``[track (m), pan (rad), tilt (rad)]``.
+
+A disturbance is what the platform servo is commanded to do; the controller never
+sees it. Signals compose with ``+``. Calling one with a scalar time returns shape (3,),
+with an array of N times shape (N, 3).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import ConfigurationError
+
+#: Platform joints by role. "pan" (joint 2, about the vertical Z0) is the report's
+#: "platform rotation" of Chapter 5: Table 2.1 makes z_2 vertical, and the report's sine
+#: runs show the small Z errors of a rotation about the vertical.
+PLATFORM_AXES = {"track": 0, "pan": 1, "tilt": 2}
+_JOINT_NAMES = {"joint_1": 0, "joint_2": 1, "joint_3": 2}
+
+
+def platform_index(joint: str | int) -> int:
+    """0, 1 or 2 for ``"track"``/``"pan"``/``"tilt"``, ``"joint_1"``..``"joint_3"`` or an index."""
+    if isinstance(joint, (int, np.integer)) and not isinstance(joint, bool) and 0 <= joint < 3:
+        return int(joint)
+    if isinstance(joint, str):
+        key = joint.lower()
+        if key in PLATFORM_AXES:
+            return PLATFORM_AXES[key]
+        if key in _JOINT_NAMES:
+            return _JOINT_NAMES[key]
+    valid = list(PLATFORM_AXES) + list(_JOINT_NAMES) + [0, 1, 2]
+    raise ConfigurationError(f"unknown platform joint {joint!r}; expected one of {valid}")
+
+
+def _positive(value: float, name: str) -> float:
+    v = float(value)
+    if not math.isfinite(v) or v <= 0.0:
+        raise ConfigurationError(f"{name} must be a positive finite number, got {value!r}")
+    return v
+
+
+def _finite(value: float, name: str) -> float:
+    v = float(value)
+    if not math.isfinite(v):
+        raise ConfigurationError(f"{name} must be a finite number, got {value!r}")
+    return v
+
+
+class Disturbance:
+    """Base class: subclasses implement :meth:`_offsets` for an array of times."""
+
+    def __call__(self, t):
+        t_arr = np.asarray(t, dtype=float)
+        out = self._offsets(np.atleast_1d(t_arr))
+        return out[0] if t_arr.ndim == 0 else out
+
+    def _offsets(self, t: np.ndarray) -> np.ndarray:  # (N,) -> (N, 3)
+        raise NotImplementedError
+
+    def __add__(self, other: "Disturbance") -> "Disturbance":
+        if not isinstance(other, Disturbance):
+            return NotImplemented
+        return Sum((self, other))
+
+    def max_abs(self, duration_s: float, dt: float = 1e-3) -> np.ndarray:
+        """max |δ_i(t)| over [0, duration] on a grid (the report's δ̄ for this signal)."""
+        t = np.arange(0.0, duration_s + dt, dt)
+        return np.abs(self(t)).max(axis=0)
+
+
+def _single_axis(joint, values: np.ndarray) -> np.ndarray:
+    out = np.zeros((values.shape[0], 3))
+    out[:, platform_index(joint)] = values
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class Zero(Disturbance):
+    """No disturbance."""
+
+    def _offsets(self, t):
+        return np.zeros((t.shape[0], 3))
+
+
+@dataclass(frozen=True, eq=False)
+class Step(Disturbance):
+    """``amplitude`` (m or rad) on ``joint`` from time ``t0_s`` on."""
+
+    joint: str | int
+    amplitude: float
+    t0_s: float = 0.5
+
+    def __post_init__(self):
+        platform_index(self.joint)
+        _finite(self.amplitude, "amplitude")
+        _finite(self.t0_s, "t0_s")
+
+    def _offsets(self, t):
+        return _single_axis(self.joint, np.where(t >= self.t0_s, self.amplitude, 0.0))
+
+
+@dataclass(frozen=True, eq=False)
+class Sine(Disturbance):
+    """``amplitude · sin(2π (t − t0)/period + phase)`` on ``joint``, zero before ``t0_s``."""
+
+    joint: str | int
+    amplitude: float
+    period_s: float
+    phase_rad: float = 0.0
+    t0_s: float = 0.0
+
+    def __post_init__(self):
+        platform_index(self.joint)
+        _finite(self.amplitude, "amplitude")
+        _positive(self.period_s, "period_s")
+        _finite(self.phase_rad, "phase_rad")
+
+    def _offsets(self, t):
+        s = self.amplitude * np.sin(2 * np.pi * (t - self.t0_s) / self.period_s + self.phase_rad)
+        return _single_axis(self.joint, np.where(t >= self.t0_s, s, 0.0))
+
+
+@dataclass(frozen=True, eq=False)
+class RandomSteps(Disturbance):
+    """Seeded random disturbance sampled every ``sample_period_s`` and held in between.
+
+    ``distribution`` is ``"uniform"`` (Unif(−scale, +scale)) or ``"normal"`` (N(0, scale)).
+    With ``accumulate=True`` (our reading of the report's random runs, see README) each
+    sample is an *increment* of the platform position, a random walk; with ``False`` each
+    sample is the position itself.
+    """
+
+    joint: str | int
+    distribution: str
+    scale: float
+    sample_period_s: float
+    duration_s: float
+    seed: int = 0
+    accumulate: bool = True
+    t0_s: float = 0.0
+    _values: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self):
+        platform_index(self.joint)
+        if self.distribution not in ("uniform", "normal"):
+            raise ConfigurationError(
+                f"distribution must be 'uniform' or 'normal', got {self.distribution!r}"
+            )
+        _positive(self.scale, "scale")
+        _positive(self.sample_period_s, "sample_period_s")
+        _positive(self.duration_s, "duration_s")
+        n = int(math.ceil(self.duration_s / self.sample_period_s)) + 1
+        rng = np.random.default_rng(self.seed)
+        if self.distribution == "uniform":
+            draws = rng.uniform(-self.scale, self.scale, n)
+        else:
+            draws = rng.normal(0.0, self.scale, n)
+        values = np.cumsum(draws) if self.accumulate else draws
+        object.__setattr__(self, "_values", values)
+
+    def _offsets(self, t):
+        k = np.floor((t - self.t0_s) / self.sample_period_s).astype(int)
+        k = np.clip(k, 0, self._values.size - 1)
+        return _single_axis(self.joint, np.where(t >= self.t0_s, self._values[k], 0.0))
+
+
+@dataclass(frozen=True, eq=False)
+class Sampled(Disturbance):
+    """A user-supplied sampled signal, linearly interpolated (held constant past the ends).
+
+    ``values`` is (N,) for one ``joint``, or (N, 3) for all platform joints (``joint=None``).
+    """
+
+    t_s: np.ndarray
+    values: np.ndarray
+    joint: str | int | None = None
+
+    def __post_init__(self):
+        t = np.asarray(self.t_s, dtype=float)
+        v = np.asarray(self.values, dtype=float)
+        if t.ndim != 1 or t.size < 2 or np.any(np.diff(t) <= 0) or not np.all(np.isfinite(t)):
+            raise ConfigurationError("t_s must be a strictly increasing 1-D array of at least 2 times")
+        expected = (t.size,) if self.joint is not None else (t.size, 3)
+        if v.shape != expected:
+            raise ConfigurationError(f"values must have shape {expected}, got {v.shape}")
+        if not np.all(np.isfinite(v)):
+            raise ConfigurationError("values contain NaN or inf")
+        if self.joint is not None:
+            platform_index(self.joint)
+        object.__setattr__(self, "t_s", t)
+        object.__setattr__(self, "values", v)
+
+    def _offsets(self, t):
+        if self.joint is not None:
+            return _single_axis(self.joint, np.interp(t, self.t_s, self.values))
+        return np.stack([np.interp(t, self.t_s, self.values[:, i]) for i in range(3)], axis=1)
+
+
+@dataclass(frozen=True, eq=False)
+class FromCallable(Disturbance):
+    """Wrap ``fn(t) -> (3,)`` for a scalar time."""
+
+    fn: Callable[[float], np.ndarray]
+
+    def _offsets(self, t):
+        out = np.array([np.asarray(self.fn(float(ti)), dtype=float) for ti in t])
+        if out.shape != (t.shape[0], 3) or not np.all(np.isfinite(out)):
+            raise ConfigurationError("a disturbance callable must return 3 finite platform offsets")
+        return out
+
+
+@dataclass(frozen=True, eq=False)
+class Sum(Disturbance):
+    terms: tuple[Disturbance, ...]
+
+    def _offsets(self, t):
+        return sum(term._offsets(t) for term in self.terms)
+
+    def __add__(self, other):
+        if not isinstance(other, Disturbance):
+            return NotImplemented
+        return Sum(self.terms + (other,))
+
+
+def as_disturbance(d) -> Disturbance:
+    """Accept a Disturbance, ``None`` (no disturbance) or a callable ``t -> (3,)``."""
+    if d is None:
+        return Zero()
+    if isinstance(d, Disturbance):
+        return d
+    if callable(d):
+        return FromCallable(d)
+    raise ConfigurationError(f"disturbance must be a Disturbance or a callable t -> (3,), got {type(d).__name__}")

@@ -1,0 +1,187 @@
+"""The report's Chapter 5 experiments as data, and their metrics in the reference-table layout.
+
+Choices the report leaves open (documented in the README):
+
+* the platform rotation is the pan joint (joint 2, about the vertical Z0);
+* the nominal pose is ``mdh.NOMINAL_THETA_DEG`` with the platform at η0 = 0;
+* random disturbances are random walks: every ``RANDOM_SAMPLE_PERIOD_S`` the platform
+  setpoint takes an increment drawn from Unif(−0.5°, +0.5°) or N(0, 0.25°). Applied to the
+  position itself such noise could not move the end-effector the ≈ 6 cm of Tables 5.8–5.9;
+  accumulated over the run it does;
+* run lengths: steps 5 s (onset at 0.5 s), sinusoids 32 s (whole periods for 16, 8, 4 s),
+  random 10 s.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .control import JddagLaw
+from .disturbances import Disturbance, RandomSteps, Sine, Step
+from .errors import ConfigurationError
+from .kinematics import SINGULAR_JOINT, SINGULARITIES, det_closed_form, jacobian_3_9_in_6_closed_form, singular_angle
+from .inverses import wrist_blocks
+from .mdh import NOMINAL_THETA_DEG
+from .metrics import a_mse_db, max_error, max_overshoot, mse, settling_time
+from .model import Robot
+from .simulate import Scenario, SimResult
+
+DEG = math.pi / 180.0
+AXES = ("X", "Y", "Z", "phi")
+STEP_ONSET_S = 0.5
+RANDOM_SAMPLE_PERIOD_S = 0.1
+RANDOM_SEED = 130
+
+
+@dataclass(frozen=True, eq=False)
+class Case:
+    """One Chapter 5 experiment: a disturbance on the platform rotation, run with and without
+    rejection (steps only with, as in the report)."""
+
+    name: str  # the case key of paper_tables.csv
+    kind: str  # "step" | "sine" | "random"
+    table: str  # the report's table of max/MSE or overshoot/settling
+    attenuation_table: str | None  # the report's A_MSE table
+    disturbance: Disturbance
+    duration_s: float
+    title: str
+
+    @property
+    def conditions(self) -> tuple[bool, ...]:
+        return (True,) if self.kind == "step" else (True, False)
+
+
+def chapter5_cases() -> dict[str, Case]:
+    cases = [
+        Case(f"step_{a}deg", "step", t, None, Step("pan", a * DEG, STEP_ONSET_S), 5.0,
+             f"{a}° step in platform rotation")
+        for a, t in ((10, "5.1"), (20, "5.2"), (30, "5.3"))
+    ]
+    cases += [
+        Case(f"sine_10deg_{p}s", "sine", t, "5.7", Sine("pan", 10 * DEG, float(p)), 32.0,
+             f"10° amplitude, {p} s period sinusoid in platform rotation")
+        for p, t in ((16, "5.4"), (8, "5.5"), (4, "5.6"))
+    ]
+    cases += [
+        Case("random_uniform_0.5deg", "random", "5.8", "5.10",
+             RandomSteps("pan", "uniform", 0.5 * DEG, RANDOM_SAMPLE_PERIOD_S, 10.0, seed=RANDOM_SEED), 10.0,
+             "Unif(−0.5°, +0.5°) random disturbance in platform rotation"),
+        Case("random_normal_0.25deg", "random", "5.9", "5.10",
+             RandomSteps("pan", "normal", 0.25 * DEG, RANDOM_SAMPLE_PERIOD_S, 10.0, seed=RANDOM_SEED), 10.0,
+             "N(0, 0.25°) random disturbance in platform rotation"),
+    ]
+    return {c.name: c for c in cases}
+
+
+def get_case(name: str) -> Case:
+    cases = chapter5_cases()
+    if name not in cases:
+        raise ConfigurationError(f"unknown case {name!r}; cases: {', '.join(cases)}")
+    return cases[name]
+
+
+def scenario(case: Case | str, rejection: bool = True, **overrides) -> Scenario:
+    """The Scenario of a case (K_c = I, σ_min = 0.1, the nominal pose), with any field overridden."""
+    case = get_case(case) if isinstance(case, str) else case
+    fields = dict(duration_s=case.duration_s, disturbance=case.disturbance, rejection=rejection, Kc=1.0,
+                  sigma_min=0.1, name=f"{case.name}_{'with' if rejection else 'without'}")
+    fields.update(overrides)
+    return Scenario(**fields)
+
+
+def step_scenario(amplitude_deg: float, duration_s: float = 8.0, **overrides) -> Scenario:
+    """A pan step of any size (for probing the stability limit)."""
+    return Scenario(duration_s=duration_s, disturbance=Step("pan", amplitude_deg * DEG, STEP_ONSET_S),
+                    name=f"step_{amplitude_deg:g}deg", **overrides)
+
+
+# ------------------------------------------------------------------------------ metrics
+
+
+def _in_report_units(error: np.ndarray) -> np.ndarray:
+    """(N, 4) errors in cm (X, Y, Z) and degrees (φ_e)."""
+    return np.column_stack([error[:, :3] * 100.0, np.degrees(error[:, 3])])
+
+
+def _row(table, case, axis, quantity, condition, value, unit) -> dict:
+    return dict(table=table, case=case, axis=axis, quantity=quantity, condition=condition,
+                value=float(value), unit=unit)
+
+
+def case_metrics(case: Case, results: dict[bool, SimResult]) -> list[dict]:
+    """Rows ``table,case,axis,quantity,condition,value,unit`` exactly as paper_tables.csv names them."""
+    rows = []
+    lin, sq = ("cm", "deg"), ("cm2", "deg2")
+    if case.kind == "step":
+        r = results[True]
+        e = _in_report_units(r.error)
+        over = max_overshoot(r.t, e, STEP_ONSET_S)
+        settle = settling_time(r.t, e, STEP_ONSET_S)
+        for i, axis in enumerate(AXES):
+            rows.append(_row(case.table, case.name, axis, "max_overshoot", "with_rejection", over[i], lin[i == 3]))
+            rows.append(_row(case.table, case.name, axis, "settling_time_4pct", "with_rejection", settle[i], "s"))
+        return rows
+    ms = {}
+    for with_rejection in (False, True):
+        e = _in_report_units(results[with_rejection].error)
+        condition = "with_rejection" if with_rejection else "without_rejection"
+        mx, ms[with_rejection] = max_error(e), mse(e)
+        for i, axis in enumerate(AXES):
+            rows.append(_row(case.table, case.name, axis, "max_error", condition, mx[i], lin[i == 3]))
+            rows.append(_row(case.table, case.name, axis, "mse", condition, ms[with_rejection][i], sq[i == 3]))
+    att = a_mse_db(ms[True], ms[False])
+    for i, axis in enumerate(AXES):
+        rows.append(_row(case.attenuation_table, case.name, axis, "a_mse", "ratio", att[i], "dB"))
+    return rows
+
+
+# ------------------------------------------------------------------ Section 5.4 sweeps
+
+
+@dataclass(frozen=True, eq=False)
+class SingularitySweep:
+    """Open-loop J‡ control signals as one joint sweeps through a singularity (Figs. 5.18–5.20)."""
+
+    kind: str
+    joint: int  # 4..9, the report's joint number
+    angle_deg: np.ndarray  # the swept joint's angle
+    singular_angle_deg: float
+    delta_theta_d: np.ndarray  # (n, 6) rad
+    inv_det: np.ndarray  # 1/det J (inf at the singular point)
+    well_width_deg: float  # width of the region where the J‡ block is truncated (σ < σ_min)
+
+
+#: The fixed inertial error the open-loop sweeps map: 1 cm and 1° along every axis.
+OPEN_LOOP_ERROR = np.array([0.01, 0.01, 0.01, DEG, DEG, DEG])
+
+
+def singularity_sweep(robot: Robot, kind: str, half_width_deg: float = 40.0, n: int = 801,
+                      sigma_min: float = 0.1, theta0=None, eta0=(0.0, 0.0, 0.0)) -> SingularitySweep:
+    """Sweep the joint of singularity ``kind`` over ±``half_width_deg`` around its singular angle
+    (the branch nearest the nominal pose), holding the other joints at ``theta0``."""
+    if kind not in SINGULARITIES:
+        raise ConfigurationError(f"unknown singularity {kind!r}; expected one of {SINGULARITIES}")
+    theta = np.radians(NOMINAL_THETA_DEG) if theta0 is None else np.array(theta0, dtype=float)
+    j = SINGULAR_JOINT[kind]
+    branches = [singular_angle(kind, theta, b) for b in (-2, -1, 0, 1)]
+    centre = min(branches, key=lambda a: abs(a - theta[j]))
+    angles = centre + np.radians(np.linspace(-half_width_deg, half_width_deg, n))
+    law = JddagLaw(robot, eta0, 1.0, sigma_min, np.eye(4))
+    dtheta = np.empty((n, 6))
+    inv_det = np.empty(n)
+    truncated = np.empty(n, dtype=bool)
+    R30 = law._R30_Kc  # ³₀R(η0)·K_c
+    for i, a in enumerate(angles):
+        th = theta.copy()
+        th[j] = a
+        dtheta[i] = law.jddag_3_E_in_3(th) @ (R30 @ OPEN_LOOP_ERROR)
+        det = det_closed_form(th)
+        inv_det[i] = 1.0 / det if det != 0.0 else math.inf
+        B, _, E = wrist_blocks(jacobian_3_9_in_6_closed_form(th))
+        truncated[i] = min(np.linalg.svd(B, compute_uv=False)[-1], np.linalg.svd(E, compute_uv=False)[-1]) < sigma_min
+    step = (angles[1] - angles[0]) / DEG
+    return SingularitySweep(kind, j + 4, np.degrees(angles), math.degrees(centre), dtheta, inv_det,
+                            float(truncated.sum() * step))

@@ -1,0 +1,73 @@
+"""The performance measures of Chapter 5, on sampled error signals.
+
+* maximum overshoot: the peak absolute error after the disturbance starts (the report
+  tabulates it for steps; the error starts at zero, so its largest excursion is the peak);
+* 4 % settling time (Section 5.1.1): the time for the error to enter and remain within ±ε
+  of zero, ε = 4 % of the peak absolute error, measured from the disturbance onset;
+* maximum error and mean-square error (MSE) over the run;
+* A_MSE (Eq. 5.2): 20·log10(MSE with / MSE without). This is the report's own definition, and
+  what its Table 5.7 holds (e.g. X, T = 16 s: 20·log10(7.220e-3 / 9.641) = −62.51 dB). Note that
+  MSE is already a power, so the conventional decibel ratio would be 10·log10; A_MSE as defined
+  is twice that.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .errors import ShapeError
+
+
+def _signal(t, x) -> tuple[np.ndarray, np.ndarray]:
+    t = np.asarray(t, dtype=float)
+    x = np.asarray(x, dtype=float)
+    if t.ndim != 1 or x.shape[:1] != t.shape:
+        raise ShapeError(f"t must be (N,) and x (N, ...), got {t.shape} and {x.shape}")
+    if t.size == 0:
+        raise ShapeError("empty signal")
+    return t, x
+
+
+def max_overshoot(t, x, t0: float = 0.0) -> np.ndarray:
+    """Peak |x| for t ≥ t0 (per column)."""
+    t, x = _signal(t, x)
+    return np.abs(x[t >= t0]).max(axis=0)
+
+
+def settling_time(t, x, t0: float = 0.0, fraction: float = 0.04) -> np.ndarray:
+    """Time after ``t0`` from which |x| stays within ``fraction`` × peak |x| (per column).
+
+    Returns inf for a column that has not settled by the end of the record, and 0 for one
+    that never leaves the band (e.g. an identically zero error).
+    """
+    t, x = _signal(t, x)
+    keep = t >= t0
+    t, x = t[keep], np.abs(x[keep])
+    x2 = x.reshape(x.shape[0], -1)
+    out = np.empty(x2.shape[1])
+    for j in range(x2.shape[1]):
+        peak = x2[:, j].max()
+        outside = np.flatnonzero(x2[:, j] > fraction * peak)
+        if peak == 0.0 or outside.size == 0:
+            out[j] = 0.0
+        elif outside[-1] == t.size - 1:
+            out[j] = math.inf
+        else:
+            out[j] = t[outside[-1] + 1] - t0
+    return out.reshape(x.shape[1:])
+
+
+def max_error(x) -> np.ndarray:
+    return np.abs(np.asarray(x, dtype=float)).max(axis=0)
+
+
+def mse(x) -> np.ndarray:
+    x = np.asarray(x, dtype=float)
+    return (x**2).mean(axis=0)
+
+
+def a_mse_db(mse_with, mse_without) -> np.ndarray:
+    """Eq. 5.2 as the report computes it: 20·log10(ε′_MS / ε_MS) dB."""
+    return 20.0 * np.log10(np.asarray(mse_with, dtype=float) / np.asarray(mse_without, dtype=float))

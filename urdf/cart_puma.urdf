@@ -190,14 +190,14 @@
     <child link="link_5"/>
     <origin xyz="0 0.243 1.4879458609640342e-17" rpy="-1.5707963267948966 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-0.7853981633974483" upper="3.9269908169872414" effort="186.4" velocity="3.5"/>
+    <limit lower="-3.9269908169872414" upper="0.7853981633974483" effort="186.4" velocity="3.5"/>
   </joint>
   <joint name="joint_6" type="revolute">
     <parent link="link_5"/>
     <child link="link_6"/>
     <origin xyz="0.43182 0 -0.09391" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-3.9269908169872414" upper="0.7853981633974483" effort="89.4" velocity="3.5"/>
+    <limit lower="-0.7853981633974483" upper="3.9269908169872414" effort="89.4" velocity="3.5"/>
   </joint>
   <joint name="joint_7" type="revolute">
     <parent link="link_6"/>

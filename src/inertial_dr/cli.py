@@ -64,6 +64,54 @@ def _cmd_urdf(args) -> int:
     return 0
 
 
+def _cmd_reproduce(args) -> int:
+    from .report import reproduce
+
+    sections = []
+    if not args.no_stability:
+        try:
+            from .stability import report_section
+        except ImportError:  # the stability module is optional for a partial install
+            report_section = None
+        if report_section is not None:
+            sections.append(report_section)
+    rep = reproduce(args.out, cases=args.cases, progress=not args.quiet, probe_limit=not args.no_limit,
+                    extra_sections=sections)
+    print(f"wrote {rep.out_dir / 'REPORT.md'}, {rep.out_dir / 'metrics.csv'} and {len(rep.figures)} figures")
+    return 0
+
+
+def _cmd_simulate(args) -> int:
+    from . import experiments as X
+    from .simulate import simulate
+
+    overrides = {}
+    if args.duration is not None:
+        overrides["duration_s"] = args.duration
+    if args.kc is not None:
+        overrides["Kc"] = args.kc
+    scenario = X.scenario(args.case, rejection=not args.no_rejection, **overrides)
+    result = simulate(scenario, progress=not args.quiet)
+    e = result.error
+    print(f"{scenario.name}: {len(result)} samples over {result.t[-1]:.3f} s")
+    print(f"  max |error| X {abs(e[:, 0]).max() * 100:.4g} cm, Y {abs(e[:, 1]).max() * 100:.4g} cm, "
+          f"Z {abs(e[:, 2]).max() * 100:.4g} cm, phi_e {math.degrees(e[:, 3].max()):.4g} deg")
+    if args.save:
+        print(f"saved {result.save(args.save)}")
+    return 0
+
+
+def add_scenario_arguments(p: argparse.ArgumentParser) -> None:
+    """The options that pick a Chapter 5 case (shared by `simulate` and `view`)."""
+    from .experiments import chapter5_cases
+
+    p.add_argument("--case", default="sine_10deg_16s", choices=list(chapter5_cases()),
+                   help="a Chapter 5 experiment (default: sine_10deg_16s)")
+    p.add_argument("--no-rejection", action="store_true", help="arm holds its initial setpoint (J‡ law off)")
+    p.add_argument("--duration", type=float, default=None, help="override the run length (s)")
+    p.add_argument("--kc", type=float, default=None, help="scalar gain k_c (K_c = k_c I; default 1)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="inertial-dr",
@@ -76,6 +124,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--q-deg", nargs=9, default=None, metavar="Q", help="configuration (q1 in m, others in deg)")
     p.set_defaults(func=_cmd_summary)
 
+    p = sub.add_parser("reproduce", help="run the report's Chapter 5 experiments; write REPORT.md, metrics.csv, figures")
+    p.add_argument("--out", default="out/reproduce", help="output folder (default: out/reproduce)")
+    p.add_argument("--cases", nargs="+", default=None, help="only these Chapter 5 cases")
+    p.add_argument("--no-limit", action="store_true", help="skip the step probes of the stability limit")
+    p.add_argument("--no-stability", action="store_true", help="leave the stability analysis out of REPORT.md")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_reproduce)
+
+    p = sub.add_parser("simulate", help="run one closed-loop case and print its errors")
+    add_scenario_arguments(p)
+    p.add_argument("--save", default=None, help="save the run as .npz (atomic)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_simulate)
+
     p = sub.add_parser("urdf", help="regenerate urdf/cart_puma.urdf from Table 2.1 and the AKB data")
     p.add_argument("--out", default="urdf/cart_puma.urdf")
     p.add_argument("--check", action="store_true", help="only check that the file is up to date")
@@ -86,8 +148,8 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    if args.command is None:
-        args = parser.parse_args(["summary"])
+    if args.command is None:  # the main job
+        args = parser.parse_args(["reproduce"])
     try:
         return args.func(args)
     except InertialDRError as exc:

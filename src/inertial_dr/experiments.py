@@ -151,7 +151,14 @@ class SingularitySweep:
     singular_angle_deg: float
     delta_theta_d: np.ndarray  # (n, 6) rad
     inv_det: np.ndarray  # 1/det J (inf at the singular point)
-    well_width_deg: float  # width of the region where the J‡ block is truncated (σ < σ_min)
+    well_width_deg: float  # width of the interval around it where a J‡ block is truncated (σ < σ_min)
+    well_start_deg: float
+    well_end_deg: float
+
+    @property
+    def half_width_deg(self) -> float:
+        """Distance from the singular point at which control becomes weak (the report's figure)."""
+        return self.well_width_deg / 2.0
 
 
 #: The fixed inertial error the open-loop sweeps map: 1 cm and 1° along every axis.
@@ -166,7 +173,9 @@ def singularity_sweep(robot: Robot, kind: str, half_width_deg: float = 40.0, n: 
         raise ConfigurationError(f"unknown singularity {kind!r}; expected one of {SINGULARITIES}")
     theta = np.radians(NOMINAL_THETA_DEG) if theta0 is None else np.array(theta0, dtype=float)
     j = SINGULAR_JOINT[kind]
-    branches = [singular_angle(kind, theta, b) for b in (-2, -1, 0, 1)]
+    # The branch of the singular angle that lies within the joint's limits, nearest the pose.
+    lo, hi = robot.lower_limits[robot.arm_v][j], robot.upper_limits[robot.arm_v][j]
+    branches = [a for a in (singular_angle(kind, theta, b) for b in range(-3, 4)) if lo <= a <= hi]
     centre = min(branches, key=lambda a: abs(a - theta[j]))
     angles = centre + np.radians(np.linspace(-half_width_deg, half_width_deg, n))
     law = JddagLaw(robot, eta0, 1.0, sigma_min, np.eye(4))
@@ -182,6 +191,13 @@ def singularity_sweep(robot: Robot, kind: str, half_width_deg: float = 40.0, n: 
         inv_det[i] = 1.0 / det if det != 0.0 else math.inf
         B, _, E = wrist_blocks(jacobian_3_9_in_6_closed_form(th))
         truncated[i] = min(np.linalg.svd(B, compute_uv=False)[-1], np.linalg.svd(E, compute_uv=False)[-1]) < sigma_min
-    step = (angles[1] - angles[0]) / DEG
+    # The well: the contiguous truncated interval around the singular point.
+    i0 = n // 2
+    left, right = i0, i0
+    while left > 0 and truncated[left - 1]:
+        left -= 1
+    while right < n - 1 and truncated[right + 1]:
+        right += 1
+    width = (angles[right] - angles[left]) / DEG if truncated[i0] else 0.0
     return SingularitySweep(kind, j + 4, np.degrees(angles), math.degrees(centre), dtheta, inv_det,
-                            float(truncated.sum() * step))
+                            float(width), float(np.degrees(angles[left])), float(np.degrees(angles[right])))

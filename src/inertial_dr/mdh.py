@@ -50,26 +50,29 @@ CART_PUMA_MDH: tuple[MDHRow, ...] = (
 TOOL_OFFSET_M = 0.239
 
 #: The nominal pose of the reproduction (our choice; the report does not give one): platform at
-#: η0 = 0 and the arm at θ = (4, −20, −200, 0, 40, 0) deg, gripper pointing down, away from all
+#: η0 = 0 and the arm at θ = (4, −20, 160, 0, 40, 0) deg, gripper pointing down, away from all
 #: three singularities. The end-effector then sits 0.69 m (X) and 0.20 m (Y) from the pan axis,
 #: so a 10° pan sweeps it by ≈ 12 cm in Y and ≈ 4.5 cm in X, the magnitudes of Table 5.4.
 NOMINAL_ETA0 = (0.0, 0.0, 0.0)
-NOMINAL_THETA_DEG = (4.0, -20.0, -200.0, 0.0, 40.0, 0.0)
+NOMINAL_THETA_DEG = (4.0, -20.0, 160.0, 0.0, 40.0, 0.0)
 
 FRAME_NAMES: tuple[str, ...] = tuple(str(i) for i in range(10)) + ("E",)
 PLATFORM_JOINTS: tuple[str, ...] = ("joint_1", "joint_2", "joint_3")
 ARM_JOINTS: tuple[str, ...] = tuple(f"joint_{i}" for i in range(4, 10))
 
 #: Joint limits. Track: 12 ft = 3.66 m, centred. Pan/tilt: our choice for the cart.
-#: PUMA: the manufacturer's ranges as used in Corke's toolbox (mdl_puma560), in the
-#: AKB zero-angle convention.
+#: PUMA: the manufacturer's ranges as Corke's toolbox gives them for its standard-DH model
+#: (mdl_puma560: ±160, −45..225, −225..45, −110..170, ±100, ±266 deg). Both conventions share
+#: the zero pose, but the MDH axes of PUMA joints 2, 3 and 5 point the opposite way (+y where
+#: standard DH has −y), so those ranges are mirrored here. Check: the arm stretches out at
+#: q6 = +92.7° (Eq. 2.11), inside the mirrored elbow range, as a real PUMA does.
 JOINT_LIMITS: tuple[tuple[float, float], ...] = (
     (-1.83, 1.83),
     (-180 * DEG, 180 * DEG),
     (-45 * DEG, 45 * DEG),
     (-160 * DEG, 160 * DEG),
-    (-45 * DEG, 225 * DEG),
     (-225 * DEG, 45 * DEG),
+    (-45 * DEG, 225 * DEG),
     (-110 * DEG, 170 * DEG),
     (-100 * DEG, 100 * DEG),
     (-266 * DEG, 266 * DEG),

@@ -315,7 +315,7 @@ def simulate(
     pending: deque[tuple[int, np.ndarray]] = deque()
     T_meas = T_des.copy()
 
-    step = _step_rk4 if sc.integrator == "rk4" else _step_symplectic
+    step = step_rk4 if sc.integrator == "rk4" else step_semi_implicit_euler
     bar = _progress_bar(sc, progress)
     next_sensor = next_jddag = next_servo = 0
     servo_k = sensor_k = 0
@@ -379,14 +379,16 @@ def simulate(
     return log.result()
 
 
-def _step_symplectic(model, data, q, v, tau, h, count):
+def step_semi_implicit_euler(model, data, q, v, tau, h, count):
+    """``count`` ticks of ``v += h·ABA(q, v, τ); q += h·v``, in place (vector-space joints)."""
     aba = pin.aba
     for _ in range(count):
         v += h * aba(model, data, q, v, tau)
         q += h * v
 
 
-def _step_rk4(model, data, q, v, tau, h, count):
+def step_rk4(model, data, q, v, tau, h, count):
+    """``count`` classical RK4 ticks with τ held, in place (vector-space joints)."""
     aba = pin.aba
     for _ in range(count):
         a1 = aba(model, data, q, v, tau).copy()

@@ -1,0 +1,110 @@
+"""Figures in the style of the report's Chapter 5 (Figures 5.1–5.20)."""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from ..files import atomic_write_bytes
+
+LINESTYLES = ("-", "--", ":")  # X, Y, Z as in the report: solid, dashed, dotted
+
+
+def save_figure(fig, path: str | Path, dpi: int = 120) -> Path:
+    """PNG written atomically (no half-written image under the final name)."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
+    plt.close(fig)
+    return atomic_write_bytes(path, buf.getvalue())
+
+
+def error_figure(results: dict, title: str, path: str | Path) -> Path:
+    """Position errors (X solid, Y dashed, Z dotted; cm) above the orientation error φ_e (deg).
+
+    ``results`` maps a label (e.g. "with rejection") to a SimResult; one colour per label.
+    """
+    fig, (ax_p, ax_o) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    for colour, (label, r) in zip(("C0", "C3", "C2", "C1"), results.items()):
+        for i, axis in enumerate("XYZ"):
+            ax_p.plot(r.t, r.error[:, i] * 100, LINESTYLES[i], color=colour, lw=1.2, label=f"{axis} ({label})")
+        ax_o.plot(r.t, np.degrees(r.error[:, 3]), color=colour, lw=1.2, label=label)
+    ax_p.set_ylabel("position error (cm)")
+    ax_o.set_ylabel("orientation error φe (deg)")
+    ax_o.set_xlabel("time (s)")
+    ax_p.set_title(title)
+    ax_p.legend(fontsize=7, ncol=len(results))
+    ax_o.legend(fontsize=7)
+    for ax in (ax_p, ax_o):
+        ax.grid(alpha=0.3)
+    return save_figure(fig, path)
+
+
+def control_figure(result, title: str, path: str | Path) -> Path:
+    """Δθ_d(1..3) above Δθ_d(4..6) (deg): (1, 4) solid, (2, 5) dashed, (3, 6) dotted."""
+    fig, axes = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
+    d = np.degrees(result.delta_theta_d)
+    for row, ax in enumerate(axes):
+        for i in range(3):
+            j = 3 * row + i
+            ax.plot(result.t, d[:, j], LINESTYLES[i], color="k", lw=1.0, label=f"Δθd({j + 1})")
+        ax.set_ylabel("Δθd (deg)")
+        ax.legend(fontsize=7, ncol=3)
+        ax.grid(alpha=0.3)
+    axes[0].set_title(title)
+    axes[1].set_xlabel("time (s)")
+    return save_figure(fig, path)
+
+
+def xy_figure(results: dict, title: str, path: str | Path) -> Path:
+    """Position error in the X–Y plane, looking down −Z (Figure 5.7)."""
+    fig, ax = plt.subplots(figsize=(6, 6))
+    for ls, (label, r) in zip(LINESTYLES * 2, results.items()):
+        ax.plot(r.error[:, 0] * 100, r.error[:, 1] * 100, ls, color="k", lw=1.0, label=label)
+    ax.plot(0, 0, "k+", ms=12)
+    ax.set_xlabel("X error (cm)")
+    ax.set_ylabel("Y error (cm)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_title(title)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    return save_figure(fig, path)
+
+
+def singularity_figure(sweep, title: str, path: str | Path) -> Path:
+    """1/det J above the open-loop control signals, against the swept joint angle (Figs. 5.18–5.20)."""
+    fig, (ax_d, ax_c) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    x = sweep.angle_deg
+    inv_det = np.where(np.isfinite(sweep.inv_det), sweep.inv_det, np.nan)
+    ax_d.plot(x, inv_det, "k", lw=1.0)
+    ax_d.set_ylabel("1 / det J (symlog)")
+    typical = float(np.nanmedian(np.abs(inv_det)))
+    ax_d.set_yscale("symlog", linthresh=typical)
+    ax_d.set_ylim(-100 * typical, 100 * typical)  # the pole itself is off the chart
+    d = np.degrees(sweep.delta_theta_d)
+    for j in range(6):
+        ax_c.plot(x, d[:, j], LINESTYLES[j % 3], color="k" if j < 3 else "C0", lw=1.0, label=f"Δθd({j + 1})")
+    ax_c.set_ylabel("open-loop Δθd (deg)")
+    ax_c.set_xlabel(f"q{sweep.joint} (deg)")
+    for ax in (ax_d, ax_c):
+        ax.axvline(sweep.singular_angle_deg, color="0.5", lw=0.8)
+        ax.axvspan(sweep.well_start_deg, sweep.well_end_deg, color="0.9")
+        ax.grid(alpha=0.3)
+    ax_c.legend(fontsize=7, ncol=6)
+    ax_d.set_title(title)
+    return save_figure(fig, path)
+
+
+def step_limit_figure(results: dict, title: str, path: str | Path) -> Path:
+    """Position error norm of steps on both sides of the stability limit (log scale)."""
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for label, r in results.items():
+        ax.semilogy(r.t, np.linalg.norm(r.error[:, :3], axis=1) * 100 + 1e-6, lw=1.0, label=label)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("|position error| (cm)")
+    ax.set_title(title)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3, which="both")
+    return save_figure(fig, path)

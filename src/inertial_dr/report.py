@@ -1,0 +1,298 @@
+"""``inertial-dr reproduce``: run the report's Chapter 5 experiments, write the figures,
+``metrics.csv`` (the reference table's exact columns and keys) and ``REPORT.md`` with the
+report's numbers beside ours. Like cli.py it sits at the top: it imports plots, and only
+cli.py imports it.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from . import experiments as X
+from .errors import ConfigurationError, SimulationDivergedError
+from .files import atomic_write_text
+from .kinematics import SINGULARITIES
+from .model import Robot, load_robot
+from .plots import chapter5 as P
+from .simulate import simulate
+
+COLUMNS = ("table", "case", "axis", "quantity", "condition", "value", "unit")
+#: The report's distances from the singular point at which control becomes weak (Section 5.4).
+REPORT_HALF_WIDTH_DEG = {"arm_fully_stretched": 30.0, "hand_over_head": 10.0, "wrist": 8.0}
+REPORT_STABILITY_LIMIT_DEG = 60.0
+SINGULARITY_FIGURE = {"arm_fully_stretched": "5.18", "hand_over_head": "5.19", "wrist": "5.20"}
+
+
+def reference_rows() -> list[dict]:
+    """The report's Tables 2.2 and 5.1–5.10 (shipped as package data)."""
+    text = resources.files("inertial_dr.data").joinpath("paper_tables.csv").read_text()
+    rows = list(csv.DictReader(io.StringIO(text)))
+    for r in rows:
+        r["value"] = float(r["value"])
+    return rows
+
+
+def _key(row) -> tuple:
+    return tuple(row[c] for c in COLUMNS[:5])
+
+
+def rows_to_csv(rows: list[dict]) -> str:
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=COLUMNS, lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow({**r, "value": f"{r['value']:.6g}"})
+    return buf.getvalue()
+
+
+@dataclass
+class Reproduction:
+    out_dir: Path
+    rows: list[dict] = field(default_factory=list)
+    figures: dict[str, Path] = field(default_factory=dict)
+    step_probe: dict[float, str] = field(default_factory=dict)  # amplitude_deg -> "converged"/"diverged"
+    stability_limit_deg: tuple[float, float] | None = None  # (last converged, first diverged)
+    half_widths_deg: dict[str, float] = field(default_factory=dict)
+    extra_sections: list[str] = field(default_factory=list)
+
+
+def _probe_step(robot: Robot, amplitude_deg: float, duration_s: float = 8.0):
+    """Converged (final error below 1 mm over the last 2 s) or diverged, with the run."""
+    try:
+        r = simulate(X.step_scenario(amplitude_deg, duration_s=duration_s), robot)
+    except SimulationDivergedError as exc:
+        return "diverged", exc.partial
+    tail = np.abs(r.error[r.t > duration_s - 2.0, :3]).max()
+    return ("converged" if tail < 1e-3 else "diverged"), r
+
+
+def reproduce(out_dir: str | Path, robot: Robot | None = None, cases: list[str] | None = None,
+              progress: bool = True, probe_limit: bool = True, singularities: bool = True,
+              extra_sections=()) -> Reproduction:
+    """Run the experiments and write everything into ``out_dir``. ``cases`` limits the run to some
+    Chapter 5 cases (default: all); ``extra_sections`` are callables ``(out_dir) -> markdown``."""
+    robot = load_robot() if robot is None else robot
+    all_cases = X.chapter5_cases()
+    names = list(all_cases) if cases is None else list(cases)
+    unknown = [n for n in names if n not in all_cases]
+    if unknown:
+        raise ConfigurationError(f"unknown cases {unknown}; cases: {', '.join(all_cases)}")
+    out = Path(out_dir)
+    fig_dir = out / "figures"
+    rep = Reproduction(out)
+
+    runs = [(all_cases[n], c) for n in names for c in all_cases[n].conditions]
+    n_probe = 4 if probe_limit else 0
+    bar = _bar(len(runs) + n_probe + (3 if singularities else 0), progress)
+    results: dict[str, dict[bool, object]] = {}
+    for case, with_rejection in runs:
+        bar.set_description(f"{case.name} {'with' if with_rejection else 'without'}")
+        results.setdefault(case.name, {})[with_rejection] = simulate(X.scenario(case, with_rejection), robot)
+        bar.update(1)
+    for name in names:
+        rep.rows += X.case_metrics(all_cases[name], results[name])
+    _case_figures(all_cases, results, names, fig_dir, rep)
+
+    if probe_limit:
+        bar.set_description("stability limit")
+        _probe_limit(robot, fig_dir, rep, bar)
+    if singularities:
+        for kind in SINGULARITIES:
+            bar.set_description(kind)
+            sweep = X.singularity_sweep(robot, kind)
+            rep.half_widths_deg[kind] = sweep.half_width_deg
+            fig = SINGULARITY_FIGURE[kind]
+            rep.figures[fig] = P.singularity_figure(
+                sweep, f"Fig. {fig}: 1/det J and open-loop Δθd near the {kind.replace('_', ' ')} singularity",
+                fig_dir / f"fig_{fig.replace('.', '_')}_{kind}.png")
+            bar.update(1)
+    bar.close()
+    for section in extra_sections:
+        rep.extra_sections.append(section(out))
+
+    atomic_write_text(out / "metrics.csv", rows_to_csv(rep.rows))
+    atomic_write_text(out / "REPORT.md", render_markdown(rep))
+    return rep
+
+
+def _bar(total: int, enabled: bool):
+    from tqdm import tqdm
+
+    return tqdm(total=total, disable=not enabled, unit="run")
+
+
+def _case_figures(all_cases, results, names, fig_dir: Path, rep: Reproduction) -> None:
+    step_figs = {"step_10deg": ("5.1", "5.2"), "step_20deg": ("5.3", "5.4"), "step_30deg": ("5.5", "5.6")}
+    sine_figs = {"sine_10deg_16s": ("5.8", "5.9"), "sine_10deg_8s": ("5.10", "5.11"),
+                 "sine_10deg_4s": ("5.12", "5.13"), "random_uniform_0.5deg": ("5.14", "5.15"),
+                 "random_normal_0.25deg": ("5.16", "5.17")}
+    for name in names:
+        case, res = all_cases[name], results[name]
+        if name in step_figs:
+            fe, fc = step_figs[name]
+            rep.figures[fe] = P.error_figure({"with rejection": res[True]}, f"Fig. {fe}: errors, {case.title}",
+                                             fig_dir / f"fig_{fe.replace('.', '_')}_{name}_errors.png")
+            rep.figures[fc] = P.control_figure(res[True], f"Fig. {fc}: control signals, {case.title}",
+                                               fig_dir / f"fig_{fc.replace('.', '_')}_{name}_control.png")
+        elif name in sine_figs:
+            fp, fo = sine_figs[name]
+            both = {"without rejection": res[False], "with rejection": res[True]}
+            rep.figures[fp] = P.error_figure(both, f"Figs. {fp}/{fo}: errors, {case.title}",
+                                             fig_dir / f"fig_{fp.replace('.', '_')}_{name}_errors.png")
+    steps = [n for n in ("step_10deg", "step_20deg", "step_30deg") if n in names]
+    if steps:
+        rep.figures["5.7"] = P.xy_figure({n.replace("step_", "").replace("deg", "°"): results[n][True] for n in steps},
+                                         "Fig. 5.7: X–Y position error for step disturbances",
+                                         fig_dir / "fig_5_7_xy_steps.png")
+
+
+def _probe_limit(robot: Robot, fig_dir: Path, rep: Reproduction, bar) -> None:
+    """Steps on both sides of the report's 60°, then bisection for our own limit."""
+    runs = {}
+    for amp in (REPORT_STABILITY_LIMIT_DEG - 10, REPORT_STABILITY_LIMIT_DEG + 10):
+        rep.step_probe[amp], runs[f"{amp:g}° step"] = _probe_step(robot, amp)
+        bar.update(1)
+    lo, hi = 30.0, REPORT_STABILITY_LIMIT_DEG - 10
+    if rep.step_probe[hi] == "converged":
+        lo, hi = hi, REPORT_STABILITY_LIMIT_DEG + 10
+    if _probe_step(robot, lo)[0] == "converged" and _probe_step(robot, hi)[0] == "diverged":
+        while hi - lo > 1.0:  # bisection to 1°
+            mid = 0.5 * (lo + hi)
+            outcome, r = _probe_step(robot, mid)
+            if outcome == "converged":
+                lo = mid
+                runs[f"{mid:.1f}° step"] = r
+            else:
+                hi = mid
+        rep.stability_limit_deg = (lo, hi)
+    bar.update(2)
+    rep.figures["limit"] = P.step_limit_figure(runs, "Steps in platform rotation around the stability limit (K_c = I)",
+                                               fig_dir / "fig_stability_limit_steps.png")
+
+
+# ------------------------------------------------------------------------------ markdown
+
+
+def _fmt(v: float) -> str:
+    if isinstance(v, float) and math.isinf(v):
+        return "not settled"
+    return f"{v:.4g}"
+
+
+def _mean_attenuation(rows, case: str) -> float:
+    vals = [r["value"] for r in rows if r["case"] == case and r["quantity"] == "a_mse" and r["axis"] in ("X", "Y", "phi")]
+    return float(np.mean(vals)) if vals else math.nan
+
+
+def render_markdown(rep: Reproduction) -> str:
+    ref = reference_rows()
+    ref_by_key = {_key(r): r for r in ref}
+    ours_by_key = {_key(r): r for r in rep.rows}
+    rel = lambda p: p.relative_to(rep.out_dir).as_posix()  # noqa: E731
+    lines = [
+        "# CIRSSE report #130, reproduced",
+        "",
+        "Generated by `inertial-dr reproduce`. Every number below marked *ours* comes from the",
+        "nonlinear 9-DOF simulation of this run (Pinocchio forward dynamics, the report's multi-rate",
+        "timing, the J‡ law over the diagonal-M PID servo with gravity compensation, K_c = I,",
+        "σ_min = 0.1); *report* is CIRSSE #130 (1992). Our simulation is not the 1992 testbed: what",
+        "must hold are the report's conclusions (Section 5.5) and the magnitude of the errors",
+        "without rejection, which depend only on geometry and the disturbance.",
+        "",
+        "Platform rotation = the pan joint (joint 2, about the vertical). Nominal pose: platform at",
+        "η0 = 0, arm θ = (4, −20, 160, 0, 40, 0)°. Random disturbances: random walks with one",
+        f"increment every {X.RANDOM_SAMPLE_PERIOD_S} s (seed {X.RANDOM_SEED}).",
+        "",
+        "## The conclusions of Section 5.5, with our numbers",
+        "",
+    ]
+    lines += _conclusions(rep, ref_by_key, ours_by_key)
+    lines += ["", "## Tables: the report beside ours", ""]
+    tables = sorted({r["table"] for r in rep.rows}, key=lambda s: [int(x) for x in s.split(".")])
+    for table in tables:
+        lines += [f"### Table {table}", "", "| case | axis | quantity | condition | report | ours | unit |",
+                  "|---|---|---|---|---|---|---|"]
+        for r in (r for r in rep.rows if r["table"] == table):
+            paper = ref_by_key.get(_key(r))
+            lines.append(f"| {r['case']} | {r['axis']} | {r['quantity']} | {r['condition']} | "
+                         f"{_fmt(paper['value']) if paper else '—'} | {_fmt(r['value'])} | {r['unit']} |")
+        lines.append("")
+    lines += ["## Figures", ""]
+    for name, path in rep.figures.items():
+        lines += [f"![Figure {name}]({rel(path)})", ""]
+    for section in rep.extra_sections:
+        lines += [section, ""]
+    lines += [
+        "## Notes on the differences",
+        "",
+        "* Z errors: the pan axis of our model is exactly vertical, so a pure platform rotation moves",
+        "  the end-effector only in X and Y; what Z error we show comes from the dynamic coupling of",
+        "  the accelerating platform into the arm. The testbed's Z errors (≈ 0.5 cm without rejection)",
+        "  suggest a slightly tilted axis or cart compliance, so Z attenuations are not comparable.",
+        "* With rejection our errors are smaller than the testbed's: the simulation has no encoder",
+        "  quantisation, friction or velocity noise, which the report names as its limiting factor",
+        "  (Section 6.2, item 3).",
+        "* The random cases depend on our reading of the disturbance (see above); only their",
+        "  without-rejection magnitudes are meant to compare.",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def _conclusions(rep: Reproduction, ref, ours) -> list[str]:
+    out = []
+
+    def val(src, table, case, axis, quantity, condition):
+        r = src.get((table, case, axis, quantity, condition))
+        return r["value"] if r else math.nan
+
+    steps = [("5.1", "step_10deg", 10), ("5.2", "step_20deg", 20), ("5.3", "step_30deg", 30)]
+    if all((t, c, "X", "max_overshoot", "with_rejection") in ours for t, c, _ in steps):
+        ov = [val(ours, t, c, "X", "max_overshoot", "with_rejection") for t, c, _ in steps]
+        ovr = [val(ref, t, c, "X", "max_overshoot", "with_rejection") for t, c, _ in steps]
+        st = [max(val(ours, t, c, a, "settling_time_4pct", "with_rejection") for a in X.AXES) for t, c, _ in steps]
+        holds = ov[0] < ov[1] < ov[2]
+        out += [
+            "1. **Relative stability falls as the step amplitude grows.** Maximum X overshoot for 10°, 20°, 30°"
+            f" steps: ours {ov[0]:.2f} / {ov[1]:.2f} / {ov[2]:.2f} cm (report {ovr[0]:.2f} / {ovr[1]:.2f} / {ovr[2]:.2f} cm);"
+            f" slowest 4 % settling time ours {st[0]:.2f} / {st[1]:.2f} / {st[2]:.2f} s. "
+            f"{'Holds.' if holds else 'Does not hold in our run.'}",
+        ]
+    sines = [("sine_10deg_16s", 16), ("sine_10deg_8s", 8), ("sine_10deg_4s", 4)]
+    if all((("5.7", c, "X", "a_mse", "ratio") in ours) for c, _ in sines):
+        ao = [_mean_attenuation(rep.rows, c) for c, _ in sines]
+        ar = [np.mean([val(ref, "5.7", c, a, "a_mse", "ratio") for a in ("X", "Y", "phi")]) for c, _ in sines]
+        holds = ao[0] < ao[1] < ao[2]
+        out += [
+            "2. **Attenuation falls as the disturbance frequency rises (a high-pass filter).** Mean A_MSE over"
+            f" X, Y, φe for 16, 8, 4 s periods: ours {ao[0]:.1f} / {ao[1]:.1f} / {ao[2]:.1f} dB"
+            f" (report {ar[0]:.1f} / {ar[1]:.1f} / {ar[2]:.1f} dB). {'Holds.' if holds else 'Does not hold in our run.'}",
+        ]
+    if rep.half_widths_deg:
+        parts = [f"{k.replace('_', ' ')} {rep.half_widths_deg[k]:.1f}° (report ≈ {REPORT_HALF_WIDTH_DEG[k]:.0f}°)"
+                 for k in SINGULARITIES if k in rep.half_widths_deg]
+        out += [
+            "3. **Control in certain directions becomes weak near singularities.** With σ_min = 0.1, the"
+            " distance from the singular point at which a block of J‡ is truncated (σ < σ_min) and the"
+            f" control in the forbidden directions shuts off: {'; '.join(parts)}.",
+        ]
+    if rep.step_probe:
+        probe = ", ".join(f"{a:g}° step {o}" for a, o in rep.step_probe.items())
+        limit = (f" Bisection on the step amplitude puts our limit between {rep.stability_limit_deg[0]:.1f}°"
+                 f" and {rep.stability_limit_deg[1]:.1f}°." if rep.stability_limit_deg else "")
+        out += [
+            f"4. **The stability limit for platform rotation with K_c = I** (report: {REPORT_STABILITY_LIMIT_DEG:.0f}°,"
+            f" from the perfect-servo analysis of Section 3.3). Probed by steps on both sides: {probe}.{limit}"
+            " The 60° bound assumes the servo reaches each setpoint within one J‡ period (Eq. 3.7); our"
+            " servo is far slower than 5.1 ms, and its integral action and velocity filter add phase lag"
+            " to the loop the rotated K_c closes, so the nonlinear loop loses stability earlier. The"
+            " stability analysis (`inertial-dr stability`) quantifies where the idealisation breaks.",
+        ]
+    return out

@@ -1,0 +1,50 @@
+"""`inertial-dr reproduce` end to end on a subset of cases, and the `simulate` command."""
+
+from __future__ import annotations
+
+import csv
+
+import pytest
+
+from inertial_dr.cli import main
+from inertial_dr.report import COLUMNS, reference_rows, reproduce
+
+
+@pytest.fixture(scope="module")
+def reproduction(tmp_path_factory, robot):
+    out = tmp_path_factory.mktemp("reproduce")
+    return reproduce(out, robot=robot, cases=["step_10deg", "step_20deg", "step_30deg", "sine_10deg_4s"],
+                     progress=False, probe_limit=False)
+
+
+def test_metrics_csv_has_the_reference_columns_and_joins_row_by_row(reproduction):
+    path = reproduction.out_dir / "metrics.csv"
+    with open(path) as f:
+        reader = csv.DictReader(f)
+        assert tuple(reader.fieldnames) == COLUMNS
+        rows = list(reader)
+    ref = {tuple(r[c] for c in COLUMNS[:5]): r["unit"] for r in reference_rows()}
+    assert rows and all(tuple(r[c] for c in COLUMNS[:5]) in ref for r in rows)
+    assert all(ref[tuple(r[c] for c in COLUMNS[:5])] == r["unit"] for r in rows)
+
+
+def test_report_states_the_conclusions_and_links_existing_figures(reproduction):
+    text = (reproduction.out_dir / "REPORT.md").read_text()
+    assert "Relative stability falls as the step amplitude grows" in text and "Holds." in text
+    assert "weak near singularities" in text
+    assert "### Table 5.1" in text and "### Table 5.6" in text and "### Table 5.7" in text
+    for path in reproduction.figures.values():
+        assert path.is_file() and path.stat().st_size > 1000
+        assert path.relative_to(reproduction.out_dir).as_posix() in text
+
+
+def test_simulate_command_prints_errors_and_saves(tmp_path, capsys):
+    out = tmp_path / "run.npz"
+    assert main(["simulate", "--case", "step_10deg", "--duration", "1.0", "--quiet", "--save", str(out)]) == 0
+    assert "max |error|" in capsys.readouterr().out and out.is_file()
+
+
+def test_simulate_command_refuses_a_bad_duration_with_a_one_line_error(capsys):
+    assert main(["simulate", "--case", "step_10deg", "--duration", "-2", "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "duration_s must be a positive number" in err and "Traceback" not in err

@@ -29,12 +29,18 @@ def small_angle_vector(dR) -> np.ndarray:
 def equivalent_axis_angle(dR) -> tuple[np.ndarray, float]:
     """(k, φ_e) with ΔR = exp(k̃ φ_e), 0 ≤ φ_e ≤ π (Eq. 5.1).
 
-    Pinocchio's log3 is accurate near 0 and near π, where acos((tr − 1)/2) is not.
-    At φ_e = 0 the axis is undefined and returned as [0, 0, 1].
+    The angle is atan2(sin φ_e, cos φ_e) from the antisymmetric part and the trace: accurate to
+    rounding for every angle (acos((tr − 1)/2) loses half the digits near 0 and π, and the norm
+    of Pinocchio's log3 is off by up to ~1e-10 rad around φ_e ≈ π − 0.01). The axis, including
+    its sign near π, comes from log3. At φ_e = 0 the axis is undefined and returned as [0, 0, 1].
     """
-    w = pin.log3(_rotation(dR, "dR"))
-    angle = float(np.linalg.norm(w))
-    axis = w / angle if angle > 0.0 else np.array([0.0, 0.0, 1.0])
+    R = _rotation(dR, "dR")
+    sin_phi = 0.5 * float(np.linalg.norm([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]]))
+    cos_phi = 0.5 * (float(np.trace(R)) - 1.0)
+    angle = float(np.arctan2(sin_phi, cos_phi))
+    w = pin.log3(R)
+    norm_w = float(np.linalg.norm(w))
+    axis = w / norm_w if angle > 0.0 and norm_w > 0.0 else np.array([0.0, 0.0, 1.0])
     return axis, angle
 
 

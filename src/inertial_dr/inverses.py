@@ -5,9 +5,11 @@ plus the approximation-error bounds of Section 2.4.2.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from .errors import NotSphericalWristError, ShapeError, SingularMatrixError
+from .errors import ConfigurationError, NotSphericalWristError, ShapeError, SingularMatrixError
 
 #: Relative size of the upper-right block of J above which J‡ is refused.
 WRIST_BLOCK_TOL = 1e-9
@@ -28,9 +30,12 @@ def _as_matrices(J, name: str = "J", square: int | None = None) -> np.ndarray:
 
 
 def _check_sigma_min(sigma_min: float) -> float:
-    s = float(sigma_min)
+    try:
+        s = float(sigma_min)
+    except (TypeError, ValueError):
+        s = math.nan
     if not np.isfinite(s) or s < 0.0:
-        raise ValueError(f"sigma_min must be a finite number >= 0, got {sigma_min!r}")
+        raise ConfigurationError(f"sigma_min must be a finite number >= 0, got {sigma_min!r}")
     return s
 
 
@@ -115,8 +120,11 @@ def approximation_error_bound(J, sigma_min: float = 0.0) -> np.ndarray:
     B, D, E = wrist_blocks(J)
     sB = np.linalg.svd(B, compute_uv=False)
     sE = np.linalg.svd(E, compute_uv=False)
-    B_ok = sB[..., -1] >= max(sigma_min, np.finfo(float).eps * 3 * sB[..., 0].max())
-    E_ok = sE[..., -1] >= max(sigma_min, np.finfo(float).eps * 3 * sE[..., 0].max())
+    # Exactly pseudo_inverse's keep rule for the smallest singular value, per matrix: "ok"
+    # means B† B = I (resp. E E† = I), which is what Eq. 2.32–2.34 assume.
+    eps3 = np.finfo(float).eps * 3
+    B_ok = (sB[..., -1] >= sigma_min) & (sB[..., -1] > eps3 * sB[..., 0])
+    E_ok = (sE[..., -1] >= sigma_min) & (sE[..., -1] > eps3 * sE[..., 0])
     normJ = np.linalg.norm(np.asarray(J, dtype=float), ord=2, axis=(-2, -1))
     return np.where(B_ok & E_ok, 0.0, np.where(B_ok, sE[..., 0], np.where(E_ok, sB[..., 0], normJ)))
 
@@ -136,7 +144,7 @@ def inverse_jacobian_3_E(robot, q, k="0", method: str = "approx_pseudo_inverse",
     from .kinematics import coordinate_frame_transform, jacobian, relative_pose, velocity_frame_transform
 
     if method not in METHODS:
-        raise ValueError(f"unknown method {method!r}; expected one of {METHODS}")
+        raise ConfigurationError(f"unknown method {method!r}; expected one of {METHODS}")
     if method != "approx_pseudo_inverse":
         J = jacobian(robot, q, "3", "E", k)
         return inverse(J) if method == "inverse" else pseudo_inverse(J, sigma_min)

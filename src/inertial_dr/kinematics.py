@@ -155,7 +155,8 @@ def det_closed_form(theta) -> float:
     """det(⁶J_{3,9}) = det B · det E.
 
     Erratum (Eq. 2.10): det E = -S8, so det J = -a5 (a6 S6 - d7 C6)(a5 C5 + a6 C56 + d7 S56) S8;
-    the report drops the minus sign. Proven by tests/test_kinematics.py::test_det_closed_form.
+    the report drops the minus sign. Proven by
+    tests/test_kinematics.py::test_erratum_eq_2_10_det_J_has_a_minus_sign.
     """
     f = singularity_factors(theta)
     return -A5 * f["arm_fully_stretched"] * f["hand_over_head"] * f["wrist"]
@@ -169,7 +170,8 @@ def singular_angle(kind: str, theta=None, n: int = 0) -> float:
 
     * ``arm_fully_stretched``: q6 = atan(d7/a6) + nπ (Eq. 2.11)
     * ``hand_over_head``: q5 = atan((a5 + a6 C6 + d7 S6)/(a6 S6 - d7 C6)) + nπ (Eq. 2.12, with
-      the report's C5 in the denominator corrected to C6; needs q6 from ``theta``)
+      the report's C5 in the denominator corrected to C6; needs q6 from ``theta``; see
+      tests/test_kinematics.py::test_erratum_eq_2_12_denominator_is_a6_S6_minus_d7_C6)
     * ``wrist``: q8 = nπ (Eq. 2.13)
     """
     if kind == "arm_fully_stretched":
@@ -178,7 +180,10 @@ def singular_angle(kind: str, theta=None, n: int = 0) -> float:
         q6 = arm_angles(theta)[2]
         num = A5 + A6 * math.cos(q6) + D7 * math.sin(q6)
         den = A6 * math.sin(q6) - D7 * math.cos(q6)
-        return math.atan(num / den) + n * math.pi
+        # atan(num/den) without dividing: den = 0 exactly at the arm-fully-stretched singularity.
+        base = math.atan2(num, den)
+        base = base - math.pi if base > math.pi / 2 else base + math.pi if base <= -math.pi / 2 else base
+        return base + n * math.pi
     if kind == "wrist":
         return n * math.pi
     raise ConfigurationError(f"unknown singularity {kind!r}; expected one of {SINGULARITIES}")
@@ -203,7 +208,8 @@ def singularities_at(theta, tol: float = 1e-9) -> list[str]:
 
 
 def manipulability(J) -> float:
-    """Yoshikawa's measure sqrt(det(J Jᵀ)) = σ1···σm (equals |det J| for square J, Eq. 2.18)."""
+    """Yoshikawa's measure: the product of the singular values, sqrt(det(J Jᵀ)) for a wide J
+    (sqrt(det(Jᵀ J)) for a tall one). For square J it is |det J|: Eq. 2.18 omits the absolute value."""
     J = np.asarray(J, dtype=float)
     return float(np.prod(np.linalg.svd(J, compute_uv=False)))
 

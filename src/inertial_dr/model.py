@@ -104,13 +104,30 @@ def check_vector(x, n: int, name: str) -> np.ndarray:
     return arr
 
 
-def _read_armature(urdf_text: str) -> dict[str, float]:
+def _check_structure(root: ET.Element, urdf_path: Path) -> None:
+    """Refuse what urdfdom would reject with a message that does not say why."""
+    if root.tag != "robot":
+        raise URDFError(f"{urdf_path}: expected a <robot> root element, got <{root.tag}>")
+    links = {link.get("name") for link in root.findall("link")}
+    if not links:
+        raise URDFError(f"{urdf_path}: <robot> has no <link> elements")
+    for joint in root.findall("joint"):
+        for role in ("parent", "child"):
+            element = joint.find(role)
+            name = None if element is None else element.get("link")
+            if name not in links:
+                raise URDFError(
+                    f"{urdf_path}: joint {joint.get('name')!r} references missing {role} link "
+                    f"{name!r}; links: {', '.join(sorted(links))}"
+                )
+
+
+def _read_armature(root: ET.Element) -> dict[str, float]:
     """Reflected rotor inertia Jm·G² per joint from ``<transmission>`` elements.
 
     Each actuator may carry ``<mechanicalReduction>`` (G) and ``<motorInertia>`` (Jm);
     transmissions without a motor inertia contribute nothing.
     """
-    root = ET.fromstring(urdf_text)
     armature = {}
     for tr in root.iter("transmission"):
         joint = tr.find("joint")
@@ -120,8 +137,12 @@ def _read_armature(urdf_text: str) -> dict[str, float]:
         jm = actuator.findtext("motorInertia")
         if jm is None:
             continue
-        gear = float(actuator.findtext("mechanicalReduction") or 1.0)
-        armature[joint.get("name")] = float(jm) * gear**2
+        try:
+            gear = float(actuator.findtext("mechanicalReduction") or 1.0)
+            armature[joint.get("name")] = float(jm) * gear**2
+        except ValueError:
+            raise URDFError(f"transmission of joint {joint.get('name')!r}: motorInertia and "
+                            "mechanicalReduction must be numbers") from None
     return armature
 
 
@@ -138,11 +159,13 @@ def load_robot(
     urdf_path = default_urdf_path() if path is None else Path(path)
     if not urdf_path.is_file():
         raise ModelFileNotFoundError(f"URDF file not found: {urdf_path}")
-    text = urdf_path.read_text()
     try:
-        armature = _read_armature(text)
-    except ET.ParseError as exc:
+        text = urdf_path.read_text()
+        root = ET.fromstring(text)
+    except (ET.ParseError, UnicodeDecodeError) as exc:
         raise URDFError(f"{urdf_path} is not well-formed XML: {exc}") from None
+    _check_structure(root, urdf_path)
+    armature = _read_armature(root)
     try:
         model = pin.buildModelFromXML(text)
     except (RuntimeError, ValueError) as exc:

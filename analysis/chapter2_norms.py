@@ -9,12 +9,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from inertial_dr.chapter2 import FIGURES, chapter2_sweeps
-from inertial_dr.plots.chapter2 import norm_sweep_figure, save
-
-#: Section 5.4: distance from the singular point at which the control becomes very weak
-#: (σ_min = 0.1), i.e. half the width of the J‡ well.
-REPORT_HALF_WIDTH_DEG = {"arm_fully_stretched": 30.0, "hand_over_head": 10.0, "wrist": 8.0}
+from inertial_dr.chapter2 import FIGURES, REPORT_HALF_WIDTH_DEG, chapter2_sweeps
+from inertial_dr.plots import save_figure as save
+from inertial_dr.plots.chapter2 import norm_sweep_figure
 
 
 def main(argv: list[str] | None = None) -> int:

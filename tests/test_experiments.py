@@ -8,7 +8,8 @@ import pytest
 from inertial_dr import experiments as X
 from inertial_dr.errors import ConfigurationError
 from inertial_dr.kinematics import SINGULARITIES, singularity_factors
-from inertial_dr.report import REPORT_HALF_WIDTH_DEG, reference_rows
+from inertial_dr.chapter2 import REPORT_HALF_WIDTH_DEG
+from inertial_dr.report import reference_rows
 from inertial_dr.simulate import simulate
 
 

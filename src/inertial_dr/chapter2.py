@@ -22,6 +22,9 @@ from .model import Robot, load_robot
 
 #: Figure number of each singularity in the report.
 FIGURES = {"hand_over_head": "2.2", "arm_fully_stretched": "2.3", "wrist": "2.4"}
+#: Section 5.4: distance from the singular point at which the control becomes very weak
+#: (σ_min = 0.1), i.e. half the width of the J‡ well.
+REPORT_HALF_WIDTH_DEG = {"arm_fully_stretched": 30.0, "hand_over_head": 10.0, "wrist": 8.0}
 
 
 @dataclass(frozen=True)
@@ -52,31 +55,37 @@ class NormSweep:
         return np.minimum(self.sigma_B, self.sigma_E)
 
 
-def well_width(angle, sigma, sigma_min: float, center: float) -> float:
-    """Width of the contiguous interval around ``center`` where ``sigma < sigma_min``.
+def well_edges(angle, sigma, sigma_min: float, center: float) -> tuple[float, float]:
+    """Edges of the contiguous interval around ``center`` where ``sigma < sigma_min``.
 
-    Edges are placed by linear interpolation of σ − σ_min between grid points. NaN when the
-    interval reaches an end of the grid (the well is wider than the sweep); 0 when σ ≥ σ_min
-    at the grid point nearest ``center``.
+    Edges are placed by linear interpolation of σ − σ_min between grid points. (NaN, NaN) when
+    the interval reaches an end of the grid (the well is wider than the sweep); (center, center)
+    when σ ≥ σ_min at the grid point nearest ``center``.
     """
     angle, sigma = np.asarray(angle, dtype=float), np.asarray(sigma, dtype=float)
     inside = sigma < sigma_min
     i = int(np.argmin(np.abs(angle - center)))
     if not inside[i]:
-        return 0.0
+        return float(center), float(center)
     lo, hi = i, i
     while lo > 0 and inside[lo - 1]:
         lo -= 1
     while hi < len(angle) - 1 and inside[hi + 1]:
         hi += 1
     if lo == 0 or hi == len(angle) - 1:
-        return math.nan
+        return math.nan, math.nan
 
     def crossing(a, b):  # a outside, b inside
         f_a, f_b = sigma[a] - sigma_min, sigma[b] - sigma_min
         return angle[a] + (angle[b] - angle[a]) * f_a / (f_a - f_b)
 
-    return float(crossing(hi + 1, hi) - crossing(lo - 1, lo))
+    return float(crossing(lo - 1, lo)), float(crossing(hi + 1, hi))
+
+
+def well_width(angle, sigma, sigma_min: float, center: float) -> float:
+    """Width of the well of :func:`well_edges` (NaN if wider than the sweep, 0 if absent)."""
+    lo, hi = well_edges(angle, sigma, sigma_min, center)
+    return hi - lo
 
 
 def norm_sweep(

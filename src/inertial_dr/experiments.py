@@ -22,8 +22,8 @@ import numpy as np
 from .control import JddagLaw
 from .disturbances import Disturbance, RandomSteps, Sine, Step
 from .errors import ConfigurationError
-from .kinematics import SINGULAR_JOINT, SINGULARITIES, det_closed_form, jacobian_3_9_in_6_closed_form, singular_angle
-from .inverses import wrist_blocks
+from .chapter2 import norm_sweep, well_edges
+from .kinematics import det_closed_form
 from .mdh import NOMINAL_THETA_DEG
 from .metrics import a_mse_db, max_error, max_overshoot, mse, settling_time
 from .model import Robot
@@ -168,36 +168,21 @@ OPEN_LOOP_ERROR = np.array([0.01, 0.01, 0.01, DEG, DEG, DEG])
 def singularity_sweep(robot: Robot, kind: str, half_width_deg: float = 40.0, n: int = 801,
                       sigma_min: float = 0.1, theta0=None, eta0=(0.0, 0.0, 0.0)) -> SingularitySweep:
     """Sweep the joint of singularity ``kind`` over ±``half_width_deg`` around its singular angle
-    (the branch nearest the nominal pose), holding the other joints at ``theta0``."""
-    if kind not in SINGULARITIES:
-        raise ConfigurationError(f"unknown singularity {kind!r}; expected one of {SINGULARITIES}")
+    (the branch within the joint's limits nearest the nominal pose), the other joints at ``theta0``;
+    the open-loop Δθ_d maps the fixed error ``OPEN_LOOP_ERROR`` with K_c = I."""
+    norms = norm_sweep(robot, kind, theta=theta0, half_width_deg=half_width_deg, n=n, sigma_min=sigma_min, eta=eta0)
     theta = np.radians(NOMINAL_THETA_DEG) if theta0 is None else np.array(theta0, dtype=float)
-    j = SINGULAR_JOINT[kind]
-    # The branch of the singular angle that lies within the joint's limits, nearest the pose.
-    lo, hi = robot.lower_limits[robot.arm_v][j], robot.upper_limits[robot.arm_v][j]
-    branches = [a for a in (singular_angle(kind, theta, b) for b in range(-3, 4)) if lo <= a <= hi]
-    centre = min(branches, key=lambda a: abs(a - theta[j]))
-    angles = centre + np.radians(np.linspace(-half_width_deg, half_width_deg, n))
+    j = norms.joint - 4
     law = JddagLaw(robot, eta0, 1.0, sigma_min, np.eye(4))
+    error = law.R30_Kc @ OPEN_LOOP_ERROR  # ³₀R(η0)·K_c·e
     dtheta = np.empty((n, 6))
     inv_det = np.empty(n)
-    truncated = np.empty(n, dtype=bool)
-    R30 = law._R30_Kc  # ³₀R(η0)·K_c
-    for i, a in enumerate(angles):
+    for i, a in enumerate(np.radians(norms.angle_deg)):
         th = theta.copy()
         th[j] = a
-        dtheta[i] = law.jddag_3_E_in_3(th) @ (R30 @ OPEN_LOOP_ERROR)
+        dtheta[i] = law.jddag_3_E_in_3(th) @ error
         det = det_closed_form(th)
         inv_det[i] = 1.0 / det if det != 0.0 else math.inf
-        B, _, E = wrist_blocks(jacobian_3_9_in_6_closed_form(th))
-        truncated[i] = min(np.linalg.svd(B, compute_uv=False)[-1], np.linalg.svd(E, compute_uv=False)[-1]) < sigma_min
-    # The well: the contiguous truncated interval around the singular point.
-    i0 = n // 2
-    left, right = i0, i0
-    while left > 0 and truncated[left - 1]:
-        left -= 1
-    while right < n - 1 and truncated[right + 1]:
-        right += 1
-    width = (angles[right] - angles[left]) / DEG if truncated[i0] else 0.0
-    return SingularitySweep(kind, j + 4, np.degrees(angles), math.degrees(centre), dtheta, inv_det,
-                            float(width), float(np.degrees(angles[left])), float(np.degrees(angles[right])))
+    start, end = well_edges(norms.angle_deg, norms.sigma_blocks, sigma_min, norms.singular_angle_deg)
+    return SingularitySweep(kind, norms.joint, norms.angle_deg, norms.singular_angle_deg, dtheta, inv_det,
+                            end - start, start, end)

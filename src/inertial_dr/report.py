@@ -16,16 +16,18 @@ from pathlib import Path
 import numpy as np
 
 from . import experiments as X
+from .chapter2 import FIGURES as CHAPTER2_FIGURES
+from .chapter2 import REPORT_HALF_WIDTH_DEG, chapter2_sweeps
 from .errors import ConfigurationError, SimulationDivergedError
 from .files import atomic_write_text
 from .kinematics import SINGULARITIES
 from .model import Robot, load_robot
 from .plots import chapter5 as P
+from .plots import save_figure
+from .plots.chapter2 import norm_sweep_figure
 from .simulate import simulate
 
 COLUMNS = ("table", "case", "axis", "quantity", "condition", "value", "unit")
-#: The report's distances from the singular point at which control becomes weak (Section 5.4).
-REPORT_HALF_WIDTH_DEG = {"arm_fully_stretched": 30.0, "hand_over_head": 10.0, "wrist": 8.0}
 REPORT_STABILITY_LIMIT_DEG = 60.0
 SINGULARITY_FIGURE = {"arm_fully_stretched": "5.18", "hand_over_head": "5.19", "wrist": "5.20"}
 
@@ -104,6 +106,9 @@ def reproduce(out_dir: str | Path, robot: Robot | None = None, cases: list[str] 
         bar.set_description("stability limit")
         _probe_limit(robot, fig_dir, rep, bar)
     if singularities:
+        for kind, sweep in chapter2_sweeps(robot).items():
+            fig = CHAPTER2_FIGURES[kind]
+            rep.figures[fig] = save_figure(norm_sweep_figure(sweep), fig_dir / f"fig_{fig.replace('.', '_')}_{kind}.png")
         for kind in SINGULARITIES:
             bar.set_description(kind)
             sweep = X.singularity_sweep(robot, kind)

@@ -57,7 +57,8 @@ class JddagLaw:
         self._f3, self._f6, self._f9, self._fE = (robot.frame_id(f) for f in ("3", "6", "9", "E"))
         pin.framesForwardKinematics(m, self._data, self._q)
         R_3_0 = self._data.oMf[self._f3].rotation.T  # depends on η0 only
-        self._R30_Kc = coordinate_frame_transform(R_3_0) @ self.Kc
+        #: ³₀R(η0)·K_c, fixed for the run
+        self.R30_Kc = coordinate_frame_transform(R_3_0) @ self.Kc
 
     def jddag_3_E_in_3(self, theta: np.ndarray) -> np.ndarray:
         """³J‡_{3,E}(θ) = ⁶J‡_{3,9} (⁶Φ_{9,E})⁻¹ ⁶₃R, evaluated at (η0, θ)."""
@@ -74,4 +75,4 @@ class JddagLaw:
 
     def delta_theta(self, theta: np.ndarray, T_0_E: np.ndarray) -> np.ndarray:
         e = inertial_error(self.T_0_E_desired, T_0_E)
-        return self.jddag_3_E_in_3(theta) @ (self._R30_Kc @ e)
+        return self.jddag_3_E_in_3(theta) @ (self.R30_Kc @ e)

@@ -2,28 +2,16 @@
 
 from __future__ import annotations
 
-import io
-from pathlib import Path
-
 import matplotlib.pyplot as plt
 import numpy as np
 
 from ..chapter2 import FIGURES, NormSweep
-from ..files import atomic_write_bytes
 
 TITLES = {
     "hand_over_head": "Hand Over Head",
     "arm_fully_stretched": "Arm Fully Stretched",
     "wrist": "Wrist",
 }
-
-
-def save(fig, path) -> Path:
-    """Write a figure atomically (format from the suffix) and close it."""
-    buf = io.BytesIO()
-    fig.savefig(buf, format=Path(path).suffix.lstrip(".") or "png", dpi=130, bbox_inches="tight")
-    plt.close(fig)
-    return atomic_write_bytes(path, buf.getvalue())
 
 
 def norm_sweep_figure(sweep: NormSweep):

@@ -2,23 +2,14 @@
 
 from __future__ import annotations
 
-import io
 from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ..files import atomic_write_bytes
+from . import save_figure
 
 LINESTYLES = ("-", "--", ":")  # X, Y, Z as in the report: solid, dashed, dotted
-
-
-def save_figure(fig, path: str | Path, dpi: int = 120) -> Path:
-    """PNG written atomically (no half-written image under the final name)."""
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
-    plt.close(fig)
-    return atomic_write_bytes(path, buf.getvalue())
 
 
 def error_figure(results: dict, title: str, path: str | Path) -> Path:

@@ -140,8 +140,20 @@ def test_loading_something_else_is_a_clear_error(tmp_path):
     np.savez(bad, x=np.zeros(3))
     with pytest.raises(ConfigurationError, match="not a saved SimResult"):
         S.SimResult.load(bad)
-    with pytest.raises(FileNotFoundError):
+    with pytest.raises(FileNotFoundError, match="no saved run"):
         S.SimResult.load(tmp_path / "missing.npz")
+
+
+def test_saved_files_get_the_usual_permissions(tmp_path, step10):
+    """Atomic saves go through mkstemp (mode 0600); the final file must be shareable as usual."""
+    import os
+
+    mask = os.umask(0o022)
+    try:
+        path = step10.save(tmp_path / "run.npz")
+    finally:
+        os.umask(mask)
+    assert (path.stat().st_mode & 0o777) == 0o644
 
 
 @pytest.mark.parametrize(

@@ -26,7 +26,7 @@ import pinocchio as pin
 from .attitude import rotation_angles
 from .control import JddagLaw, LinearInterpolator, PIDGains, PIDServo, check_gain_matrix
 from .disturbances import Disturbance, Zero, as_disturbance
-from .errors import ConfigurationError, ShapeError, SimulationDivergedError
+from .errors import ConfigurationError, ResultFileNotFoundError, ShapeError, SimulationDivergedError
 from .files import atomic_write
 from .mdh import NOMINAL_ETA0, NOMINAL_THETA_DEG
 from .model import Robot, check_vector, load_robot
@@ -206,7 +206,7 @@ class SimResult:
     def load(cls, path: str | Path) -> "SimResult":
         path = Path(path)
         if not path.is_file():
-            raise FileNotFoundError(f"no saved run at {path}")
+            raise ResultFileNotFoundError(f"no saved run at {path}")
         try:
             with np.load(path, allow_pickle=False) as z:
                 missing = [k for k in _ARRAYS + ("meta",) if k not in z.files]

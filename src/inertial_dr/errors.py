@@ -34,6 +34,10 @@ class ModelFileNotFoundError(InertialDRError, FileNotFoundError):
     """The URDF file given does not exist."""
 
 
+class ResultFileNotFoundError(InertialDRError, FileNotFoundError):
+    """A saved run (.npz) to load does not exist."""
+
+
 class NotSphericalWristError(InertialDRError, ValueError):
     """J‡ needs a block lower-triangular Jacobian (spherical wrist)."""
 
@@ -53,6 +57,10 @@ class SimulationDivergedError(InertialDRError, RuntimeError):
         super().__init__(message)
         self.partial = partial
         self.time_s = time_s
+
+
+class ViewerError(InertialDRError, RuntimeError):
+    """The 3-D viewer's server could not start (busy port, bad host) or stopped answering."""
 
 
 class UnstableGainWarning(UserWarning):

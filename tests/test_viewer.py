@@ -1,0 +1,570 @@
+"""The meshcat viewer: scene contents against independent kinematics (yourdfpy), frame
+scheduling against brute force, the server's binding and clean-up checked from /proc,
+and the exported page rendered in a real headless Chromium."""
+
+from __future__ import annotations
+
+import base64
+import io
+import ipaddress
+import math
+import os
+import re
+import signal
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pytest
+import umsgpack
+import yourdfpy
+
+import inertial_dr.viewer as V
+from inertial_dr import experiments as X
+from inertial_dr.cli import main as cli_main
+from inertial_dr.errors import ConfigurationError, ShapeError, ViewerError
+from inertial_dr.kinematics import frame_pose
+from inertial_dr.simulate import SimResult, simulate
+
+pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="checks sockets and processes in /proc")
+
+
+# ------------------------------------------------------------------------------ helpers
+
+
+def scene_commands(html: str) -> list[dict]:
+    """The meshcat commands a static page replays, decoded from their base64 msgpack."""
+    blobs = re.findall(r'fetch\("data:application/octet-binary;base64,([^"]+)"\)', html)
+    return [umsgpack.unpackb(base64.b64decode(b)) for b in blobs]
+
+
+def transforms(commands: list[dict]) -> dict[str, np.ndarray]:
+    return {c["path"]: np.array(c["matrix"]).reshape(4, 4).T for c in commands if c["type"] == "set_transform"}
+
+
+def listening(port: int) -> list[str]:
+    """Local addresses with a TCP socket in LISTEN state on ``port`` (IPv4 and IPv6)."""
+    found = []
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        with open(table) as f:
+            next(f)
+            for line in f:
+                local, state = line.split()[1], line.split()[3]
+                addr_hex, port_hex = local.split(":")
+                if state == "0A" and int(port_hex, 16) == port:
+                    raw = bytes.fromhex(addr_hex)
+                    # /proc stores each 32-bit word in host (little-endian) order.
+                    raw = b"".join(raw[i : i + 4][::-1] for i in range(0, len(raw), 4))
+                    found.append(str(ipaddress.ip_address(raw)))
+    return found
+
+
+def other_addresses() -> list[str]:
+    """This machine's non-loopback IPv4 addresses that a socket can be bound to."""
+    addrs = set()
+    try:
+        addrs.update(i[4][0] for i in socket.getaddrinfo(socket.gethostname(), None, socket.AF_INET))
+    except OSError:
+        pass
+    try:
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+            s.connect(("10.255.255.255", 1))  # no packet is sent; picks the outgoing interface
+            addrs.add(s.getsockname()[0])
+    except OSError:
+        pass
+    return sorted(a for a in addrs if not ipaddress.ip_address(a).is_loopback)
+
+
+def answers(address: str, port: int) -> bool:
+    try:
+        with socket.create_connection((address, port), timeout=2):
+            return True
+    except OSError:
+        return False
+
+
+def alive(pid: int) -> bool:
+    """True while ``pid`` exists and is not a zombie."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+def wait_gone(pid: int, timeout_s: float = 10.0) -> bool:
+    deadline = time.monotonic() + timeout_s
+    while alive(pid):
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.05)
+    return True
+
+
+def server_children(parent: int) -> list[int]:
+    """Live meshcat server processes whose parent is ``parent``."""
+    pids = []
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            with open(f"/proc/{entry}/stat") as f:
+                ppid = int(f.read().rsplit(")", 1)[1].split()[1])
+            with open(f"/proc/{entry}/cmdline", "rb") as f:
+                cmd = f.read()
+        except (FileNotFoundError, ProcessLookupError, ValueError):
+            continue
+        if ppid == parent and b"inertial_dr.viewer" in cmd and alive(int(entry)):
+            pids.append(int(entry))
+    return pids
+
+
+def port_of(url: str) -> int:
+    return int(re.search(r":(\d+)/", url).group(1))
+
+
+@dataclass
+class Run:
+    """A hand-made trajectory with the SimResult fields the viewer reads."""
+
+    t: np.ndarray
+    q: np.ndarray
+    T_0_E: np.ndarray
+    T_0_E_desired: np.ndarray
+
+
+def pan_sweep(robot, q0, duration=2.0, dt=0.0036, amplitude=0.5) -> Run:
+    t = np.arange(0.0, duration + 1e-12, dt)
+    q = np.tile(q0, (t.size, 1))
+    q[:, 1] = amplitude * np.sin(2 * np.pi * t / duration)
+    T = np.array([frame_pose(robot, qi, "E") for qi in q])
+    return Run(t, q, T, frame_pose(robot, q0, "E"))
+
+
+@pytest.fixture(scope="module")
+def viewer(robot):
+    with V.Viewer(robot) as v:
+        yield v
+
+
+@pytest.fixture(scope="module")
+def step_run(robot) -> SimResult:
+    """A real closed-loop run: 30° pan step at 0.5 s with rejection, 2 s."""
+    return simulate(X.scenario("step_30deg", duration_s=2.0), robot=robot)
+
+
+# ---------------------------------------------------------------- scheduling (no server)
+
+
+@pytest.mark.parametrize("speed,fps", [(1.0, 30.0), (0.5, 30.0), (3.0, 24.0), (1.0, 7.0)])
+def test_sample_times_pick_the_last_sample_at_or_before_each_frame(speed, fps):
+    t = np.cumsum(np.r_[0.0, np.random.default_rng(1).uniform(0.001, 0.01, 400)])
+    idx = V._sample_times(t, speed, fps)
+    expected = []
+    k = 0
+    while t[0] + k * speed / fps <= t[-1] + 1e-12:
+        frame_t = t[0] + k * speed / fps
+        expected.append(max(i for i in range(t.size) if t[i] <= frame_t + 1e-9))
+        k += 1
+    if expected[-1] != t.size - 1:
+        expected.append(t.size - 1)
+    assert idx.tolist() == expected
+
+
+class _Recorder:
+    def __init__(self, clock=None):
+        self.samples = []
+        self.wall = []
+        self.clock = clock
+
+    def draw(self, q, T_0_E=None):
+        self.samples.append(np.array(q, dtype=float)[0])
+        if self.clock is not None:
+            self.wall.append(self.clock.now)
+
+
+class _FakeClock:
+    def __init__(self):
+        self.now = 100.0
+
+    def __call__(self):
+        return self.now
+
+    def sleep(self, s):
+        assert s >= 0
+        self.now += s
+
+
+def test_live_drawer_draws_the_first_sample_of_each_frame_slot_and_flushes_the_last():
+    rec = _Recorder()
+    drawer = V.LiveDrawer(rec, fps=30.0)
+    t = np.arange(0.0, 2.0, 0.0036)
+    for ti in t:
+        drawer(ti, np.full(9, ti), np.eye(4))
+    drawer.flush()
+    # Oracle: one draw per distinct slot floor(t·fps), at the slot's first sample, plus the last sample.
+    slots = np.floor(t * 30.0 + 1e-9)
+    first_of_slot = t[np.r_[True, slots[1:] != slots[:-1]]]
+    expected = list(first_of_slot) + ([t[-1]] if t[-1] != first_of_slot[-1] else [])
+    assert np.allclose(rec.samples, expected)
+    assert drawer.frames_drawn == len(expected)
+    assert len(first_of_slot) <= math.floor(t[-1] * 30.0) + 1  # never above the cap
+
+
+def test_live_drawer_with_speed_holds_the_run_to_the_wall_clock():
+    clock = _FakeClock()
+    rec = _Recorder(clock)
+    drawer = V.LiveDrawer(rec, fps=30.0, speed=2.0, clock=clock, sleep=clock.sleep)
+    for ti in np.arange(0.0, 3.0, 0.0036):  # the "simulation" itself takes no time
+        drawer(ti, np.full(9, ti), np.eye(4))
+    sim = np.array(rec.samples)
+    assert np.allclose(np.array(rec.wall) - 100.0, sim / 2.0)
+    # 30 frames per wall-clock second at speed 2: one per 1/15 s of simulated time
+    slots = np.floor(sim * 15.0 + 1e-9)
+    assert np.all(np.diff(slots) == 1) and slots[0] == 0
+
+
+@pytest.mark.parametrize("bad", [0.0, -1.0, float("nan"), float("inf"), "fast"])
+def test_rates_must_be_positive_finite_numbers(bad):
+    with pytest.raises(ConfigurationError):
+        V.LiveDrawer(_Recorder(), fps=bad)
+    with pytest.raises(ConfigurationError):
+        V.LiveDrawer(_Recorder(), speed=bad)
+
+
+# ------------------------------------------------------------------------- scene contents
+
+
+def test_drawn_scene_matches_independent_urdf_kinematics(viewer, robot, q_nominal):
+    q = q_nominal.copy()
+    q[:3] = [0.4, 0.3, -0.1]
+    q[4] += 0.2
+    viewer.reset()
+    viewer.draw(q)
+    tf = transforms(scene_commands(viewer.static_html()))
+
+    urdf = yourdfpy.URDF.load(str(robot.urdf_path), load_meshes=False, build_collision_scene_graph=False)
+    urdf.update_cfg(q)
+    checked = 0
+    for link in urdf.robot.links:
+        T_0_link = urdf.get_transform(link.name, "link_0")
+        for i, visual in enumerate(link.visuals):
+            origin = np.eye(4) if visual.origin is None else visual.origin
+            assert np.allclose(tf[f"/meshcat/robot/visuals/{link.name}_{i}"], T_0_link @ origin, atol=1e-9)
+            checked += 1
+    assert checked == 16
+
+    assert np.allclose(tf["/meshcat/markers/actual"], urdf.get_transform("link_E", "link_0"), atol=1e-9)
+    assert np.allclose(tf["/meshcat/markers/platform"], urdf.get_transform("link_3", "link_0"), atol=1e-9)
+
+
+def test_carried_marker_is_the_reference_tool_point_turned_with_the_pan(viewer, robot, q_nominal):
+    viewer.reset(reference_q=q_nominal)
+    q = q_nominal.copy()
+    q[1] = 0.4  # pan only
+    q[5] -= 0.3  # arm motion must not move the carried point
+    viewer.draw(q)
+    tf = transforms(scene_commands(viewer.static_html()))
+    axis = frame_pose(robot, q_nominal, "2")[:3, 3]  # the pan axis is vertical through frame 2
+    p = frame_pose(robot, q_nominal, "E")[:3, 3] - axis
+    c, s = math.cos(0.4), math.sin(0.4)
+    expected = axis + np.array([c * p[0] - s * p[1], s * p[0] + c * p[1], p[2]])
+    assert np.allclose(tf["/meshcat/markers/carried"][:3, 3], expected, atol=1e-9)
+
+
+def test_desired_triad_is_shown_at_the_desired_pose_and_hidden_without_one(viewer, robot, q_nominal):
+    T_d = frame_pose(robot, q_nominal, "E")
+    viewer.reset(desired=T_d)
+    cmds = scene_commands(viewer.static_html())
+    assert np.allclose(transforms(cmds)["/meshcat/markers/desired"], T_d)
+    visible = [c["value"] for c in cmds if c["type"] == "set_property" and c["path"] == "/meshcat/markers/desired"]
+    assert visible[-1] is True
+    viewer.reset()
+    cmds = scene_commands(viewer.static_html())
+    visible = [c["value"] for c in cmds if c["type"] == "set_property" and c["path"] == "/meshcat/markers/desired"]
+    assert visible[-1] is False
+
+
+def test_animation_keyframes_follow_the_run(viewer, step_run):
+    n = viewer.animate(step_run, speed=0.5, fps=20.0)
+    idx = V._sample_times(step_run.t, 0.5, 20.0)
+    assert n == len(idx)
+    (anim,) = [c for c in scene_commands(viewer.static_html()) if c["type"] == "set_animation"]
+    clips = {a["path"]: a["clip"] for a in anim["animations"]}
+    assert clips["/meshcat/markers/actual"]["fps"] == 20.0
+    (pos,) = [tr for tr in clips["/meshcat/markers/actual"]["tracks"] if tr["name"] == ".position"]
+    assert [k["time"] for k in pos["keys"]] == list(range(n))
+    values = np.array([k["value"] for k in pos["keys"]])
+    assert np.allclose(values, step_run.T_0_E[idx, :3, 3])
+    robot_clips = [p for p in clips if p.startswith("/meshcat/robot/visuals/")]
+    assert len(robot_clips) == 16
+
+
+def test_replay_keeps_wall_clock_time_by_skipping_samples(viewer, robot, q_nominal, monkeypatch):
+    run = pan_sweep(robot, q_nominal, duration=2.0)
+    run.q[:, 0] = np.arange(len(run.t)) * 1e-5  # the track position tells which sample is drawn
+    clock = _FakeClock()
+    drawn = []
+
+    def slow_draw(q, T_0_E=None):  # each frame costs 81.7 ms of wall time (never exactly on a sample)
+        drawn.append(int(round(q[0] / 1e-5)))
+        clock.now += 0.0817
+
+    monkeypatch.setattr(viewer, "draw", slow_draw)
+    frames = viewer.replay(run, speed=0.5, fps=30.0, clock=clock, sleep=clock.sleep)
+    duration_wall = (run.t[-1] - run.t[0]) / 0.5
+    assert drawn[0] == 0 and drawn[-1] == len(run.t) - 1
+    assert np.all(np.diff(drawn) > 0)
+    assert frames == len(drawn) <= duration_wall / 0.0817 + 2  # samples skipped to keep up
+    # each frame shows the sample due when it started: sim time = 0.5 × elapsed wall time
+    starts = 100.0 + 0.0817 * np.arange(len(drawn) - 1)
+    assert np.allclose(run.t[drawn[:-1]], [run.t[run.t <= 0.5 * (w - 100.0)][-1] for w in starts])
+    assert clock.now - 100.0 == pytest.approx(duration_wall, abs=0.1)
+
+
+def _expected_live_draws(t: np.ndarray, fps: float) -> int:
+    slots = np.floor((t - t[0]) * fps + 1e-9)
+    firsts = np.r_[True, slots[1:] != slots[:-1]]
+    return int(firsts.sum()) + (0 if firsts[-1] else 1)  # + the flushed last sample
+
+
+def test_watch_draws_a_live_run_and_shows_the_simulators_desired_pose(viewer, robot, monkeypatch):
+    desired = []
+    real_reset = viewer.reset
+    monkeypatch.setattr(viewer, "reset", lambda d=None, reference_q=None: (desired.append(d), real_reset(d))[1])
+    draws = []
+    real_draw = viewer.draw
+    monkeypatch.setattr(viewer, "draw", lambda q, T=None: (draws.append(1), real_draw(q, T))[1])
+    result = viewer.watch(X.scenario("step_10deg", duration_s=0.5), speed=None, fps=30.0)
+    assert np.allclose(desired[-1], result.T_0_E_desired)
+    assert len(draws) == _expected_live_draws(result.t, 30.0)
+
+
+@pytest.mark.parametrize(
+    "change,match",
+    [
+        (dict(q=np.zeros((2, 9))), "SimResult arrays"),
+        (dict(T_0_E=np.zeros((3, 3, 3))), "SimResult arrays"),
+        (dict(t=np.array([0.0, 0.2, 0.1])), "non-decreasing"),
+        (dict(q=np.full((3, 9), np.nan)), "NaN"),
+    ],
+)
+def test_bad_results_are_refused_with_a_clear_message(viewer, change, match):
+    run = dict(t=np.array([0.0, 0.1, 0.2]), q=np.zeros((3, 9)), T_0_E=np.tile(np.eye(4), (3, 1, 1)),
+               T_0_E_desired=np.eye(4))
+    run.update(change)
+    with pytest.raises(ShapeError, match=match):
+        viewer.animate(Run(**run))
+
+
+def test_notebook_display_embeds_the_live_page(viewer):
+    html = viewer._repr_html_()
+    assert f'src="{viewer.url}"' in html and "<iframe" in html
+    assert viewer.jupyter_cell().data == html
+
+
+def test_view_command_refuses_bad_options_before_starting_a_server(tmp_path, capsys):
+    before = server_children(os.getpid())
+    assert cli_main(["view", "--load", str(tmp_path / "missing.npz")]) == 2
+    assert "no saved run at" in capsys.readouterr().err
+    for bad in (["--speed", "0"], ["--fps", "-3"], ["--speed", "nan"]):
+        with pytest.raises(SystemExit) as exc:
+            cli_main(["view", *bad])
+        assert exc.value.code == 2
+        assert "must be a positive number" in capsys.readouterr().err
+    assert server_children(os.getpid()) == before
+
+
+# ----------------------------------------------------------------- server and processes
+
+
+def test_server_answers_on_loopback_only(viewer):
+    port = port_of(viewer.url)
+    with urllib.request.urlopen(f"http://127.0.0.1:{port}/static/", timeout=5) as r:
+        assert r.status == 200 and b"MeshCat" in r.read()
+    assert listening(port) == ["127.0.0.1"]
+    zmq_port = int(viewer._server.zmq_url.rsplit(":", 1)[1])
+    assert listening(zmq_port) == ["127.0.0.1"]
+    for address in other_addresses():
+        assert not answers(address, port)
+
+
+def test_wide_host_warns_and_listens_everywhere_but_keeps_commands_local(robot):
+    with pytest.warns(UserWarning, match="anyone who can reach"):
+        v = V.Viewer(robot, host="0.0.0.0")
+    with v:
+        port = port_of(v._server.web_url)
+        assert listening(port) == ["0.0.0.0"]
+        assert listening(int(v._server.zmq_url.rsplit(":", 1)[1])) == ["127.0.0.1"]
+        for address in other_addresses():
+            assert answers(address, port)
+
+
+def test_busy_port_gives_a_clear_error_and_leaves_no_process(robot):
+    before = server_children(os.getpid())
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        s.listen()
+        port = s.getsockname()[1]
+        with pytest.raises(ViewerError, match=f"port {port} on 127.0.0.1 is already in use"):
+            V.Viewer(robot, port=port)
+    assert server_children(os.getpid()) == before
+
+
+def test_unknown_host_is_refused_before_starting_anything(robot):
+    before = server_children(os.getpid())
+    with pytest.raises(ViewerError, match="unknown viewer host"):
+        V.Viewer(robot, host="no-such-host.invalid")
+    assert server_children(os.getpid()) == before
+
+
+@pytest.mark.parametrize("how", ["close", "with", "interrupt"])
+def test_no_server_outlives_the_viewer(robot, how):
+    before = set(server_children(os.getpid()))
+    if how == "close":
+        v = V.Viewer(robot)
+        pid, port = v.server_pid, port_of(v.url)
+        assert alive(pid) and answers("127.0.0.1", port)
+        v.close()
+        v.close()  # idempotent
+    else:
+        with pytest.raises(KeyboardInterrupt if how == "interrupt" else RuntimeError):
+            with V.Viewer(robot) as v:
+                pid, port = v.server_pid, port_of(v.url)
+                assert set(server_children(os.getpid())) - before == {pid}
+                raise KeyboardInterrupt if how == "interrupt" else RuntimeError("boom")
+    assert not alive(pid)
+    assert not answers("127.0.0.1", port)
+    assert set(server_children(os.getpid())) == before
+    with pytest.raises(ViewerError, match="closed"):
+        v.draw(np.zeros(9))
+
+
+def test_server_exits_when_its_parent_is_killed():
+    code = "import inertial_dr.viewer as V, time; v = V.Viewer(); print(v.server_pid, flush=True); time.sleep(60)"
+    parent = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    try:
+        pid = int(parent.stdout.readline())
+        assert alive(pid)
+    finally:
+        parent.kill()  # SIGKILL: no Python clean-up runs in the parent
+        parent.wait()
+    assert wait_gone(pid), "the server outlived its killed parent"
+
+
+@pytest.mark.parametrize("sig,code", [(signal.SIGTERM, 128 + signal.SIGTERM), (signal.SIGINT, 130)])
+def test_view_command_stops_its_server_on_signals(tmp_path, step_run, sig, code):
+    saved = step_run.save(tmp_path / "run.npz")
+    cmd = [sys.executable, "-m", "inertial_dr.cli", "view", "--load", str(saved), "--no-wait", "--speed", "50"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        lines = []
+        while "stays up until Ctrl-C" not in (lines[-1] if lines else ""):
+            line = proc.stdout.readline()
+            assert line, f"view exited early: {proc.stderr.read()}"
+            lines.append(line)
+        assert lines[0].startswith("viewer at http://127.0.0.1:")
+        (server,) = server_children(proc.pid)
+        proc.send_signal(sig)
+        assert proc.wait(timeout=15) == code
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert wait_gone(server, 5.0)
+
+
+# ---------------------------------------------------------------- real browser rendering
+
+
+def _require_browser():
+    """Skip only on a developer machine without Chromium; under CI a missing browser fails."""
+    missing = []
+    try:
+        import selenium  # noqa: F401
+    except ImportError:
+        missing.append("selenium")
+    if V.find_browser() is None:
+        missing.append("chromium + chromedriver")
+    if missing:
+        message = f"real-browser test needs {', '.join(missing)}"
+        if os.environ.get("CI"):
+            pytest.fail(message + " (CI is set, so this is an error, not a skip)")
+        pytest.skip(message)
+
+
+def _pixels(png: bytes) -> np.ndarray:
+    from PIL import Image
+
+    return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=np.int16)
+
+
+def test_exported_page_renders_the_robot_in_headless_chromium(tmp_path, step_run):
+    _require_browser()
+    saved = step_run.save(tmp_path / "run.npz")
+    page = tmp_path / "run.html"
+    assert cli_main(["view", "--load", str(saved), "--html", str(page)]) == 0
+    late = float(step_run.t[-1])  # speed 1: playback seconds = simulated seconds
+    hide = "viewer.scene_tree.find(['meshcat']).object.visible = false;"
+    shot0, shot0_again, shot_late = V.render_png(page, [0.0, 0.0, late], size=(640, 420))
+    (background,) = V.render_png(page, [0.0], size=(640, 420), script=hide)
+    a, a2, b, bg = map(_pixels, (shot0, shot0_again, shot_late, background))
+    assert a.shape == (420, 640, 3)
+
+    robot_region = np.abs(a - bg).max(axis=2) > 40  # pixels the robot and markers cover
+    assert robot_region.mean() > 0.03  # the robot is there, not an empty or blank page
+    assert np.abs(a[robot_region].mean(0) - bg[robot_region].mean(0)).max() > 30
+    assert bg.std(axis=(0, 1)).max() > 5  # the background itself was drawn (WebGL works)
+
+    # Same time twice: identical; 30° of pan later: the robot region changed.
+    assert np.abs(a - a2).max(axis=2).mean() < 1e-3
+    changed = np.abs(a - b).max(axis=2) > 40
+    assert changed.mean() > 0.002
+    assert changed[~(robot_region | (np.abs(b - bg).max(axis=2) > 40))].mean() < 1e-3  # only where the robot is
+
+
+def test_live_page_in_headless_chromium_shows_each_drawn_configuration(robot, q_nominal, tmp_path):
+    _require_browser()
+    import threading
+
+    with V.Viewer(robot) as v:
+        v.reset(desired=frame_pose(robot, q_nominal, "E"))
+        v.draw(q_nominal)
+        connected = []
+        waiter = threading.Thread(target=lambda: connected.append(v.wait_for_browser(timeout_s=20)))
+        waiter.start()
+        driver = V.chromium((640, 420), tmp_path / "profile")
+        try:
+            driver.set_script_timeout(20)
+            driver.get(v.url)
+            waiter.join(25)
+            assert connected == [True]
+
+            def settled_shot():
+                # websocket messages arrive asynchronously: wait until the count stops growing
+                seen, stable = -1, 0
+                while stable < 4:
+                    n = driver.execute_script("return viewer.num_messages_received")
+                    stable, seen = (stable + 1, n) if n == seen else (0, n)
+                    time.sleep(0.05)
+                V.next_frames(driver)
+                return _pixels(driver.get_screenshot_as_png()), seen
+
+            first, n_first = settled_shot()
+            q = q_nominal.copy()
+            q[1] = 0.6  # pan the platform; the arm stays: the whole robot above the cart turns
+            v.draw(q)  # must not hang after a browser has connected
+            second, n_second = settled_shot()
+            v.draw(q)
+            _, n_third = settled_shot()
+        finally:
+            driver.quit()
+    assert n_first > 16 and n_second > n_first and n_third > n_second  # the drawing reached the page
+    drawn = (np.abs(first - first.mean(axis=(0, 1))).max(axis=2) > 60).mean()
+    assert drawn > 0.03
+    assert (np.abs(first - second).max(axis=2) > 40).mean() > 0.01

@@ -1,0 +1,282 @@
+"""Compiled kernels behind :func:`inertial_dr.inverses.approx_pseudo_inverse_3_E` (numba).
+
+Plain scalar code: numba turns it into one machine-code routine, so a single J‡ costs a
+few hundred floating-point operations instead of dozens of numpy calls. Imported lazily.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+# The tolerances come in as arguments (``params``), not globals: numba freezes globals into
+# its disk cache, which is not invalidated when inverses.py changes them.
+_jit = njit(cache=True, nogil=True)
+
+
+@_jit
+def _adjugate_inverse(a00, a01, a02, a10, a11, a12, a20, a21, a22, out):
+    c00 = a11 * a22 - a12 * a21
+    c01 = a02 * a21 - a01 * a22
+    c02 = a01 * a12 - a02 * a11
+    c10 = a12 * a20 - a10 * a22
+    c11 = a00 * a22 - a02 * a20
+    c12 = a02 * a10 - a00 * a12
+    c20 = a10 * a21 - a11 * a20
+    c21 = a01 * a20 - a00 * a21
+    c22 = a00 * a11 - a01 * a10
+    inv_det = 1.0 / (a00 * c00 + a01 * c10 + a02 * c20)
+    out[0, 0] = c00 * inv_det
+    out[0, 1] = c01 * inv_det
+    out[0, 2] = c02 * inv_det
+    out[1, 0] = c10 * inv_det
+    out[1, 1] = c11 * inv_det
+    out[1, 2] = c12 * inv_det
+    out[2, 0] = c20 * inv_det
+    out[2, 1] = c21 * inv_det
+    out[2, 2] = c22 * inv_det
+
+
+@_jit
+def _null_vector(m00, m01, m02, m11, m12, m22, v):
+    """Unit vector spanning the null space of the rank-2 symmetric matrix M (the largest
+    cross product of two of its rows); False if M has rank < 2."""
+    x0, x1, x2 = m01 * m12 - m02 * m11, m02 * m01 - m00 * m12, m00 * m11 - m01 * m01
+    y0, y1, y2 = m01 * m22 - m02 * m12, m02 * m02 - m00 * m22, m00 * m12 - m01 * m02
+    z0, z1, z2 = m11 * m22 - m12 * m12, m12 * m02 - m01 * m22, m01 * m12 - m11 * m02
+    nx, ny, nz = x0 * x0 + x1 * x1 + x2 * x2, y0 * y0 + y1 * y1 + y2 * y2, z0 * z0 + z1 * z1 + z2 * z2
+    if nx >= ny and nx >= nz:
+        n, v[0], v[1], v[2] = nx, x0, x1, x2
+    elif ny >= nz:
+        n, v[0], v[1], v[2] = ny, y0, y1, y2
+    else:
+        n, v[0], v[1], v[2] = nz, z0, z1, z2
+    if not n > 0.0:
+        return False
+    n = 1.0 / math.sqrt(n)
+    v[0] *= n
+    v[1] *= n
+    v[2] *= n
+    return True
+
+
+@_jit
+def pinv3(J, r, s2, margin, eig_tol, vec_tol, out):
+    """Thresholded pseudoinverse of the 3×3 block A = J[r:r+3, r:r+3] into ``out``, in
+    closed form; False when the reference SVD must decide (see inverses.FAST_MARGIN).
+
+    σ² are the eigenvalues of G = AᵀA. All kept: the adjugate inverse. Some dropped: from
+    the isolated eigenvector (a cross product of rows of G − λI), A† is the inverse of a
+    full-rank completion of the kept part minus that completion (no SVD iteration).
+    """
+    a00, a01, a02 = J[r, r], J[r, r + 1], J[r, r + 2]
+    a10, a11, a12 = J[r + 1, r], J[r + 1, r + 1], J[r + 1, r + 2]
+    a20, a21, a22 = J[r + 2, r], J[r + 2, r + 1], J[r + 2, r + 2]
+    g00 = a00 * a00 + a10 * a10 + a20 * a20
+    g01 = a00 * a01 + a10 * a11 + a20 * a21
+    g02 = a00 * a02 + a10 * a12 + a20 * a22
+    g11 = a01 * a01 + a11 * a11 + a21 * a21
+    g12 = a01 * a02 + a11 * a12 + a21 * a22
+    g22 = a02 * a02 + a12 * a12 + a22 * a22
+    t = g00 + g11 + g22
+    if t == 0.0:
+        out[:, :] = 0.0
+        return True
+    c_hi = s2 * (1.0 + margin) + eig_tol * t
+    c_lo = s2 * (1.0 - margin) - eig_tol * t
+    # Common case first: G − c_hi I positive definite (LDLᵀ pivots, backward stable).
+    d1 = g00 - c_hi
+    if d1 > 0.0:
+        l10 = g01 / d1
+        l20 = g02 / d1
+        d2 = g11 - c_hi - l10 * g01
+        if d2 > 0.0:
+            e12 = g12 - l10 * g02
+            if (g22 - c_hi - l20 * g02 - e12 * e12 / d2) > 0.0:
+                _adjugate_inverse(a00, a01, a02, a10, a11, a12, a20, a21, a22, out)
+                return True
+    # Eigenvalues of G (trigonometric closed form): isolated ones are accurate to ~eps·t.
+    q = t / 3.0
+    p1 = g01 * g01 + g02 * g02 + g12 * g12
+    p = math.sqrt(((g00 - q) ** 2 + (g11 - q) ** 2 + (g22 - q) ** 2 + 2.0 * p1) / 6.0)
+    if p == 0.0:
+        lam1 = lam2 = lam3 = q
+    else:
+        b00, b11, b22 = (g00 - q) / p, (g11 - q) / p, (g22 - q) / p
+        b01, b02, b12 = g01 / p, g02 / p, g12 / p
+        det_b = b00 * (b11 * b22 - b12 * b12) - b01 * (b01 * b22 - b12 * b02) + b02 * (b01 * b12 - b11 * b02)
+        phi = math.acos(min(1.0, max(-1.0, 0.5 * det_b))) / 3.0
+        lam1 = q + 2.0 * p * math.cos(phi)
+        lam3 = q + 2.0 * p * math.cos(phi + 2.0 * math.pi / 3.0)
+        lam2 = 3.0 * q - lam1 - lam3
+    n_keep = (lam1 > c_hi) + (lam2 > c_hi) + (lam3 > c_hi)
+    n_drop = (lam1 < c_lo) + (lam2 < c_lo) + (lam3 < c_lo)
+    if n_keep + n_drop != 3 or n_keep == 3:
+        return False
+    if n_keep == 0:
+        out[:, :] = 0.0
+        return True
+    v = np.empty(3)
+    sqrt_t = math.sqrt(t)
+    if n_keep == 1:
+        # A† = v1 (A v1)ᵀ / λ1; v1 must be well separated from the dropped pair.
+        if vec_tol * lam1 * (lam1 - lam2) < 2.2e-16 * t * sqrt_t:
+            return False
+        if not _null_vector(g00 - lam1, g01, g02, g11 - lam1, g12, g22 - lam1, v):
+            return False
+        w0 = a00 * v[0] + a01 * v[1] + a02 * v[2]
+        w1 = a10 * v[0] + a11 * v[1] + a12 * v[2]
+        w2 = a20 * v[0] + a21 * v[1] + a22 * v[2]
+        for i in range(3):
+            out[i, 0] = v[i] * w0 / lam1
+            out[i, 1] = v[i] * w1 / lam1
+            out[i, 2] = v[i] * w2 / lam1
+        return True
+    # n_keep == 2: drop v3. Ã = A (I − v3 v3ᵀ) has range ⟂ u3; K = Ã + τ u3 v3ᵀ is
+    # invertible with K⁻¹ = Ã† + v3 u3ᵀ / τ, so A† = Ã† = K⁻¹ − v3 u3ᵀ / τ.
+    if vec_tol * lam2 * (lam2 - lam3) < 2.2e-16 * t * sqrt_t:
+        return False
+    if not _null_vector(g00 - lam3, g01, g02, g11 - lam3, g12, g22 - lam3, v):
+        return False
+    w0 = a00 * v[0] + a01 * v[1] + a02 * v[2]
+    w1 = a10 * v[0] + a11 * v[1] + a12 * v[2]
+    w2 = a20 * v[0] + a21 * v[1] + a22 * v[2]
+    k00, k01, k02 = a00 - w0 * v[0], a01 - w0 * v[1], a02 - w0 * v[2]
+    k10, k11, k12 = a10 - w1 * v[0], a11 - w1 * v[1], a12 - w1 * v[2]
+    k20, k21, k22 = a20 - w2 * v[0], a21 - w2 * v[1], a22 - w2 * v[2]
+    # u3: unit normal of the column space of Ã (largest cross product of two columns).
+    x0, x1, x2 = k10 * k21 - k20 * k11, k20 * k01 - k00 * k21, k00 * k11 - k10 * k01
+    y0, y1, y2 = k10 * k22 - k20 * k12, k20 * k02 - k00 * k22, k00 * k12 - k10 * k02
+    z0, z1, z2 = k11 * k22 - k21 * k12, k21 * k02 - k01 * k22, k01 * k12 - k11 * k02
+    nx, ny, nz = x0 * x0 + x1 * x1 + x2 * x2, y0 * y0 + y1 * y1 + y2 * y2, z0 * z0 + z1 * z1 + z2 * z2
+    if nx >= ny and nx >= nz:
+        n, u0, u1, u2 = nx, x0, x1, x2
+    elif ny >= nz:
+        n, u0, u1, u2 = ny, y0, y1, y2
+    else:
+        n, u0, u1, u2 = nz, z0, z1, z2
+    if not n > 0.0:
+        return False
+    n = 1.0 / math.sqrt(n)
+    u0, u1, u2 = u0 * n, u1 * n, u2 * n
+    _adjugate_inverse(
+        k00 + sqrt_t * u0 * v[0], k01 + sqrt_t * u0 * v[1], k02 + sqrt_t * u0 * v[2],
+        k10 + sqrt_t * u1 * v[0], k11 + sqrt_t * u1 * v[1], k12 + sqrt_t * u1 * v[2],
+        k20 + sqrt_t * u2 * v[0], k21 + sqrt_t * u2 * v[1], k22 + sqrt_t * u2 * v[2],
+        out,
+    )
+    for i in range(3):
+        out[i, 0] -= v[i] * u0 / sqrt_t
+        out[i, 1] -= v[i] * u1 / sqrt_t
+        out[i, 2] -= v[i] * u2 / sqrt_t
+    return True
+
+
+@_jit
+def pinv3_svd(J, r, s2, out):
+    """The same thresholded pseudoinverse from LAPACK's SVD, for the blocks the closed form
+    declines. False (reference path) if a singular value ties with the threshold or the
+    machine-precision floor to within rounding, where two SVD builds could decide apart."""
+    A = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            A[i, j] = J[r + i, r + j]
+    U, S, Vt = np.linalg.svd(A)
+    sigma_min = math.sqrt(s2)
+    eps = 2.220446049250313e-16
+    floor = eps * 3.0 * S[0]
+    tie = 64.0 * eps * max(S[0], sigma_min)
+    out[:, :] = 0.0
+    for k in range(3):
+        if abs(S[k] - sigma_min) <= tie or (abs(S[k] - floor) <= tie and sigma_min <= S[k] + tie):
+            return False
+        if S[k] >= sigma_min and S[k] > floor:
+            inv = 1.0 / S[k]
+            for i in range(3):
+                vi = Vt[k, i] * inv
+                for j in range(3):
+                    out[i, j] += vi * U[j, k]
+    return True
+
+
+@_jit
+def valid_wrist_jacobian(J, wrist_tol):
+    """Finite, and block lower-triangular as inverses.wrist_blocks requires."""
+    scale = 1.0
+    for i in range(6):
+        for j in range(6):
+            a = abs(J[i, j])
+            if not math.isfinite(a):
+                return False
+            scale = max(scale, a)
+    for i in range(3):
+        for j in range(3, 6):
+            if abs(J[i, j]) > wrist_tol * scale:
+                return False
+    return True
+
+
+@_jit
+def compose_3_E(J, p, R, X, Z, out):
+    """``out`` = [[X, 0], [Y, Z]] [[R, P], [0, R]] with Y = −Z D X and P = p̃ R: the block
+    generalised inverse of ⁶J_{3,9} moved to E and into frame k (Section 2.4.3)."""
+    T = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            T[i, j] = J[3 + i, 0] * X[0, j] + J[3 + i, 1] * X[1, j] + J[3 + i, 2] * X[2, j]
+    P = np.empty((3, 3))
+    for j in range(3):
+        P[0, j] = -p[2] * R[1, j] + p[1] * R[2, j]
+        P[1, j] = p[2] * R[0, j] - p[0] * R[2, j]
+        P[2, j] = -p[1] * R[0, j] + p[0] * R[1, j]
+    for i in range(3):
+        y0 = -(Z[i, 0] * T[0, 0] + Z[i, 1] * T[1, 0] + Z[i, 2] * T[2, 0])
+        y1 = -(Z[i, 0] * T[0, 1] + Z[i, 1] * T[1, 1] + Z[i, 2] * T[2, 1])
+        y2 = -(Z[i, 0] * T[0, 2] + Z[i, 1] * T[1, 2] + Z[i, 2] * T[2, 2])
+        x0, x1, x2 = X[i, 0], X[i, 1], X[i, 2]
+        for j in range(3):
+            out[i, j] = x0 * R[0, j] + x1 * R[1, j] + x2 * R[2, j]
+            out[i, 3 + j] = x0 * P[0, j] + x1 * P[1, j] + x2 * P[2, j]
+            out[3 + i, j] = y0 * R[0, j] + y1 * R[1, j] + y2 * R[2, j]
+            out[3 + i, 3 + j] = (
+                y0 * P[0, j] + y1 * P[1, j] + y2 * P[2, j] + Z[i, 0] * R[0, j] + Z[i, 1] * R[1, j] + Z[i, 2] * R[2, j]
+            )
+
+
+@_jit
+def _jddag_3_E_into(J, p, R, s2, margin, eig_tol, vec_tol, wrist_tol, X, Z, out):
+    """ᵏJ‡_{3,E} into ``out``. Returns 0 (done in closed form), 1 (done, a block needed
+    LAPACK's SVD), 2 (undecidable here: use the reference) or 3 (invalid input: the
+    reference path raises its error). X, Z: 3×3 scratch."""
+    if not valid_wrist_jacobian(J, wrist_tol):
+        return 3
+    code = 0
+    if not pinv3(J, 0, s2, margin, eig_tol, vec_tol, X):
+        if not pinv3_svd(J, 0, s2, X):
+            return 2
+        code = 1
+    if not pinv3(J, 3, s2, margin, eig_tol, vec_tol, Z):
+        if not pinv3_svd(J, 3, s2, Z):
+            return 2
+        code = 1
+    compose_3_E(J, p, R, X, Z, out)
+    return code
+
+
+@_jit
+def jddag_3_E(J, p, R, params, out):
+    """One ᵏJ‡_{3,E}; ``params`` = [σ_min², margin, eig_tol, vec_tol, wrist_tol]."""
+    return _jddag_3_E_into(
+        J, p, R, params[0], params[1], params[2], params[3], params[4], np.empty((3, 3)), np.empty((3, 3)), out
+    )
+
+
+@_jit
+def jddag_3_E_batch(J, p, R, params, out, codes):
+    X = np.empty((3, 3))
+    Z = np.empty((3, 3))
+    s2, margin, eig_tol, vec_tol, wrist_tol = params[0], params[1], params[2], params[3], params[4]
+    for n in range(J.shape[0]):
+        codes[n] = _jddag_3_E_into(J[n], p[n], R[n], s2, margin, eig_tol, vec_tol, wrist_tol, X, Z, out[n])

@@ -69,12 +69,7 @@ def _cmd_reproduce(args) -> int:
 
     sections = []
     if not args.no_stability:
-        try:
-            from .stability import report_section
-        except ImportError:  # the stability module is optional for a partial install
-            report_section = None
-        if report_section is not None:
-            sections.append(report_section)
+        sections.append(stability_report_section)  # runs `stability` into the same folder if needed
     rep = reproduce(args.out, cases=args.cases, progress=not args.quiet, probe_limit=not args.no_limit,
                     extra_sections=sections)
     print(f"wrote {rep.out_dir / 'REPORT.md'}, {rep.out_dir / 'metrics.csv'} and {len(rep.figures)} figures")
@@ -99,6 +94,126 @@ def _cmd_simulate(args) -> int:
     if args.save:
         print(f"saved {result.save(args.save)}")
     return 0
+
+
+def _stability_outputs(out_dir, quick: bool = False, validate: bool = True, progress=None):
+    """Run the stability analysis and write its CSVs, summary and figures into ``out_dir``."""
+    from . import stability
+    from .plots.stability import write_figures
+
+    results = stability.analyse(quick=quick, validate=validate, progress=progress)
+    return results, stability.save_results(results, out_dir) + write_figures(results, out_dir)
+
+
+def stability_report_section(out_dir) -> str:
+    """REPORT.md section for ``reproduce``: computes (and draws) the analysis if ``out_dir`` lacks it."""
+    from .stability import report_section
+
+    if not (Path(out_dir) / "stability_summary.json").is_file():
+        _stability_outputs(out_dir)
+    return report_section(out_dir)
+
+
+def _cmd_stability(args) -> int:
+    say = None if args.quiet else (lambda msg: print(f"  {msg}", flush=True))
+    results, paths = _stability_outputs(args.out, quick=args.quick, validate=not args.no_sim, progress=say)
+    s = results.summary
+    kb, db = s["kinematic_boundary_deg_at_Kc_I"], s["dynamic_boundary_deg_at_Kc_I"]
+    print(f"kinematic boundary at K_c = I: pan {kb['pan']:.3f} deg, tilt {kb['tilt']:.3f} deg (report: 60 deg)")
+    print("full loop at K_c = I loses asymptotic stability at: "
+          + ", ".join(f"{k} {v:.2f} deg" for k, v in db.items()))
+    if "validation" in s:
+        a = s["validation"]["agreement_percent"]
+        print(f"simulation agreement ({s['validation']['runs']} runs): full loop {a['dynamic']:.0f} %, "
+              f"kinematic {a['kinematic']:.0f} %")
+    print(f"wrote {len(paths)} files to {args.out} in {s['runtime_s']:.0f} s")
+    return 0
+
+
+def _positive_float(text: str) -> float:
+    value = float(text)
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be a positive number, got {text}")
+    return value
+
+
+def _cmd_view(args) -> int:
+    import signal
+    import time
+    import warnings
+
+    from .simulate import SimResult
+    from .viewer import Viewer, export_html
+
+    if args.load and not Path(args.load).is_file():
+        print(f"inertial-dr: error: no saved run at {args.load}", file=sys.stderr)
+        return 2
+    if args.load:
+        result, scenario = SimResult.load(args.load), None
+    else:
+        from . import experiments as X
+
+        overrides = {k: v for k, v in (("duration_s", args.duration), ("Kc", args.kc)) if v is not None}
+        result, scenario = None, X.scenario(args.case, rejection=not args.no_rejection, **overrides)
+    if args.html:
+        if result is None:
+            from .simulate import simulate
+
+            result = simulate(scenario, progress=True)
+        print(f"wrote {export_html(result, args.html, speed=args.speed, fps=args.fps)}")
+        return 0
+
+    def on_sigterm(signum, frame):
+        raise SystemExit(128 + signum)  # unwinds the `with`, which stops the server
+
+    previous = signal.signal(signal.SIGTERM, on_sigterm)
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            viewer = Viewer(host=args.host, port=args.port)
+        for w in caught:
+            if issubclass(w.category, UserWarning):
+                print(f"inertial-dr: warning: {w.message}", file=sys.stderr)
+        with viewer:
+            print(f"viewer at {viewer.url}", flush=True)
+            if args.open:
+                viewer.open()
+            if not args.no_wait:
+                print("waiting for a browser to open it (Ctrl-C to quit)", flush=True)
+                viewer.wait_for_browser()
+            if result is not None:
+                viewer.replay(result, speed=args.speed, fps=args.fps)
+            else:
+                viewer.watch(scenario, speed=args.speed, fps=args.fps)
+            if args.exit:
+                return 0
+            print("run shown; the viewer stays up until Ctrl-C", flush=True)
+            while True:
+                time.sleep(3600)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _cmd_bench(args) -> int:
+    from .bench import run
+
+    run(quick=args.quick, json_path=args.json, sections=args.sections)
+    return 0
+
+
+def _cmd_sweep(args) -> int:
+    from .sweep import monte_carlo, sine_grid, sweep
+
+    if args.seeds:
+        scenarios = monte_carlo(args.duration, range(args.seeds), kc=args.kc, joint=args.joint)
+    else:
+        scenarios = sine_grid(args.duration, kc=args.kc, amplitudes_deg=args.amplitude_deg,
+                              periods_s=args.period, joint=args.joint)
+    table = sweep(scenarios, executor=args.scheduler, workers=args.workers, progress=not args.quiet)
+    print(table.text())
+    if args.out:
+        print(f"wrote {table.save_json(args.out)}")
+    return 0 if table.ok.all() else 1
 
 
 def add_scenario_arguments(p: argparse.ArgumentParser) -> None:
@@ -137,6 +252,50 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--save", default=None, help="save the run as .npz (atomic)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_simulate)
+
+    p = sub.add_parser("view", help="watch a case live, replay a saved run, or export it as one HTML file (meshcat)")
+    add_scenario_arguments(p)
+    p.add_argument("--load", default=None, metavar="FILE.npz", help="replay a run saved by `simulate --save`")
+    p.add_argument("--html", default=None, metavar="FILE", help="write a self-contained animated HTML file and exit")
+    p.add_argument("--speed", type=_positive_float, default=1.0, help="playback speed, x real time (default 1)")
+    p.add_argument("--fps", type=_positive_float, default=30.0, help="frames drawn per second (default 30)")
+    p.add_argument("--host", default="127.0.0.1",
+                   help="address the page listens on (default 127.0.0.1; 0.0.0.0 opens it to the network)")
+    p.add_argument("--port", type=int, default=None, help="web port (default: first free from 7000)")
+    p.add_argument("--open", action="store_true", help="open the page in the default browser")
+    p.add_argument("--no-wait", action="store_true", help="start without waiting for a browser to connect")
+    p.add_argument("--exit", action="store_true", help="exit when the run has been shown")
+    p.set_defaults(func=_cmd_view)
+
+    p = sub.add_parser("stability", help="stability maps of the kinematic and the full loop (Sections 3.2-3.4)")
+    p.add_argument("--out", default="out/stability", help="output folder (default: out/stability)")
+    p.add_argument("--quick", action="store_true", help="coarse grids and few simulations (about 10 s)")
+    p.add_argument("--no-sim", action="store_true", help="skip the validation by nonlinear simulation")
+    p.add_argument("--quiet", action="store_true", help="no progress messages")
+    p.set_defaults(func=_cmd_stability)
+
+    from .bench import SECTIONS
+
+    p = sub.add_parser("bench", help="performance: ratios to the floor and to peers, measured side by side")
+    p.add_argument("--json", default=None, metavar="FILE", help="also write the results as JSON (atomic)")
+    p.add_argument("--quick", action="store_true", help="smaller batches and shorter runs (about 2 min)")
+    p.add_argument("--sections", nargs="+", choices=SECTIONS, default=None, help="only these sections")
+    p.set_defaults(func=_cmd_bench)
+
+    p = sub.add_parser("sweep", help="many closed-loop runs in parallel (local processes or a Dask cluster)")
+    p.add_argument("--duration", type=float, default=4.0, help="run length (s, default 4)")
+    p.add_argument("--kc", type=float, nargs="+", default=[1.0], help="scalar gains k_c (default 1)")
+    p.add_argument("--amplitude-deg", type=float, nargs="+", default=[10.0], help="sine amplitudes (deg)")
+    p.add_argument("--period", type=float, nargs="+", default=[16.0], help="sine periods (s)")
+    p.add_argument("--seeds", type=int, default=0,
+                   help="instead of sines: this many seeds of the random disturbance (Monte Carlo)")
+    p.add_argument("--joint", default="pan", choices=["track", "pan", "tilt"], help="disturbed platform joint")
+    p.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count)")
+    p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
+                   help="run on this Dask distributed scheduler instead of local processes")
+    p.add_argument("--out", default=None, metavar="FILE.json", help="write the table as JSON (atomic)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_sweep)
 
     p = sub.add_parser("urdf", help="regenerate urdf/cart_puma.urdf from Table 2.1 and the AKB data")
     p.add_argument("--out", default="urdf/cart_puma.urdf")

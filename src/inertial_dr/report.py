@@ -297,7 +297,8 @@ def _conclusions(rep: Reproduction, ref, ours) -> list[str]:
             f" from the perfect-servo analysis of Section 3.3). Probed by steps on both sides: {probe}.{limit}"
             " The 60° bound assumes the servo reaches each setpoint within one J‡ period (Eq. 3.7); our"
             " servo is far slower than 5.1 ms, and its integral action and velocity filter add phase lag"
-            " to the loop the rotated K_c closes, so the nonlinear loop loses stability earlier. The"
-            " stability analysis (`inertial-dr stability`) quantifies where the idealisation breaks.",
+            " to the loop the rotated K_c closes, so the loop loses stability earlier: the linearised"
+            " full loop (see Stability) loses it near 50° of pan, and a sudden step, whose large"
+            " transient swings the arm far from the linearisation point, diverges sooner still.",
         ]
     return out

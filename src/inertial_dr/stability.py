@@ -22,20 +22,25 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass
+from pathlib import Path
 
 import control
 import numpy as np
 import pinocchio as pin
 from scipy.optimize import bisect
 
-from .control.kinematic_law import check_gain_matrix  # scalar or 6×6; ConfigurationError otherwise
-from .errors import ConfigurationError, ShapeError, UnstableGainWarning
+from .control.kinematic_law import JddagLaw, check_gain_matrix  # K_c: scalar or 6×6
+from .control.servo import PIDGains
+from .disturbances import Sampled
+from .errors import ConfigurationError, ShapeError, SimulationDivergedError, UnstableGainWarning
+from .files import atomic_write_text
 from .inverses import inverse_jacobian_3_E
 from .kinematics import coordinate_frame_transform, frame_pose, jacobian
-from .model import Robot, check_vector
+from .model import Robot, check_vector, load_robot
+from .simulate import Rates, Scenario, default_arm_gains, default_platform_gains, simulate
 
-#: Period of the J‡ controller (Section 4.3.4), s.
-T_JDDAG_S = 0.0051
+#: Period of the J‡ controller (Section 4.3.4), s: the simulator's schedule.
+T_JDDAG_S = Rates().jddag_period_s
 
 #: Platform rotational axes: name → index into η = (q1, q2, q3). Pan is joint 2 (about the
 #: vertical Z0), tilt joint 3.
@@ -240,7 +245,6 @@ class StabilityMap:
         return "\n".join(lines) + "\n"
 
     def save_csv(self, path):
-        from .files import atomic_write_text
 
         return atomic_write_text(path, self.csv_text())
 
@@ -632,8 +636,6 @@ def linearize_loop(robot: Robot, scenario, delta, *, servo_gain: float = 1.0) ->
     limits), sensor noise, and the simulator's integrator: the plant is sampled exactly (ZOH)
     where simulate() integrates with semi-implicit Euler at 0.3 ms, an O(h) difference.
     """
-    from .control.kinematic_law import JddagLaw
-    from .simulate import default_arm_gains, default_platform_gains
 
     delta = _check_delta(delta)
     eta0, theta0 = scenario.eta0, scenario.theta0
@@ -854,7 +856,6 @@ def classify_run(result=None, error: Exception | None = None) -> tuple[bool, str
 
 def ramped_offset(axis: str, delta: float, ramp_s: float):
     """A disturbance that brings ``axis`` to ``delta`` along a raised cosine over ``ramp_s`` and holds it."""
-    from .disturbances import Sampled
 
     t = np.linspace(0.0, ramp_s, 41)
     return Sampled(t, delta * (0.5 - 0.5 * np.cos(np.pi * t / ramp_s)), joint=axis)
@@ -899,8 +900,6 @@ def validate_by_simulation(robot: Robot, scenario, points, *, duration_s: float 
     so the run tests the stability of the equilibrium at η0 + δ rather than the response to
     an impulsive step. Both predictions are evaluated at the same points.
     """
-    from .errors import SimulationDivergedError
-    from .simulate import simulate
 
     rows = []
     for i, (axis, d, kc) in enumerate(points):
@@ -951,8 +950,6 @@ def analyse(robot: Robot | None = None, scenario=None, *, quick: bool = False, v
     (default: simulate.Scenario defaults). ``quick`` uses coarse grids (for tests/reports)."""
     import time
 
-    from .model import load_robot
-    from .simulate import Scenario
 
     robot = robot or load_robot()
     scenario = scenario or Scenario(duration_s=1.0)
@@ -992,8 +989,6 @@ def analyse(robot: Robot | None = None, scenario=None, *, quick: bool = False, v
         for g in (0.5, 2.0, 4.0, 8.0):
             by_gain_boundary[f"{g:g}"] = math.degrees(dynamic_boundary(robot, scenario, "pan", 1.0, servo_gain=g,
                                                                        step_deg=step))
-        from .control.servo import PIDGains
-        from .simulate import default_arm_gains
 
         ga = scenario.arm_gains or default_arm_gains()
         pd = scenario.with_(arm_gains=PIDGains(ga.kp, 0.0 * ga.ki, ga.kd, ga.velocity_filter_hz))
@@ -1088,9 +1083,7 @@ FIGURES = {
 def save_results(results: StabilityResults, out_dir) -> list:
     """Write the CSVs (atomically) and ``stability_summary.json``; returns the paths."""
     import json
-    from pathlib import Path
 
-    from .files import atomic_write_text
 
     out = Path(out_dir)
     paths = [results.kinematic.save_csv(out / "stability_kinematic.csv"),
@@ -1109,7 +1102,6 @@ def _fmt_range(r) -> str:
 def report_section(out_dir) -> str:
     """Markdown for REPORT.md from the files the ``stability`` command wrote in ``out_dir``."""
     import json
-    from pathlib import Path
 
     out = Path(out_dir)
     path = out / "stability_summary.json"

@@ -3,7 +3,6 @@ stability maps over (δ, k_c) and over the servo gain scale, and the simulation 
 
 from __future__ import annotations
 
-import io
 import math
 from pathlib import Path
 
@@ -12,19 +11,11 @@ import numpy as np
 from matplotlib.colors import ListedColormap, TwoSlopeNorm
 from matplotlib.patches import Circle, Wedge
 
-from ..files import atomic_write_bytes
+from . import save_figure as save
 from ..stability import T_JDDAG_S, analytic_boundary_kc, rho
 
 #: Colour range of the full-loop maps: growth rate ln(ρ)/T_J in 1/s.
 _RATE_LIMIT = 6.0
-
-
-def save(fig, path) -> Path:
-    """Write a figure atomically (format from the suffix) and close it."""
-    buf = io.BytesIO()
-    fig.savefig(buf, format=Path(path).suffix.lstrip(".") or "png", dpi=130, bbox_inches="tight")
-    plt.close(fig)
-    return atomic_write_bytes(path, buf.getvalue())
 
 
 def lambda_plane(eigenvalues, alpha_rad: float, title: str = ""):

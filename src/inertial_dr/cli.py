@@ -69,7 +69,9 @@ def _cmd_reproduce(args) -> int:
 
     sections = []
     if not args.no_stability:
-        sections.append(stability_report_section)  # runs `stability` into the same folder if needed
+        say = None if args.quiet else (lambda msg: print(f"  stability: {msg}", flush=True))
+        # runs `stability` into the same folder if needed (about a minute)
+        sections.append(lambda out: stability_report_section(out, progress=say))
     rep = reproduce(args.out, cases=args.cases, progress=not args.quiet, probe_limit=not args.no_limit,
                     extra_sections=sections)
     print(f"wrote {rep.out_dir / 'REPORT.md'}, {rep.out_dir / 'metrics.csv'} and {len(rep.figures)} figures")
@@ -105,12 +107,12 @@ def _stability_outputs(out_dir, quick: bool = False, validate: bool = True, prog
     return results, stability.save_results(results, out_dir) + write_figures(results, out_dir)
 
 
-def stability_report_section(out_dir) -> str:
+def stability_report_section(out_dir, progress=None) -> str:
     """REPORT.md section for ``reproduce``: computes (and draws) the analysis if ``out_dir`` lacks it."""
     from .stability import report_section
 
     if not (Path(out_dir) / "stability_summary.json").is_file():
-        _stability_outputs(out_dir)
+        _stability_outputs(out_dir, progress=progress)
     return report_section(out_dir)
 
 

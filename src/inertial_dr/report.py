@@ -65,14 +65,18 @@ class Reproduction:
     extra_sections: list[str] = field(default_factory=list)
 
 
-def _probe_step(robot: Robot, amplitude_deg: float, duration_s: float = 8.0):
-    """Converged (final error below 1 mm over the last 2 s) or diverged, with the run."""
+PROBE_DURATION_S = 8.0
+PROBE_TOLERANCE_M = 1e-3
+
+
+def _probe_step(robot: Robot, amplitude_deg: float):
+    """Converged (position error below 1 mm over the last 2 s) or diverged, with the run."""
     try:
-        r = simulate(X.step_scenario(amplitude_deg, duration_s=duration_s), robot)
+        r = simulate(X.step_scenario(amplitude_deg, duration_s=PROBE_DURATION_S), robot)
     except SimulationDivergedError as exc:
         return "diverged", exc.partial
-    tail = np.abs(r.error[r.t > duration_s - 2.0, :3]).max()
-    return ("converged" if tail < 1e-3 else "diverged"), r
+    tail = np.abs(r.error[r.t > PROBE_DURATION_S - 2.0, :3]).max()
+    return ("converged" if tail < PROBE_TOLERANCE_M else "diverged"), r
 
 
 def reproduce(out_dir: str | Path, robot: Robot | None = None, cases: list[str] | None = None,
@@ -294,7 +298,9 @@ def _conclusions(rep: Reproduction, ref, ours) -> list[str]:
                  f" and {rep.stability_limit_deg[1]:.1f}°." if rep.stability_limit_deg else "")
         out += [
             f"4. **The stability limit for platform rotation with K_c = I** (report: {REPORT_STABILITY_LIMIT_DEG:.0f}°,"
-            f" from the perfect-servo analysis of Section 3.3). Probed by steps on both sides: {probe}.{limit}"
+            f" from the perfect-servo analysis of Section 3.3). Probed by steps on both sides: {probe}"
+            f" (converged: no divergence and a position error below {PROBE_TOLERANCE_M * 1000:g} mm over the"
+            f" last 2 s of a {PROBE_DURATION_S:g} s run).{limit}"
             " The 60° bound assumes the servo reaches each setpoint within one J‡ period (Eq. 3.7); our"
             " servo is far slower than 5.1 ms, and its integral action and velocity filter add phase lag"
             " to the loop the rotated K_c closes, so the loop loses stability earlier: the linearised"

@@ -786,8 +786,9 @@ def bench_mujoco(rep: Report, robot: Robot) -> None:
     mujoco.mj_fullM(m, dm, Mm)
     from .kinematics import mass_matrix
 
-    rep.add(sec, "agreement, max |M_mujoco − M_pinocchio| (same adjusted URDF)", float(np.abs(Mm - mass_matrix(twin, q)).max()))
-    rep.add(sec, "link-1 adjustment: max |ΔM| it causes in our model", float(np.abs(mass_matrix(twin, q) - mass_matrix(robot, q)).max()))
+    M_twin = mass_matrix(twin, q)
+    rep.add(sec, "agreement, max |M_mujoco − M_pinocchio| (same adjusted URDF)", float(np.abs(Mm - M_twin).max()))
+    rep.add(sec, "link-1 adjustment: max |ΔM| it causes in our model", float(np.abs(M_twin - mass_matrix(robot, q)).max()))
     sc = bench_scenario(2.0 if rep.quick else 10.0)
     mujoco_closed_loop(robot, sc.with_(duration_s=0.2), m)
     simulate(sc.with_(duration_s=0.2), robot)
@@ -862,28 +863,36 @@ def bench_stability(rep: Report, robot: Robot) -> None:
     rep.add(sec, "vectorised / loop (points per second)", vec_rate / loop_rate, "×", key="stability_vectorised_over_loop")
 
 
-def _cpu_task(n: int) -> int:
-    """Fixed pure-Python CPU work with no data to ship: the ideal parallel task."""
-    acc = 0
-    for i in range(n):
-        acc = (acc + i * i) % 1000003
-    return acc
+def _plant_task(n_ticks: int) -> int:
+    """The plant alone (ABA + integration, no controller, nothing to ship back): the ideal
+    parallel task of the same kind of work as a run."""
+    from .simulate import step_semi_implicit_euler
+    from .sweep import _robot
+
+    robot = _robot()
+    m = robot.model
+    d = m.createData()
+    q = robot.neutral()
+    v = np.zeros(m.nv)
+    tau = pin.computeGeneralizedGravity(m, d, q).copy()
+    step_semi_implicit_euler(m, d, q, v, tau, 0.0003, n_ticks)
+    return n_ticks
 
 
-def _capacity_rate(workers: int, n_tasks: int, n_iter: int) -> float:
-    """Tasks per second of ``_cpu_task`` on a fresh pool of ``workers`` processes."""
+def _capacity_rate(workers: int, n_tasks: int, n_ticks: int) -> float:
+    """Tasks per second of ``_plant_task`` on a fresh pool of ``workers`` processes."""
     from concurrent.futures import ProcessPoolExecutor
 
     t0 = time.perf_counter()
     with ProcessPoolExecutor(max_workers=workers) as pool:
-        list(pool.map(_cpu_task, [n_iter] * n_tasks))
+        list(pool.map(_plant_task, [n_ticks] * n_tasks))
     return n_tasks / (time.perf_counter() - t0)
 
 
 def bench_sweep_scaling(rep: Report) -> None:
     """Monte-Carlo runs per second on 1 and 2 worker processes. On a shared machine other
     jobs take CPU too, so the same rounds also measure the machine's own 2-over-1 capacity
-    (an ideal CPU-bound task of the same length through the same kind of pool)."""
+    (the plant alone, as long as one run, through the same kind of pool)."""
     from .disturbances import RandomSteps
     from .simulate import simulate
     from .sweep import grid, seeded, sweep
@@ -900,8 +909,8 @@ def bench_sweep_scaling(rep: Report) -> None:
     simulate(scenarios[0])
     t_run = time.perf_counter() - t0
     t0 = time.perf_counter()
-    _cpu_task(200_000)
-    n_iter = max(10_000, int(200_000 * t_run / (time.perf_counter() - t0)))
+    _plant_task(5000)
+    n_iter = max(1000, int(5000 * t_run / (time.perf_counter() - t0)))
     rates = {1: [], 2: []}
     capacity = {1: [], 2: []}
     tables = {}
@@ -918,7 +927,7 @@ def bench_sweep_scaling(rep: Report) -> None:
     rep.add(sec, "2 workers: runs per second", float(np.median(rates[2])), "runs/s")
     rep.add(sec, "2 workers / 1 worker", float(np.median(scaling)), "×", key="sweep_scaling_2_over_1",
             note=f"identical tables: {same}; cpus: {os.cpu_count()}, load average {os.getloadavg()[0]:.2f}")
-    rep.add(sec, "machine capacity, same rounds: ideal task 2 / 1 workers", float(np.median(machine)), "×")
+    rep.add(sec, "machine capacity, same rounds: plant-only task, 2 / 1 workers", float(np.median(machine)), "×")
     rep.add(sec, "sweep scaling / machine capacity", float(np.median(scaling / machine)), "×")
 
 

@@ -263,7 +263,10 @@ _KERNELS: dict = {}
 @functools.cache
 def numba_available() -> bool:
     """True when the compiled J‡ kernels can be used (numba is an optional dependency)."""
-    return importlib.util.find_spec("numba") is not None
+    try:
+        return importlib.util.find_spec("numba") is not None
+    except (ImportError, ValueError):  # e.g. a module entry blocked in sys.modules
+        return False
 
 
 def _numba_kernels():
@@ -293,8 +296,9 @@ def _as_float_array(x, shape_tail: tuple, name: str) -> np.ndarray:
 
 _PARAMS: dict = {}  # σ_min → kernel parameter array, for validated σ_min only
 _F64 = np.dtype(np.float64)
+# R_6_k for k = 6. Only ever read, but left writable: numba compiles a second version of a
+# kernel for read-only arrays.
 _EYE3 = np.eye(3)
-_EYE3.setflags(write=False)
 
 
 def _kernel_params(sigma_min: float) -> np.ndarray:

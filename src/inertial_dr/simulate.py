@@ -352,7 +352,7 @@ def simulate(
                 next_jddag += rates.jddag_ticks
             if n == next_servo:
                 theta_enc = q[av].copy()
-                if not (np.all(np.isfinite(q)) and np.all(q >= lo) and np.all(q <= hi)):
+                if not ((q >= lo).all() and (q <= hi).all()):  # NaN fails both comparisons
                     raise _diverged(robot, q, t, log)
                 arm_sp = interp.value(t) if law is not None else sc.theta0
                 setpoint[av] = arm_sp

@@ -12,8 +12,8 @@ import pinocchio as pin
 
 from ..attitude import inertial_error
 from ..errors import ConfigurationError
-from ..inverses import approx_pseudo_inverse
-from ..kinematics import coordinate_frame_transform, velocity_frame_transform
+from ..inverses import approx_pseudo_inverse_3_E
+from ..kinematics import coordinate_frame_transform
 from ..model import Robot, check_vector
 
 
@@ -66,12 +66,13 @@ class JddagLaw:
         q[self.robot.arm_v] = theta
         pin.computeJointJacobians(m, d, q)
         pin.updateFramePlacements(m, d)
-        R_0_6 = d.oMf[self._f6].rotation
-        R_6_0 = coordinate_frame_transform(R_0_6.T)
-        J_3_9_in_6 = R_6_0 @ pin.getFrameJacobian(m, d, self._f9, pin.LOCAL_WORLD_ALIGNED)[:, self.robot.arm_v]
-        p_9_E_in_6 = R_0_6.T @ (d.oMf[self._fE].translation - d.oMf[self._f9].translation)
-        R_6_3 = coordinate_frame_transform(R_0_6.T @ d.oMf[self._f3].rotation)
-        return approx_pseudo_inverse(J_3_9_in_6, self.sigma_min) @ velocity_frame_transform(-p_9_E_in_6) @ R_6_3
+        oMf = d.oMf
+        R_6_0 = oMf[self._f6].rotation.T
+        J = pin.getFrameJacobian(m, d, self._f9, pin.LOCAL_WORLD_ALIGNED)[:, self.robot.arm_v]
+        J_3_9_in_6 = np.vstack((R_6_0 @ J[:3], R_6_0 @ J[3:]))
+        p_9_E_in_6 = R_6_0 @ (oMf[self._fE].translation - oMf[self._f9].translation)
+        R_6_3 = R_6_0 @ oMf[self._f3].rotation
+        return approx_pseudo_inverse_3_E(J_3_9_in_6, p_9_E_in_6, R_6_3, self.sigma_min)
 
     def delta_theta(self, theta: np.ndarray, T_0_E: np.ndarray) -> np.ndarray:
         e = inertial_error(self.T_0_E_desired, T_0_E)

@@ -650,7 +650,7 @@ def mujoco_closed_loop(robot: Robot, scenario, m) -> tuple[float, np.ndarray]:
     from .attitude import inertial_error, rotation_angles
     from .control import LinearInterpolator, PIDServo
     from .control import kinematic_law
-    from .simulate import default_arm_gains, default_platform_gains
+    from .simulate import default_arm_gains, default_platform_gains, event_pattern
 
     sc = scenario
     rates = sc.rates
@@ -683,78 +683,90 @@ def mujoco_closed_loop(robot: Robot, scenario, m) -> tuple[float, np.ndarray]:
         return T
 
     T_des = pose(d, body["E"])
-    arm_servo = PIDServo(sc.arm_gains or default_arm_gains(), rates.servo_period_s, sc.theta0)
     plat_gains = sc.platform_gains or default_platform_gains(robot, q)
     dc.qpos[:] = q
     mujoco.mj_kinematics(m, dc)
     mujoco.mj_comPos(m, dc)
     g0 = np.zeros(m.nv)
     mujoco.mj_rne(m, dc, 0, g0)
-    plat_i0 = np.divide(g0[pv], plat_gains.ki, out=np.zeros(3), where=plat_gains.ki > 0)
-    plat_servo = PIDServo(plat_gains, rates.servo_period_s, sc.eta0, integral0=plat_i0)
+    integral0 = np.zeros(m.nv)
+    integral0[pv] = np.divide(g0[pv], plat_gains.ki, out=np.zeros(3), where=plat_gains.ki > 0)
+    servo = PIDServo.stacked([(pv, plat_gains), (av, sc.arm_gains or default_arm_gains())],
+                             rates.servo_period_s, q, integral0)
     interp = LinearInterpolator(sc.theta0, rates.jddag_period_s)
     R_3_0 = dc.xmat[body["3"]].reshape(3, 3).T.copy()
     Rb = np.zeros((6, 6))
     Rb[:3, :3] = Rb[3:, 3:] = R_3_0
     R30_Kc = Rb @ sc.Kc
     n_ticks = int(round(sc.duration_s / h))
-    platform_sp = sc.eta0 + sc.disturbance(np.arange(0, n_ticks, rates.servo_ticks) * h)
     effort = robot.effort_limits
     q_nom = q.copy()
     M = np.zeros((m.nv, m.nv))
     g = np.zeros(m.nv)
+    tau = np.zeros(m.nv)
+    scale = np.ones(m.nv)
+    gcomp = np.zeros(m.nv)
+    setpoint = q.copy()
     jacp, jacr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
     theta_enc = sc.theta0.copy()
     T_meas = T_des.copy()
     max_err = np.zeros(4)
-    next_sensor = next_jddag = next_servo = servo_k = n = 0
+    pattern = event_pattern(rates, sc.rejection)
+    period = rates.hyperperiod_ticks
+    n_done = 0
     t0 = time.perf_counter()
-    while n < n_ticks:
-        t = n * h
-        if n == next_sensor:
-            mujoco.mj_kinematics(m, d)
-            T_meas = pose(d, body["E"])
-            dR = T_des[:3, :3] @ T_meas[:3, :3].T
-            err = np.r_[np.abs(T_meas[:3, 3] - T_des[:3, 3]), rotation_angles(dR[None])[0]]
-            np.maximum(max_err, err, out=max_err)
-            next_sensor += rates.sensor_ticks
-        if sc.rejection and n == next_jddag:
-            q_nom[av] = theta_enc
-            dc.qpos[:] = q_nom
-            mujoco.mj_kinematics(m, dc)
-            mujoco.mj_comPos(m, dc)
-            mujoco.mj_jacBody(m, dc, jacp, jacr, body["9"])
-            R_0_6 = dc.xmat[body["6"]].reshape(3, 3)
-            J9 = np.vstack([jacp, jacr])[:, av]
-            J_3_9_in_6 = np.concatenate([R_0_6.T @ J9[:3], R_0_6.T @ J9[3:]])
-            J_3_9_in_6[:3, 3:] = 0.0
-            p_9_E_in_6 = R_0_6.T @ (dc.xpos[body["E"]] - dc.xpos[body["9"]])
-            R_6_3 = R_0_6.T @ dc.xmat[body["3"]].reshape(3, 3)
-            J_ddag = jddag_3_E(J_3_9_in_6, p_9_E_in_6, R_6_3, sc.sigma_min)
-            dtheta = J_ddag @ (R30_Kc @ inertial_error(T_des, T_meas))
-            interp.set_target(t, theta_enc + dtheta)
-            next_jddag += rates.jddag_ticks
-        if n == next_servo:
-            theta_enc = d.qpos[av].copy()
-            arm_sp = interp.value(t) if sc.rejection else sc.theta0
-            u = arm_servo.update(theta_enc, arm_sp)
-            q_nom[av] = theta_enc
-            dc.qpos[:] = q_nom
-            mujoco.mj_kinematics(m, dc)
-            mujoco.mj_comPos(m, dc)
-            mujoco.mj_crb(m, dc)
-            mujoco.mj_fullM(m, dc, M)
-            mujoco.mj_rne(m, dc, 0, g)
-            tau = np.zeros(m.nv)
-            tau[av] = M.diagonal()[av] * u + g[av]
-            tau[pv] = plat_servo.update(d.qpos[pv].copy(), platform_sp[servo_k])
-            np.clip(tau, -effort, effort, out=tau)
-            d.qfrc_applied[:] = tau
-            servo_k += 1
-            next_servo += rates.servo_ticks
-        n_next = min(next_sensor, next_servo, next_jddag if sc.rejection else n_ticks, n_ticks)
-        mujoco.mj_step(m, d, n_next - n)
-        n = n_next
+    for block in range(0, n_ticks, period):  # the same schedule as simulate()
+        platform_sp = sc.eta0 + sc.disturbance(np.arange(block, min(block + period, n_ticks), rates.servo_ticks) * h)
+        servo_k = 0
+        for offset, is_sensor, is_jddag, is_servo in pattern:
+            n = block + offset
+            if n >= n_ticks:
+                break
+            mujoco.mj_step(m, d, n - n_done)
+            n_done = n
+            t = n * h
+            if is_sensor:
+                mujoco.mj_kinematics(m, d)
+                T_meas = pose(d, body["E"])
+                dR = T_des[:3, :3] @ T_meas[:3, :3].T
+                err = np.r_[np.abs(T_meas[:3, 3] - T_des[:3, 3]), rotation_angles(dR[None])[0]]
+                np.maximum(max_err, err, out=max_err)
+            if is_jddag:
+                q_nom[av] = theta_enc
+                dc.qpos[:] = q_nom
+                mujoco.mj_kinematics(m, dc)
+                mujoco.mj_comPos(m, dc)
+                mujoco.mj_jacBody(m, dc, jacp, jacr, body["9"])
+                R_0_6 = dc.xmat[body["6"]].reshape(3, 3)
+                J9 = np.vstack([jacp, jacr])[:, av]
+                J_3_9_in_6 = np.concatenate([R_0_6.T @ J9[:3], R_0_6.T @ J9[3:]])
+                J_3_9_in_6[:3, 3:] = 0.0
+                p_9_E_in_6 = R_0_6.T @ (dc.xpos[body["E"]] - dc.xpos[body["9"]])
+                R_6_3 = R_0_6.T @ dc.xmat[body["3"]].reshape(3, 3)
+                J_ddag = jddag_3_E(J_3_9_in_6, p_9_E_in_6, R_6_3, sc.sigma_min)
+                dtheta = J_ddag @ (R30_Kc @ inertial_error(T_des, T_meas))
+                interp.set_target(t, theta_enc + dtheta)
+            if is_servo:
+                qpos = d.qpos.copy()
+                theta_enc = qpos[av]
+                setpoint[av] = interp.value(t) if sc.rejection else sc.theta0
+                setpoint[pv] = platform_sp[servo_k]
+                servo_k += 1
+                u = servo.update(qpos, setpoint)
+                q_nom[av] = theta_enc
+                dc.qpos[:] = q_nom
+                mujoco.mj_kinematics(m, dc)
+                mujoco.mj_comPos(m, dc)
+                mujoco.mj_crb(m, dc)
+                mujoco.mj_fullM(m, dc, M)
+                mujoco.mj_rne(m, dc, 0, g)
+                scale[av] = M.diagonal()[av]
+                gcomp[av] = g[av]
+                np.multiply(scale, u, out=tau)
+                tau += gcomp
+                np.clip(tau, -effort, effort, out=tau)
+                d.qfrc_applied[:] = tau
+    mujoco.mj_step(m, d, n_ticks - n_done)
     return time.perf_counter() - t0, max_err
 
 

@@ -65,6 +65,11 @@ class Rates:
     def jddag_period_s(self) -> float:
         return self.jddag_ticks * self.base_dt_s
 
+    @property
+    def hyperperiod_ticks(self) -> int:
+        """lcm of the three periods in ticks (1020 ticks = 0.306 s for the report's rates)."""
+        return math.lcm(self.servo_ticks, self.sensor_ticks, self.jddag_ticks)
+
     def refined(self, factor: int) -> "Rates":
         """The same controller periods on a base tick ``factor`` times finer (convergence checks)."""
         return Rates(self.base_dt_s / factor, self.servo_ticks * factor, self.sensor_ticks * factor,
@@ -274,7 +279,7 @@ def simulate(
     model = robot.model if sc.gravity else _without_gravity(robot.model)
     data = model.createData()
     ctrl_data = model.createData()  # the servo's own model evaluations, at the nominal platform
-    pv, av = robot.platform_v, robot.arm_v
+    pv, av = _as_slice(robot.platform_v), _as_slice(robot.arm_v)  # slices index cheaper in the loop
     fE = robot.frame_id("E")
 
     q = robot.neutral()
@@ -286,18 +291,16 @@ def simulate(
 
     arm_gains = sc.arm_gains or default_arm_gains()
     plat_gains = sc.platform_gains or default_platform_gains(robot, q)
-    T_servo = rates.servo_period_s
-    arm_servo = PIDServo(arm_gains, T_servo, sc.theta0)
     # Start at rest in equilibrium: the platform integrator already holds gravity (its law has g = 0).
+    integral0 = np.zeros(model.nv)
     g0 = pin.computeGeneralizedGravity(model, ctrl_data, q)[pv]
-    plat_i0 = np.divide(g0, plat_gains.ki, out=np.zeros(3), where=plat_gains.ki > 0)
-    plat_servo = PIDServo(plat_gains, T_servo, sc.eta0, integral0=plat_i0)
+    integral0[pv] = np.divide(g0, plat_gains.ki, out=np.zeros(3), where=plat_gains.ki > 0)
+    # Arm and platform laws of Eq. 4.1 advanced together, one update per servo tick.
+    servo = PIDServo.stacked([(pv, plat_gains), (av, arm_gains)], rates.servo_period_s, q, integral0)
     law = JddagLaw(robot, sc.eta0, sc.Kc, sc.sigma_min, T_des) if sc.rejection else None
     interp = LinearInterpolator(sc.theta0, rates.jddag_period_s)
 
     n_ticks = int(round(sc.duration_s / h))
-    servo_ticks = np.arange(0, n_ticks, rates.servo_ticks)
-    platform_sp = sc.eta0 + sc.disturbance(servo_ticks * h)  # (n_servo, 3), vectorised
     n_logs = (n_ticks - 1) // (rates.sensor_ticks * sc.log_every) + 1
     log = _Log(n_logs, model.nq, T_des, {"scenario": sc.describe()})
 
@@ -306,6 +309,8 @@ def simulate(
     hi = robot.upper_limits + DIVERGENCE_MARGIN
     q_nom = q.copy()
     tau = np.zeros(model.nv)
+    scale = np.ones(model.nv)  # diag M on the arm, 1 on the platform (M = I)
+    gcomp = np.zeros(model.nv)  # g on the arm, 0 on the platform
     setpoint = q.copy()
     theta_enc = sc.theta0.copy()  # encoder reading, refreshed at the servo rate
     dtheta = np.zeros(6)
@@ -317,59 +322,68 @@ def simulate(
 
     step = step_rk4 if sc.integrator == "rk4" else step_semi_implicit_euler
     bar = _progress_bar(sc, progress)
-    next_sensor = next_jddag = next_servo = 0
-    servo_k = sensor_k = 0
-    n = 0
+    pattern = event_pattern(rates, sc.rejection)
+    period = rates.hyperperiod_ticks
+    sensor_k = 0
+    n_done = 0  # ticks integrated so far
     try:
-        while n < n_ticks:
-            t = n * h
-            if n == next_sensor:
-                pin.forwardKinematics(model, data, q)
-                T_true = pin.updateFramePlacement(model, data, fE).homogeneous
-                if sensor_k % sc.log_every == 0:
-                    k = log.k
-                    log.t[k] = t
-                    log.q[k] = q
-                    log.v[k] = v
-                    log.tau[k] = tau
-                    log.sp[k] = setpoint
-                    log.T[k] = T_true
-                    log.dth[k] = dtheta
-                    log.k += 1
-                    if on_log is not None:
-                        on_log(t, q.copy(), T_true.copy())
-                    if bar is not None and k % 250 == 0:
-                        bar.update(t - bar.n)
-                reading = _add_noise(T_true, sc.sensor, rng) if noisy else T_true.copy()
-                pending.append((n, reading))
-                while pending and pending[0][0] <= n - delay_ticks:
-                    T_meas = pending.popleft()[1]
-                sensor_k += 1
-                next_sensor += rates.sensor_ticks
-            if law is not None and n == next_jddag:
-                dtheta = law.delta_theta(theta_enc, T_meas)
-                interp.set_target(t, theta_enc + dtheta)
-                next_jddag += rates.jddag_ticks
-            if n == next_servo:
-                theta_enc = q[av].copy()
-                if not ((q >= lo).all() and (q <= hi).all()):  # NaN fails both comparisons
-                    raise _diverged(robot, q, t, log)
-                arm_sp = interp.value(t) if law is not None else sc.theta0
-                setpoint[av] = arm_sp
-                setpoint[pv] = platform_sp[servo_k]
-                u = arm_servo.update(theta_enc, arm_sp)
-                q_nom[av] = theta_enc
-                M = pin.crba(model, ctrl_data, q_nom)
-                g = pin.computeGeneralizedGravity(model, ctrl_data, q_nom)
-                tau[av] = M.diagonal()[av] * u + g[av]
-                tau[pv] = plat_servo.update(q[pv], platform_sp[servo_k])
-                if effort is not None:
-                    np.clip(tau, -effort, effort, out=tau)
-                servo_k += 1
-                next_servo += rates.servo_ticks
-            n_next = min(next_sensor, next_servo, next_jddag if law is not None else n_ticks, n_ticks)
-            step(model, data, q, v, tau, h, n_next - n)
-            n = n_next
+        for block in range(0, n_ticks, period):
+            # Platform setpoints of this hyperperiod's servo ticks, vectorised; evaluating them
+            # block by block keeps memory flat however long the run.
+            servo_n = np.arange(block, min(block + period, n_ticks), rates.servo_ticks)
+            platform_sp = sc.eta0 + sc.disturbance(servo_n * h)
+            servo_k = 0
+            for offset, is_sensor, is_jddag, is_servo in pattern:
+                n = block + offset
+                if n >= n_ticks:
+                    break
+                step(model, data, q, v, tau, h, n - n_done)
+                n_done = n
+                t = n * h
+                if is_sensor:
+                    pin.forwardKinematics(model, data, q)
+                    T_true = pin.updateFramePlacement(model, data, fE).homogeneous
+                    if sensor_k % sc.log_every == 0:
+                        k = log.k
+                        log.t[k] = t
+                        log.q[k] = q
+                        log.v[k] = v
+                        log.tau[k] = tau
+                        log.sp[k] = setpoint
+                        log.T[k] = T_true
+                        log.dth[k] = dtheta
+                        log.k += 1
+                        if on_log is not None:
+                            on_log(t, q.copy(), T_true.copy())
+                        if bar is not None and k % 250 == 0:
+                            bar.update(t - bar.n)
+                    sensor_k += 1
+                    reading = _add_noise(T_true, sc.sensor, rng) if noisy else T_true
+                    if delay_ticks == 0:
+                        T_meas = reading
+                    else:
+                        pending.append((n, reading))
+                        while pending and pending[0][0] <= n - delay_ticks:
+                            T_meas = pending.popleft()[1]
+                if is_jddag:
+                    dtheta = law.delta_theta(theta_enc, T_meas)
+                    interp.set_target(t, theta_enc + dtheta)
+                if is_servo:
+                    if not ((q >= lo).all() and (q <= hi).all()):  # NaN fails both comparisons
+                        raise _diverged(robot, q, t, log)
+                    theta_enc = q[av].copy()
+                    setpoint[av] = interp.value(t) if law is not None else sc.theta0
+                    setpoint[pv] = platform_sp[servo_k]
+                    servo_k += 1
+                    u = servo.update(q.copy(), setpoint)
+                    q_nom[av] = theta_enc
+                    scale[av] = pin.crba(model, ctrl_data, q_nom).diagonal()[av]
+                    gcomp[av] = pin.computeGeneralizedGravity(model, ctrl_data, q_nom)[av]
+                    np.multiply(scale, u, out=tau)
+                    tau += gcomp
+                    if effort is not None:
+                        np.clip(tau, -effort, effort, out=tau)
+        step(model, data, q, v, tau, h, n_ticks - n_done)
     finally:
         if bar is not None:
             bar.update(max(0.0, sc.duration_s - bar.n))
@@ -377,6 +391,25 @@ def simulate(
     if not (np.all(np.isfinite(q)) and np.all(q >= lo) and np.all(q <= hi)):
         raise _diverged(robot, q, n_ticks * h, log)
     return log.result()
+
+
+def _as_slice(index: np.ndarray):
+    """A contiguous index array as a slice (views, no fancy-indexing copies), else unchanged."""
+    if index.size and np.array_equal(index, np.arange(index[0], index[0] + index.size)):
+        return slice(int(index[0]), int(index[0]) + index.size)
+    return index
+
+
+def event_pattern(rates: Rates, jddag: bool = True) -> list[tuple[int, bool, bool, bool]]:
+    """The ticks of one hyperperiod at which something happens, as
+    ``(offset, sensor, J‡, servo)``; the schedule repeats every ``rates.hyperperiod_ticks``."""
+    period = rates.hyperperiod_ticks
+    out = []
+    for n in range(period):
+        flags = (n % rates.sensor_ticks == 0, jddag and n % rates.jddag_ticks == 0, n % rates.servo_ticks == 0)
+        if any(flags):
+            out.append((n, *flags))
+    return out
 
 
 def step_semi_implicit_euler(model, data, q, v, tau, h, count):

@@ -10,7 +10,6 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from ..attitude import inertial_error
 from ..errors import ConfigurationError
 from ..inverses import approx_pseudo_inverse_3_E
 from ..kinematics import coordinate_frame_transform
@@ -52,6 +51,9 @@ class JddagLaw:
         self.T_0_E_desired = np.array(T_0_E_desired, dtype=float)
         self._data = robot.model.createData()
         self._q = robot.neutral()
+        arm = robot.arm_v
+        contiguous = arm.size and np.array_equal(arm, np.arange(arm[0], arm[0] + arm.size))
+        self._arm = slice(int(arm[0]), int(arm[0]) + arm.size) if contiguous else arm
         self._q[robot.platform_v] = self.eta0
         m = robot.model
         self._f3, self._f6, self._f9, self._fE = (robot.frame_id(f) for f in ("3", "6", "9", "E"))
@@ -63,17 +65,21 @@ class JddagLaw:
     def jddag_3_E_in_3(self, theta: np.ndarray) -> np.ndarray:
         """³J‡_{3,E}(θ) = ⁶J‡_{3,9} (⁶Φ_{9,E})⁻¹ ⁶₃R, evaluated at (η0, θ)."""
         m, d, q = self.robot.model, self._data, self._q
-        q[self.robot.arm_v] = theta
+        q[self._arm] = theta
         pin.computeJointJacobians(m, d, q)
         pin.updateFramePlacements(m, d)
         oMf = d.oMf
         R_6_0 = oMf[self._f6].rotation.T
-        J = pin.getFrameJacobian(m, d, self._f9, pin.LOCAL_WORLD_ALIGNED)[:, self.robot.arm_v]
-        J_3_9_in_6 = np.vstack((R_6_0 @ J[:3], R_6_0 @ J[3:]))
+        J = pin.getFrameJacobian(m, d, self._f9, pin.LOCAL_WORLD_ALIGNED)[:, self._arm]
+        J_3_9_in_6 = (R_6_0 @ J.reshape(2, 3, 6)).reshape(6, 6)  # both halves into frame 6 at once
         p_9_E_in_6 = R_6_0 @ (oMf[self._fE].translation - oMf[self._f9].translation)
         R_6_3 = R_6_0 @ oMf[self._f3].rotation
         return approx_pseudo_inverse_3_E(J_3_9_in_6, p_9_E_in_6, R_6_3, self.sigma_min)
 
     def delta_theta(self, theta: np.ndarray, T_0_E: np.ndarray) -> np.ndarray:
-        e = inertial_error(self.T_0_E_desired, T_0_E)
+        # inertial_error(T_0_E_desired, T_0_E) without its checks: this runs every 5.1 ms
+        Td = self.T_0_E_desired
+        dR = Td[:3, :3] @ T_0_E[:3, :3].T
+        e = np.array([Td[0, 3] - T_0_E[0, 3], Td[1, 3] - T_0_E[1, 3], Td[2, 3] - T_0_E[2, 3],
+                      dR[2, 1], dR[0, 2], dR[1, 0]])
         return self.jddag_3_E_in_3(theta) @ (self.R30_Kc @ e)

@@ -98,12 +98,30 @@ class PIDServo:
     """Stateful discrete PID of Eq. 4.1 (the bracket); the caller applies diag M and g."""
 
     def __init__(self, gains: PIDGains, period_s: float, q0: np.ndarray, integral0: np.ndarray | None = None):
+        self._init(gains.kp, gains.ki, gains.kd, np.full(gains.n, float(gains.velocity_filter_hz)),
+                   period_s, q0, integral0)
+
+    @classmethod
+    def stacked(cls, groups, period_s: float, q0: np.ndarray, integral0: np.ndarray | None = None) -> "PIDServo":
+        """One servo for several joint groups, each ``(indices, PIDGains)``, in ``q0``'s order:
+        the arm and platform laws of Eq. 4.1 advanced in one update per servo tick."""
+        n = np.asarray(q0).size
+        arrays = np.full((4, n), np.nan)
+        for idx, g in groups:
+            arrays[:, idx] = np.vstack([g.kp, g.ki, g.kd, np.full(g.n, float(g.velocity_filter_hz))])
+        if np.isnan(arrays).any():
+            raise ConfigurationError("the joint groups must cover every joint exactly once")
+        servo = cls.__new__(cls)
+        servo._init(*arrays, period_s, q0, integral0)
+        return servo
+
+    def _init(self, kp, ki, kd, filter_hz, period_s, q0, integral0) -> None:
         q0 = np.asarray(q0, dtype=float)
-        if q0.shape != (gains.n,):
-            raise ConfigurationError(f"servo for {gains.n} joints got an initial position of shape {q0.shape}")
-        self.gains = gains
+        if q0.shape != kp.shape:
+            raise ConfigurationError(f"servo for {kp.size} joints got an initial position of shape {q0.shape}")
+        self.kp, self.ki, self.kd = (np.array(a, dtype=float) for a in (kp, ki, kd))
         self.period_s = float(period_s)
-        self._alpha = 1.0 - math.exp(-2 * math.pi * gains.velocity_filter_hz * self.period_s)
+        self._alpha = 1.0 - np.exp(-2 * math.pi * np.asarray(filter_hz, dtype=float) * self.period_s)
         self._prev = q0.copy()
         self.velocity = np.zeros_like(q0)  # filtered estimate v_f
         self.integral = np.zeros_like(q0) if integral0 is None else np.array(integral0, dtype=float)
@@ -115,5 +133,4 @@ class PIDServo:
         self.velocity += self._alpha * (v_raw - self.velocity)
         e = q_desired - q_measured
         self.integral += e * T
-        g = self.gains
-        return g.kp * e + g.ki * self.integral + g.kd * (qd_desired - self.velocity)
+        return self.kp * e + self.ki * self.integral + self.kd * (qd_desired - self.velocity)

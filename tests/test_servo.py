@@ -81,3 +81,18 @@ def test_gain_matrix_accepts_scalars_and_refuses_malformed():
     for bad, msg in ((np.eye(3), "shape"), ("a", "number"), (np.diag([1, 1, 1, 1, 1, -1.0]), "negative")):
         with pytest.raises(ConfigurationError, match=msg):
             check_gain_matrix(bad)
+
+
+def test_stacked_servo_equals_the_separate_arm_and_platform_servos(rng):
+    arm, plat = default_arm_gains(), PIDGains([4e4, 2e3, 3e3], [1e4, 5e2, 6e2], [9e3, 4e2, 5e2], 15.0)
+    T = Rates().servo_period_s
+    q0 = rng.normal(size=9)
+    i0 = np.r_[rng.normal(size=3), np.zeros(6)]
+    both = PIDServo.stacked([(slice(0, 3), plat), (np.arange(3, 9), arm)], T, q0, i0)
+    sep_p, sep_a = PIDServo(plat, T, q0[:3], i0[:3]), PIDServo(arm, T, q0[3:])
+    for _ in range(5):
+        q, sp = q0 + rng.normal(0, 0.01, 9), rng.normal(size=9)
+        np.testing.assert_allclose(both.update(q, sp), np.r_[sep_p.update(q[:3], sp[:3]), sep_a.update(q[3:], sp[3:])],
+                                   rtol=1e-14)
+    with pytest.raises(ConfigurationError, match="cover every joint"):
+        PIDServo.stacked([(slice(0, 3), plat)], T, q0)

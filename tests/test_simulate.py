@@ -203,3 +203,15 @@ def test_the_logged_schedule_is_the_sensor_rate_and_setpoints_follow_the_disturb
     sp = step10.q_setpoint[:, 1]
     assert sp[step10.t < X.STEP_ONSET_S - 0.01].max() == 0.0
     assert sp[-1] == pytest.approx(10 * DEG)
+
+
+def test_the_event_pattern_is_the_reports_multi_rate_schedule():
+    rates = S.Rates()
+    assert rates.hyperperiod_ticks == 1020 and rates.hyperperiod_ticks * rates.base_dt_s == pytest.approx(0.306)
+    pattern = S.event_pattern(rates)
+    offsets = [p[0] for p in pattern]
+    assert offsets == sorted(set(offsets)) and pattern[0] == (0, True, True, True)
+    for column, every in ((1, 12), (2, 17), (3, 15)):
+        hits = [p[0] for p in pattern if p[column]]
+        assert hits == list(range(0, 1020, every))
+    assert not any(p[2] for p in S.event_pattern(rates, jddag=False))

@@ -7,14 +7,14 @@ import csv
 import pytest
 
 from inertial_dr.cli import main
-from inertial_dr.report import COLUMNS, reference_rows, reproduce
+from inertial_dr.report import COLUMNS, reference_rows, render_markdown, reproduce, table_2_2_rows
 
 
 @pytest.fixture(scope="module")
 def reproduction(tmp_path_factory, robot):
     out = tmp_path_factory.mktemp("reproduce")
     return reproduce(out, robot=robot, cases=["step_10deg", "step_20deg", "step_30deg", "sine_10deg_4s"],
-                     progress=False, probe_limit=False)
+                     progress=False, probe_limit=False, timings=False)
 
 
 def test_metrics_csv_has_the_reference_columns_and_joins_row_by_row(reproduction):
@@ -48,3 +48,16 @@ def test_simulate_command_refuses_a_bad_duration_with_a_one_line_error(capsys):
     assert main(["simulate", "--case", "step_10deg", "--duration", "-2", "--quiet"]) == 2
     err = capsys.readouterr().err
     assert "duration_s must be a positive number" in err and "Traceback" not in err
+
+
+def test_table_2_2_rows_join_the_reference_and_render_with_ratios(robot, reproduction):
+    rows = table_2_2_rows(robot, number=3, rounds=2)
+    ref = {tuple(r[c] for c in COLUMNS[:5]) for r in reference_rows() if r["table"] == "2.2"}
+    assert {tuple(r[c] for c in COLUMNS[:5]) for r in rows} == ref
+    assert all(r["unit"] == "ms" and r["value"] > 0 for r in rows)
+    reproduction.rows += rows
+    try:
+        text = render_markdown(reproduction)
+    finally:
+        del reproduction.rows[-len(rows):]
+    assert "### Table 2.2" in text and "Frame 0: J†/J‡ ours" in text and "(report 3.97)" in text

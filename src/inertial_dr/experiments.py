@@ -106,7 +106,8 @@ def _in_report_units(error: np.ndarray) -> np.ndarray:
     return np.column_stack([error[:, :3] * 100.0, np.degrees(error[:, 3])])
 
 
-def _row(table, case, axis, quantity, condition, value, unit) -> dict:
+def metric_row(table, case, axis, quantity, condition, value, unit) -> dict:
+    """One row in the layout of the reference table (paper_tables.csv)."""
     return dict(table=table, case=case, axis=axis, quantity=quantity, condition=condition,
                 value=float(value), unit=unit)
 
@@ -121,8 +122,8 @@ def case_metrics(case: Case, results: dict[bool, SimResult]) -> list[dict]:
         over = max_overshoot(r.t, e, STEP_ONSET_S)
         settle = settling_time(r.t, e, STEP_ONSET_S)
         for i, axis in enumerate(AXES):
-            rows.append(_row(case.table, case.name, axis, "max_overshoot", "with_rejection", over[i], lin[i == 3]))
-            rows.append(_row(case.table, case.name, axis, "settling_time_4pct", "with_rejection", settle[i], "s"))
+            rows.append(metric_row(case.table, case.name, axis, "max_overshoot", "with_rejection", over[i], lin[i == 3]))
+            rows.append(metric_row(case.table, case.name, axis, "settling_time_4pct", "with_rejection", settle[i], "s"))
         return rows
     ms = {}
     for with_rejection in (False, True):
@@ -130,11 +131,11 @@ def case_metrics(case: Case, results: dict[bool, SimResult]) -> list[dict]:
         condition = "with_rejection" if with_rejection else "without_rejection"
         mx, ms[with_rejection] = max_error(e), mse(e)
         for i, axis in enumerate(AXES):
-            rows.append(_row(case.table, case.name, axis, "max_error", condition, mx[i], lin[i == 3]))
-            rows.append(_row(case.table, case.name, axis, "mse", condition, ms[with_rejection][i], sq[i == 3]))
+            rows.append(metric_row(case.table, case.name, axis, "max_error", condition, mx[i], lin[i == 3]))
+            rows.append(metric_row(case.table, case.name, axis, "mse", condition, ms[with_rejection][i], sq[i == 3]))
     att = a_mse_db(ms[True], ms[False])
     for i, axis in enumerate(AXES):
-        rows.append(_row(case.attenuation_table, case.name, axis, "a_mse", "ratio", att[i], "dB"))
+        rows.append(metric_row(case.attenuation_table, case.name, axis, "a_mse", "ratio", att[i], "dB"))
     return rows
 
 

@@ -54,6 +54,39 @@ def rows_to_csv(rows: list[dict]) -> str:
     return buf.getvalue()
 
 
+TABLE_2_2_QUANTITIES = {"inverse": "inverse_time", "pseudo_inverse": "pseudoinverse_time",
+                        "approx_pseudo_inverse": "approx_pseudoinverse_time"}
+
+
+def table_2_2_rows(robot: Robot, sigma_min: float = 0.1, number: int = 2000, rounds: int = 7) -> list[dict]:
+    """Table 2.2 on this machine: one call of ᵏJ⁻¹_{3,E}, ᵏJ†_{3,E} and ᵏJ‡_{3,E} for k = 0 and 6, in
+    ms (median over interleaved rounds; the Jacobians are computed beforehand). The rows keep the
+    reference table's keys (condition ``mc68030``) so they join it row by row; the values are ours."""
+    from .bench import interleaved
+    from .inverses import approx_pseudo_inverse_3_E, inverse, pseudo_inverse
+    from .kinematics import jacobian, relative_pose
+
+    q = np.r_[0.0, 0.0, 0.0, np.radians(X.NOMINAL_THETA_DEG)]
+    J_3_9_in_6 = jacobian(robot, q, "3", "9", "6")
+    T_6_E, T_6_9 = relative_pose(robot, q, "6", "E"), relative_pose(robot, q, "6", "9")
+    p_9_E_in_6 = T_6_E[:3, 3] - T_6_9[:3, 3]
+    rows = []
+    for k in ("0", "6"):
+        J = jacobian(robot, q, "3", "E", k)
+        R_6_k = relative_pose(robot, q, "6", k)[:3, :3]
+        funcs = {
+            "inverse": lambda J=J: inverse(J),
+            "pseudo_inverse": lambda J=J: pseudo_inverse(J, sigma_min),
+            "approx_pseudo_inverse": lambda R=R_6_k: approx_pseudo_inverse_3_E(J_3_9_in_6, p_9_E_in_6, R, sigma_min),
+        }
+        for f in funcs.values():
+            f()  # warm up (the compiled J‡ kernel loads on first use)
+        times = interleaved(funcs, number, rounds)
+        for name, quantity in TABLE_2_2_QUANTITIES.items():
+            rows.append(X.metric_row("2.2", f"frame_{k}", "-", quantity, "mc68030", float(np.median(times[name])) * 1e3, "ms"))
+    return rows
+
+
 @dataclass
 class Reproduction:
     out_dir: Path
@@ -81,7 +114,7 @@ def _probe_step(robot: Robot, amplitude_deg: float):
 
 def reproduce(out_dir: str | Path, robot: Robot | None = None, cases: list[str] | None = None,
               progress: bool = True, probe_limit: bool = True, singularities: bool = True,
-              extra_sections=()) -> Reproduction:
+              timings: bool = True, extra_sections=()) -> Reproduction:
     """Run the experiments and write everything into ``out_dir``. ``cases`` limits the run to some
     Chapter 5 cases (default: all); ``extra_sections`` are callables ``(out_dir) -> markdown``."""
     robot = load_robot() if robot is None else robot
@@ -122,6 +155,9 @@ def reproduce(out_dir: str | Path, robot: Robot | None = None, cases: list[str] 
                 sweep, f"Fig. {fig}: 1/det J and open-loop Δθd near the {kind.replace('_', ' ')} singularity",
                 fig_dir / f"fig_{fig.replace('.', '_')}_{kind}.png")
             bar.update(1)
+    if timings:
+        bar.set_description("Table 2.2 timings")
+        rep.rows += table_2_2_rows(robot)
     bar.close()
     for section in extra_sections:
         rep.extra_sections.append(section(out))
@@ -233,6 +269,8 @@ def render_markdown(rep: Reproduction) -> str:
             lines.append(f"| {r['case']} | {r['axis']} | {r['quantity']} | {r['condition']} | "
                          f"{_fmt(paper['value']) if paper else '—'} | {_fmt(r['value'])} | {r['unit']} |")
         lines.append("")
+        if table == "2.2":
+            lines += _table_2_2_ratios(ref_by_key, ours_by_key)
     lines += ["## Figures", ""]
     for name, path in rep.figures.items():
         lines += [f"![Figure {name}]({rel(path)})", ""]
@@ -253,6 +291,24 @@ def render_markdown(rep: Reproduction) -> str:
         "",
     ]
     return "\n".join(lines)
+
+
+def _table_2_2_ratios(ref, ours) -> list[str]:
+    def ratio(src, k, a, b):
+        ka, kb = ("2.2", f"frame_{k}", "-", a, "mc68030"), ("2.2", f"frame_{k}", "-", b, "mc68030")
+        return src[ka]["value"] / src[kb]["value"]
+
+    out = []
+    for k in ("0", "6"):
+        out.append(
+            f"Frame {k}: J†/J‡ ours {ratio(ours, k, 'pseudoinverse_time', 'approx_pseudoinverse_time'):.2f} "
+            f"(report {ratio(ref, k, 'pseudoinverse_time', 'approx_pseudoinverse_time'):.2f}), "
+            f"J‡/J⁻¹ ours {ratio(ours, k, 'approx_pseudoinverse_time', 'inverse_time'):.2f} "
+            f"(report {ratio(ref, k, 'approx_pseudoinverse_time', 'inverse_time'):.2f}).")
+    return out + ["", "For Table 2.2 the *condition* column keeps the report's `mc68030` so the rows join; *ours*"
+                      " is one call on this machine in Python (median of interleaved rounds; J‡ on the compiled"
+                      " kernel when numba is installed). `inertial-dr bench` measures the same side by side,"
+                      " single and batched.", ""]
 
 
 def _conclusions(rep: Reproduction, ref, ours) -> list[str]:

@@ -60,11 +60,16 @@ TABLE_2_2_QUANTITIES = {"inverse": "inverse_time", "pseudo_inverse": "pseudoinve
 
 def table_2_2_rows(robot: Robot, sigma_min: float = 0.1, number: int = 2000, rounds: int = 7) -> list[dict]:
     """Table 2.2 on this machine: one call of ᵏJ⁻¹_{3,E}, ᵏJ†_{3,E} and ᵏJ‡_{3,E} for k = 0 and 6, in
-    ms (median over interleaved rounds; the Jacobians are computed beforehand). The rows keep the
-    reference table's keys (condition ``mc68030``) so they join it row by row; the values are ours."""
+    ms (median over interleaved rounds; the Jacobians are computed beforehand). As in the
+    benchmark, each map is its lean form without input validation: LAPACK's inverse, the
+    thresholded SVD pseudoinverse, the fast J‡. The rows keep the reference table's keys
+    (condition ``mc68030``) so they join it row by row; the values are ours."""
+    from .bench import _pinv_numpy as pseudo_inverse
     from .bench import interleaved
-    from .inverses import approx_pseudo_inverse_3_E, inverse, pseudo_inverse
+    from .inverses import approx_pseudo_inverse_3_E
     from .kinematics import jacobian, relative_pose
+
+    inverse = np.linalg.inv
 
     q = np.r_[0.0, 0.0, 0.0, np.radians(X.NOMINAL_THETA_DEG)]
     J_3_9_in_6 = jacobian(robot, q, "3", "9", "6")
@@ -306,8 +311,8 @@ def _table_2_2_ratios(ref, ours) -> list[str]:
             f"J‡/J⁻¹ ours {ratio(ours, k, 'approx_pseudoinverse_time', 'inverse_time'):.2f} "
             f"(report {ratio(ref, k, 'approx_pseudoinverse_time', 'inverse_time'):.2f}).")
     return out + ["", "For Table 2.2 the *condition* column keeps the report's `mc68030` so the rows join; *ours*"
-                      " is one call on this machine in Python (median of interleaved rounds; J‡ on the compiled"
-                      " kernel when numba is installed). `inertial-dr bench` measures the same side by side,"
+                      " is one call on this machine in Python (median of interleaved rounds; LAPACK's inverse, the"
+                      " thresholded SVD pseudoinverse, and J‡ on the compiled kernel when numba is installed). `inertial-dr bench` measures the same side by side,"
                       " single and batched.", ""]
 
 

@@ -11,7 +11,9 @@ import math
 import os
 import re
 import signal
+import fcntl
 import socket
+import struct
 import subprocess
 import sys
 import time
@@ -71,12 +73,14 @@ def other_addresses() -> list[str]:
         addrs.update(i[4][0] for i in socket.getaddrinfo(socket.gethostname(), None, socket.AF_INET))
     except OSError:
         pass
-    try:
-        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-            s.connect(("10.255.255.255", 1))  # no packet is sent; picks the outgoing interface
-            addrs.add(s.getsockname()[0])
-    except OSError:
-        pass
+    # Every interface's address, read locally with SIOCGIFADDR: no traffic leaves the machine.
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        for _, name in socket.if_nameindex():
+            try:
+                packed = fcntl.ioctl(s.fileno(), 0x8915, struct.pack("256s", name.encode()[:15]))
+            except OSError:
+                continue  # no IPv4 address on this interface
+            addrs.add(socket.inet_ntoa(packed[20:24]))
     return sorted(a for a in addrs if not ipaddress.ip_address(a).is_loopback)
 
 

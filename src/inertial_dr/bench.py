@@ -826,13 +826,8 @@ def bench_mujoco(rep: Report, robot: Robot) -> None:
 def bench_stability(rep: Report, robot: Robot) -> None:
     sec = "Sweeps: stability map"
     print(f"\n{sec}")
-    try:
-        from .stability import closed_loop_matrix, closed_loop_system, kinematic_map
-    except ImportError:
-        rep.add(sec, "vectorised / per-point loop", None, key="stability_vectorised_over_loop",
-                note="stability module not available")
-        return
     from .mdh import NOMINAL_ETA0, NOMINAL_THETA_DEG
+    from .stability import closed_loop_matrix, closed_loop_system, kinematic_map
 
     theta = np.radians(NOMINAL_THETA_DEG)
     eta0 = np.array(NOMINAL_ETA0, dtype=float)

@@ -56,12 +56,15 @@ def joints_after(robot: Robot, frame) -> np.ndarray:
     """Velocity indices of the joints after ``frame``: those that move it relative to nothing
     before it. These are the columns of ``J_i_j_in_k`` for reference frame i = ``frame``."""
     parent = robot.model.frames[robot.frame_id(frame)].parentJoint
-    cols = []
-    for jid in range(1, robot.model.njoints):
-        if jid != parent and parent in robot.model.supports[jid].tolist():
-            joint = robot.model.joints[jid]
-            cols.extend(range(joint.idx_v, joint.idx_v + joint.nv))
-    return np.array(sorted(cols), dtype=int)
+    key = ("joints_after", parent)
+    if key not in robot.cache:  # a Python loop over the tree: done once per reference frame
+        cols = []
+        for jid in range(1, robot.model.njoints):
+            if jid != parent and parent in robot.model.supports[jid].tolist():
+                joint = robot.model.joints[jid]
+                cols.extend(range(joint.idx_v, joint.idx_v + joint.nv))
+        robot.cache[key] = np.array(sorted(cols), dtype=int)
+    return robot.cache[key].copy()
 
 
 def jacobian(robot: Robot, q, i, j, k) -> np.ndarray:

@@ -37,6 +37,8 @@ class Robot:
     platform_v: np.ndarray
     arm_v: np.ndarray
     data: pin.Data = field(repr=False, compare=False)
+    #: derived, per-model lookups (e.g. the columns of J_i_j_in_k per reference frame)
+    cache: dict = field(default_factory=dict, repr=False, compare=False)
 
     @property
     def nq(self) -> int:

@@ -215,3 +215,17 @@ def test_the_event_pattern_is_the_reports_multi_rate_schedule():
         hits = [p[0] for p in pattern if p[column]]
         assert hits == list(range(0, 1020, every))
     assert not any(p[2] for p in S.event_pattern(rates, jddag=False))
+
+
+def test_servo_gains_outside_their_stable_range_are_refused(robot):
+    from inertial_dr.control import PIDGains
+
+    too_stiff = S.default_arm_gains().scaled(60.0)
+    with pytest.raises(ConfigurationError, match="arm_gains are outside their stable range"):
+        S.Scenario(duration_s=1.0, arm_gains=too_stiff)
+    q0 = q_nominal()
+    soft = S.default_platform_gains(robot, q0)
+    wild = PIDGains(soft.kp * 1e4, soft.ki, soft.kd, soft.velocity_filter_hz)
+    with pytest.raises(ConfigurationError, match="platform_gains are outside their stable range"):
+        S.simulate(S.Scenario(duration_s=0.1, platform_gains=wild), robot)
+    S.simulate(S.Scenario(duration_s=0.1, platform_gains=soft), robot)  # the defaults pass

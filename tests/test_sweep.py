@@ -7,8 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from inertial_dr.control import PIDGains
-from inertial_dr.disturbances import RandomSteps, Sine
+from inertial_dr.disturbances import RandomSteps, Sine, Step
 from inertial_dr.errors import ConfigurationError
 from inertial_dr.metrics import max_error, mse
 from inertial_dr.simulate import Scenario, simulate
@@ -19,11 +18,10 @@ DURATION = 0.3
 
 @pytest.fixture(scope="module")
 def scenarios():
-    """Two good runs, one that diverges (servo gains far beyond the sampled loop's limit) and
+    """Two good runs, one that diverges (a 70° pan step, beyond the loop's stability limit) and
     one grid point with an invalid gain."""
     good = sine_grid(DURATION, kc=[0.5, 1.0], amplitudes_deg=[5.0], periods_s=[2.0])
-    unstable = Scenario(duration_s=1.0, disturbance=Sine("pan", 0.1, 2.0), name="unstable_servo",
-                        arm_gains=PIDGains.from_bandwidth(1000.0, 0.9, 6))
+    unstable = Scenario(duration_s=2.5, disturbance=Step("pan", np.radians(70.0), 0.0), name="unstable_step")
     invalid = grid(Scenario(duration_s=DURATION, name="bad"), Kc=[-1.0])
     return good + [unstable] + invalid
 
@@ -61,8 +59,8 @@ def test_failed_runs_are_reported_with_their_parameters_and_the_others_complete(
     table = local_table
     assert list(table.status) == ["ok", "ok", "diverged", "error"]
     failures = {f["name"]: f for f in table.failures()}
-    assert "diverged" in failures["unstable_servo"]["message"]
-    assert failures["unstable_servo"]["params"]["duration_s"] == 1.0
+    assert "diverged" in failures["unstable_step"]["message"]
+    assert failures["unstable_step"]["params"]["duration_s"] == 2.5
     assert "Kc" in failures["bad[Kc=-1]"]["message"]
     assert failures["bad[Kc=-1]"]["params"]["Kc"] == "-1.0"
     assert np.isnan(table.max_error[2:]).all()

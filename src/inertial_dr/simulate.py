@@ -24,7 +24,7 @@ import numpy as np
 import pinocchio as pin
 
 from .attitude import rotation_angles
-from .control import JddagLaw, LinearInterpolator, PIDGains, PIDServo, check_gain_matrix
+from .control import JddagLaw, LinearInterpolator, PIDGains, PIDServo, check_gain_matrix, servo_loop_poles
 from .disturbances import Disturbance, Zero, as_disturbance
 from .errors import ConfigurationError, ResultFileNotFoundError, ShapeError, SimulationDivergedError
 from .files import atomic_write
@@ -93,6 +93,17 @@ class SensorModel:
                 raise ConfigurationError(f"sensor {name} must be >= 0, got {value!r}")
 
 
+def check_servo_stable(gains: PIDGains, period_s: float, inertia, name: str) -> None:
+    """Refuse servo gains whose sampled single-joint loop (``servo_loop_poles``) is unstable."""
+    radius = np.abs(servo_loop_poles(gains, period_s, inertia)).max(axis=1)
+    bad = np.flatnonzero(radius >= 1.0)
+    if bad.size:
+        raise ConfigurationError(
+            f"{name} are outside their stable range: the sampled servo loop of joint(s) "
+            f"{[int(i) + 1 for i in bad]} has spectral radius {np.round(radius[bad], 4).tolist()} >= 1 "
+            f"at the {period_s * 1e3:g} ms servo period; lower kp/ki/kd")
+
+
 def default_arm_gains() -> PIDGains:
     """Arm servo (u is an acceleration: Eq. 4.1 multiplies it by M_ii): ω = 15 rad/s, ζ = 0.9."""
     return PIDGains.from_bandwidth(omega=15.0, zeta=0.9, n=6, integral_ratio=0.2, velocity_filter_hz=20.0)
@@ -150,6 +161,9 @@ class Scenario:
             gains = getattr(self, name)
             if gains is not None and (not isinstance(gains, PIDGains) or gains.n != n):
                 raise ConfigurationError(f"{name} must be PIDGains for {n} joints")
+        if self.arm_gains is not None:
+            # With u scaled by M_ii each arm joint is a unit double integrator (Eq. 4.1).
+            check_servo_stable(self.arm_gains, self.rates.servo_period_s, 1.0, "arm_gains")
 
     def with_(self, **changes) -> "Scenario":
         """A copy with some fields changed (validated again)."""
@@ -291,6 +305,9 @@ def simulate(
 
     arm_gains = sc.arm_gains or default_arm_gains()
     plat_gains = sc.platform_gains or default_platform_gains(robot, q)
+    if sc.platform_gains is not None:  # M = I: the loop's plant is the joint's own inertia
+        check_servo_stable(plat_gains, rates.servo_period_s, np.diag(pin.crba(model, ctrl_data, q))[pv],
+                           "platform_gains")
     # Start at rest in equilibrium: the platform integrator already holds gravity (its law has g = 0).
     integral0 = np.zeros(model.nv)
     g0 = pin.computeGeneralizedGravity(model, ctrl_data, q)[pv]

@@ -69,7 +69,8 @@ class PIDGains:
 
 def servo_loop_poles(gains: PIDGains, period_s: float, inertia=1.0) -> np.ndarray:
     """Closed-loop poles (z-plane), per joint, of the discrete servo on ``inertia``·θ̈ = τ
-    with the torque held over the period (zero-order hold). Shape (n, 5).
+    with the torque held over the period (zero-order hold). Shape (n, 5); with K_I = 0 the
+    integrator's pole is reported at 0 (it then has no effect on the loop).
 
     State: [θ, θ̇, θ_{k−1}, v_f, I]. With τ = inertia·u this is the decoupled loop the
     diag-M scaling aims for; the platform servo (M = I) passes its true joint inertia.
@@ -90,6 +91,9 @@ def servo_loop_poles(gains: PIDGains, period_s: float, inertia=1.0) -> np.ndarra
         A[2] = [1.0, 0, 0, 0, 0]
         A[3] = vf_row
         A[4] = i_row
+        if ki == 0.0:  # the integrator then feeds nothing back: drop its (uncoupled) pole at 1
+            A[4, :4] = 0.0
+            A[4, 4] = 0.0
         poles.append(np.linalg.eigvals(A))
     return np.array(poles)
 

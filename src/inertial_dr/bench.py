@@ -518,7 +518,7 @@ def _where_the_time_goes(rep: Report, sec: str, robot: Robot, sc, counts: LoopCo
     total = stats.total_tt
     entries = sorted(stats.stats.items(), key=lambda kv: kv[1][2], reverse=True)[:10]
     lines = []
-    for (fname, line, func), (cc, nc, tt, ct, _) in entries:
+    for (fname, line, func), (_, nc, tt, ct, _) in entries:
         lines.append(f"{tt / total * 100:5.1f}% self {ct / total * 100:5.1f}% cum  {nc:7d} calls  "
                      f"{Path(fname).name}:{line}({func})")
     rep.details["closed_loop_profile_top"] = lines

@@ -126,7 +126,7 @@ def jacobian_3_9_in_6_closed_form(theta) -> np.ndarray:
     configurations (tests/test_kinematics.py).
     """
     q4, q5, q6, q7, q8, q9 = arm_angles(theta)
-    S5, C5 = math.sin(q5), math.cos(q5)
+    C5 = math.cos(q5)
     S6, C6 = math.sin(q6), math.cos(q6)
     S56, C56 = math.sin(q5 + q6), math.cos(q5 + q6)
     S7, C7 = math.sin(q7), math.cos(q7)

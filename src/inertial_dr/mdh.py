@@ -274,7 +274,7 @@ def generate_urdf() -> str:
         _box_visual((0.32, 0.0, -0.03), (0.25, 3.66 + 1.0, 0.06), "rail"),
         "  </link>\n",
     ]
-    for i, row in enumerate(CART_PUMA_MDH, start=1):
+    for i in range(1, len(CART_PUMA_MDH) + 1):
         li = inertials[i - 1]
         material = "cart" if i <= 3 else "puma"
         out.append(f'  <link name="link_{i}">\n')

@@ -2,7 +2,9 @@
 
 Schedule (exact, on a 0.3 ms base tick): end-point sensor every 12 ticks (3.6 ms), J‡ law
 every 17 ticks (5.1 ms), servos every 15 ticks (4.5 ms). Within a tick that several share,
-the order is sensor → J‡ → servo, so each reads the freshest data, as on the testbed.
+the order is sensor → J‡ → servo, so each reads the freshest data, as on the testbed. The
+schedule repeats every lcm(12, 15, 17) = 1020 ticks (0.306 s); the loop walks a precomputed
+pattern of one such hyperperiod and integrates the plant between its events.
 
 Plant: the full coupled model from the URDF (platform + arm), Pinocchio's forward dynamics
 (ABA) integrated per tick. The default integrator is semi-implicit (symplectic) Euler,

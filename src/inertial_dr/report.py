@@ -361,7 +361,7 @@ def _conclusions(rep: Reproduction, ref, ours) -> list[str]:
             f"4. **The stability limit for platform rotation with K_c = I** (report: {REPORT_STABILITY_LIMIT_DEG:.0f}°,"
             f" from the perfect-servo analysis of Section 3.3). Probed by steps on both sides: {probe}"
             f" (converged: no divergence and a position error below {PROBE_TOLERANCE_M * 1000:g} mm over the"
-            f" last 2 s of a {PROBE_DURATION_S:g} s run).{limit}"
+            f" last 2 s of the {PROBE_DURATION_S:g} s run).{limit}"
             " The 60° bound assumes the servo reaches each setpoint within one J‡ period (Eq. 3.7); our"
             " servo is far slower than 5.1 ms, and its integral action and velocity filter add phase lag"
             " to the loop the rotated K_c closes, so the loop loses stability earlier: the linearised"

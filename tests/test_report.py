@@ -61,3 +61,13 @@ def test_table_2_2_rows_join_the_reference_and_render_with_ratios(robot, reprodu
     finally:
         del reproduction.rows[-len(rows):]
     assert "### Table 2.2" in text and "Frame 0: J†/J‡ ours" in text and "(report 3.97)" in text
+
+
+@pytest.mark.parametrize("command", [["reproduce", "--cases", "step_10deg", "--no-stability", "--no-limit", "--quiet"],
+                                     ["stability", "--quick", "--no-sim", "--quiet"]])
+def test_an_output_folder_that_cannot_be_created_is_a_one_line_error_before_any_work(tmp_path, capsys, command):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    assert main([command[0], "--out", str(blocker / "out"), *command[1:]]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("inertial-dr: error:") and "Traceback" not in err and "a_file" in err

@@ -103,6 +103,7 @@ def _stability_outputs(out_dir, quick: bool = False, validate: bool = True, prog
     from . import stability
     from .plots.stability import write_figures
 
+    Path(out_dir).mkdir(parents=True, exist_ok=True)  # fail before a minute of analysis, not after
     results = stability.analyse(quick=quick, validate=validate, progress=progress)
     return results, stability.save_results(results, out_dir) + write_figures(results, out_dir)
 
@@ -315,6 +316,9 @@ def main(argv: list[str] | None = None) -> int:
         return args.func(args)
     except InertialDRError as exc:
         print(f"inertial-dr: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # an output folder that cannot be created or written, a full disk
+        print(f"inertial-dr: error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("inertial-dr: interrupted", file=sys.stderr)

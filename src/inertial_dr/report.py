@@ -130,6 +130,7 @@ def reproduce(out_dir: str | Path, robot: Robot | None = None, cases: list[str] 
         raise ConfigurationError(f"unknown cases {unknown}; cases: {', '.join(all_cases)}")
     out = Path(out_dir)
     fig_dir = out / "figures"
+    fig_dir.mkdir(parents=True, exist_ok=True)  # fail now, not after the runs, if it cannot be written
     rep = Reproduction(out)
 
     runs = [(all_cases[n], c) for n in names for c in all_cases[n].conditions]

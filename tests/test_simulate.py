@@ -140,6 +140,10 @@ def test_loading_something_else_is_a_clear_error(tmp_path):
     np.savez(bad, x=np.zeros(3))
     with pytest.raises(ConfigurationError, match="not a saved SimResult"):
         S.SimResult.load(bad)
+    broken = tmp_path / "broken.npz"
+    broken.write_bytes(b"PK\x03\x04 truncated")
+    with pytest.raises(ConfigurationError, match="cannot read"):
+        S.SimResult.load(broken)
     with pytest.raises(FileNotFoundError, match="no saved run"):
         S.SimResult.load(tmp_path / "missing.npz")
 

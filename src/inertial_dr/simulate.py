@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import json
 import math
+import zipfile
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
@@ -235,9 +236,9 @@ class SimResult:
                     raise ConfigurationError(f"{path} is not a saved SimResult (missing {missing})")
                 arrays = {k: z[k] for k in _ARRAYS}
                 meta = json.loads(str(z["meta"]))
-        except (OSError, ValueError) as exc:
-            if isinstance(exc, ConfigurationError):
-                raise
+        except ConfigurationError:
+            raise
+        except (OSError, ValueError, zipfile.BadZipFile) as exc:
             raise ConfigurationError(f"cannot read {path} as a saved SimResult: {exc}") from None
         return cls(meta=meta, **arrays)
 

@@ -280,3 +280,44 @@ def jddag_3_E_batch(J, p, R, params, out, codes):
     s2, margin, eig_tol, vec_tol, wrist_tol = params[0], params[1], params[2], params[3], params[4]
     for n in range(J.shape[0]):
         codes[n] = _jddag_3_E_into(J[n], p[n], R[n], s2, margin, eig_tol, vec_tol, wrist_tol, X, Z, out[n])
+
+
+@_jit
+def jddag_law_step(J0, R_0_6, p_9, p_E, R_0_3, T_meas, T_des, A, params, J6, JD, out):
+    """Δθ_d of the J‡ law (Eq. 3.6) in one compiled call, from Pinocchio's outputs at (η0, θ):
+    J0 the arm columns of the base-aligned Jacobian of frame 9, the rotations R_0_6, R_0_3 and
+    the origins of frames 9 and E; A = ³₀R(η0) K_c. J6, JD: 6×6 scratch. Returns the code of
+    ``_jddag_3_E_into`` (≥ 2: the caller takes the reference path)."""
+    # ⁶J_{3,9} = blockdiag(R_6_0) J0, ⁶p_{9,E} and ⁶₃R
+    p = np.empty(3)
+    R = np.empty((3, 3))
+    for i in range(3):
+        p[i] = R_0_6[0, i] * (p_E[0] - p_9[0]) + R_0_6[1, i] * (p_E[1] - p_9[1]) + R_0_6[2, i] * (p_E[2] - p_9[2])
+        for j in range(3):
+            R[i, j] = R_0_6[0, i] * R_0_3[0, j] + R_0_6[1, i] * R_0_3[1, j] + R_0_6[2, i] * R_0_3[2, j]
+        for j in range(6):
+            J6[i, j] = R_0_6[0, i] * J0[0, j] + R_0_6[1, i] * J0[1, j] + R_0_6[2, i] * J0[2, j]
+            J6[3 + i, j] = R_0_6[0, i] * J0[3, j] + R_0_6[1, i] * J0[4, j] + R_0_6[2, i] * J0[5, j]
+    code = _jddag_3_E_into(J6, p, R, params[0], params[1], params[2], params[3], params[4],
+                           np.empty((3, 3)), np.empty((3, 3)), JD)
+    if code >= 2:
+        return code
+    # e = [p_d − p; ΔR(3,2), ΔR(1,3), ΔR(2,1)] with ΔR = R_d Rᵀ (Eq. 3.37–3.40)
+    e = np.empty(6)
+    for i in range(3):
+        e[i] = T_des[i, 3] - T_meas[i, 3]
+    e[3] = T_des[2, 0] * T_meas[1, 0] + T_des[2, 1] * T_meas[1, 1] + T_des[2, 2] * T_meas[1, 2]
+    e[4] = T_des[0, 0] * T_meas[2, 0] + T_des[0, 1] * T_meas[2, 1] + T_des[0, 2] * T_meas[2, 2]
+    e[5] = T_des[1, 0] * T_meas[0, 0] + T_des[1, 1] * T_meas[0, 1] + T_des[1, 2] * T_meas[0, 2]
+    v = np.empty(6)
+    for i in range(6):
+        acc = 0.0
+        for j in range(6):
+            acc += A[i, j] * e[j]
+        v[i] = acc
+    for i in range(6):
+        acc = 0.0
+        for j in range(6):
+            acc += JD[i, j] * v[j]
+        out[i] = acc
+    return code

@@ -650,6 +650,7 @@ def mujoco_closed_loop(robot: Robot, scenario, m) -> tuple[float, np.ndarray]:
     from .attitude import inertial_error, rotation_angles
     from .control import LinearInterpolator, PIDServo
     from .control import kinematic_law
+    from .inverses import jddag_law_kernel
     from .simulate import default_arm_gains, default_platform_gains, event_pattern
 
     sc = scenario
@@ -713,6 +714,9 @@ def mujoco_closed_loop(robot: Robot, scenario, m) -> tuple[float, np.ndarray]:
     max_err = np.zeros(4)
     pattern = event_pattern(rates, sc.rejection)
     period = rates.hyperperiod_ticks
+    kernel = jddag_law_kernel(sc.sigma_min)
+    law_kernel, law_params = kernel if kernel is not None else (None, None)
+    J6_scratch, JD_scratch = np.empty((6, 6)), np.empty((6, 6))
     n_done = 0
     t0 = time.perf_counter()
     for block in range(0, n_ticks, period):  # the same schedule as simulate()
@@ -739,12 +743,20 @@ def mujoco_closed_loop(robot: Robot, scenario, m) -> tuple[float, np.ndarray]:
                 mujoco.mj_jacBody(m, dc, jacp, jacr, body["9"])
                 R_0_6 = dc.xmat[body["6"]].reshape(3, 3)
                 J9 = np.vstack([jacp, jacr])[:, av]
-                J_3_9_in_6 = np.concatenate([R_0_6.T @ J9[:3], R_0_6.T @ J9[3:]])
-                J_3_9_in_6[:3, 3:] = 0.0
-                p_9_E_in_6 = R_0_6.T @ (dc.xpos[body["E"]] - dc.xpos[body["9"]])
-                R_6_3 = R_0_6.T @ dc.xmat[body["3"]].reshape(3, 3)
-                J_ddag = jddag_3_E(J_3_9_in_6, p_9_E_in_6, R_6_3, sc.sigma_min)
-                dtheta = J_ddag @ (R30_Kc @ inertial_error(T_des, T_meas))
+                dtheta = None
+                if law_kernel is not None:  # the compiled law step JddagLaw uses, on MuJoCo's inputs
+                    out = np.empty(6)
+                    code = law_kernel(J9, R_0_6, dc.xpos[body["9"]], dc.xpos[body["E"]],
+                                      dc.xmat[body["3"]].reshape(3, 3), T_meas, T_des, R30_Kc, law_params,
+                                      J6_scratch, JD_scratch, out)
+                    dtheta = out if code < 2 else None
+                if dtheta is None:
+                    J_3_9_in_6 = np.concatenate([R_0_6.T @ J9[:3], R_0_6.T @ J9[3:]])
+                    J_3_9_in_6[:3, 3:] = 0.0
+                    p_9_E_in_6 = R_0_6.T @ (dc.xpos[body["E"]] - dc.xpos[body["9"]])
+                    R_6_3 = R_0_6.T @ dc.xmat[body["3"]].reshape(3, 3)
+                    J_ddag = jddag_3_E(J_3_9_in_6, p_9_E_in_6, R_6_3, sc.sigma_min)
+                    dtheta = J_ddag @ (R30_Kc @ inertial_error(T_des, T_meas))
                 interp.set_target(t, theta_enc + dtheta)
             if is_servo:
                 qpos = d.qpos.copy()

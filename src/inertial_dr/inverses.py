@@ -279,8 +279,16 @@ def _numba_kernels():
             raise ImportError(
                 "backend='numba' needs numba: pip install 'inertial_dr[fast]' (or use backend='numpy')"
             ) from None
-        _KERNELS.update(single=k.jddag_3_E, batch=k.jddag_3_E_batch)
+        _KERNELS.update(single=k.jddag_3_E, batch=k.jddag_3_E_batch, law=k.jddag_law_step)
     return _KERNELS["single"], _KERNELS["batch"]
+
+
+def jddag_law_kernel(sigma_min: float):
+    """(compiled J‡-law step, its parameters) for ``control.JddagLaw``, or None without numba."""
+    if not numba_available():
+        return None
+    _numba_kernels()
+    return _KERNELS["law"], _kernel_params(_check_sigma_min(sigma_min))
 
 
 def _as_float_array(x, shape_tail: tuple, name: str) -> np.ndarray:

@@ -325,6 +325,7 @@ def simulate(
     log = _Log(n_logs, model.nq, T_des, {"scenario": sc.describe()})
 
     effort = robot.effort_limits if sc.torque_limits else None
+    neg_effort = None if effort is None else -effort
     lo = robot.lower_limits - DIVERGENCE_MARGIN
     hi = robot.upper_limits + DIVERGENCE_MARGIN
     q_nom = q.copy()
@@ -346,6 +347,9 @@ def simulate(
     period = rates.hyperperiod_ticks
     sensor_k = 0
     n_done = 0  # ticks integrated so far
+    # A diverging state may overflow before the once-per-hyperperiod check catches it: the
+    # SimulationDivergedError says so, numpy need not warn on the way.
+    saved_err = np.seterr(over="ignore", invalid="ignore")
     try:
         for block in range(0, n_ticks, period):
             # Platform setpoints of this hyperperiod's servo ticks, vectorised; evaluating them
@@ -389,27 +393,30 @@ def simulate(
                     dtheta = law.delta_theta(theta_enc, T_meas)
                     interp.set_target(t, theta_enc + dtheta)
                 if is_servo:
-                    if not ((q >= lo).all() and (q <= hi).all()):  # NaN fails both comparisons
-                        raise _diverged(robot, q, t, log)
                     theta_enc = q[av].copy()
                     setpoint[av] = interp.value(t) if law is not None else sc.theta0
                     setpoint[pv] = platform_sp[servo_k]
                     servo_k += 1
-                    u = servo.update(q.copy(), setpoint)
+                    u = servo.update(q, setpoint)
                     q_nom[av] = theta_enc
                     scale[av] = pin.crba(model, ctrl_data, q_nom).diagonal()[av]
                     gcomp[av] = pin.computeGeneralizedGravity(model, ctrl_data, q_nom)[av]
                     np.multiply(scale, u, out=tau)
                     tau += gcomp
                     if effort is not None:
-                        np.clip(tau, -effort, effort, out=tau)
+                        np.minimum(np.maximum(tau, neg_effort, out=tau), effort, out=tau)
+            # Divergence is checked once per hyperperiod (0.306 s); the error then names the first
+            # logged sample past the margin, so "when" keeps the sensor's resolution.
+            if not ((q >= lo).all() and (q <= hi).all()):  # NaN fails both comparisons
+                raise _diverged(robot, q, n_done * h, log, lo, hi)
         step(model, data, q, v, tau, h, n_ticks - n_done)
     finally:
+        np.seterr(**saved_err)
         if bar is not None:
             bar.update(max(0.0, sc.duration_s - bar.n))
             bar.close()
-    if not (np.all(np.isfinite(q)) and np.all(q >= lo) and np.all(q <= hi)):
-        raise _diverged(robot, q, n_ticks * h, log)
+    if not ((q >= lo).all() and (q <= hi).all()):
+        raise _diverged(robot, q, n_ticks * h, log, lo, hi)
     return log.result()
 
 
@@ -469,7 +476,14 @@ def _add_noise(T: np.ndarray, sensor: SensorModel, rng: np.random.Generator) -> 
     return out
 
 
-def _diverged(robot: Robot, q: np.ndarray, t: float, log: _Log) -> SimulationDivergedError:
+def _diverged(robot: Robot, q: np.ndarray, t: float, log: _Log, lo: np.ndarray, hi: np.ndarray) -> SimulationDivergedError:
+    """The error for a run whose state left [lo, hi] by time ``t``: it reports the first logged
+    sample outside, and the partial result ends just before it."""
+    logged = log.q[: log.k]
+    first = np.flatnonzero(~((logged >= lo) & (logged <= hi)).all(axis=1))
+    if first.size:
+        log.k = int(first[0])
+        t, q = float(log.t[log.k]), logged[log.k].copy()
     names = robot.platform_joints + robot.arm_joints
     if not np.all(np.isfinite(q)):
         where = "the state became NaN/inf"

@@ -11,7 +11,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import ConfigurationError
-from ..inverses import approx_pseudo_inverse_3_E
+from ..inverses import approx_pseudo_inverse_3_E, jddag_law_kernel
 from ..kinematics import coordinate_frame_transform
 from ..model import Robot, check_vector
 
@@ -59,6 +59,9 @@ class JddagLaw:
         self._f3, self._f6, self._f9, self._fE = (robot.frame_id(f) for f in ("3", "6", "9", "E"))
         pin.framesForwardKinematics(m, self._data, self._q)
         R_3_0 = self._data.oMf[self._f3].rotation.T  # depends on η0 only
+        kernel = jddag_law_kernel(self.sigma_min)
+        self._kernel, self._params = kernel if kernel is not None else (None, None)
+        self._J6, self._JD = np.empty((6, 6)), np.empty((6, 6))
         #: ³₀R(η0)·K_c, fixed for the run
         self.R30_Kc = coordinate_frame_transform(R_3_0) @ self.Kc
 
@@ -77,6 +80,22 @@ class JddagLaw:
         return approx_pseudo_inverse_3_E(J_3_9_in_6, p_9_E_in_6, R_6_3, self.sigma_min)
 
     def delta_theta(self, theta: np.ndarray, T_0_E: np.ndarray) -> np.ndarray:
+        if self._kernel is not None:  # the same law in one compiled call (numba installed)
+            m, d, q = self.robot.model, self._data, self._q
+            q[self._arm] = theta
+            pin.computeJointJacobians(m, d, q)
+            pin.updateFramePlacements(m, d)
+            oMf = d.oMf
+            J = pin.getFrameJacobian(m, d, self._f9, pin.LOCAL_WORLD_ALIGNED)[:, self._arm]
+            out = np.empty(6)
+            code = self._kernel(J, oMf[self._f6].rotation, oMf[self._f9].translation, oMf[self._fE].translation,
+                                oMf[self._f3].rotation, T_0_E, self.T_0_E_desired, self.R30_Kc, self._params,
+                                self._J6, self._JD, out)
+            if code < 2:
+                return out
+        return self._delta_theta_numpy(theta, T_0_E)
+
+    def _delta_theta_numpy(self, theta: np.ndarray, T_0_E: np.ndarray) -> np.ndarray:
         # inertial_error(T_0_E_desired, T_0_E) without its checks: this runs every 5.1 ms
         Td = self.T_0_E_desired
         dR = Td[:3, :3] @ T_0_E[:3, :3].T

@@ -125,16 +125,27 @@ class PIDServo:
             raise ConfigurationError(f"servo for {kp.size} joints got an initial position of shape {q0.shape}")
         self.kp, self.ki, self.kd = (np.array(a, dtype=float) for a in (kp, ki, kd))
         self.period_s = float(period_s)
-        self._alpha = 1.0 - np.exp(-2 * math.pi * np.asarray(filter_hz, dtype=float) * self.period_s)
+        alpha = 1.0 - np.exp(-2 * math.pi * np.asarray(filter_hz, dtype=float) * self.period_s)
+        self._keep = 1.0 - alpha  # v_f ← (1 − a) v_f + (a/T)(θ_k − θ_{k−1}), written in place
+        self._gain_raw = alpha / self.period_s
         self._prev = q0.copy()
+        self._dq = np.empty_like(q0)
         self.velocity = np.zeros_like(q0)  # filtered estimate v_f
         self.integral = np.zeros_like(q0) if integral0 is None else np.array(integral0, dtype=float)
 
     def update(self, q_measured: np.ndarray, q_desired: np.ndarray, qd_desired: float | np.ndarray = 0.0) -> np.ndarray:
-        T = self.period_s
-        v_raw = (q_measured - self._prev) / T
-        self._prev = q_measured.copy()
-        self.velocity += self._alpha * (v_raw - self.velocity)
+        """One servo period: the bracket of Eq. 4.1 (in place where it can: this runs every tick)."""
+        np.subtract(q_measured, self._prev, out=self._dq)
+        self._prev[:] = q_measured
+        self.velocity *= self._keep
+        self._dq *= self._gain_raw
+        self.velocity += self._dq
         e = q_desired - q_measured
-        self.integral += e * T
-        return self.kp * e + self.ki * self.integral + self.kd * (qd_desired - self.velocity)
+        self.integral += self.period_s * e
+        u = self.kp * e
+        u += self.ki * self.integral
+        if isinstance(qd_desired, float) and qd_desired == 0.0:
+            u -= self.kd * self.velocity
+        else:
+            u += self.kd * (qd_desired - self.velocity)
+        return u

@@ -13,7 +13,7 @@ import pytest
 
 import inertial_dr as idr
 from inertial_dr import cli
-from inertial_dr.mdh import generate_urdf
+from inertial_dr.mdh import NOMINAL_THETA_DEG, generate_urdf
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -31,7 +31,8 @@ def test_summary_prints_the_model_and_the_chapter_2_analysis(capsys):
     det = _number(r"det 6J_3,9 = (\S+)", out)
     closed = _number(r"closed form (\S+)\)", out)
     assert det == pytest.approx(closed, rel=1e-5)
-    assert det == pytest.approx(np.linalg.det(idr.jacobian(idr.load_robot(), np.zeros(9), "3", "9", "6")), rel=1e-5, abs=1e-12)
+    q_nominal = np.r_[0.0, 0.0, 0.0, np.radians(NOMINAL_THETA_DEG)]  # the default configuration
+    assert det == pytest.approx(np.linalg.det(idr.jacobian(idr.load_robot(), q_nominal, "3", "9", "6")), rel=1e-5)
     for kind in ("arm_fully_stretched", "hand_over_head", "wrist"):
         assert kind in out
 
@@ -41,6 +42,14 @@ def test_summary_at_a_given_configuration(capsys):
     out = capsys.readouterr().out
     assert _number(r"singularity factor wrist\s+(\S+)", out) == pytest.approx(np.sin(np.radians(40)), abs=1e-5)
     assert "manipulability" in out and "condition number" in out
+
+
+def test_summary_takes_the_track_in_metres(capsys):
+    args = ["summary", "--q-deg", "0.5", "0", "0", "4", "-20", "160", "0", "40", "0"]
+    assert cli.main(args) == 0
+    y = float(re.search(r"T_0_E position \(m\): \[\s*\S+\s+(\S+)", capsys.readouterr().out).group(1))
+    q = np.r_[0.5, 0.0, 0.0, np.radians(NOMINAL_THETA_DEG)]
+    assert y == pytest.approx(idr.frame_pose(idr.load_robot(), q, "E")[1, 3], abs=1e-5)
 
 
 def test_no_arguments_runs_the_main_job(monkeypatch):

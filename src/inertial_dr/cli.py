@@ -24,7 +24,13 @@ def _cmd_summary(args) -> int:
     print(f"  total mass {sum(i.mass for i in m.inertias):.2f} kg")
     if not robot.is_cart_puma:
         return 0
-    q = np.zeros(9) if args.q_deg is None else np.radians(np.asarray(args.q_deg, dtype=float))
+    if args.q_deg is None:  # the nominal pose of the reproduction
+        from .mdh import NOMINAL_ETA0, NOMINAL_THETA_DEG
+
+        q = np.r_[NOMINAL_ETA0, np.radians(NOMINAL_THETA_DEG)]
+    else:
+        q = np.asarray(args.q_deg, dtype=float)
+        q = np.r_[q[:1], np.radians(q[1:])]  # q1 is the track, in m
     q = robot.check_q(q, "--q-deg")
     T = K.frame_pose(robot, q, "E")
     J = K.jacobian(robot, q, "3", "9", "6")
@@ -239,7 +245,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("summary", help="model summary and the Chapter 2 analysis at one configuration")
     p.add_argument("--urdf", default=None, help="URDF file (default: the bundled cart + PUMA)")
-    p.add_argument("--q-deg", nargs=9, default=None, metavar="Q", help="configuration (q1 in m, others in deg)")
+    p.add_argument("--q-deg", nargs=9, default=None, metavar="Q",
+                   help="configuration (q1 in m, others in deg; default: the nominal pose)")
     p.set_defaults(func=_cmd_summary)
 
     p = sub.add_parser("reproduce", help="run the report's Chapter 5 experiments; write REPORT.md, metrics.csv, figures")
@@ -317,6 +324,9 @@ def main(argv: list[str] | None = None) -> int:
     except InertialDRError as exc:
         print(f"inertial-dr: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # e.g. `inertial-dr summary | head`: the reader left, nothing to report
+        sys.stderr.close()
+        return 1
     except OSError as exc:  # an output folder that cannot be created or written, a full disk
         print(f"inertial-dr: error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), file=sys.stderr)
         return 2

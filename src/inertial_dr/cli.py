@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -325,7 +326,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"inertial-dr: error: {exc}", file=sys.stderr)
         return 2
     except BrokenPipeError:  # e.g. `inertial-dr summary | head`: the reader left, nothing to report
-        sys.stderr.close()
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no second error at exit
         return 1
     except OSError as exc:  # an output folder that cannot be created or written, a full disk
         print(f"inertial-dr: error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), file=sys.stderr)

@@ -45,16 +45,20 @@ def stack(robot, qs, k="0"):
     return np.array(J), np.array(p), np.array(R)
 
 
-@pytest.mark.parametrize("backend", BACKENDS)
-@pytest.mark.parametrize("sigma_min", [0.1, 0.05, 0.0])
-def test_fast_equals_reference_at_random_configurations(robot, rng, backend, sigma_min):
-    qs = random_configurations(robot, rng, 60)
-    J, p, R = stack(robot, qs)
+def assert_batch_and_single_match_reference(inputs, sigma_min, backend):
+    """The fast J‡, batched and one configuration at a time, equals the reference at each."""
+    J, p, R = inputs
     batch = approx_pseudo_inverse_3_E(J, p, R, sigma_min, backend=backend)
-    for i in range(len(qs)):
+    for i in range(len(J)):
         ref = reference(J[i], p[i], R[i], sigma_min)
         assert_close(batch[i], ref)
         assert_close(approx_pseudo_inverse_3_E(J[i], p[i], R[i], sigma_min, backend=backend), ref)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("sigma_min", [0.1, 0.05, 0.0])
+def test_fast_equals_reference_at_random_configurations(robot, rng, backend, sigma_min):
+    assert_batch_and_single_match_reference(stack(robot, random_configurations(robot, rng, 60)), sigma_min, backend)
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
@@ -65,13 +69,9 @@ def test_fast_equals_reference_near_singularities(robot, rng, backend):
             q = singular_configuration(kind, random_configurations(robot, rng, 1)[0])
             q[3 + idr.kinematics.SINGULAR_JOINT[kind]] += offset
             qs.append(q)
-    J, p, R = stack(robot, qs)
+    inputs = stack(robot, qs)
     for sigma_min in (0.1, 0.0):
-        batch = approx_pseudo_inverse_3_E(J, p, R, sigma_min, backend=backend)
-        for i in range(len(qs)):
-            ref = reference(J[i], p[i], R[i], sigma_min)
-            assert_close(batch[i], ref)
-            assert_close(approx_pseudo_inverse_3_E(J[i], p[i], R[i], sigma_min, backend=backend), ref)
+        assert_batch_and_single_match_reference(inputs, sigma_min, backend)
 
 
 @pytest.mark.parametrize("backend", BACKENDS)

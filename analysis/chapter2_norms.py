@@ -9,9 +9,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from inertial_dr.chapter2 import FIGURES, REPORT_HALF_WIDTH_DEG, chapter2_sweeps
-from inertial_dr.plots import save_figure as save
-from inertial_dr.plots.chapter2 import norm_sweep_figure
+from inertial_dr.studies.cirsse130.chapter2 import FIGURES, REPORT_HALF_WIDTH_DEG, chapter2_sweeps
+from inertial_dr.viz.plots import save_figure as save
+from inertial_dr.viz.plots.chapter2 import norm_sweep_figure
 
 
 def main(argv: list[str] | None = None) -> int:

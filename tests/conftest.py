@@ -9,7 +9,7 @@ import pinocchio as pin
 import pytest
 
 import inertial_dr as idr
-from inertial_dr.mdh import NOMINAL_THETA_DEG  # the project's nominal arm pose θ = (q4..q9), deg
+from inertial_dr.studies.cirsse130.cart_puma import NOMINAL_THETA_DEG  # the project's nominal arm pose θ = (q4..q9), deg
 
 
 @pytest.fixture(scope="session")
@@ -46,7 +46,7 @@ def near_singular_configurations(robot, rng, n: int, max_offset: float = math.ra
     The singular joint gets an offset in ±max_offset, so the set covers configurations at,
     near and outside the σ_min wells.
     """
-    from inertial_dr.kinematics import SINGULAR_JOINT, SINGULARITIES, singular_configuration
+    from inertial_dr.studies.cirsse130.closed_forms import SINGULAR_JOINT, SINGULARITIES, singular_configuration
 
     kinds = list(SINGULARITIES) + ["arm_fully_stretched+wrist", "hand_over_head+wrist"]
     out = []

@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import inertial_dr as idr
-from inertial_dr.errors import ShapeError
+from inertial_dr.core.errors import ShapeError
 
 
 def rodrigues(axis, angle) -> np.ndarray:

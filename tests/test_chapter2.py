@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 from inertial_dr import jacobian
-from inertial_dr.chapter2 import FIGURES, chapter2_sweeps, norm_sweep, well_width
-from inertial_dr.errors import ConfigurationError
-from inertial_dr.mdh import NOMINAL_THETA_DEG
+from inertial_dr.studies.cirsse130.chapter2 import FIGURES, chapter2_sweeps, norm_sweep, well_width
+from inertial_dr.core.errors import ConfigurationError
+from inertial_dr.studies.cirsse130.cart_puma import NOMINAL_THETA_DEG
 
 REPO = Path(__file__).resolve().parents[1]
 SIGMA_MIN = 0.1

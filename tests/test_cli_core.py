@@ -13,7 +13,7 @@ import pytest
 
 import inertial_dr as idr
 from inertial_dr import cli
-from inertial_dr.mdh import NOMINAL_THETA_DEG, generate_urdf
+from inertial_dr.studies.cirsse130.cart_puma import NOMINAL_THETA_DEG, generate_urdf
 
 REPO = Path(__file__).resolve().parents[1]
 

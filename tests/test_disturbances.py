@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from inertial_dr.disturbances import FromCallable, RandomSteps, Sampled, Sine, Step, Zero, platform_index
-from inertial_dr.errors import ConfigurationError
+from inertial_dr.bases.disturbances import FromCallable, RandomSteps, Sampled, Sine, Step, Zero, platform_index
+from inertial_dr.core.errors import ConfigurationError
 
 
 def test_step_and_sine_values_on_their_joint_only():

@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from inertial_dr import experiments as X
-from inertial_dr.errors import ConfigurationError
-from inertial_dr.kinematics import SINGULARITIES, singularity_factors
-from inertial_dr.chapter2 import REPORT_HALF_WIDTH_DEG
-from inertial_dr.report import reference_rows
-from inertial_dr.simulate import simulate
+from inertial_dr.studies.cirsse130 import cases as X
+from inertial_dr.core.errors import ConfigurationError
+from inertial_dr.studies.cirsse130.closed_forms import SINGULARITIES, singularity_factors
+from inertial_dr.studies.cirsse130.chapter2 import REPORT_HALF_WIDTH_DEG
+from inertial_dr.studies.cirsse130.report import reference_rows
+from inertial_dr.sim.loop import simulate
 
 
 def test_case_metrics_produce_exactly_the_reference_keys_and_units(robot):
@@ -32,7 +32,7 @@ def test_unknown_case_is_a_clear_error():
 
 
 def test_the_platform_rotation_is_the_pan_joint_about_the_vertical(robot):
-    from inertial_dr.kinematics import frame_pose
+    from inertial_dr.kinematics.poses import frame_pose
 
     z2 = frame_pose(robot, np.zeros(9), "2")[:3, 2]
     np.testing.assert_allclose(z2, [0, 0, 1], atol=1e-15)

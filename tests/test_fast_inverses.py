@@ -10,10 +10,11 @@ import numpy as np
 import pytest
 
 import inertial_dr as idr
-from inertial_dr import inverses
-from inertial_dr.errors import NotSphericalWristError, ShapeError
-from inertial_dr.inverses import approx_pseudo_inverse, approx_pseudo_inverse_3_E, approx_pseudo_inverse_fast
-from inertial_dr.kinematics import SINGULARITIES, singular_configuration
+from inertial_dr.inverses import fast as inverses
+from inertial_dr.core.errors import NotSphericalWristError, ShapeError
+from inertial_dr.inverses.reference import approx_pseudo_inverse
+from inertial_dr.inverses.fast import approx_pseudo_inverse_3_E, approx_pseudo_inverse_fast
+from inertial_dr.studies.cirsse130.closed_forms import SINGULAR_JOINT, SINGULARITIES, singular_configuration
 
 from conftest import near_singular_configurations, random_configurations
 
@@ -67,7 +68,7 @@ def test_fast_equals_reference_near_singularities(robot, rng, backend):
     for kind in SINGULARITIES:  # exactly singular, then tiny to moderate offsets
         for offset in (0.0, 1e-12, 1e-9, 1e-6, 1e-4, 1e-2, -1e-3):
             q = singular_configuration(kind, random_configurations(robot, rng, 1)[0])
-            q[3 + idr.kinematics.SINGULAR_JOINT[kind]] += offset
+            q[3 + SINGULAR_JOINT[kind]] += offset
             qs.append(q)
     inputs = stack(robot, qs)
     for sigma_min in (0.1, 0.0):
@@ -126,7 +127,7 @@ def test_compiled_kernel_takes_the_closed_form_almost_everywhere(robot, rng):
     """The equality tests above would pass trivially if every matrix fell back to the
     reference: the kernel must decide in closed form for nearly all configurations,
     including those with a block below the threshold."""
-    from inertial_dr import _jddag_kernels as kern
+    from inertial_dr.inverses import _kernels as kern
 
     qs = np.vstack([random_configurations(robot, rng, 200),
                     [q for _, q in near_singular_configurations(robot, rng, 60)]])
@@ -143,7 +144,7 @@ def test_compiled_kernel_takes_the_closed_form_almost_everywhere(robot, rng):
 
 @pytest.mark.skipif(not inverses.numba_available(), reason="numba not installed")
 def test_compiled_kernel_leaves_only_threshold_ties_to_the_reference(robot, rng):
-    from inertial_dr import _jddag_kernels as kern
+    from inertial_dr.inverses import _kernels as kern
 
     def code(J, sigma_min):
         return kern.jddag_3_E(J, np.zeros(3), np.eye(3), inverses._kernel_params(sigma_min), np.empty((6, 6)))
@@ -209,7 +210,8 @@ def test_compiled_law_step_equals_the_numpy_law(robot, rng, sigma_min):
     """JddagLaw.delta_theta on the compiled step equals its numpy path (Eq. 3.6) at random,
     singular and near-singular configurations, for a non-trivial K_c."""
     from inertial_dr.control import JddagLaw
-    from inertial_dr.kinematics import SINGULARITIES, frame_pose, singular_configuration
+    from inertial_dr.studies.cirsse130.closed_forms import SINGULAR_JOINT, SINGULARITIES, singular_configuration
+    from inertial_dr.kinematics.poses import frame_pose
 
     q0 = np.r_[0.0, 0.0, 0.0, np.radians((4, -20, 160, 0, 40, 0))]
     Kc = np.diag([1.0, 0.8, 0.9, 1.2, 0.7, 1.1])

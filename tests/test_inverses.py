@@ -13,8 +13,8 @@ from hypothesis import strategies as st
 
 import inertial_dr as idr
 from conftest import near_singular_configurations, random_configurations
-from inertial_dr.errors import ConfigurationError, NotSphericalWristError, ShapeError, SingularMatrixError
-from inertial_dr.inverses import wrist_blocks
+from inertial_dr.core.errors import ConfigurationError, NotSphericalWristError, ShapeError, SingularMatrixError
+from inertial_dr.inverses.reference import wrist_blocks
 
 FRAMES = [str(i) for i in range(10)] + ["E"]
 SIGMA_MIN = 0.1

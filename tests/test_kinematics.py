@@ -15,9 +15,10 @@ from hypothesis import strategies as st
 import inertial_dr as idr
 import conftest
 from conftest import random_configurations
-from inertial_dr import kinematics as K
-from inertial_dr.errors import ConfigurationError, ShapeError, UnknownFrameError
-from inertial_dr.mdh import CART_PUMA_MDH
+from inertial_dr.kinematics import jacobians as K
+from inertial_dr.studies.cirsse130 import closed_forms as CF
+from inertial_dr.core.errors import ConfigurationError, ShapeError, UnknownFrameError
+from inertial_dr.studies.cirsse130.cart_puma import CART_PUMA_MDH
 
 # Table 2.1 symbols, read from the table rows (a_i is the a column of row i+1).
 a5, a6 = CART_PUMA_MDH[5].a_prev, CART_PUMA_MDH[6].a_prev
@@ -250,13 +251,13 @@ def test_eq_2_13_wrist_angle_zeroes_det_J(robot, q_nominal, n):
     assert abs(np.linalg.det(idr.jacobian(robot, q, "3", "9", "6"))) < 1e-14
 
 
-@pytest.mark.parametrize("kind", K.SINGULARITIES)
+@pytest.mark.parametrize("kind", CF.SINGULARITIES)
 def test_singular_configuration_changes_one_joint_and_is_detected(robot, rng, kind):
     for q in random_configurations(robot, rng, 10):
         assert idr.singularities_at(q) == []
         qs = idr.singular_configuration(kind, q)
         changed = np.flatnonzero(qs != q)
-        assert changed.tolist() == [3 + K.SINGULAR_JOINT[kind]]
+        assert changed.tolist() == [3 + CF.SINGULAR_JOINT[kind]]
         assert idr.singularities_at(qs) == [kind]
         assert abs(idr.singularity_factors(qs)[kind]) < 1e-12
         s = np.linalg.svd(idr.jacobian(robot, qs, "3", "9", "6"), compute_uv=False)
@@ -265,10 +266,10 @@ def test_singular_configuration_changes_one_joint_and_is_detected(robot, rng, ki
         np.testing.assert_array_equal(idr.singular_configuration(kind, q[3:]), qs[3:])
 
 
-@pytest.mark.parametrize("kind", K.SINGULARITIES)
+@pytest.mark.parametrize("kind", CF.SINGULARITIES)
 def test_singularity_factor_changes_sign_across_the_singular_angle(robot, q_nominal, kind):
     qs = idr.singular_configuration(kind, q_nominal)
-    idx = 3 + K.SINGULAR_JOINT[kind]
+    idx = 3 + CF.SINGULAR_JOINT[kind]
     below, above = qs.copy(), qs.copy()
     below[idx] -= 0.01
     above[idx] += 0.01
@@ -363,7 +364,7 @@ def test_condition_number_eq_2_17(robot, random_qs):
 
 
 def test_condition_number_grows_without_bound_at_each_singularity(robot, q_nominal):
-    for kind in K.SINGULARITIES:
+    for kind in CF.SINGULARITIES:
         J = idr.jacobian(robot, idr.singular_configuration(kind, q_nominal), "3", "9", "6")
         assert idr.condition_number(J) > 1e12
         assert idr.manipulability(J) < 1e-14

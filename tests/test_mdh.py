@@ -13,8 +13,8 @@ import pytest
 import yourdfpy
 
 from conftest import random_configurations
-from inertial_dr import mdh
-from inertial_dr.model import default_urdf_path, load_robot
+from inertial_dr.studies.cirsse130 import cart_puma as mdh
+from inertial_dr.robots.robot import default_urdf_path, load_robot
 
 REPO = Path(__file__).resolve().parents[1]
 URDF_ON_DISK = REPO / "urdf" / "cart_puma.urdf"

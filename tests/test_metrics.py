@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from inertial_dr.metrics import a_mse_db, max_error, max_overshoot, mse, settling_time
-from inertial_dr.report import reference_rows
+from inertial_dr.studies.cirsse130.report import reference_rows
 
 
 def test_settling_time_of_an_exponential_is_tau_ln_25():

@@ -17,9 +17,9 @@ import yourdfpy
 
 import inertial_dr as idr
 from conftest import NOMINAL_THETA_DEG, fd_jacobian, random_configurations
-from inertial_dr.errors import ModelFileNotFoundError, ShapeError, UnknownFrameError, URDFError
-from inertial_dr.kinematics import potential_energy
-from inertial_dr.mdh import CART_PUMA_MDH
+from inertial_dr.core.errors import ModelFileNotFoundError, ShapeError, UnknownFrameError, URDFError
+from inertial_dr.kinematics.dynamics import potential_energy
+from inertial_dr.studies.cirsse130.cart_puma import CART_PUMA_MDH
 
 G = 9.81  # Pinocchio's default gravity, m/s²
 

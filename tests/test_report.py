@@ -7,7 +7,7 @@ import csv
 import pytest
 
 from inertial_dr.cli import main
-from inertial_dr.report import COLUMNS, reference_rows, render_markdown, reproduce, table_2_2_rows
+from inertial_dr.studies.cirsse130.report import COLUMNS, reference_rows, render_markdown, reproduce, table_2_2_rows
 
 
 @pytest.fixture(scope="module")

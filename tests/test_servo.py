@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from inertial_dr.control import LinearInterpolator, PIDGains, PIDServo, check_gain_matrix, servo_loop_poles
-from inertial_dr.errors import ConfigurationError
-from inertial_dr.simulate import Rates, default_arm_gains
+from inertial_dr.core.errors import ConfigurationError
+from inertial_dr.sim.loop import Rates, default_arm_gains
 
 
 def test_servo_loop_poles_equal_python_controls_closed_loop():

@@ -8,14 +8,15 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from inertial_dr import experiments as X
-from inertial_dr.attitude import inertial_error
-from inertial_dr import simulate as S
+from inertial_dr.studies.cirsse130 import cases as X
+from inertial_dr.kinematics.attitude import inertial_error
+from inertial_dr.sim import loop as S
 from inertial_dr.control import JddagLaw
-from inertial_dr.disturbances import Sine, Step
-from inertial_dr.errors import ConfigurationError, SimulationDivergedError
-from inertial_dr.kinematics import frame_pose, jacobian
-from inertial_dr.mdh import NOMINAL_THETA_DEG
+from inertial_dr.bases.disturbances import Sine, Step
+from inertial_dr.core.errors import ConfigurationError, SimulationDivergedError
+from inertial_dr.kinematics.poses import frame_pose
+from inertial_dr.kinematics.jacobians import jacobian
+from inertial_dr.studies.cirsse130.cart_puma import NOMINAL_THETA_DEG
 from inertial_dr.metrics import settling_time
 
 DEG = math.pi / 180

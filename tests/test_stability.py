@@ -13,14 +13,15 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from inertial_dr import stability as S
-from inertial_dr.attitude import rotation_angles
+from inertial_dr.stability import analysis as S
+from inertial_dr.kinematics.attitude import rotation_angles
 from inertial_dr.control import PIDGains
-from inertial_dr.disturbances import Step
-from inertial_dr.errors import ConfigurationError, SimulationDivergedError, UnstableGainWarning
-from inertial_dr.inverses import wrist_blocks
-from inertial_dr.kinematics import jacobian, singular_configuration
-from inertial_dr.simulate import Rates, Scenario, SensorModel, default_arm_gains, simulate
+from inertial_dr.bases.disturbances import Step
+from inertial_dr.core.errors import ConfigurationError, SimulationDivergedError, UnstableGainWarning
+from inertial_dr.inverses.reference import wrist_blocks
+from inertial_dr.kinematics.jacobians import jacobian
+from inertial_dr.studies.cirsse130.closed_forms import singular_configuration
+from inertial_dr.sim.loop import Rates, Scenario, SensorModel, default_arm_gains, simulate
 
 from conftest import random_configurations
 

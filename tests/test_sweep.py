@@ -7,10 +7,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from inertial_dr.disturbances import RandomSteps, Sine, Step
-from inertial_dr.errors import ConfigurationError
+from inertial_dr.bases.disturbances import RandomSteps, Sine, Step
+from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.metrics import max_error, mse
-from inertial_dr.simulate import Scenario, simulate
+from inertial_dr.sim.loop import Scenario, simulate
 from inertial_dr.sweep import InvalidScenario, SweepTable, grid, monte_carlo, run_one, seeded, sine_grid, sweep
 
 DURATION = 0.3

@@ -25,12 +25,12 @@ import pytest
 import umsgpack
 import yourdfpy
 
-import inertial_dr.viewer as V
-from inertial_dr import experiments as X
+import inertial_dr.viz.viewer as V
+from inertial_dr.studies.cirsse130 import cases as X
 from inertial_dr.cli import main as cli_main
-from inertial_dr.errors import ConfigurationError, ShapeError, ViewerError
-from inertial_dr.kinematics import frame_pose
-from inertial_dr.simulate import SimResult, simulate
+from inertial_dr.core.errors import ConfigurationError, ShapeError, ViewerError
+from inertial_dr.kinematics.poses import frame_pose
+from inertial_dr.sim.loop import SimResult, simulate
 
 pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="checks sockets and processes in /proc")
 
@@ -122,7 +122,7 @@ def server_children(parent: int) -> list[int]:
                 cmd = f.read()
         except (FileNotFoundError, ProcessLookupError, ValueError):
             continue
-        if ppid == parent and b"inertial_dr.viewer" in cmd and alive(int(entry)):
+        if ppid == parent and b"inertial_dr.viz.viewer" in cmd and alive(int(entry)):
             pids.append(int(entry))
     return pids
 
@@ -449,7 +449,7 @@ def test_no_server_outlives_the_viewer(robot, how):
 
 
 def test_server_exits_when_its_parent_is_killed():
-    code = "import inertial_dr.viewer as V, time; v = V.Viewer(); print(v.server_pid, flush=True); time.sleep(60)"
+    code = "import inertial_dr.viz.viewer as V, time; v = V.Viewer(); print(v.server_pid, flush=True); time.sleep(60)"
     parent = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
     try:
         pid = int(parent.stdout.readline())

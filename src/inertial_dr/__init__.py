@@ -4,8 +4,8 @@ A reproduction and extension of CIRSSE report #130 (1992): a PUMA 560 on a 3-DOF
 platform cart holds its end-effector fixed in inertial space while the platform moves.
 """
 
-from .attitude import attitude_error_matrix, equivalent_axis_angle, small_angle_vector
-from .errors import (
+from inertial_dr.kinematics.attitude import attitude_error_matrix, equivalent_axis_angle, small_angle_vector
+from inertial_dr.core.errors import (
     ConfigurationError,
     InertialDRError,
     ModelFileNotFoundError,
@@ -19,36 +19,15 @@ from .errors import (
     URDFError,
     ViewerError,
 )
-from .inverses import (
-    approx_pseudo_inverse,
-    approx_pseudo_inverse_3_E,
-    approx_pseudo_inverse_fast,
-    approximation_error_bound,
-    generalized_inverse_error,
-    inverse,
-    inverse_jacobian_3_E,
-    pseudo_inverse,
-)
-from .kinematics import (
-    condition_number,
-    coordinate_frame_transform,
-    det_closed_form,
-    forward_dynamics,
-    frame_pose,
-    gravity,
-    inverse_dynamics,
-    jacobian,
-    jacobian_3_9_in_6_closed_form,
-    manipulability,
-    mass_matrix,
-    relative_pose,
-    singular_angle,
-    singular_configuration,
-    singularities_at,
-    singularity_factors,
-    velocity_frame_transform,
-)
-from .model import Robot, default_urdf_path, load_robot
+from inertial_dr.inverses.reference import approx_pseudo_inverse, approximation_error_bound, generalized_inverse_error, inverse, pseudo_inverse
+from inertial_dr.inverses.fast import approx_pseudo_inverse_3_E, approx_pseudo_inverse_fast
+from inertial_dr.studies.cirsse130.inverse_maps import inverse_jacobian_3_E
+from inertial_dr.kinematics.measures import condition_number, manipulability
+from inertial_dr.kinematics.jacobians import coordinate_frame_transform, jacobian, velocity_frame_transform
+from inertial_dr.studies.cirsse130.closed_forms import det_closed_form, jacobian_3_9_in_6_closed_form, singular_angle, singular_configuration, singularities_at, singularity_factors
+from inertial_dr.kinematics.dynamics import forward_dynamics, gravity, inverse_dynamics, mass_matrix
+from inertial_dr.kinematics.poses import frame_pose, relative_pose
+from inertial_dr.robots.robot import Robot, default_urdf_path, load_robot
 
 __version__ = "0.1.0"
 

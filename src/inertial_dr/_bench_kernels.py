@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._jddag_kernels import _adjugate_inverse, compose_3_E, valid_wrist_jacobian
+from inertial_dr.inverses._kernels import _adjugate_inverse, compose_3_E, valid_wrist_jacobian
 
 _jit = njit(cache=True, nogil=True)
 

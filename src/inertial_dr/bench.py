@@ -38,17 +38,10 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .files import atomic_write_text
-from .inverses import (
-    WRIST_BLOCK_TOL,
-    _as_float_array,
-    approx_pseudo_inverse,
-    approx_pseudo_inverse_3_E,
-    frame_map_9_E,
-    numba_available,
-    pseudo_inverse,
-)
-from .model import Robot, load_robot
+from inertial_dr.core.files import atomic_write_text
+from inertial_dr.inverses.reference import WRIST_BLOCK_TOL, approx_pseudo_inverse, pseudo_inverse
+from inertial_dr.inverses.fast import _as_float_array, approx_pseudo_inverse_3_E, frame_map_9_E, numba_available
+from inertial_dr.robots.robot import Robot, load_robot
 
 SIGMA_MIN = 0.1  # the report's threshold (Section 2.4)
 #: The report's Table 2.2 (MVME 147, C), ms per call: frame → (J⁻¹, J†, J‡).
@@ -250,7 +243,7 @@ def _competitors(inp: InverseInputs, k: str, single: bool):
     if single:
         c["J† np.linalg.pinv (stand-in, relative cutoff)"] = ("pinv_info", lambda JE, J96, p, R: np.linalg.pinv(JE))
     if numba_available():
-        from . import _bench_kernels as bk
+        from inertial_dr import _bench_kernels as bk
 
         if single:
             c["J⁻¹ compiled LAPACK inv"] = ("inv", lambda JE, J96, p, R: bk.lapack_inv(JE))
@@ -291,7 +284,7 @@ _F64 = np.dtype(np.float64)
 def _block_inverse_3_E(J96, p, R):
     """ᵏJ⁻¹_{3,E} by the block inverse, behind the same input checks as the fast J‡'s
     single-call path (so the ratio compares the kernels' work)."""
-    from . import _bench_kernels as bk
+    from inertial_dr import _bench_kernels as bk
 
     if not (type(J96) is np.ndarray and type(p) is np.ndarray and type(R) is np.ndarray
             and J96.shape == (6, 6) and J96.dtype is _F64 and p.shape == (3,) and p.dtype is _F64
@@ -306,7 +299,7 @@ def _block_inverse_3_E(J96, p, R):
 
 
 def _compiled_pinv(J, s):
-    from . import _bench_kernels as bk
+    from inertial_dr import _bench_kernels as bk
 
     if not (type(J) is np.ndarray and J.shape == (6, 6) and J.dtype is _F64):
         J = _as_float_array(J, (6, 6), "J")
@@ -339,7 +332,7 @@ def bench_inverses(rep: Report, robot: Robot) -> None:
     inp = inverse_inputs(robot, n_batch)
     rep.details["inverse_inputs_s"] = time.perf_counter() - t0
     # The inputs agree with the library's own Jacobians (kinematics.jacobian / relative_pose).
-    from .kinematics import jacobian
+    from inertial_dr.kinematics.jacobians import jacobian
 
     q0 = inp.q[0]
     err_in = max(np.abs(jacobian(robot, q0, "3", "E", "0") - inp.J_3_E_in["0"][0]).max(),
@@ -354,8 +347,8 @@ def bench_inverses(rep: Report, robot: Robot) -> None:
         err = float((np.abs(fast - ref).max(axis=(1, 2)) / scale).max())
         rep.add(sec, f"max |J‡ fast ({backend}) − reference| / max(1, |J‡|), {n_batch} configs", err)
     if numba_available():
-        from . import _jddag_kernels as kern
-        from .inverses import _kernel_params
+        from inertial_dr.inverses import _kernels as kern
+        from inertial_dr.inverses.fast import _kernel_params
 
         out, codes = np.empty(inp.J_3_9_in_6.shape), np.empty(n_batch, dtype=np.int64)
         kern.jddag_3_E_batch(inp.J_3_9_in_6, inp.p_9_E_in_6, inp.R_6_k["0"], _kernel_params(SIGMA_MIN), out, codes)
@@ -431,7 +424,7 @@ def loop_counts(scenario) -> LoopCounts:
 def floor_run(robot: Robot, scenario, counts: LoopCounts) -> float:
     """Wall seconds of the bare Pinocchio calls a run makes, in the same counts: sensor FK,
     the law's Jacobian, the servo's M and g, and ABA + integration per tick."""
-    from .simulate import step_rk4, step_semi_implicit_euler
+    from inertial_dr.sim.loop import step_rk4, step_semi_implicit_euler
 
     m = robot.model
     d, dc = m.createData(), m.createData()
@@ -460,14 +453,14 @@ def floor_run(robot: Robot, scenario, counts: LoopCounts) -> float:
 
 def bench_scenario(duration_s: float):
     """The report's 10°, 16 s sine in platform rotation, with rejection (Table 5.4)."""
-    from .disturbances import Sine
-    from .simulate import Scenario
+    from inertial_dr.bases.disturbances import Sine
+    from inertial_dr.sim.loop import Scenario
 
     return Scenario(duration_s=duration_s, disturbance=Sine("pan", math.radians(10.0), 16.0), name="bench_sine")
 
 
 def bench_closed_loop(rep: Report, robot: Robot) -> None:
-    from .simulate import simulate
+    from inertial_dr.sim.loop import simulate
 
     sec = "Closed loop: one simulated second vs its bare Pinocchio calls"
     print(f"\n{sec}")
@@ -495,8 +488,8 @@ def bench_closed_loop(rep: Report, robot: Robot) -> None:
 
 def _where_the_time_goes(rep: Report, sec: str, robot: Robot, sc, counts: LoopCounts, t_sim: float) -> None:
     """The J‡ law's share measured directly, then cProfile's top entries of a short run."""
-    from .control import JddagLaw
-    from .simulate import simulate
+    from inertial_dr.control import JddagLaw
+    from inertial_dr.sim.loop import simulate
 
     q = robot.neutral()
     q[robot.platform_v] = sc.eta0
@@ -535,7 +528,7 @@ def rtb_robot():
     import roboticstoolbox as rtb
     from spatialmath import SE3
 
-    from .mdh import CART_PUMA_MDH, PLATFORM_INERTIALS, TOOL_OFFSET_M, load_akb
+    from inertial_dr.studies.cirsse130.cart_puma import CART_PUMA_MDH, PLATFORM_INERTIALS, TOOL_OFFSET_M, load_akb
 
     akb = load_akb()
     inertials = list(PLATFORM_INERTIALS) + [link.inertial for link in akb]
@@ -565,7 +558,7 @@ def bench_rtb(rep: Report, robot: Robot) -> None:
             rep.add(sec, f"rtb {key}", None, key=f"rtb_over_ours_{key}",
                     note="not installed: pip install 'inertial_dr[bench]'")
         return
-    from . import kinematics as K
+    from inertial_dr import kinematics as K
 
     rng = np.random.default_rng(5)
     q = robot.random_configuration(rng)
@@ -647,11 +640,11 @@ def mujoco_closed_loop(robot: Robot, scenario, m) -> tuple[float, np.ndarray]:
     between events. Returns (wall seconds, max |error| per axis)."""
     import mujoco
 
-    from .attitude import inertial_error, rotation_angles
-    from .control import LinearInterpolator, PIDServo
-    from .control import kinematic_law
-    from .inverses import jddag_law_kernel
-    from .simulate import default_arm_gains, default_platform_gains, event_pattern
+    from inertial_dr.kinematics.attitude import inertial_error, rotation_angles
+    from inertial_dr.control import LinearInterpolator, PIDServo
+    from inertial_dr.control import kinematic_law
+    from inertial_dr.inverses.fast import jddag_law_kernel
+    from inertial_dr.sim.loop import default_arm_gains, default_platform_gains, event_pattern
 
     sc = scenario
     rates = sc.rates
@@ -783,7 +776,7 @@ def mujoco_closed_loop(robot: Robot, scenario, m) -> tuple[float, np.ndarray]:
 
 
 def bench_mujoco(rep: Report, robot: Robot) -> None:
-    from .simulate import simulate
+    from inertial_dr.sim.loop import simulate
 
     sec = "Peers: MuJoCo, the same closed loop (simulated s per wall s)"
     print(f"\n{sec}")
@@ -808,7 +801,7 @@ def bench_mujoco(rep: Report, robot: Robot) -> None:
     mujoco.mj_forward(m, dm)
     Mm = np.zeros((m.nv, m.nv))
     mujoco.mj_fullM(m, dm, Mm)
-    from .kinematics import mass_matrix
+    from inertial_dr.kinematics.dynamics import mass_matrix
 
     M_twin = mass_matrix(twin, q)
     rep.add(sec, "agreement, max |M_mujoco − M_pinocchio| (same adjusted URDF)", float(np.abs(Mm - M_twin).max()))
@@ -838,8 +831,8 @@ def bench_mujoco(rep: Report, robot: Robot) -> None:
 def bench_stability(rep: Report, robot: Robot) -> None:
     sec = "Sweeps: stability map"
     print(f"\n{sec}")
-    from .mdh import NOMINAL_ETA0, NOMINAL_THETA_DEG
-    from .stability import closed_loop_matrix, closed_loop_system, kinematic_map
+    from inertial_dr.studies.cirsse130.cart_puma import NOMINAL_ETA0, NOMINAL_THETA_DEG
+    from inertial_dr.stability.analysis import closed_loop_matrix, closed_loop_system, kinematic_map
 
     theta = np.radians(NOMINAL_THETA_DEG)
     eta0 = np.array(NOMINAL_ETA0, dtype=float)
@@ -885,8 +878,8 @@ def bench_stability(rep: Report, robot: Robot) -> None:
 def _plant_task(n_ticks: int) -> int:
     """The plant alone (ABA + integration, no controller, nothing to ship back): the ideal
     parallel task of the same kind of work as a run."""
-    from .simulate import step_semi_implicit_euler
-    from .sweep import _robot
+    from inertial_dr.sim.loop import step_semi_implicit_euler
+    from inertial_dr.sweep import _robot
 
     robot = _robot()
     m = robot.model
@@ -912,9 +905,9 @@ def bench_sweep_scaling(rep: Report) -> None:
     """Monte-Carlo runs per second on 1 and 2 worker processes. On a shared machine other
     jobs take CPU too, so the same rounds also measure the machine's own 2-over-1 capacity
     (the plant alone, as long as one run, through the same kind of pool)."""
-    from .disturbances import RandomSteps
-    from .simulate import simulate
-    from .sweep import grid, seeded, sweep
+    from inertial_dr.bases.disturbances import RandomSteps
+    from inertial_dr.sim.loop import simulate
+    from inertial_dr.sweep import grid, seeded, sweep
 
     sec = "Sweeps: closed-loop Monte-Carlo runs (process pool)"
     print(f"\n{sec}")
@@ -955,8 +948,8 @@ def bench_sweep_scaling(rep: Report) -> None:
 _MEMORY_CHILD = """
 import json, resource, sys, time
 from inertial_dr.bench import bench_scenario
-from inertial_dr.model import load_robot
-from inertial_dr.simulate import simulate
+from inertial_dr.robots.robot import load_robot
+from inertial_dr.sim.loop import simulate
 
 def status_kb(field):
     # Linux: VmRSS (resident now) and VmHWM (peak) of this process image. ru_maxrss is no use

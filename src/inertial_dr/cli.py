@@ -10,13 +10,14 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InertialDRError
+from inertial_dr.core.errors import InertialDRError
 
 
 def _cmd_summary(args) -> int:
-    from . import kinematics as K
-    from .inverses import approx_pseudo_inverse, pseudo_inverse
-    from .model import load_robot
+    from inertial_dr import kinematics as K
+    from inertial_dr.studies.cirsse130 import closed_forms as CF
+    from inertial_dr.inverses.reference import approx_pseudo_inverse, pseudo_inverse
+    from inertial_dr.robots.robot import load_robot
 
     robot = load_robot(args.urdf)
     m = robot.model
@@ -26,7 +27,7 @@ def _cmd_summary(args) -> int:
     if not robot.is_cart_puma:
         return 0
     if args.q_deg is None:  # the nominal pose of the reproduction
-        from .mdh import NOMINAL_ETA0, NOMINAL_THETA_DEG
+        from inertial_dr.studies.cirsse130.cart_puma import NOMINAL_ETA0, NOMINAL_THETA_DEG
 
         q = np.r_[NOMINAL_ETA0, np.radians(NOMINAL_THETA_DEG)]
     else:
@@ -37,8 +38,8 @@ def _cmd_summary(args) -> int:
     J = K.jacobian(robot, q, "3", "9", "6")
     print(f"configuration q (deg, track in m for q1): {np.round(np.r_[q[0], np.degrees(q[1:])], 3)}")
     print(f"  T_0_E position (m): {np.round(T[:3, 3], 5)}")
-    print(f"  det 6J_3,9 = {np.linalg.det(J):.6g} (closed form {K.det_closed_form(q):.6g})")
-    for name, value in K.singularity_factors(q).items():
+    print(f"  det 6J_3,9 = {np.linalg.det(J):.6g} (closed form {CF.det_closed_form(q):.6g})")
+    for name, value in CF.singularity_factors(q).items():
         print(f"  singularity factor {name:20s} {value:+.5f}")
     print(f"  manipulability {K.manipulability(J):.5g}, condition number {K.condition_number(J):.5g}")
     for sigma_min in (0.0, 0.1):
@@ -46,15 +47,15 @@ def _cmd_summary(args) -> int:
         n_ddag = np.linalg.norm(approx_pseudo_inverse(J, sigma_min), 2)
         print(f"  sigma_min={sigma_min}: |J†|2 = {n_dag:.4g}, |J‡|2 = {n_ddag:.4g}")
     print("singular configurations (Eq. 2.11-2.13, n = 0):")
-    for kind in K.SINGULARITIES:
-        angle = K.singular_angle(kind, q)
-        joint = K.SINGULAR_JOINT[kind] + 4
+    for kind in CF.SINGULARITIES:
+        angle = CF.singular_angle(kind, q)
+        joint = CF.SINGULAR_JOINT[kind] + 4
         print(f"  {kind:20s} q{joint} = {math.degrees(angle):+.3f} deg")
     return 0
 
 
 def _cmd_urdf(args) -> int:
-    from .mdh import generate_urdf
+    from inertial_dr.studies.cirsse130.cart_puma import generate_urdf
 
     text = generate_urdf()
     if args.check:
@@ -64,7 +65,7 @@ def _cmd_urdf(args) -> int:
             return 1
         print(f"{args.out} is up to date")
         return 0
-    from .files import atomic_write_text
+    from inertial_dr.core.files import atomic_write_text
 
     atomic_write_text(Path(args.out), text)
     print(f"wrote {args.out}")
@@ -72,7 +73,7 @@ def _cmd_urdf(args) -> int:
 
 
 def _cmd_reproduce(args) -> int:
-    from .report import reproduce
+    from inertial_dr.studies.cirsse130.report import reproduce
 
     sections = []
     if not args.no_stability:
@@ -86,8 +87,8 @@ def _cmd_reproduce(args) -> int:
 
 
 def _cmd_simulate(args) -> int:
-    from . import experiments as X
-    from .simulate import simulate
+    from inertial_dr.studies.cirsse130 import cases as X
+    from inertial_dr.sim.loop import simulate
 
     overrides = {}
     if args.duration is not None:
@@ -107,8 +108,8 @@ def _cmd_simulate(args) -> int:
 
 def _stability_outputs(out_dir, quick: bool = False, validate: bool = True, progress=None):
     """Run the stability analysis and write its CSVs, summary and figures into ``out_dir``."""
-    from . import stability
-    from .plots.stability import write_figures
+    from inertial_dr.stability import analysis as stability
+    from inertial_dr.viz.plots.stability import write_figures
 
     Path(out_dir).mkdir(parents=True, exist_ok=True)  # fail before a minute of analysis, not after
     results = stability.analyse(quick=quick, validate=validate, progress=progress)
@@ -117,7 +118,7 @@ def _stability_outputs(out_dir, quick: bool = False, validate: bool = True, prog
 
 def stability_report_section(out_dir, progress=None) -> str:
     """REPORT.md section for ``reproduce``: computes (and draws) the analysis if ``out_dir`` lacks it."""
-    from .stability import report_section
+    from inertial_dr.stability.analysis import report_section
 
     if not (Path(out_dir) / "stability_summary.json").is_file():
         _stability_outputs(out_dir, progress=progress)
@@ -152,8 +153,8 @@ def _cmd_view(args) -> int:
     import time
     import warnings
 
-    from .simulate import SimResult
-    from .viewer import Viewer, export_html
+    from inertial_dr.sim.loop import SimResult
+    from inertial_dr.viz.viewer import Viewer, export_html
 
     if args.load and not Path(args.load).is_file():
         print(f"inertial-dr: error: no saved run at {args.load}", file=sys.stderr)
@@ -161,13 +162,13 @@ def _cmd_view(args) -> int:
     if args.load:
         result, scenario = SimResult.load(args.load), None
     else:
-        from . import experiments as X
+        from inertial_dr.studies.cirsse130 import cases as X
 
         overrides = {k: v for k, v in (("duration_s", args.duration), ("Kc", args.kc)) if v is not None}
         result, scenario = None, X.scenario(args.case, rejection=not args.no_rejection, **overrides)
     if args.html:
         if result is None:
-            from .simulate import simulate
+            from inertial_dr.sim.loop import simulate
 
             result = simulate(scenario, progress=True)
         print(f"wrote {export_html(result, args.html, speed=args.speed, fps=args.fps)}")
@@ -205,14 +206,14 @@ def _cmd_view(args) -> int:
 
 
 def _cmd_bench(args) -> int:
-    from .bench import run
+    from inertial_dr.bench import run
 
     run(quick=args.quick, json_path=args.json, sections=args.sections)
     return 0
 
 
 def _cmd_sweep(args) -> int:
-    from .sweep import monte_carlo, sine_grid, sweep
+    from inertial_dr.sweep import monte_carlo, sine_grid, sweep
 
     if args.seeds:
         scenarios = monte_carlo(args.duration, range(args.seeds), kc=args.kc, joint=args.joint)
@@ -228,7 +229,7 @@ def _cmd_sweep(args) -> int:
 
 def add_scenario_arguments(p: argparse.ArgumentParser) -> None:
     """The options that pick a Chapter 5 case (shared by `simulate` and `view`)."""
-    from .experiments import chapter5_cases
+    from inertial_dr.studies.cirsse130.cases import chapter5_cases
 
     p.add_argument("--case", default="sine_10deg_16s", choices=list(chapter5_cases()),
                    help="a Chapter 5 experiment (default: sine_10deg_16s)")
@@ -285,7 +286,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress messages")
     p.set_defaults(func=_cmd_stability)
 
-    from .bench import SECTIONS
+    from inertial_dr.bench import SECTIONS
 
     p = sub.add_parser("bench", help="performance: ratios to the floor and to peers, measured side by side")
     p.add_argument("--json", default=None, metavar="FILE", help="also write the results as JSON (atomic)")

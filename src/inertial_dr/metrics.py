@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from .errors import ShapeError
+from inertial_dr.core.errors import ShapeError
 
 
 def _signal(t, x) -> tuple[np.ndarray, np.ndarray]:

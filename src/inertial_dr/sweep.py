@@ -24,11 +24,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .disturbances import Disturbance, RandomSteps, Sine, platform_index
-from .errors import ConfigurationError, InertialDRError, SimulationDivergedError
-from .files import atomic_write_text
-from .metrics import max_error, mse
-from .simulate import Scenario, simulate
+from inertial_dr.bases.disturbances import Disturbance, RandomSteps, Sine, platform_index
+from inertial_dr.core.errors import ConfigurationError, InertialDRError, SimulationDivergedError
+from inertial_dr.core.files import atomic_write_text
+from inertial_dr.metrics import max_error, mse
+from inertial_dr.sim.loop import Scenario, simulate
 
 AXES = ("X", "Y", "Z", "phi")
 STATUSES = ("ok", "diverged", "error")
@@ -150,7 +150,7 @@ def _robot():
     """The bundled robot, loaded once per worker process."""
     global _ROBOT
     if _ROBOT is None:
-        from .model import load_robot
+        from inertial_dr.robots.robot import load_robot
 
         _ROBOT = load_robot()
     return _ROBOT

@@ -10,10 +10,11 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from ..errors import ConfigurationError
-from ..inverses import approx_pseudo_inverse_3_E, jddag_law_kernel
-from ..kinematics import coordinate_frame_transform
-from ..model import Robot, check_vector
+from inertial_dr.core.errors import ConfigurationError
+from inertial_dr.inverses.fast import approx_pseudo_inverse_3_E, jddag_law_kernel
+from inertial_dr.kinematics.jacobians import coordinate_frame_transform
+from inertial_dr.robots.robot import Robot
+from inertial_dr.core.checks import check_vector
 
 
 def check_gain_matrix(Kc) -> np.ndarray:

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ConfigurationError
+from inertial_dr.core.errors import ConfigurationError
 
 
 @dataclass(frozen=True, eq=False)

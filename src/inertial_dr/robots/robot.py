@@ -11,8 +11,9 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .errors import ModelFileNotFoundError, ShapeError, UnknownFrameError, URDFError
-from .mdh import ARM_JOINTS, FRAME_NAMES, PLATFORM_JOINTS
+from inertial_dr.core.checks import check_vector
+from inertial_dr.core.errors import ModelFileNotFoundError, UnknownFrameError, URDFError
+from inertial_dr.studies.cirsse130.cart_puma import ARM_JOINTS, FRAME_NAMES, PLATFORM_JOINTS
 
 
 def default_urdf_path() -> Path:
@@ -91,19 +92,6 @@ class Robot:
 
 def _frame_sort_key(name: str):
     return (0, int(name)) if name.isdigit() else (1 if name == "E" else 2, name)
-
-
-def check_vector(x, n: int, name: str) -> np.ndarray:
-    """A finite float vector of length ``n``, or :class:`ShapeError` naming what was expected."""
-    try:
-        arr = np.asarray(x, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ShapeError(f"{name} must be a numeric vector of length {n}: {exc}") from None
-    if arr.shape != (n,):
-        raise ShapeError(f"{name} must have shape ({n},), got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ShapeError(f"{name} contains NaN or inf: {arr}")
-    return arr
 
 
 def _check_structure(root: ET.Element, urdf_path: Path) -> None:

@@ -12,7 +12,7 @@ matplotlib.use("Agg")  # files, not windows: figures are written by scripts and 
 
 import matplotlib.pyplot as plt  # noqa: E402
 
-from ..files import atomic_write_bytes  # noqa: E402
+from inertial_dr.core.files import atomic_write_bytes  # noqa: E402
 
 
 def save_figure(fig, path: str | Path, dpi: int = 130) -> Path:

@@ -15,17 +15,17 @@ from pathlib import Path
 
 import numpy as np
 
-from . import experiments as X
-from .chapter2 import FIGURES as CHAPTER2_FIGURES
-from .chapter2 import REPORT_HALF_WIDTH_DEG, chapter2_sweeps
-from .errors import ConfigurationError, SimulationDivergedError
-from .files import atomic_write_text
-from .kinematics import SINGULARITIES
-from .model import Robot, load_robot
-from .plots import chapter5 as P
-from .plots import save_figure
-from .plots.chapter2 import norm_sweep_figure
-from .simulate import simulate
+from inertial_dr.studies.cirsse130 import cases as X
+from inertial_dr.studies.cirsse130.chapter2 import FIGURES as CHAPTER2_FIGURES
+from inertial_dr.studies.cirsse130.chapter2 import REPORT_HALF_WIDTH_DEG, chapter2_sweeps
+from inertial_dr.core.errors import ConfigurationError, SimulationDivergedError
+from inertial_dr.core.files import atomic_write_text
+from inertial_dr.studies.cirsse130.closed_forms import SINGULARITIES
+from inertial_dr.robots.robot import Robot, load_robot
+from inertial_dr.viz.plots import chapter5 as P
+from inertial_dr.viz.plots import save_figure
+from inertial_dr.viz.plots.chapter2 import norm_sweep_figure
+from inertial_dr.sim.loop import simulate
 
 COLUMNS = ("table", "case", "axis", "quantity", "condition", "value", "unit")
 REPORT_STABILITY_LIMIT_DEG = 60.0
@@ -64,10 +64,11 @@ def table_2_2_rows(robot: Robot, sigma_min: float = 0.1, number: int = 2000, rou
     benchmark, each map is its lean form without input validation: LAPACK's inverse, the
     thresholded SVD pseudoinverse, the fast J‡. The rows keep the reference table's keys
     (condition ``mc68030``) so they join it row by row; the values are ours."""
-    from .bench import _pinv_numpy as pseudo_inverse
-    from .bench import interleaved
-    from .inverses import approx_pseudo_inverse_3_E
-    from .kinematics import jacobian, relative_pose
+    from inertial_dr.bench import _pinv_numpy as pseudo_inverse
+    from inertial_dr.bench import interleaved
+    from inertial_dr.inverses.fast import approx_pseudo_inverse_3_E
+    from inertial_dr.kinematics.jacobians import jacobian
+    from inertial_dr.kinematics.poses import relative_pose
 
     inverse = np.linalg.inv
 

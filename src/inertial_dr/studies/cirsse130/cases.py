@@ -19,15 +19,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .control import JddagLaw
-from .disturbances import Disturbance, RandomSteps, Sine, Step
-from .errors import ConfigurationError
-from .chapter2 import norm_sweep, well_edges
-from .kinematics import det_closed_form
-from .mdh import NOMINAL_THETA_DEG
-from .metrics import a_mse_db, max_error, max_overshoot, mse, settling_time
-from .model import Robot
-from .simulate import Scenario, SimResult
+from inertial_dr.control import JddagLaw
+from inertial_dr.bases.disturbances import Disturbance, RandomSteps, Sine, Step
+from inertial_dr.core.errors import ConfigurationError
+from inertial_dr.studies.cirsse130.chapter2 import norm_sweep, well_edges
+from inertial_dr.studies.cirsse130.closed_forms import det_closed_form
+from inertial_dr.studies.cirsse130.cart_puma import NOMINAL_THETA_DEG
+from inertial_dr.metrics import a_mse_db, max_error, max_overshoot, mse, settling_time
+from inertial_dr.robots.robot import Robot
+from inertial_dr.sim.loop import Scenario, SimResult
 
 DEG = math.pi / 180.0
 AXES = ("X", "Y", "Z", "phi")

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import ConfigurationError
+from inertial_dr.core.errors import ConfigurationError
 
 #: Platform joints by role. "pan" (joint 2, about the vertical Z0) is the report's
 #: "platform rotation" of Chapter 5: Table 2.1 makes z_2 vertical, and the report's sine

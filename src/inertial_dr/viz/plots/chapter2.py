@@ -5,7 +5,7 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ..chapter2 import FIGURES, NormSweep
+from inertial_dr.studies.cirsse130.chapter2 import FIGURES, NormSweep
 
 TITLES = {
     "hand_over_head": "Hand Over Head",

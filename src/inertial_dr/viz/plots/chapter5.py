@@ -7,7 +7,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-from . import save_figure
+from inertial_dr.viz.plots import save_figure
 
 LINESTYLES = ("-", "--", ":")  # X, Y, Z as in the report: solid, dashed, dotted
 

@@ -11,8 +11,8 @@ import numpy as np
 from matplotlib.colors import ListedColormap, TwoSlopeNorm
 from matplotlib.patches import Circle, Wedge
 
-from . import save_figure as save
-from ..stability import T_JDDAG_S, analytic_boundary_kc, rho
+from inertial_dr.viz.plots import save_figure as save
+from inertial_dr.stability.analysis import T_JDDAG_S, analytic_boundary_kc, rho
 
 #: Colour range of the full-loop maps: growth rate ln(ρ)/T_J in 1/s.
 _RATE_LIMIT = 6.0

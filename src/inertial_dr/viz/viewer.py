@@ -56,10 +56,10 @@ import numpy as np
 import pinocchio as pin
 import zmq
 
-from .errors import ConfigurationError, ShapeError, URDFError, ViewerError
-from .files import atomic_write_text
-from .kinematics import frame_pose
-from .model import Robot, load_robot
+from inertial_dr.core.errors import ConfigurationError, ShapeError, URDFError, ViewerError
+from inertial_dr.core.files import atomic_write_text
+from inertial_dr.kinematics.poses import frame_pose
+from inertial_dr.robots.robot import Robot, load_robot
 
 DEFAULT_HOST = "127.0.0.1"
 DEFAULT_FPS = 30.0
@@ -100,7 +100,7 @@ class _Server:
         # The child must import this package even when it is not installed.
         src = str(Path(__file__).resolve().parents[1])
         env["PYTHONPATH"] = src + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
-        cmd = [sys.executable, "-u", "-m", "inertial_dr.viewer", "--serve", host, "" if port is None else str(port)]
+        cmd = [sys.executable, "-u", "-m", "inertial_dr.viz.viewer", "--serve", host, "" if port is None else str(port)]
         self._log = tempfile.TemporaryFile()
         # A new session: Ctrl-C in a terminal or a notebook reaches only this process,
         # which then closes the server in order.
@@ -494,7 +494,7 @@ class Viewer:
         """Run ``simulate(scenario)`` drawing it live (paced at ``speed`` × real time;
         ``None``: as fast as it computes). Returns the ``SimResult``; a diverged run is
         drawn up to the failure before its error propagates."""
-        from .simulate import simulate
+        from inertial_dr.sim.loop import simulate
 
         q0 = self.robot.neutral()
         q0[self.robot.platform_v] = scenario.eta0
@@ -784,7 +784,7 @@ def render_png(
 def _main(argv: list[str]) -> int:
     if len(argv) == 3 and argv[0] == "--serve":
         return _serve(argv[1], int(argv[2]) if argv[2] else None)
-    print("usage: python -m inertial_dr.viewer --serve HOST PORT|''", file=sys.stderr)
+    print("usage: python -m inertial_dr.viz.viewer --serve HOST PORT|''", file=sys.stderr)
     return 2
 
 

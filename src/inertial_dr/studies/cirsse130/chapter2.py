@@ -14,11 +14,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ConfigurationError
-from .inverses import approx_pseudo_inverse, pseudo_inverse, wrist_blocks
-from .kinematics import SINGULAR_JOINT, SINGULARITIES, arm_angles, jacobian, singular_angle
-from .mdh import NOMINAL_ETA0, NOMINAL_THETA_DEG
-from .model import Robot, load_robot
+from inertial_dr.core.errors import ConfigurationError
+from inertial_dr.inverses.reference import approx_pseudo_inverse, pseudo_inverse, wrist_blocks
+from inertial_dr.studies.cirsse130.closed_forms import SINGULAR_JOINT, SINGULARITIES, arm_angles, singular_angle
+from inertial_dr.kinematics.jacobians import jacobian
+from inertial_dr.studies.cirsse130.cart_puma import NOMINAL_ETA0, NOMINAL_THETA_DEG
+from inertial_dr.robots.robot import Robot, load_robot
 
 #: Figure number of each singularity in the report.
 FIGURES = {"hand_over_head": "2.2", "arm_fully_stretched": "2.3", "wrist": "2.4"}

@@ -26,13 +26,14 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .attitude import rotation_angles
-from .control import JddagLaw, LinearInterpolator, PIDGains, PIDServo, check_gain_matrix, servo_loop_poles
-from .disturbances import Disturbance, Zero, as_disturbance
-from .errors import ConfigurationError, ResultFileNotFoundError, ShapeError, SimulationDivergedError
-from .files import atomic_write
-from .mdh import NOMINAL_ETA0, NOMINAL_THETA_DEG
-from .model import Robot, check_vector, load_robot
+from inertial_dr.kinematics.attitude import rotation_angles
+from inertial_dr.control import JddagLaw, LinearInterpolator, PIDGains, PIDServo, check_gain_matrix, servo_loop_poles
+from inertial_dr.bases.disturbances import Disturbance, Zero, as_disturbance
+from inertial_dr.core.errors import ConfigurationError, ResultFileNotFoundError, ShapeError, SimulationDivergedError
+from inertial_dr.core.files import atomic_write
+from inertial_dr.studies.cirsse130.cart_puma import NOMINAL_ETA0, NOMINAL_THETA_DEG
+from inertial_dr.robots.robot import Robot, load_robot
+from inertial_dr.core.checks import check_vector
 
 INTEGRATORS = ("semi_implicit_euler", "rk4")
 #: A joint this far past its limit (rad, or m for the track) means the run has diverged.

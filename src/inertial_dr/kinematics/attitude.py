@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .errors import ShapeError
+from inertial_dr.core.errors import ShapeError
 
 
 def _rotation(R, name: str) -> np.ndarray:

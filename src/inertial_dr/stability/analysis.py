@@ -29,15 +29,17 @@ import numpy as np
 import pinocchio as pin
 from scipy.optimize import bisect
 
-from .control.kinematic_law import JddagLaw, check_gain_matrix  # K_c: scalar or 6×6
-from .control.servo import PIDGains
-from .disturbances import Sampled
-from .errors import ConfigurationError, ShapeError, SimulationDivergedError, UnstableGainWarning
-from .files import atomic_write_text
-from .inverses import inverse_jacobian_3_E
-from .kinematics import coordinate_frame_transform, frame_pose, jacobian
-from .model import Robot, check_vector, load_robot
-from .simulate import Rates, Scenario, default_arm_gains, default_platform_gains, simulate
+from inertial_dr.control.kinematic_law import JddagLaw, check_gain_matrix  # K_c: scalar or 6×6
+from inertial_dr.control.servo import PIDGains
+from inertial_dr.bases.disturbances import Sampled
+from inertial_dr.core.errors import ConfigurationError, ShapeError, SimulationDivergedError, UnstableGainWarning
+from inertial_dr.core.files import atomic_write_text
+from inertial_dr.studies.cirsse130.inverse_maps import inverse_jacobian_3_E
+from inertial_dr.kinematics.jacobians import coordinate_frame_transform, jacobian
+from inertial_dr.kinematics.poses import frame_pose
+from inertial_dr.robots.robot import Robot, load_robot
+from inertial_dr.core.checks import check_vector
+from inertial_dr.sim.loop import Rates, Scenario, default_arm_gains, default_platform_gains, simulate
 
 #: Period of the J‡ controller (Section 4.3.4), s: the simulator's schedule.
 T_JDDAG_S = Rates().jddag_period_s

@@ -1,0 +1,20 @@
+"""Scalar measures of a Jacobian: manipulability and condition number (Section 2.2)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def manipulability(J) -> float:
+    """Yoshikawa's measure: the product of the singular values, sqrt(det(J Jᵀ)) for a wide J
+    (sqrt(det(Jᵀ J)) for a tall one). For square J it is |det J|: Eq. 2.18 omits the absolute value."""
+    J = np.asarray(J, dtype=float)
+    return float(np.prod(np.linalg.svd(J, compute_uv=False)))
+
+
+def condition_number(J) -> float:
+    """σ1/σm (Eq. 2.17); inf at a singularity."""
+    s = np.linalg.svd(np.asarray(J, dtype=float), compute_uv=False)
+    return float(s[0] / s[-1]) if s[-1] > 0 else math.inf

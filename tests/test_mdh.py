@@ -14,7 +14,7 @@ import yourdfpy
 
 from conftest import random_configurations
 from inertial_dr.studies.cirsse130 import cart_puma as mdh
-from inertial_dr.robots.robot import default_urdf_path, load_robot
+from inertial_dr.robots import FrameRoles, default_urdf_path, load_robot
 
 REPO = Path(__file__).resolve().parents[1]
 URDF_ON_DISK = REPO / "urdf" / "cart_puma.urdf"
@@ -94,7 +94,15 @@ def test_frame_0_is_the_base_and_tool_is_23_9_cm_along_z9(robot, rng):
 def test_urdf_on_disk_equals_generator_and_loads_in_pinocchio():
     assert URDF_ON_DISK.read_text() == mdh.generate_urdf()
     robot = load_robot(URDF_ON_DISK)
-    assert robot.is_cart_puma and robot.nq == 9
+    assert robot.roles == FrameRoles(world="0", mount="3", arm_root="3", wrist_centre="9", tool="E")
+    assert robot.nq == 9 and robot.base_joints == mdh.PLATFORM_JOINTS and robot.arm_joints == mdh.ARM_JOINTS
+
+
+def test_srdf_on_disk_and_packaged_equal_the_generator():
+    assert URDF_ON_DISK.with_suffix(".srdf").read_text() == mdh.generate_srdf()
+    assert default_urdf_path().with_suffix(".srdf").read_text() == mdh.generate_srdf()
+    robot = load_robot()
+    np.testing.assert_array_equal(robot.nominal_q, np.r_[mdh.NOMINAL_ETA0, np.radians(mdh.NOMINAL_THETA_DEG)])
 
 
 def test_packaged_urdf_copy_equals_generator():

@@ -85,10 +85,10 @@ def _q(theta_deg) -> np.ndarray:
 
 def test_bundled_robot_has_the_reports_frames_and_groups(robot):
     assert (robot.nq, robot.nv) == (9, 9)
-    assert robot.is_cart_puma
-    assert robot.platform_joints == ("joint_1", "joint_2", "joint_3")
+    assert robot.roles.tool == "E" and robot.roles.mount == "3"
+    assert robot.base_joints == ("joint_1", "joint_2", "joint_3")
     assert robot.arm_joints == tuple(f"joint_{i}" for i in range(4, 10))
-    np.testing.assert_array_equal(robot.platform_v, [0, 1, 2])
+    np.testing.assert_array_equal(robot.base_v, [0, 1, 2])
     np.testing.assert_array_equal(robot.arm_v, [3, 4, 5, 6, 7, 8])
     for name in [str(i) for i in range(10)] + ["E"]:
         assert robot.frame_id(name) == robot.frame_id(f"link_{name}")
@@ -166,12 +166,12 @@ def test_minimal_valid_urdf_loads(tmp_path):
     path = tmp_path / "one_joint.urdf"
     path.write_text(f'<robot name="r"><link name="a"/><link name="b"/>{GOOD_JOINT}</robot>')
     r = idr.load_robot(path)
-    assert r.arm_joints == ("j",) and not r.is_cart_puma
+    assert r.arm_joints == ("j",) and r.wrist is None and r.roles.tool == "b"
 
 
 def test_unknown_platform_joint_lists_the_joints(tmp_path):
-    with pytest.raises(UnknownFrameError, match=r"unknown platform joints \['track'\]; joints: \['joint_1'"):
-        idr.load_robot(idr.default_urdf_path(), platform_joints=("track",))
+    with pytest.raises(UnknownFrameError, match=r"unknown base joints \['track'\]; joints: \['joint_1'"):
+        idr.load_robot(idr.default_urdf_path(), base_joints=("track",))
 
 
 # ------------------------------------------------------------- example-robot-data
@@ -193,8 +193,8 @@ def ur5(ur5_path):
 
 
 def test_ur5_loads_with_generic_groups(ur5):
-    assert ur5.nv == 6 and not ur5.is_cart_puma
-    assert ur5.platform_joints == ()
+    assert ur5.nv == 6 and "E" not in ur5.frames
+    assert ur5.base_joints == ()
     assert ur5.arm_joints[0] == "shoulder_pan_joint" and len(ur5.arm_joints) == 6
 
 

@@ -251,7 +251,7 @@ def test_drawn_scene_matches_independent_urdf_kinematics(viewer, robot, q_nomina
     viewer.draw(q)
     tf = transforms(scene_commands(viewer.static_html()))
 
-    urdf = yourdfpy.URDF.load(str(robot.urdf_path), load_meshes=False, build_collision_scene_graph=False)
+    urdf = yourdfpy.URDF.load(str(robot.source), load_meshes=False, build_collision_scene_graph=False)
     urdf.update_cfg(q)
     checked = 0
     for link in urdf.robot.links:

@@ -27,7 +27,7 @@ from inertial_dr.kinematics.jacobians import coordinate_frame_transform, jacobia
 from inertial_dr.studies.cirsse130.closed_forms import det_closed_form, jacobian_3_9_in_6_closed_form, singular_angle, singular_configuration, singularities_at, singularity_factors
 from inertial_dr.kinematics.dynamics import forward_dynamics, gravity, inverse_dynamics, mass_matrix
 from inertial_dr.kinematics.poses import frame_pose, relative_pose
-from inertial_dr.robots.robot import Robot, default_urdf_path, load_robot
+from inertial_dr.robots import Robot, default_urdf_path, load_robot
 
 __version__ = "0.1.0"
 

@@ -41,7 +41,7 @@ import pinocchio as pin
 from inertial_dr.core.files import atomic_write_text
 from inertial_dr.inverses.reference import WRIST_BLOCK_TOL, approx_pseudo_inverse, pseudo_inverse
 from inertial_dr.inverses.fast import _as_float_array, approx_pseudo_inverse_3_E, frame_map_9_E, numba_available
-from inertial_dr.robots.robot import Robot, load_robot
+from inertial_dr.robots import Robot, load_robot
 
 SIGMA_MIN = 0.1  # the report's threshold (Section 2.4)
 #: The report's Table 2.2 (MVME 147, C), ms per call: frame → (J⁻¹, J†, J‡).
@@ -429,7 +429,7 @@ def floor_run(robot: Robot, scenario, counts: LoopCounts) -> float:
     m = robot.model
     d, dc = m.createData(), m.createData()
     q = robot.neutral()
-    q[robot.platform_v] = scenario.eta0
+    q[robot.base_v] = scenario.eta0
     q[robot.arm_v] = scenario.theta0
     v = np.zeros(m.nv)
     tau = pin.computeGeneralizedGravity(m, dc, q).copy()
@@ -492,7 +492,7 @@ def _where_the_time_goes(rep: Report, sec: str, robot: Robot, sc, counts: LoopCo
     from inertial_dr.sim.loop import simulate
 
     q = robot.neutral()
-    q[robot.platform_v] = sc.eta0
+    q[robot.base_v] = sc.eta0
     q[robot.arm_v] = sc.theta0
     pin.framesForwardKinematics(robot.model, robot.data, q)
     T = robot.data.oMf[robot.frame_id("E")].homogeneous.copy()
@@ -615,7 +615,7 @@ def mujoco_model(robot: Robot):
     """
     import mujoco
 
-    text = robot.urdf_path.read_text()
+    text = robot.source.read_text()
     text = text.replace(
         "<robot name=\"cart_puma560\">",
         "<robot name=\"cart_puma560\">\n  <mujoco><compiler fusestatic=\"false\" discardvisual=\"true\"/></mujoco>", 1)
@@ -663,7 +663,7 @@ def mujoco_closed_loop(robot: Robot, scenario, m) -> tuple[float, np.ndarray]:
             return kinematic_law.approx_pseudo_inverse(J, s) @ Phi @ R6
     d, dc = mujoco.MjData(m), mujoco.MjData(m)
     body = {name: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"link_{name}") for name in ("3", "6", "9", "E")}
-    pv, av = robot.platform_v, robot.arm_v
+    pv, av = robot.base_v, robot.arm_v
     q = robot.neutral()
     q[pv] = sc.eta0
     q[av] = sc.theta0
@@ -948,7 +948,7 @@ def bench_sweep_scaling(rep: Report) -> None:
 _MEMORY_CHILD = """
 import json, resource, sys, time
 from inertial_dr.bench import bench_scenario
-from inertial_dr.robots.robot import load_robot
+from inertial_dr.robots import load_robot
 from inertial_dr.sim.loop import simulate
 
 def status_kb(field):

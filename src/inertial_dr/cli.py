@@ -17,14 +17,14 @@ def _cmd_summary(args) -> int:
     from inertial_dr import kinematics as K
     from inertial_dr.studies.cirsse130 import closed_forms as CF
     from inertial_dr.inverses.reference import approx_pseudo_inverse, pseudo_inverse
-    from inertial_dr.robots.robot import load_robot
+    from inertial_dr.robots import load_robot
 
     robot = load_robot(args.urdf)
     m = robot.model
-    print(f"model: {robot.urdf_path}")
-    print(f"  {m.nq} joints; platform {robot.platform_joints}; arm {robot.arm_joints}")
+    print(f"model: {robot.source}")
+    print(f"  {m.nq} joints; platform {robot.base_joints}; arm {robot.arm_joints}")
     print(f"  total mass {sum(i.mass for i in m.inertias):.2f} kg")
-    if not robot.is_cart_puma:
+    if not all(f in robot.frames for f in ("3", "6", "9", "E")):
         return 0
     if args.q_deg is None:  # the nominal pose of the reproduction
         from inertial_dr.studies.cirsse130.cart_puma import NOMINAL_ETA0, NOMINAL_THETA_DEG

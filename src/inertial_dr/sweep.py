@@ -150,7 +150,7 @@ def _robot():
     """The bundled robot, loaded once per worker process."""
     global _ROBOT
     if _ROBOT is None:
-        from inertial_dr.robots.robot import load_robot
+        from inertial_dr.robots import load_robot
 
         _ROBOT = load_robot()
     return _ROBOT

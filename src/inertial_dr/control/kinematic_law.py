@@ -13,7 +13,7 @@ import pinocchio as pin
 from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.inverses.fast import approx_pseudo_inverse_3_E, jddag_law_kernel
 from inertial_dr.kinematics.jacobians import coordinate_frame_transform
-from inertial_dr.robots.robot import Robot
+from inertial_dr.robots import Robot
 from inertial_dr.core.checks import check_vector
 
 
@@ -40,10 +40,10 @@ class JddagLaw:
     """Eq. 3.6 for the cart + PUMA; ``delta_theta(theta, T_0_E)`` returns Δθ_d (6,)."""
 
     def __init__(self, robot: Robot, eta0, Kc, sigma_min: float, T_0_E_desired):
-        if not robot.is_cart_puma:
+        if not all(f in robot.frames for f in ("3", "6", "9", "E")):
             raise ConfigurationError("the J‡ law needs the report's frames 3, 6, 9 and E (the cart + PUMA model)")
         self.robot = robot
-        self.eta0 = check_vector(eta0, robot.platform_v.size, "eta0")
+        self.eta0 = check_vector(eta0, robot.base_v.size, "eta0")
         self.Kc = check_gain_matrix(Kc)
         sigma_min = float(sigma_min)
         if not np.isfinite(sigma_min) or sigma_min < 0:
@@ -55,7 +55,7 @@ class JddagLaw:
         arm = robot.arm_v
         contiguous = arm.size and np.array_equal(arm, np.arange(arm[0], arm[0] + arm.size))
         self._arm = slice(int(arm[0]), int(arm[0]) + arm.size) if contiguous else arm
-        self._q[robot.platform_v] = self.eta0
+        self._q[robot.base_v] = self.eta0
         m = robot.model
         self._f3, self._f6, self._f9, self._fE = (robot.frame_id(f) for f in ("3", "6", "9", "E"))
         pin.framesForwardKinematics(m, self._data, self._q)

@@ -6,7 +6,7 @@ import numpy as np
 import pinocchio as pin
 
 from inertial_dr.core.checks import check_vector
-from inertial_dr.robots.robot import Robot
+from inertial_dr.robots import Robot
 
 
 def mass_matrix(robot: Robot, q) -> np.ndarray:

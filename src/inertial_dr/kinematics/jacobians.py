@@ -11,7 +11,7 @@ import pinocchio as pin
 
 from inertial_dr.core.errors import ShapeError
 from inertial_dr.core.checks import check_vector
-from inertial_dr.robots.robot import Robot
+from inertial_dr.robots import Robot
 
 
 def joints_after(robot: Robot, frame) -> np.ndarray:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from inertial_dr.robots.robot import Robot
+from inertial_dr.robots import Robot
 
 
 def _update(robot: Robot, q: np.ndarray) -> None:

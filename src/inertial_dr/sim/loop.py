@@ -32,7 +32,7 @@ from inertial_dr.bases.disturbances import Disturbance, Zero, as_disturbance
 from inertial_dr.core.errors import ConfigurationError, ResultFileNotFoundError, ShapeError, SimulationDivergedError
 from inertial_dr.core.files import atomic_write
 from inertial_dr.studies.cirsse130.cart_puma import NOMINAL_ETA0, NOMINAL_THETA_DEG
-from inertial_dr.robots.robot import Robot, load_robot
+from inertial_dr.robots import Robot, load_robot
 from inertial_dr.core.checks import check_vector
 
 INTEGRATORS = ("semi_implicit_euler", "rk4")
@@ -117,8 +117,8 @@ def default_platform_gains(robot: Robot, q0: np.ndarray) -> PIDGains:
     """Platform servo (M = I, so gains are torques): ω = 8 rad/s, ζ = 0.8 on each joint's
     inertia at the start configuration, as one would tune the cart drives."""
     M = pin.crba(robot.model, robot.model.createData(), q0)
-    inertia = np.diag(M)[robot.platform_v]
-    return PIDGains.from_bandwidth(omega=8.0, zeta=0.8, n=robot.platform_v.size, integral_ratio=0.2,
+    inertia = np.diag(M)[robot.base_v]
+    return PIDGains.from_bandwidth(omega=8.0, zeta=0.8, n=robot.base_v.size, integral_ratio=0.2,
                                    inertia=inertia, velocity_filter_hz=20.0)
 
 
@@ -289,7 +289,7 @@ def simulate(
     if not isinstance(scenario, Scenario):
         raise ConfigurationError(f"simulate() needs a Scenario, got {type(scenario).__name__}")
     robot = load_robot() if robot is None else robot
-    if not robot.is_cart_puma:
+    if not all(f in robot.frames for f in ("3", "6", "9", "E")):
         raise ConfigurationError("simulate() needs the cart + PUMA model (frames 0-9, E and the two joint groups)")
     sc = scenario
     rates = sc.rates
@@ -297,7 +297,7 @@ def simulate(
     model = robot.model if sc.gravity else _without_gravity(robot.model)
     data = model.createData()
     ctrl_data = model.createData()  # the servo's own model evaluations, at the nominal platform
-    pv, av = _as_slice(robot.platform_v), _as_slice(robot.arm_v)  # slices index cheaper in the loop
+    pv, av = _as_slice(robot.base_v), _as_slice(robot.arm_v)  # slices index cheaper in the loop
     fE = robot.frame_id("E")
 
     q = robot.neutral()
@@ -485,7 +485,7 @@ def _diverged(robot: Robot, q: np.ndarray, t: float, log: _Log, lo: np.ndarray, 
     if first.size:
         log.k = int(first[0])
         t, q = float(log.t[log.k]), logged[log.k].copy()
-    names = robot.platform_joints + robot.arm_joints
+    names = robot.base_joints + robot.arm_joints
     if not np.all(np.isfinite(q)):
         where = "the state became NaN/inf"
     else:

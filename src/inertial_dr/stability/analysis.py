@@ -37,7 +37,7 @@ from inertial_dr.core.files import atomic_write_text
 from inertial_dr.studies.cirsse130.inverse_maps import inverse_jacobian_3_E
 from inertial_dr.kinematics.jacobians import coordinate_frame_transform, jacobian
 from inertial_dr.kinematics.poses import frame_pose
-from inertial_dr.robots.robot import Robot, load_robot
+from inertial_dr.robots import Robot, load_robot
 from inertial_dr.core.checks import check_vector
 from inertial_dr.sim.loop import Rates, Scenario, default_arm_gains, default_platform_gains, simulate
 
@@ -493,7 +493,7 @@ class LinearLoop:
         """Apply the linear events to the rows of Z (shape (n_kc, n_states, ncols)), in place."""
         L, _, m = self._layout()
         T = self.rates.servo_period_s
-        arm, plat = self.robot.arm_v, self.robot.platform_v
+        arm, plat = self.robot.arm_v, self.robot.base_v
         ga, gp = self.arm_gains, self.platform_gains
         aa = 1.0 - math.exp(-2 * math.pi * ga.velocity_filter_hz * T)
         ap = 1.0 - math.exp(-2 * math.pi * gp.velocity_filter_hz * T)
@@ -583,7 +583,7 @@ class LinearLoop:
         z = np.zeros(n)
         q0 = np.concatenate([scenario.eta0, scenario.theta0])
         dq = q0 - self.q_eq
-        arm, plat = robot.arm_v, robot.platform_v
+        arm, plat = robot.arm_v, robot.base_v
         z[L["Q"]] = dq
         z[L["AP"]] = dq[arm]
         z[L["ENC"]] = dq[arm]
@@ -603,7 +603,7 @@ class LinearLoop:
 
 def _nominal_gravity(robot: Robot, q, eta0) -> np.ndarray:
     qn = np.array(q, dtype=float)
-    qn[robot.platform_v] = eta0
+    qn[robot.base_v] = eta0
     return pin.computeGeneralizedGravity(robot.model, robot.model.createData(), qn).copy()
 
 
@@ -655,7 +655,7 @@ def linearize_loop(robot: Robot, scenario, delta, *, servo_gain: float = 1.0) ->
     q_eq = np.concatenate([eta0 + delta, theta])
     tau_eq = pin.computeGeneralizedGravity(robot.model, data, q_eq).copy()
 
-    arm, plat = robot.arm_v, robot.platform_v
+    arm, plat = robot.arm_v, robot.base_v
     arm_gains = (scenario.arm_gains or default_arm_gains()).scaled(servo_gain)
     plat_gains = scenario.platform_gains or default_platform_gains(robot, q0)
     q_nom = q_eq.copy()
@@ -693,7 +693,7 @@ def single_rate_loop(loop: LinearLoop, kc: float, period_s: float | None = None)
     """
     T = loop.rates.servo_period_s if period_s is None else float(period_s)
     robot = loop.robot
-    arm, plat = robot.arm_v, robot.platform_v
+    arm, plat = robot.arm_v, robot.base_v
     n = robot.nv
     qn = [f"q{i + 1}" for i in range(n)]
     tn = [f"tau{i + 1}" for i in range(n)]

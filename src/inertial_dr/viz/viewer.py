@@ -59,7 +59,7 @@ import zmq
 from inertial_dr.core.errors import ConfigurationError, ShapeError, URDFError, ViewerError
 from inertial_dr.core.files import atomic_write_text
 from inertial_dr.kinematics.poses import frame_pose
-from inertial_dr.robots.robot import Robot, load_robot
+from inertial_dr.robots import Robot, load_robot
 
 DEFAULT_HOST = "127.0.0.1"
 DEFAULT_FPS = 30.0
@@ -289,11 +289,11 @@ class Viewer:
             )
         try:
             visual_model = pin.buildGeomFromUrdf(
-                self.robot.model, str(self.robot.urdf_path), pin.GeometryType.VISUAL,
-                package_dirs=[str(self.robot.urdf_path.parent)],
+                self.robot.model, str(self.robot.source), pin.GeometryType.VISUAL,
+                package_dirs=[str(self.robot.source.parent)],
             )
         except (RuntimeError, ValueError) as exc:
-            raise URDFError(f"cannot build the visual model of {self.robot.urdf_path}: {exc}") from None
+            raise URDFError(f"cannot build the visual model of {self.robot.source}: {exc}") from None
 
         self._server = _Server(host, port)
         self._finalizer = weakref.finalize(self, self._server.close)
@@ -445,7 +445,7 @@ class Viewer:
 
     def _carried_q(self, q: np.ndarray) -> np.ndarray:
         carried = self._reference.copy()
-        carried[self.robot.platform_v] = q[self.robot.platform_v]
+        carried[self.robot.base_v] = q[self.robot.base_v]
         return carried
 
     def _place(self, target, q: np.ndarray, T_0_E: np.ndarray) -> np.ndarray:
@@ -497,7 +497,7 @@ class Viewer:
         from inertial_dr.sim.loop import simulate
 
         q0 = self.robot.neutral()
-        q0[self.robot.platform_v] = scenario.eta0
+        q0[self.robot.base_v] = scenario.eta0
         q0[self.robot.arm_v] = scenario.theta0
         drawer = self.live(desired=frame_pose(self.robot, q0, self._tool), fps=fps, speed=speed)
         try:

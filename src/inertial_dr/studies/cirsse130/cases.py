@@ -26,7 +26,7 @@ from inertial_dr.studies.cirsse130.chapter2 import norm_sweep, well_edges
 from inertial_dr.studies.cirsse130.closed_forms import det_closed_form
 from inertial_dr.studies.cirsse130.cart_puma import NOMINAL_THETA_DEG
 from inertial_dr.metrics import a_mse_db, max_error, max_overshoot, mse, settling_time
-from inertial_dr.robots.robot import Robot
+from inertial_dr.robots import Robot
 from inertial_dr.sim.loop import Scenario, SimResult
 
 DEG = math.pi / 180.0

@@ -19,7 +19,7 @@ from inertial_dr.inverses.reference import approx_pseudo_inverse, pseudo_inverse
 from inertial_dr.studies.cirsse130.closed_forms import SINGULAR_JOINT, SINGULARITIES, arm_angles, singular_angle
 from inertial_dr.kinematics.jacobians import jacobian
 from inertial_dr.studies.cirsse130.cart_puma import NOMINAL_ETA0, NOMINAL_THETA_DEG
-from inertial_dr.robots.robot import Robot, load_robot
+from inertial_dr.robots import Robot, load_robot
 
 #: Figure number of each singularity in the report.
 FIGURES = {"hand_over_head": "2.2", "arm_fully_stretched": "2.3", "wrist": "2.4"}

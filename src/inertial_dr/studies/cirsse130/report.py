@@ -21,7 +21,7 @@ from inertial_dr.studies.cirsse130.chapter2 import REPORT_HALF_WIDTH_DEG, chapte
 from inertial_dr.core.errors import ConfigurationError, SimulationDivergedError
 from inertial_dr.core.files import atomic_write_text
 from inertial_dr.studies.cirsse130.closed_forms import SINGULARITIES
-from inertial_dr.robots.robot import Robot, load_robot
+from inertial_dr.robots import Robot, load_robot
 from inertial_dr.viz.plots import chapter5 as P
 from inertial_dr.viz.plots import save_figure
 from inertial_dr.viz.plots.chapter2 import norm_sweep_figure

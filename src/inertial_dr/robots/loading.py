@@ -1,0 +1,163 @@
+"""``load_robot``: a URDF (the bundled cart + PUMA by default) as a :class:`Robot` with its roles.
+
+Roles are found from the model where possible and can be given explicitly:
+
+* base joints: the SRDF group ``base`` (or ``base_joints=``); none for a fixed arm;
+* arm joints: the SRDF group ``arm``, else every other actuated joint;
+* world: the root link; mount: the parent link of the first arm joint; arm root: the same;
+* tool: the SRDF end-effector link, else the deepest link after the last arm joint;
+* wrist centre: fitted to the last three arm axes (:mod:`inertial_dr.robots.wrist`);
+* nominal configuration: the SRDF group state ``nominal``, else the neutral one.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from inertial_dr.core.errors import UnknownFrameError, URDFError
+from inertial_dr.robots.robot import FrameRoles, Robot, WristGeometry, configuration_indices, velocity_indices
+from inertial_dr.robots.srdf import SemanticInfo, read_srdf
+from inertial_dr.robots.urdf import read_urdf
+from inertial_dr.robots.wrist import fit_wrist_centre, wrist_centre_frame
+
+BUNDLED = "cart_puma"
+
+
+def default_urdf_path() -> Path:
+    """The bundled cart + PUMA model (a copy of ``urdf/cart_puma.urdf`` shipped as package data)."""
+    return Path(str(resources.files("inertial_dr.data").joinpath(f"{BUNDLED}.urdf")))
+
+
+def load_robot(spec: str | Path | None = None, *, base_joints=None, roles: dict | None = None) -> Robot:
+    """Load a robot: ``None`` or ``"cart_puma"`` (the bundled model) or a URDF path.
+
+    A ``.srdf`` file next to the URDF, with the same stem, supplies groups, the tool and the
+    nominal configuration. ``base_joints`` overrides the SRDF's base group; ``roles`` overrides
+    any detected frame role (keys of :class:`FrameRoles`).
+    """
+    path = default_urdf_path() if spec is None or str(spec) == BUNDLED else Path(spec)
+    model, _ = read_urdf(path)
+    srdf_path = path.with_suffix(".srdf")
+    semantic = read_srdf(srdf_path) if srdf_path.is_file() else SemanticInfo()
+    name = path.stem
+    return build_robot(model, name, path, semantic, base_joints=base_joints, roles=roles)
+
+
+def _report_frame_aliases(model: pin.Model, frames: dict[str, int]) -> None:
+    """Frames named ``link_<x>`` are also ``<x>`` when the root link is ``link_0`` (the report's
+    numbered frames, so ``"0"``–``"9"`` and ``"E"`` name the bundled model's frames)."""
+    if "link_0" not in frames:
+        return
+    for name, fid in list(frames.items()):
+        if name.startswith("link_") and name[5:] not in frames:
+            frames[name[5:]] = fid
+
+
+def _finite_limits(model: pin.Model) -> None:
+    """Unbounded URDF limits come through as ±inf or ±max float; keep them finite for sampling."""
+    lo, hi = np.asarray(model.lowerPositionLimit), np.asarray(model.upperPositionLimit)
+    if model.nq == model.nv:
+        model.lowerPositionLimit = np.where(np.isfinite(lo) & (lo > -1e10), lo, -math.pi)
+        model.upperPositionLimit = np.where(np.isfinite(hi) & (hi < 1e10), hi, math.pi)
+
+
+def _deepest_link_after(model: pin.Model, frames: dict[str, int], joint_id: int) -> str:
+    """The BODY frame furthest down the tree below ``joint_id`` (ties: the last defined)."""
+    below = {j for j in range(1, model.njoints) if joint_id in model.supports[j].tolist()}
+    best, best_depth = None, -1
+    for name, fid in frames.items():
+        f = model.frames[fid]
+        if f.type != pin.FrameType.BODY or f.parentJoint not in below or name != f.name:
+            continue
+        depth, parent = 0, f.parentFrame
+        while parent > 0:
+            depth, parent = depth + 1, model.frames[parent].parentFrame
+        if depth >= best_depth:
+            best, best_depth = name, depth
+    if best is None:
+        raise URDFError(f"no link below joint {model.names[joint_id]!r} to serve as the tool")
+    return best
+
+
+def build_robot(model: pin.Model, name: str, source: Path | None, semantic: SemanticInfo = SemanticInfo(), *,
+                base_joints=None, roles: dict | None = None) -> Robot:
+    """A :class:`Robot` from a Pinocchio model, with roles detected (see the module note)."""
+    _finite_limits(model)
+    frames = {model.frames[f].name: f for f in range(model.nframes)}
+    _report_frame_aliases(model, frames)
+    joint_names = [model.names[j] for j in range(1, model.njoints)]
+    base = tuple(semantic.groups.get("base", ()) if base_joints is None else base_joints)
+    unknown = [j for j in base if j not in joint_names]
+    if unknown:
+        raise UnknownFrameError(f"unknown base joints {unknown}; joints: {joint_names}")
+    arm = tuple(semantic.groups.get("arm", ())) or tuple(
+        j for j in joint_names if j not in base and model.joints[model.getJointId(j)].nv > 0)
+    unknown = [j for j in arm if j not in joint_names]
+    if unknown:
+        raise UnknownFrameError(f"unknown arm joints {unknown}; joints: {joint_names}")
+    given = dict(roles or {})
+    unknown_roles = set(given) - set(FrameRoles.__dataclass_fields__)
+    if unknown_roles:
+        raise URDFError(f"unknown frame roles {sorted(unknown_roles)}; roles: {list(FrameRoles.__dataclass_fields__)}")
+
+    first_arm, last_arm = model.getJointId(arm[0]), model.getJointId(arm[-1])
+    world = model.frames[1].name if model.nframes > 1 else "universe"
+    mount = next(n for n, f in frames.items() if f == _parent_body_frame(model, first_arm))
+    tool = semantic.end_effector_link or _deepest_link_after(model, frames, last_arm)
+    wrist, wrist_frame = None, tool  # fewer than three arm joints: no wrist
+    if len(arm) >= 3:
+        centre, miss, forearm_id = fit_wrist_centre(model, arm[-3:])
+        wrist_frame = given.get("wrist_centre") or wrist_centre_frame(model, forearm_id, centre, frames, arm[-3:])
+        forearm = next(n for n, f in frames.items() if f == _joint_body_frame(model, forearm_id))
+    detected = {"world": world, "mount": mount, "arm_root": mount, "wrist_centre": wrist_frame, "tool": tool}
+    detected.update(given)
+    for role, frame in detected.items():
+        if frame not in frames:
+            raise UnknownFrameError(f"frame role {role} = {frame!r} is not a frame of {name}")
+    # prefer the short aliases ("3", "E") where the model has them
+    short = {v: k for k, v in frames.items() if len(k) < len(model.frames[v].name)}
+    roles_ = FrameRoles(**{r: short.get(frames[f], f) for r, f in detected.items()})
+    if len(arm) >= 3:
+        wrist = WristGeometry(joints=tuple(arm[-3:]), miss_distance_m=miss,
+                              forearm_frame=short.get(frames[forearm], forearm), centre_in_forearm=centre)
+
+    nominal = pin.neutral(model)
+    state = semantic.states.get("nominal", {})
+    for joint, value in state.items():
+        if joint not in joint_names:
+            raise URDFError(f"{name}: nominal state names unknown joint {joint!r}")
+        jm = model.joints[model.getJointId(joint)]
+        if jm.nq != 1:
+            raise URDFError(f"{name}: nominal state of multi-coordinate joint {joint!r} is not supported")
+        nominal[jm.idx_q] = value
+    return Robot(model=model, name=name, source=source, frames=frames, roles=roles_, base_joints=base,
+                 arm_joints=arm, base_v=velocity_indices(model, base), arm_v=velocity_indices(model, arm),
+                 base_q=configuration_indices(model, base), arm_q=configuration_indices(model, arm),
+                 nominal_q=nominal, wrist=wrist, data=model.createData())
+
+
+def _joint_body_frame(model: pin.Model, joint_id: int) -> int:
+    """The BODY frame of the link a joint moves (its child link)."""
+    for f in range(model.nframes):
+        fr = model.frames[f]
+        if fr.parentJoint == joint_id and fr.type == pin.FrameType.BODY:
+            return f
+    return 0
+
+
+def _parent_body_frame(model: pin.Model, joint_id: int) -> int:
+    """The BODY frame of the link a joint is attached to (its parent link)."""
+    return model.frames[model.getFrameId(model.names[joint_id], pin.FrameType.JOINT)].parentFrame
+
+
+def with_roles(robot: Robot, **roles) -> Robot:
+    """``robot`` with some frame roles replaced (names must be frames of the robot)."""
+    for role, frame in roles.items():
+        robot.frame_id(frame)
+    return replace(robot, roles=replace(robot.roles, **roles))

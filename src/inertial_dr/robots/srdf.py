@@ -1,0 +1,35 @@
+"""The parts of an SRDF file the toolkit reads: joint groups ``base`` and ``arm``, the ``tool``
+end-effector link, and named configurations (``<group_state>``)."""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from inertial_dr.core.errors import URDFError
+
+
+@dataclass(frozen=True)
+class SemanticInfo:
+    groups: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    end_effector_link: str | None = None
+    states: dict[str, dict[str, float]] = field(default_factory=dict)
+
+
+def read_srdf(path: str | Path) -> SemanticInfo:
+    """Groups (by joint), the first end-effector's parent link, and group states of an SRDF."""
+    path = Path(path)
+    try:
+        root = ET.fromstring(path.read_text())
+    except (ET.ParseError, UnicodeDecodeError, OSError) as exc:
+        raise URDFError(f"{path} is not a readable SRDF file: {exc}") from None
+    groups = {g.get("name"): tuple(j.get("name") for j in g.findall("joint")) for g in root.findall("group")}
+    ee = root.find("end_effector")
+    states = {}
+    for s in root.findall("group_state"):
+        try:
+            states[s.get("name")] = {j.get("name"): float(j.get("value")) for j in s.findall("joint")}
+        except (TypeError, ValueError):
+            raise URDFError(f"{path}: group_state {s.get('name')!r} has a joint value that is not a number") from None
+    return SemanticInfo(groups, None if ee is None else ee.get("parent_link"), states)

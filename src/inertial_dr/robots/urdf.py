@@ -1,0 +1,78 @@
+"""Reading a URDF into a Pinocchio model: structure checks urdfdom would reject without saying
+why, and reflected rotor inertia (Jm·G²) from ``<transmission>`` elements as armature."""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import pinocchio as pin
+
+from inertial_dr.core.errors import ModelFileNotFoundError, URDFError
+
+
+def _check_structure(root: ET.Element, urdf_path: Path) -> None:
+    """Refuse what urdfdom would reject with a message that does not say why."""
+    if root.tag != "robot":
+        raise URDFError(f"{urdf_path}: expected a <robot> root element, got <{root.tag}>")
+    links = {link.get("name") for link in root.findall("link")}
+    if not links:
+        raise URDFError(f"{urdf_path}: <robot> has no <link> elements")
+    for joint in root.findall("joint"):
+        for role in ("parent", "child"):
+            element = joint.find(role)
+            name = None if element is None else element.get("link")
+            if name not in links:
+                raise URDFError(
+                    f"{urdf_path}: joint {joint.get('name')!r} references missing {role} link "
+                    f"{name!r}; links: {', '.join(sorted(links))}"
+                )
+
+
+def _read_armature(root: ET.Element) -> dict[str, float]:
+    """Reflected rotor inertia Jm·G² per joint from ``<transmission>`` elements.
+
+    Each actuator may carry ``<mechanicalReduction>`` (G) and ``<motorInertia>`` (Jm);
+    transmissions without a motor inertia contribute nothing.
+    """
+    armature = {}
+    for tr in root.iter("transmission"):
+        joint = tr.find("joint")
+        actuator = tr.find("actuator")
+        if joint is None or actuator is None:
+            continue
+        jm = actuator.findtext("motorInertia")
+        if jm is None:
+            continue
+        try:
+            gear = float(actuator.findtext("mechanicalReduction") or 1.0)
+            armature[joint.get("name")] = float(jm) * gear**2
+        except ValueError:
+            raise URDFError(f"transmission of joint {joint.get('name')!r}: motorInertia and "
+                            "mechanicalReduction must be numbers") from None
+    return armature
+
+def read_urdf(path: str | Path) -> tuple[pin.Model, ET.Element]:
+    """The Pinocchio model of a URDF file (armature applied) and its XML root."""
+    urdf_path = Path(path)
+    if not urdf_path.is_file():
+        raise ModelFileNotFoundError(f"URDF file not found: {urdf_path}")
+    try:
+        text = urdf_path.read_text()
+        root = ET.fromstring(text)
+    except (ET.ParseError, UnicodeDecodeError) as exc:
+        raise URDFError(f"{urdf_path} is not well-formed XML: {exc}") from None
+    _check_structure(root, urdf_path)
+    armature = _read_armature(root)
+    try:
+        model = pin.buildModelFromXML(text)
+    except (RuntimeError, ValueError) as exc:
+        raise URDFError(f"{urdf_path} is not a valid URDF for Pinocchio: {exc}") from None
+    if model.nv == 0:
+        raise URDFError(f"{urdf_path} has no movable joints")
+    joint_names = [model.names[j] for j in range(1, model.njoints)]
+    for name, value in armature.items():
+        if name not in joint_names:
+            raise URDFError(f"transmission names unknown joint {name!r}")
+        model.armature[model.joints[model.getJointId(name)].idx_v] = value
+    return model, root

@@ -1,0 +1,83 @@
+"""Wrist detection: where the last three arm axes come closest to one point, and how far they miss.
+
+The centre is the least-squares point of the three axis lines, fixed in the link before them
+(the forearm) and fitted over several configurations at once, so for a non-spherical wrist it
+is the single forearm-fixed point of least offset. A spherical wrist misses by 0 (to rounding).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from inertial_dr.core.errors import URDFError
+
+#: Configurations sampled (seeded) to fit the centre and measure the miss distance.
+SAMPLES = 16
+#: An existing frame is used as the wrist centre when its origin is this close (m) to it.
+SAME_POINT_TOL_M = 1e-9
+
+
+def _axes_in_forearm(model, data, q, wrist_ids, forearm_id):
+    """(points, directions) of the wrist axes in forearm coordinates at q."""
+    pin.forwardKinematics(model, data, q)
+    pin.computeJointJacobians(model, data, q)
+    fM = data.oMi[forearm_id]
+    points, dirs = [], []
+    for j in wrist_ids:
+        J = pin.getJointJacobian(model, data, j, pin.LOCAL_WORLD_ALIGNED)
+        idx = model.joints[j].idx_v
+        w = J[3:, idx]
+        if np.linalg.norm(w) < 0.5:
+            raise URDFError(f"wrist joint {model.names[j]!r} is not revolute: the wrist centre needs three rotation axes")
+        points.append(fM.rotation.T @ (data.oMi[j].translation - fM.translation))
+        dirs.append(fM.rotation.T @ (w / np.linalg.norm(w)))
+    return np.array(points), np.array(dirs)
+
+
+def fit_wrist_centre(model: pin.Model, wrist_joints, rng_seed: int = 0):
+    """(centre in the forearm frame (3,), miss distance m, forearm joint id) for three joints."""
+    if len(wrist_joints) != 3:
+        raise URDFError(f"a wrist has three joints, got {list(wrist_joints)}")
+    data = model.createData()
+    wrist_ids = [model.getJointId(n) for n in wrist_joints]
+    forearm_id = model.parents[wrist_ids[0]]
+    rng = np.random.default_rng(rng_seed)
+    lo = np.where(np.isfinite(model.lowerPositionLimit), model.lowerPositionLimit, -np.pi)
+    hi = np.where(np.isfinite(model.upperPositionLimit), model.upperPositionLimit, np.pi)
+    configs = [pin.neutral(model)] + [pin.randomConfiguration(model, lo, hi) for _ in range(SAMPLES - 1)]
+    A, b, lines = np.zeros((3, 3)), np.zeros(3), []
+    for q in configs:
+        points, dirs = _axes_in_forearm(model, data, q, wrist_ids, forearm_id)
+        for c, a in zip(points, dirs):
+            P = np.eye(3) - np.outer(a, a)
+            A += P
+            b += P @ c
+            lines.append((c, a))
+    centre = np.linalg.lstsq(A, b, rcond=None)[0]
+    miss = max(np.linalg.norm((np.eye(3) - np.outer(a, a)) @ (centre - c)) for c, a in lines)
+    return centre, float(miss), forearm_id
+
+
+def wrist_centre_frame(model: pin.Model, forearm_id: int, centre: np.ndarray, frames: dict[str, int],
+                       wrist_joints) -> str:
+    """The name of a frame at the wrist centre: an existing one whose origin stays on it (the one
+    nearest the tool), or a new operational frame ``wrist_centre`` on the forearm."""
+    data = model.createData()
+    wrist_ids = {model.getJointId(n) for n in wrist_joints} | {forearm_id}
+    rng = np.random.default_rng(1)
+    lo = np.where(np.isfinite(model.lowerPositionLimit), model.lowerPositionLimit, -np.pi)
+    hi = np.where(np.isfinite(model.upperPositionLimit), model.upperPositionLimit, np.pi)
+    configs = [pin.neutral(model)] + [pin.randomConfiguration(model, lo, hi) for _ in range(3)]
+    names = [n for n, f in frames.items() if model.frames[f].parentJoint in wrist_ids]
+    ok = set(names)
+    for q in configs:
+        pin.framesForwardKinematics(model, data, q)
+        c = data.oMi[forearm_id].act(centre)
+        ok = {n for n in ok if np.linalg.norm(data.oMf[frames[n]].translation - c) < SAME_POINT_TOL_M}
+    if ok:  # the deepest such frame, e.g. the report's frame 9
+        return max(ok, key=lambda n: (model.frames[frames[n]].parentJoint, frames[n]))
+    name = "wrist_centre"
+    fid = model.addFrame(pin.Frame(name, forearm_id, pin.SE3(np.eye(3), centre), pin.FrameType.OP_FRAME))
+    frames[name] = fid
+    return name

@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pinocchio as pin
+
+from inertial_dr.sim.plant import RigidBodyPlant
 import pytest
 
 from inertial_dr.studies.cirsse130 import cases as X
@@ -78,27 +80,26 @@ def test_halving_the_step_changes_the_trajectory_by_less_than_0_1_mm(robot, step
     assert np.abs(fine.T_0_E[:, :3, 3] - step10.T_0_E[:, :3, 3]).max() < 1e-4
 
 
-def _free_motion(robot, step, seconds=10.0, h=3e-4):
-    model = robot.model.copy()
-    model.gravity = pin.Motion.Zero()
-    data = model.createData()
+def _free_motion(robot, integrator, seconds=10.0, h=3e-4):
+    plant = RigidBodyPlant(robot, integrator, gravity=False)
+    model, data = plant.model, plant.data
     q = q_nominal()
     v = np.array([0.02, 0.1, -0.05, 0.5, -0.4, 0.3, 0.8, -0.6, 0.9])
     energy0 = pin.computeKineticEnergy(model, data, q, v)
     energies = []
     for _ in range(100):
-        step(model, data, q, v, np.zeros(9), h, int(round(seconds / h / 100)))
+        plant.step(q, v, np.zeros(9), h, int(round(seconds / h / 100)))
         energies.append(pin.computeKineticEnergy(model, data, q, v))
     return np.abs(np.array(energies) - energy0).max() / energy0
 
 
 def test_semi_implicit_euler_conserves_energy_to_2e_4_without_torque_or_gravity(robot):
     """Symplectic Euler: the energy error stays bounded (measured 6e-5 over 10 s), no drift."""
-    assert _free_motion(robot, S.step_semi_implicit_euler) < 2e-4
+    assert _free_motion(robot, "semi_implicit_euler") < 2e-4
 
 
 def test_rk4_conserves_energy_to_1e_10_without_torque_or_gravity(robot):
-    assert _free_motion(robot, S.step_rk4, seconds=2.0) < 1e-10
+    assert _free_motion(robot, "rk4", seconds=2.0) < 1e-10
 
 
 def test_jddag_law_cancels_the_error_when_the_platform_is_nominal(robot, rng):

@@ -424,7 +424,7 @@ def loop_counts(scenario) -> LoopCounts:
 def floor_run(robot: Robot, scenario, counts: LoopCounts) -> float:
     """Wall seconds of the bare Pinocchio calls a run makes, in the same counts: sensor FK,
     the law's Jacobian, the servo's M and g, and ABA + integration per tick."""
-    from inertial_dr.sim.loop import step_rk4, step_semi_implicit_euler
+    from inertial_dr.sim.plant import RigidBodyPlant
 
     m = robot.model
     d, dc = m.createData(), m.createData()
@@ -435,7 +435,7 @@ def floor_run(robot: Robot, scenario, counts: LoopCounts) -> float:
     tau = pin.computeGeneralizedGravity(m, dc, q).copy()
     fE, f9 = robot.frame_id("E"), robot.frame_id("9")
     lwa = pin.LOCAL_WORLD_ALIGNED
-    step = step_rk4 if scenario.integrator == "rk4" else step_semi_implicit_euler
+    plant = RigidBodyPlant(robot, scenario.integrator, scenario.gravity)
     t0 = time.perf_counter()
     for _ in range(counts.sensor):
         pin.forwardKinematics(m, d, q)
@@ -447,7 +447,7 @@ def floor_run(robot: Robot, scenario, counts: LoopCounts) -> float:
     for _ in range(counts.servo):
         pin.crba(m, dc, q)
         pin.computeGeneralizedGravity(m, dc, q)
-    step(m, d, q, v, tau, scenario.rates.base_dt_s, counts.ticks)
+    plant.step(q, v, tau, scenario.rates.base_dt_s, counts.ticks)
     return time.perf_counter() - t0
 
 
@@ -878,7 +878,7 @@ def bench_stability(rep: Report, robot: Robot) -> None:
 def _plant_task(n_ticks: int) -> int:
     """The plant alone (ABA + integration, no controller, nothing to ship back): the ideal
     parallel task of the same kind of work as a run."""
-    from inertial_dr.sim.loop import step_semi_implicit_euler
+    from inertial_dr.sim.plant import RigidBodyPlant
     from inertial_dr.sweep import _robot
 
     robot = _robot()
@@ -887,7 +887,7 @@ def _plant_task(n_ticks: int) -> int:
     q = robot.neutral()
     v = np.zeros(m.nv)
     tau = pin.computeGeneralizedGravity(m, d, q).copy()
-    step_semi_implicit_euler(m, d, q, v, tau, 0.0003, n_ticks)
+    RigidBodyPlant(robot).step(q, v, tau, 0.0003, n_ticks)
     return n_ticks
 
 

@@ -34,6 +34,7 @@ from inertial_dr.core.files import atomic_write
 from inertial_dr.studies.cirsse130.cart_puma import NOMINAL_ETA0, NOMINAL_THETA_DEG
 from inertial_dr.robots import Robot, load_robot
 from inertial_dr.core.checks import check_vector
+from inertial_dr.sim.plant import Plant, RigidBodyPlant
 
 INTEGRATORS = ("semi_implicit_euler", "rk4")
 #: A joint this far past its limit (rad, or m for the track) means the run has diverged.
@@ -280,6 +281,7 @@ def simulate(
     robot: Robot | None = None,
     progress: bool = False,
     on_log: Callable[[float, np.ndarray, np.ndarray], None] | None = None,
+    plant: Plant | None = None,
 ) -> SimResult:
     """Run ``scenario`` on ``robot`` (default: the bundled cart + PUMA) and return the log.
 
@@ -342,7 +344,7 @@ def simulate(
     pending: deque[tuple[int, np.ndarray]] = deque()
     T_meas = T_des.copy()
 
-    step = step_rk4 if sc.integrator == "rk4" else step_semi_implicit_euler
+    plant = RigidBodyPlant(robot, sc.integrator, sc.gravity) if plant is None else plant
     bar = _progress_bar(sc, progress)
     pattern = event_pattern(rates, sc.rejection)
     period = rates.hyperperiod_ticks
@@ -362,7 +364,7 @@ def simulate(
                 n = block + offset
                 if n >= n_ticks:
                     break
-                step(model, data, q, v, tau, h, n - n_done)
+                plant.step(q, v, tau, h, n - n_done)
                 n_done = n
                 t = n * h
                 if is_sensor:
@@ -410,7 +412,7 @@ def simulate(
             # logged sample past the margin, so "when" keeps the sensor's resolution.
             if not ((q >= lo).all() and (q <= hi).all()):  # NaN fails both comparisons
                 raise _diverged(robot, q, n_done * h, log, lo, hi)
-        step(model, data, q, v, tau, h, n_ticks - n_done)
+        plant.step(q, v, tau, h, n_ticks - n_done)
     finally:
         np.seterr(**saved_err)
         if bar is not None:
@@ -438,29 +440,6 @@ def event_pattern(rates: Rates, jddag: bool = True) -> list[tuple[int, bool, boo
         if any(flags):
             out.append((n, *flags))
     return out
-
-
-def step_semi_implicit_euler(model, data, q, v, tau, h, count):
-    """``count`` ticks of ``v += h·ABA(q, v, τ); q += h·v``, in place (vector-space joints)."""
-    aba = pin.aba
-    for _ in range(count):
-        v += h * aba(model, data, q, v, tau)
-        q += h * v
-
-
-def step_rk4(model, data, q, v, tau, h, count):
-    """``count`` classical RK4 ticks with τ held, in place (vector-space joints)."""
-    aba = pin.aba
-    for _ in range(count):
-        a1 = aba(model, data, q, v, tau).copy()
-        v2 = v + 0.5 * h * a1
-        a2 = aba(model, data, q + 0.5 * h * v, v2, tau).copy()
-        v3 = v + 0.5 * h * a2
-        a3 = aba(model, data, q + 0.5 * h * v2, v3, tau).copy()
-        v4 = v + h * a3
-        a4 = aba(model, data, q + h * v3, v4, tau).copy()
-        q += h / 6.0 * (v + 2 * v2 + 2 * v3 + v4)
-        v += h / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
 
 
 def _without_gravity(model: pin.Model) -> pin.Model:

@@ -60,6 +60,7 @@ from inertial_dr.core.errors import ConfigurationError, ShapeError, URDFError, V
 from inertial_dr.core.files import atomic_write_text
 from inertial_dr.kinematics.poses import frame_pose
 from inertial_dr.robots import Robot, load_robot
+from inertial_dr.robots.geometry import load_visual_model
 
 DEFAULT_HOST = "127.0.0.1"
 DEFAULT_FPS = 30.0
@@ -287,13 +288,7 @@ class Viewer:
                 UserWarning,
                 stacklevel=2,
             )
-        try:
-            visual_model = pin.buildGeomFromUrdf(
-                self.robot.model, str(self.robot.source), pin.GeometryType.VISUAL,
-                package_dirs=[str(self.robot.source.parent)],
-            )
-        except (RuntimeError, ValueError) as exc:
-            raise URDFError(f"cannot build the visual model of {self.robot.source}: {exc}") from None
+        visual_model = load_visual_model(self.robot)
 
         self._server = _Server(host, port)
         self._finalizer = weakref.finalize(self, self._server.close)

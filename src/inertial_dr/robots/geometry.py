@@ -1,0 +1,25 @@
+"""Visual geometry of a robot for the viewer: Pinocchio's geometry model of its URDF."""
+
+from __future__ import annotations
+
+import pinocchio as pin
+
+from inertial_dr.core.errors import URDFError
+from inertial_dr.robots.robot import Robot
+
+
+def load_visual_model(robot: Robot) -> pin.GeometryModel:
+    """The robot's visual geometry (``pin.GeometryModel``), meshes resolved beside its URDF.
+
+    Raises
+    ------
+    URDFError
+        The robot has no URDF source, or its visual geometry cannot be read.
+    """
+    if robot.source is None:
+        raise URDFError(f"robot {robot.name!r} has no URDF file to read visual geometry from")
+    try:
+        return pin.buildGeomFromUrdf(robot.model, str(robot.source), pin.GeometryType.VISUAL,
+                                     package_dirs=[str(robot.source.parent)])
+    except (RuntimeError, ValueError) as exc:
+        raise URDFError(f"cannot read the visual geometry of {robot.source}: {exc}") from None

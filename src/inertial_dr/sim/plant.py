@@ -1,0 +1,78 @@
+"""The plant: the robot's rigid-body dynamics integrated over base ticks with the torque held.
+
+A :class:`Plant` advances ``(q, v)`` in place by ``count`` ticks of length ``h`` under a held
+torque. :class:`RigidBodyPlant` is Pinocchio's ABA with an integrator on the configuration
+manifold (``pin.integrate``); for a model whose configuration is a plain vector (revolute and
+prismatic joints only) the manifold is Rⁿ and integration is addition, done in place. Peers (the
+MuJoCo plant of ``inertial-dr bench``) implement the same interface.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+
+import numpy as np
+import pinocchio as pin
+
+from inertial_dr.core.checks import check_choice
+from inertial_dr.robots import Robot
+
+INTEGRATORS = ("semi_implicit_euler", "rk4")
+
+
+class Plant(ABC):
+    """What the closed loop needs of a plant."""
+
+    @abstractmethod
+    def step(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, h: float, count: int) -> None:
+        """Advance ``q`` (nq,) and ``v`` (nv,) in place by ``count`` ticks of ``h`` s, τ held."""
+
+
+class RigidBodyPlant(Plant):
+    """Pinocchio's forward dynamics (ABA) of ``robot``, integrated per tick.
+
+    ``integrator``: ``"semi_implicit_euler"`` (symplectic: ``v += h·a; q ← q ⊕ h·v``, one ABA
+    call a tick, bounded energy error) or ``"rk4"`` (classical, four calls, for convergence
+    checks). ``gravity=False`` integrates the model with zero gravity.
+    """
+
+    def __init__(self, robot: Robot, integrator: str = "semi_implicit_euler", gravity: bool = True):
+        self.integrator = check_choice(integrator, INTEGRATORS, "integrator")
+        model = robot.model
+        if not gravity:
+            model = model.copy()
+            model.gravity = pin.Motion.Zero()
+        self.model = model
+        self.data = model.createData()
+        self.vector_space = robot.is_vector_space
+        self.step = self._euler if integrator == "semi_implicit_euler" else self._rk4
+
+    def _integrate(self, q, dq):
+        return q + dq if self.vector_space else pin.integrate(self.model, q, dq)
+
+    def _euler(self, q, v, tau, h, count):
+        model, data, aba = self.model, self.data, pin.aba
+        if self.vector_space:
+            for _ in range(count):
+                v += h * aba(model, data, q, v, tau)
+                q += h * v
+            return
+        integrate = pin.integrate
+        for _ in range(count):
+            v += h * aba(model, data, q, v, tau)
+            q[:] = integrate(model, q, h * v)
+
+    def _rk4(self, q, v, tau, h, count):
+        model, data, aba, integrate = self.model, self.data, pin.aba, self._integrate
+        for _ in range(count):
+            a1 = aba(model, data, q, v, tau).copy()
+            v2 = v + 0.5 * h * a1
+            a2 = aba(model, data, integrate(q, 0.5 * h * v), v2, tau).copy()
+            v3 = v + 0.5 * h * a2
+            a3 = aba(model, data, integrate(q, 0.5 * h * v2), v3, tau).copy()
+            v4 = v + h * a3
+            a4 = aba(model, data, integrate(q, h * v3), v4, tau).copy()
+            q[:] = integrate(q, h / 6.0 * (v + 2 * v2 + 2 * v3 + v4))
+            v += h / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
+
+    step = _euler  # replaced per instance in __init__

@@ -1,7 +1,21 @@
-"""The two control loops of the report: the J‡ kinematic law (Eq. 3.6) and the joint servo (Eq. 4.1)."""
+"""Control: the kinematic laws (Eq. 3.6 and others), the joint servo (Eq. 4.1) and the setpoint
+interpolation between them."""
 
-from inertial_dr.control.interpolation import LinearInterpolator
-from inertial_dr.control.kinematic_law import JddagLaw, check_gain_matrix
-from inertial_dr.control.servo import PIDGains, PIDServo, servo_loop_poles
+from inertial_dr.control.interpolation import ArmSpace, LinearInterpolator
+from inertial_dr.control.joint_servo import JointServo, check_servo_stable, default_arm_gains
+from inertial_dr.control.laws import (
+    DEFAULT_SIGMA_MIN,
+    LAWS,
+    BoundLaw,
+    JdaggerLaw,
+    JddagLaw,
+    KinematicLaw,
+    check_gain_matrix,
+    default_law,
+    law_by_name,
+)
+from inertial_dr.control.servo import PIDGains, PIDServo, pid_step, servo_loop_poles
 
-__all__ = ["JddagLaw", "LinearInterpolator", "PIDGains", "PIDServo", "check_gain_matrix", "servo_loop_poles"]
+__all__ = ["DEFAULT_SIGMA_MIN", "LAWS", "ArmSpace", "BoundLaw", "JdaggerLaw", "JddagLaw", "JointServo", "KinematicLaw",
+           "LinearInterpolator", "PIDGains", "PIDServo", "check_gain_matrix", "check_servo_stable",
+           "default_arm_gains", "default_law", "law_by_name", "pid_step", "servo_loop_poles"]

@@ -62,6 +62,11 @@ class PIDGains:
         return cls(kp=kp, ki=kp * integral_ratio * omega, kd=inertia * 2 * zeta * omega,
                    velocity_filter_hz=velocity_filter_hz)
 
+    def describe(self) -> dict:
+        """JSON-safe gains (lists per joint)."""
+        return {"kp": self.kp.tolist(), "ki": self.ki.tolist(), "kd": self.kd.tolist(),
+                "velocity_filter_hz": float(self.velocity_filter_hz)}
+
     def scaled(self, factor: float) -> "PIDGains":
         """All three gains times ``factor`` (a servo-gain scale for stability maps)."""
         return PIDGains(self.kp * factor, self.ki * factor, self.kd * factor, self.velocity_filter_hz)
@@ -98,8 +103,58 @@ def servo_loop_poles(gains: PIDGains, period_s: float, inertia=1.0) -> np.ndarra
     return np.array(poles)
 
 
+@dataclass(frozen=True, eq=False)
+class PIDCoefficients:
+    """The discrete recurrence's coefficients per joint, for one servo period ``T`` (arrays
+    broadcastable against the state: shape (n,) in the loop, (n, 1) over columns of a lifted map)."""
+
+    kp: np.ndarray
+    ki: np.ndarray
+    kd: np.ndarray
+    keep: np.ndarray  # 1 − a: the filter's memory
+    gain_raw: np.ndarray  # a / T: weight of the raw backward difference
+    has_integral: np.ndarray  # 1.0 where K_I > 0 (else the integral state does not exist)
+    T: float
+
+    @classmethod
+    def of(cls, kp, ki, kd, filter_hz, period_s: float) -> "PIDCoefficients":
+        T = float(period_s)
+        a = 1.0 - np.exp(-2 * math.pi * np.asarray(filter_hz, dtype=float) * T)
+        ki = np.asarray(ki, dtype=float)
+        return cls(np.asarray(kp, dtype=float), ki, np.asarray(kd, dtype=float), 1.0 - a, a / T,
+                   (ki > 0).astype(float), T)
+
+    def column(self) -> "PIDCoefficients":
+        """The same coefficients shaped (n, 1), to act on a stack of state columns."""
+        c = {k: getattr(self, k)[:, None] for k in ("kp", "ki", "kd", "keep", "gain_raw", "has_integral")}
+        return PIDCoefficients(**c, T=self.T)
+
+
+def pid_step(c: PIDCoefficients, velocity: np.ndarray, integral: np.ndarray, dq: np.ndarray, e: np.ndarray,
+             qd_error: np.ndarray | None = None) -> np.ndarray:
+    """One servo period of the bracket of Eq. 4.1, in place on the state; returns u.
+
+    ``dq`` is θ_k − θ_{k−1} (overwritten), ``e`` = θ_d − θ_k, ``qd_error`` = θ̇_d (None: zero).
+    The same recurrence runs the simulation (on states) and the stability analysis (on the
+    columns of a transition matrix): it is linear in (velocity, integral, dq, e).
+    """
+    velocity *= c.keep
+    dq *= c.gain_raw
+    velocity += dq
+    integral += c.T * e
+    integral *= c.has_integral
+    u = c.kp * e
+    u += c.ki * integral
+    if qd_error is None:
+        u -= c.kd * velocity
+    else:
+        u += c.kd * (qd_error - velocity)
+    return u
+
+
 class PIDServo:
-    """Stateful discrete PID of Eq. 4.1 (the bracket); the caller applies diag M and g."""
+    """Stateful discrete PID of Eq. 4.1 (the bracket) over the joints of ``q0``; the caller
+    applies diag M and g. Joints in several groups (arm, base) run in one update."""
 
     def __init__(self, gains: PIDGains, period_s: float, q0: np.ndarray, integral0: np.ndarray | None = None):
         self._init(gains.kp, gains.ki, gains.kd, np.full(gains.n, float(gains.velocity_filter_hz)),
@@ -107,8 +162,7 @@ class PIDServo:
 
     @classmethod
     def stacked(cls, groups, period_s: float, q0: np.ndarray, integral0: np.ndarray | None = None) -> "PIDServo":
-        """One servo for several joint groups, each ``(indices, PIDGains)``, in ``q0``'s order:
-        the arm and platform laws of Eq. 4.1 advanced in one update per servo tick."""
+        """One servo for several joint groups, each ``(indices, PIDGains)``, in ``q0``'s order."""
         n = np.asarray(q0).size
         arrays = np.full((4, n), np.nan)
         for idx, g in groups:
@@ -121,31 +175,23 @@ class PIDServo:
 
     def _init(self, kp, ki, kd, filter_hz, period_s, q0, integral0) -> None:
         q0 = np.asarray(q0, dtype=float)
-        if q0.shape != kp.shape:
-            raise ConfigurationError(f"servo for {kp.size} joints got an initial position of shape {q0.shape}")
-        self.kp, self.ki, self.kd = (np.array(a, dtype=float) for a in (kp, ki, kd))
+        if q0.shape != np.shape(kp):
+            raise ConfigurationError(f"servo for {np.size(kp)} joints got an initial position of shape {q0.shape}")
+        self.coefficients = PIDCoefficients.of(kp, ki, kd, filter_hz, period_s)
         self.period_s = float(period_s)
-        alpha = 1.0 - np.exp(-2 * math.pi * np.asarray(filter_hz, dtype=float) * self.period_s)
-        self._keep = 1.0 - alpha  # v_f ← (1 − a) v_f + (a/T)(θ_k − θ_{k−1}), written in place
-        self._gain_raw = alpha / self.period_s
         self._prev = q0.copy()
         self._dq = np.empty_like(q0)
         self.velocity = np.zeros_like(q0)  # filtered estimate v_f
         self.integral = np.zeros_like(q0) if integral0 is None else np.array(integral0, dtype=float)
 
-    def update(self, q_measured: np.ndarray, q_desired: np.ndarray, qd_desired: float | np.ndarray = 0.0) -> np.ndarray:
-        """One servo period: the bracket of Eq. 4.1 (in place where it can: this runs every tick)."""
+    def update(self, q_measured: np.ndarray, q_desired: np.ndarray, qd_desired=None) -> np.ndarray:
+        """One servo period on vector-space joints: u (the bracket of Eq. 4.1)."""
         np.subtract(q_measured, self._prev, out=self._dq)
         self._prev[:] = q_measured
-        self.velocity *= self._keep
-        self._dq *= self._gain_raw
-        self.velocity += self._dq
-        e = q_desired - q_measured
-        self.integral += self.period_s * e
-        u = self.kp * e
-        u += self.ki * self.integral
-        if isinstance(qd_desired, float) and qd_desired == 0.0:
-            u -= self.kd * self.velocity
-        else:
-            u += self.kd * (qd_desired - self.velocity)
-        return u
+        return pid_step(self.coefficients, self.velocity, self.integral, self._dq, q_desired - q_measured, qd_desired)
+
+    def update_tangent(self, dq: np.ndarray, e: np.ndarray, qd_desired=None) -> np.ndarray:
+        """One servo period from tangent quantities (joints on a manifold): ``dq`` the motion since
+        the last period and ``e`` the error, both (n,) velocity-space vectors."""
+        self._dq[:] = dq
+        return pid_step(self.coefficients, self.velocity, self.integral, self._dq, e, qd_desired)

@@ -63,5 +63,11 @@ def inertial_error(T_0_E_desired, T_0_E) -> np.ndarray:
     T = np.asarray(T_0_E, dtype=float)
     if Td.shape != (4, 4) or T.shape != (4, 4):
         raise ShapeError(f"poses must be 4×4 homogeneous matrices, got {Td.shape} and {T.shape}")
+    return inertial_error_unchecked(Td, T)
+
+
+def inertial_error_unchecked(T_0_E_desired: np.ndarray, T_0_E: np.ndarray) -> np.ndarray:
+    """:func:`inertial_error` for float 4×4 arrays known to be valid (the laws call it every period)."""
+    Td, T = T_0_E_desired, T_0_E
     dR = Td[:3, :3] @ T[:3, :3].T
-    return np.concatenate([Td[:3, 3] - T[:3, 3], [dR[2, 1], dR[0, 2], dR[1, 0]]])
+    return np.array([Td[0, 3] - T[0, 3], Td[1, 3] - T[1, 3], Td[2, 3] - T[2, 3], dR[2, 1], dR[0, 2], dR[1, 0]])

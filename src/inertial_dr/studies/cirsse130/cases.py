@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from inertial_dr.control import JddagLaw
+from inertial_dr.control.laws import DEFAULT_SIGMA_MIN, JddagLaw
 from inertial_dr.bases.disturbances import Disturbance, RandomSteps, Sine, Step
 from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.studies.cirsse130.chapter2 import norm_sweep, well_edges
@@ -27,7 +27,7 @@ from inertial_dr.studies.cirsse130.closed_forms import det_closed_form
 from inertial_dr.studies.cirsse130.cart_puma import NOMINAL_THETA_DEG
 from inertial_dr.metrics import a_mse_db, max_error, max_overshoot, mse, settling_time
 from inertial_dr.robots import Robot
-from inertial_dr.sim.loop import Scenario, SimResult
+from inertial_dr.sim import Scenario, SimResult
 
 DEG = math.pi / 180.0
 AXES = ("X", "Y", "Z", "phi")
@@ -83,19 +83,27 @@ def get_case(name: str) -> Case:
     return cases[name]
 
 
-def scenario(case: Case | str, rejection: bool = True, **overrides) -> Scenario:
-    """The Scenario of a case (K_c = I, σ_min = 0.1, the nominal pose), with any field overridden."""
+def report_law() -> JddagLaw:
+    """The report's law: J‡ with K_c = I and σ_min = 0.1 (Section 5)."""
+    return JddagLaw(Kc=1.0, sigma_min=DEFAULT_SIGMA_MIN)
+
+
+def scenario(case: Case | str, rejection: bool = True, *, law=None, **overrides) -> Scenario:
+    """The Scenario of a case on the robot's nominal pose, with the report's law (or ``law``)
+    when ``rejection``, and any other field overridden (e.g. ``robot="ur5"``)."""
     case = get_case(case) if isinstance(case, str) else case
-    fields = dict(duration_s=case.duration_s, disturbance=case.disturbance, rejection=rejection, Kc=1.0,
-                  sigma_min=0.1, name=f"{case.name}_{'with' if rejection else 'without'}")
+    fields = dict(duration_s=case.duration_s, disturbance=case.disturbance,
+                  law=(law or report_law()) if rejection else None,
+                  name=f"{case.name}_{'with' if rejection else 'without'}")
     fields.update(overrides)
     return Scenario(**fields)
 
 
 def step_scenario(amplitude_deg: float, duration_s: float = 8.0, **overrides) -> Scenario:
     """A pan step of any size (for probing the stability limit)."""
-    return Scenario(duration_s=duration_s, disturbance=Step("pan", amplitude_deg * DEG, STEP_ONSET_S),
-                    name=f"step_{amplitude_deg:g}deg", **overrides)
+    fields = dict(law=report_law(), name=f"step_{amplitude_deg:g}deg")
+    fields.update(overrides)
+    return Scenario(duration_s=duration_s, disturbance=Step("pan", amplitude_deg * DEG, STEP_ONSET_S), **fields)
 
 
 # ------------------------------------------------------------------------------ metrics
@@ -174,14 +182,14 @@ def singularity_sweep(robot: Robot, kind: str, half_width_deg: float = 40.0, n: 
     norms = norm_sweep(robot, kind, theta=theta0, half_width_deg=half_width_deg, n=n, sigma_min=sigma_min, eta=eta0)
     theta = np.radians(NOMINAL_THETA_DEG) if theta0 is None else np.array(theta0, dtype=float)
     j = norms.joint - 4
-    law = JddagLaw(robot, eta0, 1.0, sigma_min, np.eye(4))
-    error = law.R30_Kc @ OPEN_LOOP_ERROR  # ³₀R(η0)·K_c·e
+    law = JddagLaw(Kc=1.0, sigma_min=sigma_min).bind(robot, robot.configuration(base=eta0), np.eye(4))
+    error = law.R_m_0_Kc @ OPEN_LOOP_ERROR  # ³₀R(η0)·K_c·e
     dtheta = np.empty((n, 6))
     inv_det = np.empty(n)
     for i, a in enumerate(np.radians(norms.angle_deg)):
         th = theta.copy()
         th[j] = a
-        dtheta[i] = law.jddag_3_E_in_3(th) @ error
+        dtheta[i] = law.jacobian_inverse(th) @ error
         det = det_closed_form(th)
         inv_det[i] = 1.0 / det if det != 0.0 else math.inf
     start, end = well_edges(norms.angle_deg, norms.sigma_blocks, sigma_min, norms.singular_angle_deg)

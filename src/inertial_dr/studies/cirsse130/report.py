@@ -25,7 +25,7 @@ from inertial_dr.robots import Robot, load_robot
 from inertial_dr.viz.plots import chapter5 as P
 from inertial_dr.viz.plots import save_figure
 from inertial_dr.viz.plots.chapter2 import norm_sweep_figure
-from inertial_dr.sim.loop import simulate
+from inertial_dr.sim import simulate
 
 COLUMNS = ("table", "case", "axis", "quantity", "condition", "value", "unit")
 REPORT_STABILITY_LIMIT_DEG = 60.0

@@ -1,0 +1,100 @@
+"""The report's joint servo for a whole robot (Eq. 4.1): one PID per joint on a filtered
+backward-difference velocity; the arm's command is an acceleration scaled by diag M(θ) plus
+gravity compensation g(θ), both evaluated with the base at its *nominal* configuration (the servo
+does not know the true base either); the base's servo is the same law with M = I and g = 0.
+Torques are clipped to the robot's effort limits.
+
+Errors and velocities are tangent vectors (``pin.difference``), so joints whose configuration is
+not a plain angle (a continuous joint's cos/sin pair) are handled; on vector-space robots the
+difference is a subtraction, done in place.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from inertial_dr.control.servo import PIDGains, PIDServo, servo_loop_poles
+from inertial_dr.core.arrays import as_slice
+from inertial_dr.core.errors import ConfigurationError
+from inertial_dr.robots import Robot
+
+
+def default_arm_gains(n: int) -> PIDGains:
+    """The arm servo's default (u is an acceleration: Eq. 4.1 multiplies it by M_ii):
+    ω = 15 rad/s, ζ = 0.9, an integral zero at 3 rad/s, a 20 Hz velocity filter."""
+    return PIDGains.from_bandwidth(omega=15.0, zeta=0.9, n=n, integral_ratio=0.2, velocity_filter_hz=20.0)
+
+
+def check_servo_stable(gains: PIDGains, period_s: float, inertia, name: str) -> None:
+    """Refuse servo gains whose sampled single-joint loop (``servo_loop_poles``) is unstable."""
+    radius = np.abs(servo_loop_poles(gains, period_s, inertia)).max(axis=1)
+    bad = np.flatnonzero(radius >= 1.0)
+    if bad.size:
+        raise ConfigurationError(
+            f"{name} are outside their stable range: the sampled servo loop of joint(s) "
+            f"{[int(i) + 1 for i in bad]} has spectral radius {np.round(radius[bad], 4).tolist()} >= 1 "
+            f"at the {period_s * 1e3:g} ms servo period; lower kp/ki/kd")
+
+
+class JointServo:
+    """Eq. 4.1 for every joint of ``robot``, started at rest at ``q0`` (nq,).
+
+    Parameters
+    ----------
+    robot : Robot
+    model : pin.Model
+        The model the servo evaluates M and g on (the plant's, e.g. without gravity).
+    arm_gains, base_gains : PIDGains
+        Gains for the arm joints (accelerations) and the base joints (torques).
+    period_s : float
+        Servo period, s.
+    q0 : ndarray, shape (nq,)
+        Initial configuration; its base part is the nominal base the model is evaluated at.
+    base_integral0 : ndarray, shape (n_base,), optional
+        Initial integrator state of the base servo (e.g. holding gravity from the start).
+    torque_limits : bool
+        Clip the torques to ``robot.effort_limits``.
+    """
+
+    def __init__(self, robot: Robot, model: pin.Model, arm_gains: PIDGains, base_gains: PIDGains | None,
+                 period_s: float, q0: np.ndarray, base_integral0=None, torque_limits: bool = True):
+        self.robot = robot
+        self._model = model
+        self._data = model.createData()
+        self._vector = robot.is_vector_space
+        av, bv = as_slice(robot.arm_v), as_slice(robot.base_v)
+        self._av, self._aq = av, as_slice(robot.arm_q)
+        groups = [(robot.arm_v, arm_gains)] + ([(robot.base_v, base_gains)] if robot.base_v.size else [])
+        integral0 = np.zeros(model.nv)
+        if base_integral0 is not None:
+            integral0[bv] = base_integral0
+        if self._vector:
+            self.pid = PIDServo.stacked(groups, period_s, q0, integral0)
+        else:
+            self.pid = PIDServo.stacked(groups, period_s, np.zeros(model.nv), integral0)
+            self._prev = np.array(q0, dtype=float)
+        self.q_nominal = np.array(q0, dtype=float)  # arm part refreshed from the encoders each tick
+        self._scale = np.ones(model.nv)  # diag M on the arm, 1 on the base (M = I)
+        self._gcomp = np.zeros(model.nv)  # g on the arm, 0 on the base
+        effort = robot.effort_limits if torque_limits else None
+        self._effort = effort
+        self._neg_effort = None if effort is None else -effort
+
+    def torque(self, q: np.ndarray, setpoint: np.ndarray, out: np.ndarray) -> None:
+        """One servo period: τ (nv,) into ``out`` for the measured ``q`` and the ``setpoint`` (nq,)."""
+        if self._vector:
+            u = self.pid.update(q, setpoint)
+        else:
+            m = self._model
+            u = self.pid.update_tangent(pin.difference(m, self._prev, q), pin.difference(m, q, setpoint))
+            self._prev[:] = q
+        qn, av = self.q_nominal, self._av
+        qn[self._aq] = q[self._aq]
+        self._scale[av] = pin.crba(self._model, self._data, qn).diagonal()[av]
+        self._gcomp[av] = pin.computeGeneralizedGravity(self._model, self._data, qn)[av]
+        np.multiply(self._scale, u, out=out)
+        out += self._gcomp
+        if self._effort is not None:
+            np.minimum(np.maximum(out, self._neg_effort, out=out), self._effort, out=out)
+

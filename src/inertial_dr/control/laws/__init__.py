@@ -1,0 +1,28 @@
+"""Kinematic laws behind one interface (:class:`KinematicLaw`), selectable by name."""
+
+from inertial_dr.control.laws.base import DEFAULT_SIGMA_MIN, BoundLaw, KinematicLaw, check_gain_matrix
+from inertial_dr.control.laws.jdagger import JdaggerLaw
+from inertial_dr.control.laws.jddag import JddagLaw
+from inertial_dr.core.errors import ConfigurationError
+
+#: Laws by the name the command line and scenario files use.
+LAWS: dict[str, type[KinematicLaw]] = {cls.name: cls for cls in (JddagLaw, JdaggerLaw)}
+
+
+def law_by_name(name: str, **gains) -> KinematicLaw | None:
+    """The law called ``name`` (``"none"``: no law, the arm holds its setpoint) with ``gains``."""
+    if name == "none":
+        return None
+    if name not in LAWS:
+        raise ConfigurationError(f"unknown law {name!r}; laws: {', '.join(list(LAWS) + ['none'])}")
+    return LAWS[name](**gains)
+
+
+def default_law(robot, **gains) -> KinematicLaw:
+    """The law that suits the robot's wrist: J‡ for a spherical wrist, J† otherwise."""
+    spherical = robot.wrist is not None and robot.wrist.spherical
+    return (JddagLaw if spherical else JdaggerLaw)(**gains)
+
+
+__all__ = ["DEFAULT_SIGMA_MIN", "LAWS", "BoundLaw", "JdaggerLaw", "JddagLaw", "KinematicLaw", "check_gain_matrix",
+           "default_law", "law_by_name"]

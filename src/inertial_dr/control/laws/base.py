@@ -1,0 +1,152 @@
+"""The kinematic law interface: Δθ_d from the measured arm joints and the measured tool pose.
+
+Every law here has the report's form (Eq. 3.6)
+
+    Δθ_d = G(θ) · K_c · (⁰u_d − ⁰u_k),     G(θ) = ᵐJ⁻_{m,tool}(η0, θ) · ᵐ₀R(η0)
+
+where m is the mount frame, J⁻ is the law's inverse of the arm Jacobian in mount coordinates at
+the tool, and the inertial error ⁰u_d − ⁰u_k is [p_d − p; vee(R_d Rᵀ)] (Eq. 3.37–3.40). The law
+sees only the arm encoders, the *nominal* base configuration and the measured tool pose, never
+the true base. G(θ) is also the law's linearisation (e* = 0 at equilibrium, so the derivative of
+G drops out): the stability analysis takes it from :meth:`BoundLaw.linearization`.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+import pinocchio as pin
+
+from inertial_dr.core.checks import check_number
+from inertial_dr.core.arrays import as_slice
+from inertial_dr.core.errors import ConfigurationError
+from inertial_dr.kinematics.attitude import inertial_error_unchecked
+from inertial_dr.kinematics.jacobians import coordinate_frame_transform
+from inertial_dr.robots import Robot
+
+#: The report's threshold σ_min on singular values (Section 2.4), the default of every law.
+DEFAULT_SIGMA_MIN = 0.1
+
+
+def check_gain_matrix(Kc) -> np.ndarray:
+    """K_c as a 6×6 matrix: a scalar k_c means k_c·I.
+
+    Raises
+    ------
+    ConfigurationError
+        NaN, a wrong shape, a non-number, or an eigenvalue of negative real part (which would
+        push the error the wrong way).
+    """
+    if Kc is None or isinstance(Kc, (bool, str)) or np.iscomplexobj(Kc):
+        raise ConfigurationError(f"Kc must be a real number or a 6×6 matrix, got {Kc!r}")
+    try:
+        arr = np.asarray(Kc, dtype=float)
+    except (TypeError, ValueError):
+        raise ConfigurationError(f"Kc must be a number or a 6×6 matrix, got {Kc!r}") from None
+    if arr.ndim == 0:
+        arr = float(arr) * np.eye(6)
+    if arr.shape != (6, 6):
+        raise ConfigurationError(f"Kc must be a scalar or have shape (6, 6), got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ConfigurationError("Kc contains NaN or inf")
+    eig = np.linalg.eigvals(arr)
+    if np.any(eig.real < -1e-12):
+        raise ConfigurationError(f"Kc must have no eigenvalue with negative real part, got {np.round(eig, 6)}")
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class KinematicLaw(ABC):
+    """A kinematic law's configuration: its gains. ``bind`` makes the running law for a robot.
+
+    Parameters
+    ----------
+    Kc : float or array_like, shape (6, 6)
+        The gain K_c (a scalar k_c means k_c·I).
+    sigma_min : float
+        Singular values below this are treated as zero (the report's σ_min).
+    """
+
+    Kc: float | np.ndarray = 1.0
+    sigma_min: float = DEFAULT_SIGMA_MIN
+    #: the name the command line and scenario files use
+    name: ClassVar[str] = ""
+
+    def __post_init__(self):
+        object.__setattr__(self, "Kc", check_gain_matrix(self.Kc))
+        object.__setattr__(self, "sigma_min", check_number(self.sigma_min, "sigma_min", minimum=0.0))
+
+    @abstractmethod
+    def bind(self, robot: Robot, q_nominal: np.ndarray, T_0_E_desired: np.ndarray) -> "BoundLaw":
+        """The running law on ``robot``, about the nominal configuration, holding a tool pose.
+
+        Parameters
+        ----------
+        robot : Robot
+        q_nominal : ndarray, shape (nq,)
+            The nominal configuration: the base part is what the law assumes the base is at.
+        T_0_E_desired : ndarray, shape (4, 4)
+            The tool pose to hold, in the world frame.
+
+        Returns
+        -------
+        BoundLaw
+        """
+
+    def with_(self, **changes) -> "KinematicLaw":
+        """A copy with some gains changed (validated again)."""
+        from dataclasses import replace
+
+        return replace(self, **changes)
+
+    def describe(self) -> dict:
+        """JSON-safe description (``name``, ``Kc`` as a 6×6 list, ``sigma_min``)."""
+        return {"name": self.name, "Kc": self.Kc.tolist(), "sigma_min": float(self.sigma_min)}
+
+
+class BoundLaw(ABC):
+    """A law bound to a robot: evaluates Eq. 3.6 at the nominal base and the measured arm angles."""
+
+    def __init__(self, law: KinematicLaw, robot: Robot, q_nominal, T_0_E_desired):
+        self.law = law
+        self.robot = robot
+        self.sigma_min = law.sigma_min
+        self.T_0_E_desired = np.array(T_0_E_desired, dtype=float)
+        if self.T_0_E_desired.shape != (4, 4):
+            raise ConfigurationError(f"T_0_E_desired must be 4×4, got shape {self.T_0_E_desired.shape}")
+        self._data = robot.model.createData()
+        self._q = robot.check_q(q_nominal, "q_nominal").copy()
+        self._arm_q = as_slice(robot.arm_q)
+        self._arm_v = as_slice(robot.arm_v)
+        self._f_mount = robot.frame_id(robot.roles.mount)
+        self._f_tool = robot.frame_id(robot.roles.tool)
+        pin.framesForwardKinematics(robot.model, self._data, self._q)
+        R_m_0 = self._data.oMf[self._f_mount].rotation.T  # depends on the nominal base only
+        #: ᵐ₀R(η0) as the 6×6 coordinate transform, and ᵐ₀R(η0)·K_c, fixed for the run
+        self.R_m_0 = coordinate_frame_transform(R_m_0)
+        self.R_m_0_Kc = self.R_m_0 @ law.Kc
+
+    def _kinematics_at(self, theta: np.ndarray):
+        """Joint Jacobians and frame placements at (η0, θ); returns the data."""
+        m, d, q = self.robot.model, self._data, self._q
+        q[self._arm_q] = theta
+        pin.computeJointJacobians(m, d, q)
+        pin.updateFramePlacements(m, d)
+        return d
+
+    @abstractmethod
+    def jacobian_inverse(self, theta: np.ndarray) -> np.ndarray:
+        """The law's inverse ᵐJ⁻_{m,tool}(η0, θ), shape (n_arm, 6), in mount coordinates."""
+
+    def delta_theta(self, theta: np.ndarray, T_0_E: np.ndarray) -> np.ndarray:
+        """Δθ_d (n_arm,) for arm angles ``theta`` (arm configuration coordinates) and a measured
+        tool pose ``T_0_E`` (4×4)."""
+        return self.jacobian_inverse(theta) @ (self.R_m_0_Kc @ inertial_error_unchecked(self.T_0_E_desired, T_0_E))
+
+    def linearization(self, theta: np.ndarray) -> np.ndarray:
+        """G(θ) = ᵐJ⁻(θ) ᵐ₀R(η0), shape (n_arm, 6): dΔθ_d = G K_c de about an equilibrium."""
+        return self.jacobian_inverse(theta) @ self.R_m_0
+

@@ -1,0 +1,34 @@
+"""Eq. 3.6 with J†, the thresholded SVD pseudoinverse of the whole arm Jacobian, for any arm.
+
+For a 7-DOF arm J† is the minimum-norm inverse: Δθ_d stays in the row space of J, so the law
+never commands self-motion (no null-space term); the servo holds the rest of the configuration.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import pinocchio as pin
+
+from inertial_dr.control.laws.base import BoundLaw, KinematicLaw
+from inertial_dr.inverses.reference import pseudo_inverse
+from inertial_dr.robots import Robot
+
+
+@dataclass(frozen=True, eq=False)
+class JdaggerLaw(KinematicLaw):
+    """Eq. 3.6 with the SVD pseudoinverse J† (singular values below σ_min dropped)."""
+
+    name: ClassVar[str] = "jdagger"
+
+    def bind(self, robot: Robot, q_nominal, T_0_E_desired) -> "BoundJdagger":
+        return BoundJdagger(self, robot, q_nominal, T_0_E_desired)
+
+
+class BoundJdagger(BoundLaw):
+    def jacobian_inverse(self, theta):
+        """ᵐJ†_{m,E}(θ) at (η0, θ), shape (n_arm, 6)."""
+        m, d = self.robot.model, self._kinematics_at(theta)
+        J = pin.getFrameJacobian(m, d, self._f_tool, pin.LOCAL_WORLD_ALIGNED)[:, self._arm_v]
+        return pseudo_inverse(self.R_m_0 @ J, self.sigma_min)

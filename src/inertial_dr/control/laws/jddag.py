@@ -1,0 +1,78 @@
+"""The report's law (Eq. 3.6) with J‡, the approximate pseudoinverse of Section 2.3, for arms
+with a spherical wrist.
+
+J‡ is computed where the arm Jacobian is block lower-triangular, about the wrist centre, in the
+coordinates of the forearm (the report's ⁶J_{3,9}), then moved to the tool and to mount
+coordinates (Section 2.4.3): ᵐJ‡_{m,E} = ᶠJ‡_{m,w} (ᶠΦ_{w,E})⁻¹ ᶠₘR. On a wrist whose axes do
+not meet, the upper-right block is not zero and J‡ does not apply: binding the law raises
+:class:`~inertial_dr.core.errors.NotSphericalWristError` naming J† (``JdaggerLaw``) instead.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+import pinocchio as pin
+
+from inertial_dr.control.laws.base import BoundLaw, KinematicLaw
+from inertial_dr.core.errors import NotSphericalWristError
+from inertial_dr.inverses.fast import approx_pseudo_inverse_3_E, jddag_law_kernel
+from inertial_dr.inverses.reference import approx_pseudo_inverse
+from inertial_dr.kinematics.jacobians import coordinate_frame_transform, velocity_frame_transform
+from inertial_dr.robots import Robot
+
+
+@dataclass(frozen=True, eq=False)
+class JddagLaw(KinematicLaw):
+    """Eq. 3.6 with the approximate pseudoinverse J‡ (spherical wrists)."""
+
+    name: ClassVar[str] = "jddag"
+
+    def bind(self, robot: Robot, q_nominal, T_0_E_desired) -> "BoundJddag":
+        return BoundJddag(self, robot, q_nominal, T_0_E_desired)
+
+
+class BoundJddag(BoundLaw):
+    def __init__(self, law, robot, q_nominal, T_0_E_desired):
+        wrist = robot.wrist
+        if wrist is None or not wrist.spherical:
+            miss = "no wrist" if wrist is None else f"its last three axes miss by {wrist.miss_distance_m * 1e3:.1f} mm"
+            raise NotSphericalWristError(
+                f"the J‡ law needs a spherical wrist; {robot.name} has {miss}. Use J† instead "
+                "(JdaggerLaw, --law jdagger), which works on any arm")
+        super().__init__(law, robot, q_nominal, T_0_E_desired)
+        self._f_forearm = robot.frame_id(wrist.forearm_frame)
+        self._f_wrist = robot.frame_id(robot.roles.wrist_centre)
+        kernel = jddag_law_kernel(self.sigma_min) if robot.n_arm == 6 else None
+        self._kernel, self._params = kernel if kernel is not None else (None, None)
+        self._J6, self._JD = np.empty((6, 6)), np.empty((6, 6))
+
+    def jacobian_inverse(self, theta):
+        """ᵐJ‡_{m,E}(θ) at (η0, θ), shape (n_arm, 6)."""
+        m, d = self.robot.model, self._kinematics_at(theta)
+        oMf = d.oMf
+        R_f_0 = oMf[self._f_forearm].rotation.T
+        J = pin.getFrameJacobian(m, d, self._f_wrist, pin.LOCAL_WORLD_ALIGNED)[:, self._arm_v]
+        n = J.shape[1]
+        J_m_w_in_f = (R_f_0 @ J.reshape(2, 3, n)).reshape(6, n)  # both halves into forearm coordinates at once
+        p_w_E_in_f = R_f_0 @ (oMf[self._f_tool].translation - oMf[self._f_wrist].translation)
+        R_f_m = R_f_0 @ oMf[self._f_mount].rotation
+        if n == 6:
+            return approx_pseudo_inverse_3_E(J_m_w_in_f, p_w_E_in_f, R_f_m, self.sigma_min)
+        return (approx_pseudo_inverse(J_m_w_in_f, self.sigma_min) @ velocity_frame_transform(-p_w_E_in_f)
+                @ coordinate_frame_transform(R_f_m))
+
+    def delta_theta(self, theta, T_0_E):
+        if self._kernel is not None:  # the same law in one compiled call (numba installed)
+            m, d = self.robot.model, self._kinematics_at(theta)
+            oMf = d.oMf
+            J = pin.getFrameJacobian(m, d, self._f_wrist, pin.LOCAL_WORLD_ALIGNED)[:, self._arm_v]
+            out = np.empty(6)
+            code = self._kernel(J, oMf[self._f_forearm].rotation, oMf[self._f_wrist].translation,
+                                oMf[self._f_tool].translation, oMf[self._f_mount].rotation, T_0_E,
+                                self.T_0_E_desired, self.R_m_0_Kc, self._params, self._J6, self._JD, out)
+            if code < 2:
+                return out
+        return super().delta_theta(theta, T_0_E)

@@ -1,0 +1,131 @@
+"""One closed-loop run described as data: the robot, its base and the base's disturbance, the
+law, the servo, the sensor, the schedule and the plant's options. Angles in rad, lengths in m,
+times in s."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from inertial_dr.bases.cart import CartBase
+from inertial_dr.bases.disturbances import Disturbance, Zero, as_disturbance
+from inertial_dr.control.laws import JddagLaw, KinematicLaw
+from inertial_dr.control.servo import PIDGains
+from inertial_dr.core.checks import check_bool, check_choice, check_int, check_number
+from inertial_dr.core.errors import ConfigurationError
+from inertial_dr.sim.plant import INTEGRATORS
+from inertial_dr.sim.schedule import Schedule
+from inertial_dr.sim.sensor import SensorModel
+
+#: A run longer than this many base ticks is refused (2**40 ticks: ~10 years at 0.3 ms).
+MAX_TICKS = 2**40
+
+
+@dataclass(frozen=True, eq=False)
+class Scenario:
+    """One closed-loop run.
+
+    Parameters
+    ----------
+    duration_s : float
+        Simulated time, s (at least one base tick).
+    disturbance : Disturbance or callable, optional
+        The base's commanded offsets δ(t) from its nominal configuration (None: none).
+    law : KinematicLaw or None
+        The kinematic law (default J‡ with K_c = I, σ_min = 0.1); None: no rejection, the arm
+        holds its initial setpoint.
+    robot : str
+        What :func:`~inertial_dr.robots.load_robot` loads when ``simulate`` is given no robot.
+    base : CartBase
+        The base and its nominal configuration η0.
+    theta0 : array_like, optional
+        Initial arm configuration (arm configuration coordinates); default the robot's nominal.
+    arm_gains : PIDGains, optional
+        Arm servo gains (default :func:`~inertial_dr.control.joint_servo.default_arm_gains`).
+    schedule : Schedule
+        Base tick and task periods.
+    sensor : SensorModel
+        End-point sensor noise and delay.
+    integrator : str
+        ``"semi_implicit_euler"`` or ``"rk4"``.
+    gravity, torque_limits : bool
+        Plant with gravity; servo torques clipped to the effort limits.
+    log_every : int
+        Log one sensor sample in this many.
+    name : str
+        A label for tables and plots.
+    """
+
+    duration_s: float
+    disturbance: Disturbance = field(default_factory=Zero)
+    law: KinematicLaw | None = field(default_factory=JddagLaw)
+    robot: str = "cart_puma"
+    base: CartBase = field(default_factory=CartBase)
+    theta0: np.ndarray | None = None
+    arm_gains: PIDGains | None = None
+    schedule: Schedule = field(default_factory=Schedule)
+    sensor: SensorModel = field(default_factory=SensorModel)
+    integrator: str = "semi_implicit_euler"
+    gravity: bool = True
+    torque_limits: bool = True
+    log_every: int = 1
+    name: str = "custom"
+
+    def __post_init__(self):
+        for name, kind in (("schedule", Schedule), ("sensor", SensorModel), ("base", CartBase)):
+            if not isinstance(getattr(self, name), kind):
+                raise ConfigurationError(f"{name} must be a {kind.__name__}, got {type(getattr(self, name)).__name__}")
+        d = check_number(self.duration_s, "duration_s", positive=True)
+        ticks = d / self.schedule.base_dt_s
+        if ticks < 1 or not math.isfinite(ticks) or ticks > MAX_TICKS:
+            raise ConfigurationError(
+                f"duration_s must be between one base tick ({self.schedule.base_dt_s:g} s) and "
+                f"{MAX_TICKS * self.schedule.base_dt_s:.3g} s, got {self.duration_s!r}")
+        object.__setattr__(self, "disturbance", as_disturbance(self.disturbance))
+        if self.law is not None and not isinstance(self.law, KinematicLaw):
+            raise ConfigurationError(f"law must be a KinematicLaw or None, got {self.law!r}")
+        if not isinstance(self.robot, str) or not self.robot:
+            raise ConfigurationError(f"robot must be a robot name or URDF path, got {self.robot!r}")
+        if self.theta0 is not None:
+            theta0 = np.asarray(self.theta0)
+            if np.iscomplexobj(theta0) or theta0.ndim != 1 or not np.all(np.isfinite(theta0.astype(float))):
+                raise ConfigurationError(f"theta0 must be a finite real vector, got {self.theta0!r}")
+            object.__setattr__(self, "theta0", theta0.astype(float))
+        if self.arm_gains is not None and not isinstance(self.arm_gains, PIDGains):
+            raise ConfigurationError(f"arm_gains must be PIDGains, got {type(self.arm_gains).__name__}")
+        check_choice(self.integrator, INTEGRATORS, "integrator")
+        check_bool(self.gravity, "gravity")
+        check_bool(self.torque_limits, "torque_limits")
+        check_int(self.log_every, "log_every", minimum=1)
+        if not isinstance(self.name, str):
+            raise ConfigurationError(f"name must be a string, got {self.name!r}")
+
+    @property
+    def n_ticks(self) -> int:
+        """Base ticks the run integrates."""
+        return int(round(self.duration_s / self.schedule.base_dt_s))
+
+    def with_(self, **changes) -> "Scenario":
+        """A copy with some fields changed (validated again)."""
+        return replace(self, **changes)
+
+    def describe(self) -> dict:
+        """JSON-safe summary stored with saved results."""
+        return {
+            "name": self.name,
+            "robot": self.robot,
+            "duration_s": float(self.duration_s),
+            "disturbance": repr(self.disturbance),
+            "law": None if self.law is None else self.law.describe(),
+            "base": self.base.describe(),
+            "theta0": None if self.theta0 is None else self.theta0.tolist(),
+            "arm_gains": None if self.arm_gains is None else self.arm_gains.describe(),
+            "schedule": self.schedule.describe(),
+            "sensor": self.sensor.describe(),
+            "integrator": self.integrator,
+            "gravity": bool(self.gravity),
+            "torque_limits": bool(self.torque_limits),
+            "log_every": int(self.log_every),
+        }

@@ -209,13 +209,13 @@ def test_fast_raises_the_reference_errors(robot, q_nominal, backend):
 def test_compiled_law_step_equals_the_numpy_law(robot, rng, sigma_min):
     """JddagLaw.delta_theta on the compiled step equals its numpy path (Eq. 3.6) at random,
     singular and near-singular configurations, for a non-trivial K_c."""
-    from inertial_dr.control import JddagLaw
+    from inertial_dr.control import BoundLaw, JddagLaw
     from inertial_dr.studies.cirsse130.closed_forms import SINGULAR_JOINT, SINGULARITIES, singular_configuration
     from inertial_dr.kinematics.poses import frame_pose
 
     q0 = np.r_[0.0, 0.0, 0.0, np.radians((4, -20, 160, 0, 40, 0))]
     Kc = np.diag([1.0, 0.8, 0.9, 1.2, 0.7, 1.1])
-    law = JddagLaw(robot, [0.1, 0.2, -0.1], Kc, sigma_min, frame_pose(robot, q0, "E"))
+    law = JddagLaw(Kc=Kc, sigma_min=sigma_min).bind(robot, np.r_[0.1, 0.2, -0.1, q0[3:]], frame_pose(robot, q0, "E"))
     assert law._kernel is not None
     for i in range(300):
         q = robot.random_configuration(rng)
@@ -223,5 +223,5 @@ def test_compiled_law_step_equals_the_numpy_law(robot, rng, sigma_min):
             q = singular_configuration(SINGULARITIES[i % 3], q)
             q[3:] += rng.normal(0, 1e-3 if i % 4 == 1 else 0.0, 6)
         T = frame_pose(robot, q, "E")
-        fast, ref = law.delta_theta(q[3:], T), law._delta_theta_numpy(q[3:], T)
+        fast, ref = law.delta_theta(q[3:], T), BoundLaw.delta_theta(law, q[3:], T)  # the numpy path
         np.testing.assert_allclose(fast, ref, rtol=1e-12, atol=1e-12 * max(1.0, np.abs(ref).max()))

@@ -47,7 +47,7 @@ def test_simulate_command_prints_errors_and_saves(tmp_path, capsys):
 def test_simulate_command_refuses_a_bad_duration_with_a_one_line_error(capsys):
     assert main(["simulate", "--case", "step_10deg", "--duration", "-2", "--quiet"]) == 2
     err = capsys.readouterr().err
-    assert "duration_s must be a positive number" in err and "Traceback" not in err
+    assert "duration_s must be > 0" in err and "Traceback" not in err
 
 
 def test_table_2_2_rows_join_the_reference_and_render_with_ratios(robot, reproduction):

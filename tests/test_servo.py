@@ -8,16 +8,17 @@ import control
 import numpy as np
 import pytest
 
-from inertial_dr.control import LinearInterpolator, PIDGains, PIDServo, check_gain_matrix, servo_loop_poles
+from inertial_dr.control import (LinearInterpolator, PIDGains, PIDServo, check_gain_matrix, default_arm_gains,
+                                 servo_loop_poles)
 from inertial_dr.core.errors import ConfigurationError
-from inertial_dr.sim.loop import Rates, default_arm_gains
+from inertial_dr.sim import Schedule
 
 
 def test_servo_loop_poles_equal_python_controls_closed_loop():
     """Independent oracle: the unit double integrator sampled with ZOH (control.c2d) in feedback
     with the discrete PID + filtered backward difference written as a transfer function."""
     gains = PIDGains(np.array([225.0]), np.array([675.0]), np.array([27.0]), velocity_filter_hz=20.0)
-    T = Rates().servo_period_s
+    T = Schedule().servo_period_s
     m = 2.5
     a = 1 - math.exp(-2 * math.pi * 20.0 * T)
     plant = control.c2d(control.tf([1.0 / m], [1.0, 0.0, 0.0]), T, "zoh")
@@ -33,9 +34,9 @@ def test_servo_loop_poles_equal_python_controls_closed_loop():
 
 
 def test_default_arm_servo_is_stable_and_faster_gains_go_unstable():
-    T = Rates().servo_period_s
-    assert np.abs(servo_loop_poles(default_arm_gains(), T)).max() < 1
-    assert np.abs(servo_loop_poles(default_arm_gains().scaled(60.0), T)).max() > 1
+    T = Schedule().servo_period_s
+    assert np.abs(servo_loop_poles(default_arm_gains(6), T)).max() < 1
+    assert np.abs(servo_loop_poles(default_arm_gains(6).scaled(60.0), T)).max() > 1
 
 
 def test_pid_servo_recurrence_by_hand():
@@ -84,8 +85,8 @@ def test_gain_matrix_accepts_scalars_and_refuses_malformed():
 
 
 def test_stacked_servo_equals_the_separate_arm_and_platform_servos(rng):
-    arm, plat = default_arm_gains(), PIDGains([4e4, 2e3, 3e3], [1e4, 5e2, 6e2], [9e3, 4e2, 5e2], 15.0)
-    T = Rates().servo_period_s
+    arm, plat = default_arm_gains(6), PIDGains([4e4, 2e3, 3e3], [1e4, 5e2, 6e2], [9e3, 4e2, 5e2], 15.0)
+    T = Schedule().servo_period_s
     q0 = rng.normal(size=9)
     i0 = np.r_[rng.normal(size=3), np.zeros(6)]
     both = PIDServo.stacked([(slice(0, 3), plat), (np.arange(3, 9), arm)], T, q0, i0)

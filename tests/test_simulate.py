@@ -12,8 +12,9 @@ import pytest
 
 from inertial_dr.studies.cirsse130 import cases as X
 from inertial_dr.kinematics.attitude import inertial_error
-from inertial_dr.sim import loop as S
-from inertial_dr.control import JddagLaw
+from inertial_dr import sim as S
+from inertial_dr.bases.cart import CartBase
+from inertial_dr.control import JdaggerLaw, JddagLaw, PIDGains, default_arm_gains
 from inertial_dr.bases.disturbances import Sine, Step
 from inertial_dr.core.errors import ConfigurationError, SimulationDivergedError
 from inertial_dr.kinematics.poses import frame_pose
@@ -75,7 +76,7 @@ def test_10deg_step_settling_times_are_in_the_required_band(step10):
 
 
 def test_halving_the_step_changes_the_trajectory_by_less_than_0_1_mm(robot, step10):
-    fine = S.simulate(X.scenario("step_10deg", duration_s=10.0, rates=S.Rates().refined(2)), robot)
+    fine = S.simulate(X.scenario("step_10deg", duration_s=10.0, schedule=S.Schedule().refined(2)), robot)
     np.testing.assert_array_equal(fine.t, step10.t)  # the same controller schedule
     assert np.abs(fine.T_0_E[:, :3, 3] - step10.T_0_E[:, :3, 3]).max() < 1e-4
 
@@ -106,7 +107,7 @@ def test_jddag_law_cancels_the_error_when_the_platform_is_nominal(robot, rng):
     """At η0 = true platform, ⁰J_{3,E} Δθ_d = K_c e exactly (J nonsingular): Eq. 3.6 inverts Eq. 3.1."""
     q = q_nominal()
     T_d = frame_pose(robot, q, "E")
-    law = JddagLaw(robot, q[:3], 0.7, 0.1, T_d)
+    law = JddagLaw(Kc=0.7, sigma_min=0.1).bind(robot, q, T_d)
     for _ in range(5):
         T = T_d.copy()
         T[:3, 3] += rng.normal(0, 1e-3, 3)
@@ -167,15 +168,26 @@ def test_saved_files_get_the_usual_permissions(tmp_path, step10):
     [
         (lambda: S.Scenario(duration_s=1.0, disturbance=Step("elbow", 0.1)), "unknown platform joint"),
         (lambda: S.Scenario(duration_s=1.0, disturbance=Sine("pan", 0.1, -4.0)), "period_s must be a positive"),
-        (lambda: S.Scenario(duration_s=1.0, Kc=np.eye(5)), r"shape \(6, 6\)"),
-        (lambda: S.Scenario(duration_s=1.0, Kc=-np.eye(6)), "negative real part"),
-        (lambda: S.Scenario(duration_s=1.0, Kc=np.full((6, 6), np.nan)), "NaN"),
-        (lambda: S.Scenario(duration_s=-1.0), "positive number of seconds"),
-        (lambda: S.Scenario(duration_s=float("nan")), "positive number of seconds"),
-        (lambda: S.Scenario(duration_s="10"), "positive number of seconds"),
-        (lambda: S.Scenario(duration_s=1.0, theta0=np.zeros(5)), r"theta0 must have shape \(6,\)"),
-        (lambda: S.Scenario(duration_s=1.0, sigma_min=-0.1), "sigma_min"),
+        (lambda: JddagLaw(Kc=np.eye(5)), r"shape \(6, 6\)"),
+        (lambda: JddagLaw(Kc=-np.eye(6)), "negative real part"),
+        (lambda: JddagLaw(Kc=np.full((6, 6), np.nan)), "NaN"),
+        (lambda: JddagLaw(Kc=None), "real number"),
+        (lambda: JdaggerLaw(sigma_min="abc"), "sigma_min must be a number"),
+        (lambda: JdaggerLaw(sigma_min=None), "sigma_min must be a number"),
+        (lambda: JddagLaw(sigma_min=-0.1), "sigma_min"),
+        (lambda: S.Scenario(duration_s=-1.0), "duration_s must be > 0"),
+        (lambda: S.Scenario(duration_s=float("nan")), "duration_s must be finite"),
+        (lambda: S.Scenario(duration_s="10"), "duration_s must be a number"),
+        (lambda: S.Scenario(duration_s=1e-6), "between one base tick"),
+        (lambda: S.Scenario(duration_s=1e300), "between one base tick"),
+        (lambda: S.Scenario(duration_s=1.0, theta0=[1j, 0, 0, 0, 0, 0]), "theta0 must be a finite real"),
+        (lambda: S.Scenario(duration_s=1.0, base=CartBase(eta0=np.zeros(2))), r"eta0 must have shape \(3,\)"),
         (lambda: S.Scenario(duration_s=1.0, integrator="euler"), "integrator"),
+        (lambda: S.Scenario(duration_s=1.0, gravity="false"), "gravity must be True or False"),
+        (lambda: S.Scenario(duration_s=1.0, law="jddag"), "law must be a KinematicLaw"),
+        (lambda: S.Scenario(duration_s=1.0, log_every=0), "log_every must be >= 1"),
+        (lambda: S.SensorModel(seed=-1), "seed must be >= 0"),
+        (lambda: S.Schedule(servo_ticks=997, sensor_ticks=991, law_ticks=983), "repeat only every"),
     ],
 )
 def test_invalid_scenarios_are_refused_before_anything_runs(make, message):
@@ -212,26 +224,26 @@ def test_the_logged_schedule_is_the_sensor_rate_and_setpoints_follow_the_disturb
 
 
 def test_the_event_pattern_is_the_reports_multi_rate_schedule():
-    rates = S.Rates()
-    assert rates.hyperperiod_ticks == 1020 and rates.hyperperiod_ticks * rates.base_dt_s == pytest.approx(0.306)
-    pattern = S.event_pattern(rates)
+    schedule = S.Schedule()
+    assert schedule.hyperperiod_ticks == 1020 and schedule.hyperperiod_s == pytest.approx(0.306)
+    pattern = [(e.tick, e.sensor, e.law, e.servo) for e in schedule.events()]
     offsets = [p[0] for p in pattern]
     assert offsets == sorted(set(offsets)) and pattern[0] == (0, True, True, True)
     for column, every in ((1, 12), (2, 17), (3, 15)):
         hits = [p[0] for p in pattern if p[column]]
         assert hits == list(range(0, 1020, every))
-    assert not any(p[2] for p in S.event_pattern(rates, jddag=False))
+    assert not any(e.law for e in schedule.events(law=False))
+    phases = [e.law_phase for e in schedule.events() if e.servo]
+    assert phases[:3] == [0.0, 15 / 17, 13 / 17]  # servo ticks 0, 15, 30 within law periods of 17
 
 
 def test_servo_gains_outside_their_stable_range_are_refused(robot):
-    from inertial_dr.control import PIDGains
-
-    too_stiff = S.default_arm_gains().scaled(60.0)
+    too_stiff = default_arm_gains(6).scaled(60.0)
     with pytest.raises(ConfigurationError, match="arm_gains are outside their stable range"):
-        S.Scenario(duration_s=1.0, arm_gains=too_stiff)
+        S.simulate(S.Scenario(duration_s=0.1, arm_gains=too_stiff), robot)
     q0 = q_nominal()
-    soft = S.default_platform_gains(robot, q0)
+    soft = CartBase().servo_gains(robot, q0)
     wild = PIDGains(soft.kp * 1e4, soft.ki, soft.kd, soft.velocity_filter_hz)
-    with pytest.raises(ConfigurationError, match="platform_gains are outside their stable range"):
-        S.simulate(S.Scenario(duration_s=0.1, platform_gains=wild), robot)
-    S.simulate(S.Scenario(duration_s=0.1, platform_gains=soft), robot)  # the defaults pass
+    with pytest.raises(ConfigurationError, match="base gains are outside their stable range"):
+        S.simulate(S.Scenario(duration_s=0.1, base=CartBase(gains=wild)), robot)
+    S.simulate(S.Scenario(duration_s=0.1, base=CartBase(gains=soft)), robot)  # the defaults pass

@@ -75,6 +75,8 @@ def _cmd_urdf(args) -> int:
 def _cmd_reproduce(args) -> int:
     from inertial_dr.studies.cirsse130.report import reproduce
 
+    # --plant: "ideal" is the rigid-body model with a perfect end-point sensor (the only plant so far)
+
     sections = []
     if not args.no_stability:
         say = None if args.quiet else (lambda msg: print(f"  stability: {msg}", flush=True))
@@ -86,21 +88,36 @@ def _cmd_reproduce(args) -> int:
     return 0
 
 
-def _cmd_simulate(args) -> int:
+def scenario_from_args(args):
+    """The Scenario the shared options name: a case on a robot with a law (see add_scenario_arguments)."""
+    from inertial_dr.control.laws import default_law, law_by_name
+    from inertial_dr.sim import robot_for
+    from inertial_dr.sim.scenario import Scenario
     from inertial_dr.studies.cirsse130 import cases as X
-    from inertial_dr.sim.loop import simulate
 
-    overrides = {}
+    gains = {k: v for k, v in (("Kc", args.kc), ("sigma_min", args.sigma_min)) if v is not None}
+    law_name = "none" if args.no_rejection else args.law
+    if law_name == "auto":
+        law = default_law(robot_for(Scenario(duration_s=1.0, robot=args.robot)), **gains)
+    else:
+        law = law_by_name(law_name, **gains)
+    overrides = {"robot": args.robot}
     if args.duration is not None:
         overrides["duration_s"] = args.duration
-    if args.kc is not None:
-        overrides["Kc"] = args.kc
-    scenario = X.scenario(args.case, rejection=not args.no_rejection, **overrides)
+    return X.scenario(args.case, rejection=law is not None, law=law, **overrides)
+
+
+def _cmd_simulate(args) -> int:
+    from inertial_dr.sim import simulate
+
+    scenario = scenario_from_args(args)
     result = simulate(scenario, progress=not args.quiet)
     e = result.error
-    print(f"{scenario.name}: {len(result)} samples over {result.t[-1]:.3f} s")
+    print(f"{scenario.name} on {scenario.robot} ({'no law' if scenario.law is None else scenario.law.name}): "
+          f"{len(result)} samples over {result.t[-1]:.3f} s")
     print(f"  max |error| X {abs(e[:, 0]).max() * 100:.4g} cm, Y {abs(e[:, 1]).max() * 100:.4g} cm, "
           f"Z {abs(e[:, 2]).max() * 100:.4g} cm, phi_e {math.degrees(e[:, 3].max()):.4g} deg")
+    print(f"  final |error| {np.linalg.norm(e[-1, :3]) * 1e3:.4g} mm, {math.degrees(e[-1, 3]):.4g} deg")
     if args.save:
         print(f"saved {result.save(args.save)}")
     return 0
@@ -162,10 +179,8 @@ def _cmd_view(args) -> int:
     if args.load:
         result, scenario = SimResult.load(args.load), None
     else:
-        from inertial_dr.studies.cirsse130 import cases as X
 
-        overrides = {k: v for k, v in (("duration_s", args.duration), ("Kc", args.kc)) if v is not None}
-        result, scenario = None, X.scenario(args.case, rejection=not args.no_rejection, **overrides)
+        result, scenario = None, scenario_from_args(args)
     if args.html:
         if result is None:
             from inertial_dr.sim.loop import simulate
@@ -228,14 +243,20 @@ def _cmd_sweep(args) -> int:
 
 
 def add_scenario_arguments(p: argparse.ArgumentParser) -> None:
-    """The options that pick a Chapter 5 case (shared by `simulate` and `view`)."""
+    """The options that pick a robot, a law and a Chapter 5 case (shared by `simulate` and `view`)."""
+    from inertial_dr.control.laws import LAWS
     from inertial_dr.studies.cirsse130.cases import chapter5_cases
 
+    p.add_argument("--robot", default="cart_puma", metavar="NAME_OR_URDF",
+                   help="the bundled cart_puma (default), an example-robot-data arm on the cart, or a URDF file")
+    p.add_argument("--law", default="auto", choices=["auto", *LAWS, "none"],
+                   help="kinematic law (default auto: jddag for a spherical wrist, jdagger otherwise; none: off)")
     p.add_argument("--case", default="sine_10deg_16s", choices=list(chapter5_cases()),
                    help="a Chapter 5 experiment (default: sine_10deg_16s)")
-    p.add_argument("--no-rejection", action="store_true", help="arm holds its initial setpoint (J‡ law off)")
+    p.add_argument("--no-rejection", action="store_true", help="the same as --law none")
     p.add_argument("--duration", type=float, default=None, help="override the run length (s)")
     p.add_argument("--kc", type=float, default=None, help="scalar gain k_c (K_c = k_c I; default 1)")
+    p.add_argument("--sigma-min", type=float, default=None, help="singular-value threshold (default 0.1)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -254,6 +275,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("reproduce", help="run the report's Chapter 5 experiments; write REPORT.md, metrics.csv, figures")
     p.add_argument("--out", default="out/reproduce", help="output folder (default: out/reproduce)")
     p.add_argument("--cases", nargs="+", default=None, help="only these Chapter 5 cases")
+    p.add_argument("--plant", default="ideal", choices=["ideal"],
+                   help="the plant model: ideal (rigid bodies, exact sensor; the default)")
     p.add_argument("--no-limit", action="store_true", help="skip the step probes of the stability limit")
     p.add_argument("--no-stability", action="store_true", help="leave the stability analysis out of REPORT.md")
     p.add_argument("--quiet", action="store_true", help="no progress bar")

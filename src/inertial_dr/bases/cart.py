@@ -13,7 +13,7 @@ import pinocchio as pin
 
 from inertial_dr.control.servo import PIDGains
 from inertial_dr.core.checks import check_vector
-from inertial_dr.core.errors import ConfigurationError
+from inertial_dr.core.errors import ConfigurationError, ShapeError
 from inertial_dr.robots import Robot
 
 #: The cart's coordinates, in the order of its joints: track (m), pan (rad), tilt (rad).
@@ -41,7 +41,10 @@ class CartBase:
     kind: ClassVar[str] = "cart"
 
     def __post_init__(self):
-        object.__setattr__(self, "eta0", check_vector(self.eta0, 3, "eta0"))
+        try:
+            object.__setattr__(self, "eta0", check_vector(self.eta0, 3, "eta0"))
+        except ShapeError as exc:  # a scenario field: a configuration error like the others
+            raise ConfigurationError(str(exc)) from None
         if self.gains is not None and (not isinstance(self.gains, PIDGains) or self.gains.n != 3):
             raise ConfigurationError("the cart's gains must be PIDGains for 3 joints")
 

@@ -13,14 +13,17 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from inertial_dr.stability import analysis as S
+from inertial_dr import stability as S
 from inertial_dr.kinematics.attitude import rotation_angles
 from inertial_dr.control import PIDGains
+from inertial_dr.bases.cart import CART_ROTATION_AXES
 from inertial_dr.bases.disturbances import Step
 from inertial_dr.core.errors import ConfigurationError, SimulationDivergedError, UnstableGainWarning
 from inertial_dr.inverses.reference import wrist_blocks
 from inertial_dr.kinematics.jacobians import jacobian
+from inertial_dr.stability.linear_loop import _nominal_gravity
 from inertial_dr.studies.cirsse130.closed_forms import singular_configuration
+from inertial_dr.studies.cirsse130.stability_section import report_section
 from inertial_dr.sim.loop import Rates, Scenario, SensorModel, default_arm_gains, simulate
 
 from conftest import random_configurations
@@ -125,7 +128,7 @@ def test_kinematic_map_equals_pointwise_eigenvalues_and_the_analytic_boundary(ro
     assert len(smap) == 2 * kc.size * delta.size
     for i in rng.choice(len(smap), 12, replace=False):
         d = np.zeros(3)
-        d[S.ROTATION_AXES[smap.axis[i]]] = math.radians(smap.delta_deg[i])
+        d[CART_ROTATION_AXES[smap.axis[i]]] = math.radians(smap.delta_deg[i])
         M = S.closed_loop_matrix(robot, q_nominal[3:], q_nominal[:3], d, Kc=smap.kc[i])
         assert smap.spectral_radius[i] == pytest.approx(S.spectral_radius(np.eye(6) - M), abs=1e-10)
     bound = 2 * np.cos(np.radians(smap.delta_deg))
@@ -193,7 +196,7 @@ def test_servo_torque_gradient_matches_central_differences(robot, scenario):
     loop = S.linearize_loop(robot, scenario, [0.0, 0.0, 20 * DEG])
     q_nom = loop.q_eq.copy()
     q_nom[:3] = scenario.eta0
-    u = (loop.tau_eq[3:] - S._nominal_gravity(robot, loop.q_eq, scenario.eta0)[3:]) / loop.arm_mass_diag
+    u = (loop.tau_eq[3:] - _nominal_gravity(robot, loop.q_eq, scenario.eta0)[3:]) / loop.arm_mass_diag
     assert np.abs(u).max() > 1e-3  # the gravity mismatch makes the M-derivative term matter
 
     def tau(theta):
@@ -288,7 +291,7 @@ def test_stability_map_csv_has_one_row_per_point(robot, q_nominal, tmp_path):
 
 def test_report_section_without_results_says_how_to_make_them(tmp_path):
     with pytest.raises(ConfigurationError, match="inertial-dr stability"):
-        S.report_section(tmp_path)
+        report_section(tmp_path)
 
 
 def test_stability_command_writes_the_maps_and_a_report_section(tmp_path, capsys):
@@ -303,9 +306,9 @@ def test_stability_command_writes_the_maps_and_a_report_section(tmp_path, capsys
     dyn = [ln.split(",") for ln in (tmp_path / "stability_dynamic.csv").read_text().splitlines()[1:]]
     radius = np.array([float(r[4]) for r in dyn])
     stable = np.array([r[5] == "1" for r in dyn])
-    assert np.array_equal(stable, radius < 1 - 1e-9)  # NaN (no equilibrium) is not stable
+    assert np.array_equal(stable, radius < S.STABLE_BELOW)  # NaN (no equilibrium) is not stable
     assert {r[0] for r in dyn} == {"pan", "tilt"} and len({r[3] for r in dyn}) > 1
-    text = S.report_section(tmp_path)
+    text = report_section(tmp_path)
     for fig in ("stability_lambda_plane.png", "stability_kinematic.png", "stability_dynamic.png"):
         assert (tmp_path / fig).stat().st_size > 10_000 and f"]({fig})" in text
     assert "60.000°" in text

@@ -118,7 +118,7 @@ def _stability_outputs(out_dir, quick: bool = False, validate: bool = True, prog
 
 def stability_report_section(out_dir, progress=None) -> str:
     """REPORT.md section for ``reproduce``: computes (and draws) the analysis if ``out_dir`` lacks it."""
-    from inertial_dr.stability.analysis import report_section
+    from inertial_dr.studies.cirsse130.stability_section import report_section
 
     if not (Path(out_dir) / "stability_summary.json").is_file():
         _stability_outputs(out_dir, progress=progress)

@@ -12,7 +12,7 @@ from matplotlib.colors import ListedColormap, TwoSlopeNorm
 from matplotlib.patches import Circle, Wedge
 
 from inertial_dr.viz.plots import save_figure as save
-from inertial_dr.stability.analysis import T_JDDAG_S, analytic_boundary_kc, rho
+from inertial_dr.stability import STABLE_BELOW, T_JDDAG_S, analytic_boundary_kc, rho
 
 #: Colour range of the full-loop maps: growth rate ln(ρ)/T_J in 1/s.
 _RATE_LIMIT = 6.0
@@ -89,7 +89,7 @@ def _rate_image(ax, x, kc, radius):
     mesh = ax.pcolormesh(x, kc, rate.T, cmap="RdBu_r", norm=TwoSlopeNorm(0.0, -_RATE_LIMIT, _RATE_LIMIT),
                          shading="auto")
     finite = np.where(np.isfinite(radius), radius, 2.0)  # no equilibrium counts as unstable
-    ax.contour(x, kc, finite.T, levels=[1.0 - 1e-9], colors="k", linewidths=1.6)
+    ax.contour(x, kc, finite.T, levels=[STABLE_BELOW], colors="k", linewidths=1.6)
     ax.set_yscale("log")
     return mesh
 
@@ -157,9 +157,9 @@ def validation(kin_map, dyn_map, runs):
     for ax, name in zip(axs[0], names):
         kc, dd, radius = dyn_map.select(name, 1.0)
         finite = np.where(np.isfinite(radius), radius, 2.0)
-        ax.pcolormesh(dd, kc, (finite < 1.0 - 1e-9).T.astype(float), cmap=ListedColormap(["white", "#cdeccd"]),
+        ax.pcolormesh(dd, kc, (finite < STABLE_BELOW).T.astype(float), cmap=ListedColormap(["white", "#cdeccd"]),
                       vmin=0, vmax=1, shading="nearest")
-        ax.contour(dd, kc, finite.T, levels=[1.0 - 1e-9], colors="k", linewidths=1.2)
+        ax.contour(dd, kc, finite.T, levels=[STABLE_BELOW], colors="k", linewidths=1.2)
         _mark_unreachable(ax, dd, kc, radius)
         _analytic(ax, dd)
         m = runs.axis == name

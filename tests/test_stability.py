@@ -24,7 +24,8 @@ from inertial_dr.kinematics.jacobians import jacobian
 from inertial_dr.stability.linear_loop import _nominal_gravity
 from inertial_dr.studies.cirsse130.closed_forms import singular_configuration
 from inertial_dr.studies.cirsse130.stability_section import report_section
-from inertial_dr.sim.loop import Rates, Scenario, SensorModel, default_arm_gains, simulate
+from inertial_dr.control import default_arm_gains
+from inertial_dr.sim import Scenario, Schedule, SensorModel, simulate
 
 from conftest import random_configurations
 
@@ -97,13 +98,13 @@ def test_singular_spectrum_has_zeros_for_the_dropped_directions(robot, rng, kind
 def test_python_control_poles_and_response_match_the_recursion(robot, q_nominal):
     M = S.closed_loop_matrix(robot, q_nominal[3:], q_nominal[:3], [0.0, 35 * DEG, 10 * DEG], Kc=1.3)
     sys = S.closed_loop_system(M)
-    assert sys.dt == pytest.approx(S.T_JDDAG_S)
+    assert sys.dt == pytest.approx(S.T_LAW_S)
     poles, eig = sys.poles(), np.linalg.eigvals(np.eye(6) - M)
     assert max(np.abs(poles[:, None] - eig[None, :]).min(axis=1)) < 1e-10
     # forced response from u0 = 0 toward u_d: Eq. 3.10 iterated by hand
     u_d = np.array([0.1, -0.05, 0.02, 0.01, 0.03, -0.02])
     n = 20
-    resp = control.forced_response(sys, T=np.arange(n) * S.T_JDDAG_S, U=np.tile(u_d, (n, 1)).T, X0=np.zeros(6))
+    resp = control.forced_response(sys, T=np.arange(n) * S.T_LAW_S, U=np.tile(u_d, (n, 1)).T, X0=np.zeros(6))
     u, by_hand = np.zeros(6), []
     for _ in range(n):
         by_hand.append(u.copy())
@@ -195,8 +196,8 @@ def test_linearised_plant_matches_central_differences_of_aba(robot, rng):
 def test_servo_torque_gradient_matches_central_differences(robot, scenario):
     loop = S.linearize_loop(robot, scenario, [0.0, 0.0, 20 * DEG])
     q_nom = loop.q_eq.copy()
-    q_nom[:3] = scenario.eta0
-    u = (loop.tau_eq[3:] - _nominal_gravity(robot, loop.q_eq, scenario.eta0)[3:]) / loop.arm_mass_diag
+    q_nom[:3] = scenario.base.eta0
+    u = (loop.tau_eq[3:] - _nominal_gravity(robot, loop.q_eq, scenario.base.eta0)[3:]) / loop.arm_mass_diag
     assert np.abs(u).max() > 1e-3  # the gravity mismatch makes the M-derivative term matter
 
     def tau(theta):
@@ -212,9 +213,9 @@ def test_servo_torque_gradient_matches_central_differences(robot, scenario):
 
 @pytest.mark.parametrize("integral", [True, False])
 def test_lifted_loop_equals_python_control_interconnection_at_one_rate(robot, scenario, integral):
-    g = default_arm_gains()
+    g = default_arm_gains(6)
     gains = g if integral else PIDGains(g.kp, 0 * g.ki, g.kd, g.velocity_filter_hz)
-    sc = scenario.with_(rates=Rates(0.0045, 1, 1, 1), arm_gains=gains)
+    sc = scenario.with_(schedule=Schedule(0.0045, 1, 1, 1), arm_gains=gains)
     loop = S.linearize_loop(robot, sc, [0.0, 30 * DEG, 0.0])
     for kc in (0.4, 2.5):
         ev = np.linalg.eigvals(loop.monodromy([kc])[0])
@@ -239,7 +240,7 @@ def test_linear_loop_predicts_the_nonlinear_simulation_to_second_order(robot, sc
         assert np.abs(T_eq - res.T_0_E_desired).max() < 1e-10  # the equilibrium holds the desired pose
         ticks, lin = loop.simulate_linear(loop.initial_deviation(sc), 1.0)
         n = len(res.t)
-        np.testing.assert_allclose(ticks[:n] * sc.rates.base_dt_s, res.t, atol=1e-12)
+        np.testing.assert_allclose(ticks[:n] * sc.schedule.base_dt_s, res.t, atol=1e-12)
         nl = np.array([np.r_[T[:3, 3] - T_eq[:3, 3], pin.log3(T[:3, :3] @ T_eq[:3, :3].T)] for T in res.T_0_E])
         mismatch.append(np.abs(nl - lin[:n]).max() / np.abs(nl).max())
     assert mismatch[0] < 0.01
@@ -268,7 +269,7 @@ def test_full_loop_prediction_matches_simulation(robot, scenario, delta_deg, exp
     d = delta_deg * DEG
     radius = S.linearize_loop(robot, scenario, [0.0, d, 0.0]).radius([1.0])[0]
     assert (radius < 1) == expect_stable
-    assert S.kinematic_radius(robot, scenario.theta0, scenario.eta0, "pan", [1.0], [d])[0, 0] < 1
+    assert S.kinematic_radius(robot, robot.nominal_q[3:], scenario.base.eta0, "pan", [1.0], [d])[0, 0] < 1
     sc = scenario.with_(duration_s=7.0, disturbance=S.ramped_offset("pan", d, 2.0))
     try:
         converged, _ = S.classify_run(simulate(sc, robot))

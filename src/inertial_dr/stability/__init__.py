@@ -7,7 +7,7 @@ single-rate approximation (:mod:`.single_rate`), full-loop maps and boundaries
 from inertial_dr.stability.analysis import StabilityResults, analyse, save_results
 from inertial_dr.stability.dynamic import boundary_cause, dynamic_boundary, dynamic_map
 from inertial_dr.stability.kinematic import (
-    T_JDDAG_S,
+    T_LAW_S,
     GainChoice,
     analytic_boundary_kc,
     axis_offset,
@@ -40,7 +40,7 @@ from inertial_dr.stability.validation import (
 )
 
 __all__ = [
-    "CLASSIFICATION_RULE", "MARGINAL_TOL", "STABLE_BELOW", "T_JDDAG_S", "VALIDATION_DURATION_S", "VALIDATION_RAMP_S",
+    "CLASSIFICATION_RULE", "MARGINAL_TOL", "STABLE_BELOW", "T_LAW_S", "VALIDATION_DURATION_S", "VALIDATION_RAMP_S",
     "GainChoice", "LinearLoop", "StabilityMap", "StabilityResults", "ValidationRuns",
     "analyse", "analytic_boundary_kc", "axis_offset", "boundary_cause", "check_gain", "choose_gain",
     "classify_run", "closed_loop_matrix", "closed_loop_system", "disturbance_rotation", "dynamic_boundary",

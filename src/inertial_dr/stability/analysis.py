@@ -15,8 +15,11 @@ import numpy as np
 from inertial_dr.bases.cart import CART_ROTATION_AXES
 from inertial_dr.control.servo import PIDGains
 from inertial_dr.core.files import atomic_write_text
-from inertial_dr.robots import Robot, load_robot
-from inertial_dr.sim.loop import Scenario, default_arm_gains
+from inertial_dr.robots import Robot
+from inertial_dr.control.joint_servo import default_arm_gains
+from inertial_dr.core.errors import ConfigurationError
+from inertial_dr.sim.loop import initial_configuration, robot_for
+from inertial_dr.sim.scenario import Scenario
 from inertial_dr.stability.dynamic import boundary_cause, dynamic_boundary, dynamic_map
 from inertial_dr.stability.kinematic import (axis_offset, closed_loop_matrix, eigen_rotation, kinematic_boundary,
                                              kinematic_map, rho)
@@ -42,17 +45,19 @@ def analyse(robot: Robot | None = None, scenario=None, *, quick: bool = False, v
             progress=None) -> StabilityResults:
     """The whole stability analysis on the nominal configuration of ``scenario``
     (default: simulate.Scenario defaults). ``quick`` uses coarse grids (for tests/reports)."""
-    robot = robot or load_robot()
     scenario = scenario or Scenario(duration_s=1.0)
+    robot = robot or robot_for(scenario)
+    if scenario.law is None:
+        raise ConfigurationError("the stability analysis needs a law: give the scenario one")
     say = progress or (lambda msg: None)
     t_start = time.perf_counter()
-    theta, eta0 = scenario.theta0, scenario.eta0
+    theta, eta0, law = initial_configuration(robot, scenario)[robot.arm_q], scenario.base.eta0, scenario.law
 
     # kinematic maps and the 60° claim
     kin_kc = np.round(np.linspace(0.0, 4.0, 41 if quick else 81), 6)
     kin_d = np.radians(np.arange(-90.0, 90.1, 5.0 if quick else 2.0))
-    kinematic = kinematic_map(robot, theta, eta0, kin_kc, kin_d, sigma_min=scenario.sigma_min)
-    kin_boundary = {a: math.degrees(kinematic_boundary(robot, theta, eta0, a, 1.0, sigma_min=scenario.sigma_min))
+    kinematic = kinematic_map(robot, theta, eta0, kin_kc, kin_d, law=law)
+    kin_boundary = {a: math.degrees(kinematic_boundary(robot, theta, eta0, a, 1.0, law=law))
                     for a in CART_ROTATION_AXES}
     say(f"kinematic boundary at K_c = I: {kin_boundary}")
 
@@ -81,7 +86,7 @@ def analyse(robot: Robot | None = None, scenario=None, *, quick: bool = False, v
             by_gain_boundary[f"{g:g}"] = math.degrees(dynamic_boundary(robot, scenario, "pan", 1.0, servo_gain=g,
                                                                        step_deg=step))
 
-        ga = scenario.arm_gains or default_arm_gains()
+        ga = scenario.arm_gains or default_arm_gains(robot.n_arm)
         pd = scenario.with_(arm_gains=PIDGains(ga.kp, 0.0 * ga.ki, ga.kd, ga.velocity_filter_hz))
         pd_boundary = math.degrees(dynamic_boundary(robot, pd, "pan", 1.0, step_deg=step))
         by_gain_boundary = dict(sorted(by_gain_boundary.items(), key=lambda kv: float(kv[0])))
@@ -98,7 +103,7 @@ def analyse(robot: Robot | None = None, scenario=None, *, quick: bool = False, v
     }
 
     # Figure 3.2 example: pan 30°, K_c = I
-    M = closed_loop_matrix(robot, theta, eta0, axis_offset("pan", math.radians(30.0)), 1.0, sigma_min=scenario.sigma_min)
+    M = closed_loop_matrix(robot, theta, eta0, axis_offset("pan", math.radians(30.0)), 1.0, law=law)
     lam = np.linalg.eigvals(M)
 
     validation = None
@@ -112,7 +117,9 @@ def analyse(robot: Robot | None = None, scenario=None, *, quick: bool = False, v
     summary = {
         "nominal_theta_deg": np.degrees(theta).round(6).tolist(),
         "eta0": eta0.tolist(),
-        "sigma_min": float(scenario.sigma_min),
+        "robot": robot.name,
+        "law": law.name,
+        "sigma_min": float(law.sigma_min),
         "kinematic_boundary_deg_at_Kc_I": kin_boundary,
         "dynamic_boundary_deg_at_Kc_I": dyn_boundary,
         "dynamic_boundary_cause": dyn_cause,
@@ -120,9 +127,8 @@ def analyse(robot: Robot | None = None, scenario=None, *, quick: bool = False, v
         "dynamic_pan_boundary_deg_at_Kc_I_without_integral": pd_boundary,
         "dynamic_stable_kc_range_at_delta0": stable_kc_range(dynamic, "pan", 0.0),
         "single_rate_cost": single_cost,
-        "rates": {"base_dt_s": scenario.rates.base_dt_s, "servo_ticks": scenario.rates.servo_ticks,
-                  "sensor_ticks": scenario.rates.sensor_ticks, "jddag_ticks": scenario.rates.jddag_ticks},
-        "hyperperiod_s": scenario.rates.hyperperiod_ticks * scenario.rates.base_dt_s,
+        "schedule": scenario.schedule.describe(),
+        "hyperperiod_s": scenario.schedule.hyperperiod_s,
         "grids": {"kinematic_kc": [float(kin_kc[0]), float(kin_kc[-1]), int(kin_kc.size)],
                   "kinematic_delta_deg": [float(np.degrees(kin_d[0])), float(np.degrees(kin_d[-1])), int(kin_d.size)],
                   "dynamic_kc_geometric": [float(dyn_kc[0]), float(dyn_kc[-1]), int(dyn_kc.size)],

@@ -25,18 +25,17 @@ import numpy as np
 from scipy.optimize import bisect
 
 from inertial_dr.bases.cart import CART_ROTATION_AXES
-from inertial_dr.control.kinematic_law import check_gain_matrix  # K_c: scalar or 6×6
+from inertial_dr.control.laws import JddagLaw, KinematicLaw, check_gain_matrix
 from inertial_dr.core.checks import check_vector
 from inertial_dr.core.errors import ConfigurationError, ShapeError, UnstableGainWarning
 from inertial_dr.kinematics.jacobians import coordinate_frame_transform, jacobian
 from inertial_dr.kinematics.poses import frame_pose
 from inertial_dr.robots import Robot
-from inertial_dr.sim.loop import Rates
+from inertial_dr.sim.schedule import Schedule
 from inertial_dr.stability.maps import StabilityMap, rows
-from inertial_dr.studies.cirsse130.inverse_maps import inverse_jacobian_3_E
 
-#: Period of the J‡ controller (Section 4.3.4), s: the simulator's schedule.
-T_JDDAG_S = Rates().jddag_period_s
+#: Period of the kinematic law (Section 4.3.4), s: the simulator's schedule.
+T_LAW_S = Schedule().law_period_s
 
 #: |eigenvalues| below this are "at zero" (J singular) and have no meaningful argument.
 _ZERO_EIGENVALUE = 1e-9
@@ -51,8 +50,8 @@ def _check_delta(delta, name: str = "delta") -> np.ndarray:
     return check_vector(delta, 3, name)
 
 
-def _full_q(eta, theta) -> np.ndarray:
-    return np.concatenate([check_vector(eta, 3, "eta0"), check_vector(theta, 6, "theta")])
+def _full_q(robot: Robot, eta, theta) -> np.ndarray:
+    return robot.configuration(base=check_vector(eta, 3, "eta0"), arm=theta)
 
 
 def _axis_index(axis) -> int:
@@ -90,9 +89,9 @@ def axis_offset(axis: str, d: float) -> np.ndarray:
 
 
 def platform_rotation(robot: Robot, eta) -> np.ndarray:
-    """⁰₃R(η): orientation of frame 3 for platform joints η (independent of the arm)."""
-    q = np.concatenate([check_vector(eta, 3, "eta"), np.zeros(6)])
-    return frame_pose(robot, q, "3")[:3, :3]
+    """⁰ₘR(η): orientation of the mount frame m (the report's frame 3) for the base at η
+    (independent of the arm)."""
+    return frame_pose(robot, robot.configuration(base=check_vector(eta, 3, "eta")), robot.roles.mount)[:3, :3]
 
 
 def disturbance_rotation(robot: Robot, eta0, delta) -> np.ndarray:
@@ -109,27 +108,42 @@ def closed_loop_matrix(
     Kc=1.0,
     *,
     theta_prev=None,
-    sigma_min: float = 0.1,
-    method: str = "approx_pseudo_inverse",
+    law: KinematicLaw | None = None,
 ) -> np.ndarray:
     """M_k (Eq. 3.33) or, with ``theta_prev``, M_{k,k−1} (Eq. 3.9); 6×6.
 
-    ``method`` selects the inverse in the law (J‡ by default; "inverse"/"pseudo_inverse"
-    for comparison). The Jacobian is the true ³J_{3,E}(θ_k); the law's inverse is taken at
-    θ_{k−1} and rotated with the *nominal* platform η0, the true platform is η0 + δ.
+    Parameters
+    ----------
+    robot : Robot
+    theta : array_like
+        Arm configuration θ_k (arm configuration coordinates).
+    eta0 : array_like, shape (3,)
+        Nominal base configuration.
+    delta : array_like, shape (3,)
+        True base offset δ: the base is at η0 + δ.
+    Kc : float or array_like, shape (6, 6)
+    theta_prev : array_like, optional
+        θ_{k−1}, where the law's inverse is taken (default θ_k).
+    law : KinematicLaw, optional
+        Whose inverse (default J‡, σ_min = 0.1); its own K_c is not used.
+
+    Returns
+    -------
+    ndarray, shape (6, 6)
+        ⁰ₘR(η0+δ) ᵐJ_{m,E}(θ_k) ᵐJ⁻(θ_{k−1}) ᵐ₀R(η0) K_c.
     """
     Kc = check_gain_matrix(Kc)
     eta0 = check_vector(eta0, 3, "eta0")
-    q = _full_q(eta0, theta)
-    q_prev = q if theta_prev is None else _full_q(eta0, theta_prev)
-    J_3_E_in_3 = jacobian(robot, q, "3", "E", "3")
-    J_ddag = inverse_jacobian_3_E(robot, q_prev, k="3", method=method, sigma_min=sigma_min)
+    q = _full_q(robot, eta0, theta)
+    theta_prev = q[robot.arm_q] if theta_prev is None else theta_prev
+    mount = robot.roles.mount
+    J = jacobian(robot, q, mount, robot.roles.tool, mount)
+    G = (law or JddagLaw()).bind(robot, q, np.eye(4)).linearization(theta_prev)  # ᵐJ⁻ ᵐ₀R(η0)
     R_dist = coordinate_frame_transform(platform_rotation(robot, eta0 + _check_delta(delta)))
-    R_nom_T = coordinate_frame_transform(platform_rotation(robot, eta0).T)
-    return R_dist @ J_3_E_in_3 @ J_ddag @ R_nom_T @ Kc
+    return R_dist @ J @ G @ Kc
 
 
-def closed_loop_system(M, dt: float = T_JDDAG_S) -> control.StateSpace:
+def closed_loop_system(M, dt: float = T_LAW_S) -> control.StateSpace:
     """Eq. 3.10 as a discrete-time python-control system: state ⁰u, input ⁰u_d.
 
     (The disturbance term Δv_k enters like a second input and does not change the poles.)
@@ -213,14 +227,14 @@ def check_gain(Kc, robot: Robot, eta0, delta_max) -> bool:
     return False
 
 
-def unit_gain_matrices(robot: Robot, theta, eta0, axis: str, delta_rad, *, sigma_min: float = 0.1) -> np.ndarray:
+def unit_gain_matrices(robot: Robot, theta, eta0, axis: str, delta_rad, *, law: KinematicLaw | None = None) -> np.ndarray:
     """M_k with K_c = I for a batch of offsets δ on one platform axis, (n_delta, 6, 6).
 
     J J‡ depends on θ only, so it is computed once; only ⁰₃R(η0+δ) changes with δ.
     """
     eta0 = check_vector(eta0, 3, "eta0")
     i = _axis_index(axis)
-    base = closed_loop_matrix(robot, theta, eta0, Kc=1.0, sigma_min=sigma_min)  # R0 JJ‡ R0ᵀ
+    base = closed_loop_matrix(robot, theta, eta0, Kc=1.0, law=law)  # R0 JJ‡ R0ᵀ
     R0 = platform_rotation(robot, eta0)
     out = np.empty((np.size(delta_rad), 6, 6))
     for n, d in enumerate(np.atleast_1d(delta_rad)):
@@ -230,26 +244,26 @@ def unit_gain_matrices(robot: Robot, theta, eta0, axis: str, delta_rad, *, sigma
     return out
 
 
-def kinematic_radius(robot: Robot, theta, eta0, axis: str, kc, delta_rad, *, sigma_min: float = 0.1) -> np.ndarray:
+def kinematic_radius(robot: Robot, theta, eta0, axis: str, kc, delta_rad, *, law: KinematicLaw | None = None) -> np.ndarray:
     """Spectral radius of I − k_c M_k(δ) over the grid, shape (n_delta, n_kc).
 
     M_k is linear in k_c for K_c = k_c I, so eig(I − k_c M) = 1 − k_c eig(M): one batched
     eig over δ, then broadcasting over k_c.
     """
-    lam = np.linalg.eigvals(unit_gain_matrices(robot, theta, eta0, axis, delta_rad, sigma_min=sigma_min))
+    lam = np.linalg.eigvals(unit_gain_matrices(robot, theta, eta0, axis, delta_rad, law=law))
     kc = np.atleast_1d(np.asarray(kc, dtype=float))
     return np.abs(1.0 - kc[None, :, None] * lam[:, None, :]).max(axis=-1)
 
 
 def kinematic_map(
-    robot: Robot, theta, eta0, kc, delta_rad, axes=tuple(CART_ROTATION_AXES), *, sigma_min: float = 0.1
+    robot: Robot, theta, eta0, kc, delta_rad, axes=tuple(CART_ROTATION_AXES), *, law: KinematicLaw | None = None
 ) -> StabilityMap:
     """The kinematic stability map over (k_c, δ) for each platform axis (servo_gain = 1,
     i.e. the perfect servo of Eq. 3.7)."""
     kc = np.atleast_1d(np.asarray(kc, dtype=float))
     delta_rad = np.atleast_1d(np.asarray(delta_rad, dtype=float))
     return StabilityMap.concatenate(
-        rows(a, kc, delta_rad, 1.0, kinematic_radius(robot, theta, eta0, a, kc, delta_rad, sigma_min=sigma_min))
+        rows(a, kc, delta_rad, 1.0, kinematic_radius(robot, theta, eta0, a, kc, delta_rad, law=law))
         for a in axes
     )
 
@@ -261,13 +275,14 @@ def analytic_boundary_kc(delta_rad):
 
 
 def kinematic_boundary(
-    robot: Robot, theta, eta0, axis: str, kc: float = 1.0, *, sigma_min: float = 0.1, xtol_rad: float = 1e-9
+    robot: Robot, theta, eta0, axis: str, kc: float = 1.0, *, law: KinematicLaw | None = None,
+    xtol_rad: float = 1e-9
 ) -> float:
     """The smallest δ > 0 (rad) at which I − k_c M_k(δ) reaches spectral radius 1, by bisection
     on [0, 90°]. Raises ConfigurationError if the loop is unstable at δ = 0 or stable at 90°."""
 
     def f(d):
-        return float(kinematic_radius(robot, theta, eta0, axis, [kc], [d], sigma_min=sigma_min)[0, 0]) - 1.0
+        return float(kinematic_radius(robot, theta, eta0, axis, [kc], [d], law=law)[0, 0]) - 1.0
 
     lo, hi = 0.0, math.pi / 2
     if f(lo) >= 0 or f(hi) < 0:

@@ -14,34 +14,37 @@ from inertial_dr.stability.kinematic import spectral_radius
 from inertial_dr.stability.linear_loop import LinearLoop
 
 
+
 def single_rate_loop(loop: LinearLoop, kc: float, period_s: float | None = None) -> control.StateSpace:
     """The same loop with every block at one period T (default: the servo period), built
     from python-control blocks (plant sampled with ZOH, servo PID with its velocity filter,
-    sensor, J‡ law with one-period setpoint hold) and ``control.interconnect``.
+    sensor, law with one-period setpoint hold) and ``control.interconnect``.
 
-    At one rate the schedule within a tick is: sensor samples q_k, the J‡ law sets the new
+    At one rate the schedule within a tick is: sensor samples q_k, the law sets the new
     target from the encoder value of the previous tick, the servo tracks the previous target
     (the interpolation ramp is one period long, so it has just reached it).
-    With every block at T, this equals the lifted model for Rates(T, 1, 1, 1).
+    With every block at T, this equals the lifted model for Schedule(T, 1, 1, 1).
     """
-    T = loop.rates.servo_period_s if period_s is None else float(period_s)
+    T = loop.schedule.servo_period_s if period_s is None else float(period_s)
     robot = loop.robot
     arm, plat = robot.arm_v, robot.base_v
     n = robot.nv
     qn = [f"q{i + 1}" for i in range(n)]
     tn = [f"tau{i + 1}" for i in range(n)]
     th = [qn[i] for i in arm]
+    na, nb = robot.n_arm, robot.base_v.size
     en = [f"e{i}" for i in range(6)]
-    sp = [f"sp{i}" for i in range(6)]
-    un = [f"u{i}" for i in range(6)]
-    I6, Z6 = np.eye(6), np.zeros((6, 6))
+    sp = [f"sp{i}" for i in range(na)]
+    un = [f"u{i}" for i in range(na)]
+    Ia, Za, Za6 = np.eye(na), np.zeros((na, na)), np.zeros((na, 6))
 
     plant_c = loop.plant[:n, :]  # outputs dq only
     plant = control.sample_system(plant_c, T, method="zoh", name="plant")
     sensor = control.ss([], [], [], -loop.J_pose, dt=T, inputs=qn, outputs=en, name="sensor")
     G = float(kc) * loop.G1
-    law = control.ss(np.block([[Z6, Z6], [I6, Z6]]), np.block([[Z6, I6], [G, Z6]]), np.hstack([Z6, I6]),
-                     np.zeros((6, 12)), dt=T, inputs=en + th, outputs=sp, name="jddag")
+    # x = [target, encoder of the previous tick]; the target is set from the previous encoder value
+    law = control.ss(np.block([[Za, Ia], [Za, Za]]), np.block([[G, Za], [Za6, Ia]]), np.hstack([Ia, Za]),
+                     np.zeros((na, 6 + na)), dt=T, inputs=en + th, outputs=sp, name="law")
 
     def pid(gains, n_j, inputs, outputs, name, with_setpoint=True):
         a = 1.0 - math.exp(-2 * math.pi * gains.velocity_filter_hz * T)
@@ -58,23 +61,23 @@ def single_rate_loop(loop: LinearLoop, kc: float, period_s: float | None = None)
             B, D = B[:, :n_j], D[:, :n_j]
         return control.ss(A, B, C, D, dt=T, inputs=inputs, outputs=outputs, name=name)
 
-    arm_servo = pid(loop.arm_gains, 6, th + sp, un, "arm_servo")
+    arm_servo = pid(loop.arm_gains, na, th + sp, un, "arm_servo")
     arm_torque = control.ss([], [], [], np.hstack([np.diag(loop.arm_mass_diag), loop.arm_torque_gradient]), dt=T,
                             inputs=un + th, outputs=[tn[i] for i in arm], name="arm_torque")
-    plat_servo = pid(loop.platform_gains, 3, [qn[i] for i in plat], [tn[i] for i in plat], "platform_servo",
+    plat_servo = pid(loop.base_gains, nb, [qn[i] for i in plat], [tn[i] for i in plat], "base_servo",
                      with_setpoint=False)
     return control.interconnect([plant, sensor, law, arm_servo, arm_torque, plat_servo],
                                 inplist=[], outlist=qn, name="single_rate_loop", check_unused=False)
 
 
 def single_rate_radius(loop: LinearLoop, kc, period_s: float | None = None) -> np.ndarray:
-    """Spectral radius of :func:`single_rate_loop` for each k_c, converted to one J‡ period.
+    """Spectral radius of :func:`single_rate_loop` for each k_c, converted to one law period.
 
     The closed-loop matrix is affine in k_c (the law has no feedthrough), so two
     interconnections give A(k_c) = A(0) + k_c (A(1) − A(0)) and one batched eig does the rest.
     """
-    T = loop.rates.servo_period_s if period_s is None else float(period_s)
+    T = loop.schedule.servo_period_s if period_s is None else float(period_s)
     A0 = np.asarray(single_rate_loop(loop, 0.0, T).A)
     A1 = np.asarray(single_rate_loop(loop, 1.0, T).A) - A0
     kc = np.atleast_1d(np.asarray(kc, dtype=float))
-    return spectral_radius(A0 + kc[:, None, None] * A1) ** (loop.rates.jddag_period_s / T)
+    return spectral_radius(A0 + kc[:, None, None] * A1) ** (loop.schedule.law_period_s / T)

@@ -11,7 +11,7 @@ import numpy as np
 from inertial_dr.bases.disturbances import Sampled
 from inertial_dr.core.errors import ConfigurationError, SimulationDivergedError
 from inertial_dr.robots import Robot
-from inertial_dr.sim.loop import simulate
+from inertial_dr.sim.loop import initial_configuration, simulate
 from inertial_dr.stability.kinematic import axis_offset, kinematic_radius
 from inertial_dr.stability.linear_loop import linearize_loop
 from inertial_dr.stability.maps import STABLE_BELOW
@@ -94,13 +94,13 @@ def validate_by_simulation(robot: Robot, scenario, points, *, duration_s: float 
     for i, (axis, d, kc) in enumerate(points):
         try:
             loop = linearize_loop(robot, scenario, axis_offset(axis, d))
-            dyn, theta_eq = float(loop.radius([kc])[0]), loop.q_eq[3:]
+            dyn, theta_eq = float(loop.radius([kc])[0]), loop.q_eq[robot.arm_q]
         except ConfigurationError:
-            dyn, theta_eq = math.nan, scenario.theta0
+            dyn, theta_eq = math.nan, initial_configuration(robot, scenario)[robot.arm_q]
         # the kinematic prediction at the pose the arm holds when disturbed (M_k at θ_k = θ*)
-        kin = float(kinematic_radius(robot, theta_eq, scenario.eta0, axis, [kc], [d], sigma_min=scenario.sigma_min)[0, 0])
-        sc = scenario.with_(duration_s=duration_s, disturbance=ramped_offset(axis, d, ramp_s), Kc=kc,
-                            name=f"stability {axis} {math.degrees(d):g} deg kc={kc:g}")
+        kin = float(kinematic_radius(robot, theta_eq, scenario.base.eta0, axis, [kc], [d], law=scenario.law)[0, 0])
+        sc = scenario.with_(duration_s=duration_s, disturbance=ramped_offset(axis, d, ramp_s),
+                            law=scenario.law.with_(Kc=kc), name=f"stability {axis} {math.degrees(d):g} deg kc={kc:g}")
         try:
             converged, why = classify_run(simulate(sc, robot))
         except SimulationDivergedError as exc:

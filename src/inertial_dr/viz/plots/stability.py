@@ -12,7 +12,7 @@ from matplotlib.colors import ListedColormap, TwoSlopeNorm
 from matplotlib.patches import Circle, Wedge
 
 from inertial_dr.viz.plots import save_figure as save
-from inertial_dr.stability import STABLE_BELOW, T_JDDAG_S, analytic_boundary_kc, rho
+from inertial_dr.stability import STABLE_BELOW, T_LAW_S, analytic_boundary_kc, rho
 
 #: Colour range of the full-loop maps: growth rate ln(ρ)/T_J in 1/s.
 _RATE_LIMIT = 6.0
@@ -81,7 +81,7 @@ def kinematic_maps(smap, boundary_deg: dict[str, float] | None = None):
 def _rate(radius):
     """Growth rate ln(ρ)/T_J (1/s) of a per-J‡-period spectral radius."""
     with np.errstate(divide="ignore", invalid="ignore"):
-        return np.log(radius) / T_JDDAG_S
+        return np.log(radius) / T_LAW_S
 
 
 def _rate_image(ax, x, kc, radius):

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from inertial_dr.control.laws import DEFAULT_SIGMA_MIN
 from inertial_dr.core.errors import InertialDRError
 
 
@@ -42,7 +43,7 @@ def _cmd_summary(args) -> int:
     for name, value in CF.singularity_factors(q).items():
         print(f"  singularity factor {name:20s} {value:+.5f}")
     print(f"  manipulability {K.manipulability(J):.5g}, condition number {K.condition_number(J):.5g}")
-    for sigma_min in (0.0, 0.1):
+    for sigma_min in (0.0, DEFAULT_SIGMA_MIN):
         n_dag = np.linalg.norm(pseudo_inverse(J, sigma_min), 2)
         n_ddag = np.linalg.norm(approx_pseudo_inverse(J, sigma_min), 2)
         print(f"  sigma_min={sigma_min}: |J†|2 = {n_dag:.4g}, |J‡|2 = {n_ddag:.4g}")
@@ -90,17 +91,9 @@ def _cmd_reproduce(args) -> int:
 
 def scenario_from_args(args):
     """The Scenario the shared options name: a case on a robot with a law (see add_scenario_arguments)."""
-    from inertial_dr.control.laws import default_law, law_by_name
-    from inertial_dr.sim import robot_for
-    from inertial_dr.sim.scenario import Scenario
     from inertial_dr.studies.cirsse130 import cases as X
 
-    gains = {k: v for k, v in (("Kc", args.kc), ("sigma_min", args.sigma_min)) if v is not None}
-    law_name = "none" if args.no_rejection else args.law
-    if law_name == "auto":
-        law = default_law(robot_for(Scenario(duration_s=1.0, robot=args.robot)), **gains)
-    else:
-        law = law_by_name(law_name, **gains)
+    law = law_from_args(args, "none" if args.no_rejection else None)
     overrides = {"robot": args.robot}
     if args.duration is not None:
         overrides["duration_s"] = args.duration
@@ -123,13 +116,14 @@ def _cmd_simulate(args) -> int:
     return 0
 
 
-def _stability_outputs(out_dir, quick: bool = False, validate: bool = True, progress=None):
-    """Run the stability analysis and write its CSVs, summary and figures into ``out_dir``."""
+def _stability_outputs(out_dir, quick: bool = False, validate: bool = True, progress=None, scenario=None):
+    """Run the stability analysis (of ``scenario``'s robot and law; default the report's) and
+    write its CSVs, summary and figures into ``out_dir``."""
     from inertial_dr.stability import analysis as stability
     from inertial_dr.viz.plots.stability import write_figures
 
     Path(out_dir).mkdir(parents=True, exist_ok=True)  # fail before a minute of analysis, not after
-    results = stability.analyse(quick=quick, validate=validate, progress=progress)
+    results = stability.analyse(scenario=scenario, quick=quick, validate=validate, progress=progress)
     return results, stability.save_results(results, out_dir) + write_figures(results, out_dir)
 
 
@@ -143,8 +137,12 @@ def stability_report_section(out_dir, progress=None) -> str:
 
 
 def _cmd_stability(args) -> int:
+    from inertial_dr.sim.scenario import Scenario
+
     say = None if args.quiet else (lambda msg: print(f"  {msg}", flush=True))
-    results, paths = _stability_outputs(args.out, quick=args.quick, validate=not args.no_sim, progress=say)
+    scenario = Scenario(duration_s=1.0, robot=args.robot, law=law_from_args(args))
+    results, paths = _stability_outputs(args.out, quick=args.quick, validate=not args.no_sim, progress=say,
+                                        scenario=scenario)
     s = results.summary
     kb, db = s["kinematic_boundary_deg_at_Kc_I"], s["dynamic_boundary_deg_at_Kc_I"]
     print(f"kinematic boundary at K_c = I: pan {kb['pan']:.3f} deg, tilt {kb['tilt']:.3f} deg (report: 60 deg)")
@@ -242,21 +240,42 @@ def _cmd_sweep(args) -> int:
     return 0 if table.ok.all() else 1
 
 
-def add_scenario_arguments(p: argparse.ArgumentParser) -> None:
-    """The options that pick a robot, a law and a Chapter 5 case (shared by `simulate` and `view`)."""
+def add_robot_law_arguments(p: argparse.ArgumentParser, with_none: bool = True) -> None:
+    """The options that pick a robot and a law with its gains (simulate, view, stability, sweep)."""
     from inertial_dr.control.laws import LAWS
-    from inertial_dr.studies.cirsse130.cases import chapter5_cases
 
     p.add_argument("--robot", default="cart_puma", metavar="NAME_OR_URDF",
                    help="the bundled cart_puma (default), an example-robot-data arm on the cart, or a URDF file")
-    p.add_argument("--law", default="auto", choices=["auto", *LAWS, "none"],
-                   help="kinematic law (default auto: jddag for a spherical wrist, jdagger otherwise; none: off)")
+    p.add_argument("--law", default="auto", choices=["auto", *LAWS] + (["none"] if with_none else []),
+                   help="kinematic law (default auto: jddag for a spherical wrist, jdagger otherwise"
+                   + ("; none: off)" if with_none else ")"))
+    p.add_argument("--kc", type=float, default=None, help="scalar gain k_c (K_c = k_c I; default 1)")
+    p.add_argument("--sigma-min", type=float, default=None,
+                   help=f"singular-value threshold (default {DEFAULT_SIGMA_MIN:g})")
+
+
+def law_from_args(args, law_name: str | None = None):
+    """The law the options name (None for "none"); "auto" picks by the robot's wrist."""
+    from inertial_dr.control.laws import default_law, law_by_name
+    from inertial_dr.sim import robot_for
+    from inertial_dr.sim.scenario import Scenario
+
+    gains = {k: v for k, v in (("Kc", getattr(args, "kc", None)), ("sigma_min", args.sigma_min)) if v is not None}
+    name = law_name or args.law
+    if name == "auto":
+        return default_law(robot_for(Scenario(duration_s=1.0, robot=args.robot)), **gains)
+    return law_by_name(name, **gains)
+
+
+def add_scenario_arguments(p: argparse.ArgumentParser) -> None:
+    """The options that pick a robot, a law and a Chapter 5 case (shared by `simulate` and `view`)."""
+    from inertial_dr.studies.cirsse130.cases import chapter5_cases
+
+    add_robot_law_arguments(p)
     p.add_argument("--case", default="sine_10deg_16s", choices=list(chapter5_cases()),
                    help="a Chapter 5 experiment (default: sine_10deg_16s)")
     p.add_argument("--no-rejection", action="store_true", help="the same as --law none")
     p.add_argument("--duration", type=float, default=None, help="override the run length (s)")
-    p.add_argument("--kc", type=float, default=None, help="scalar gain k_c (K_c = k_c I; default 1)")
-    p.add_argument("--sigma-min", type=float, default=None, help="singular-value threshold (default 0.1)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -306,6 +325,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="out/stability", help="output folder (default: out/stability)")
     p.add_argument("--quick", action="store_true", help="coarse grids and few simulations (about 10 s)")
     p.add_argument("--no-sim", action="store_true", help="skip the validation by nonlinear simulation")
+    add_robot_law_arguments(p, with_none=False)
     p.add_argument("--quiet", action="store_true", help="no progress messages")
     p.set_defaults(func=_cmd_stability)
 

@@ -175,7 +175,7 @@ OPEN_LOOP_ERROR = np.array([0.01, 0.01, 0.01, DEG, DEG, DEG])
 
 
 def singularity_sweep(robot: Robot, kind: str, half_width_deg: float = 40.0, n: int = 801,
-                      sigma_min: float = 0.1, theta0=None, eta0=(0.0, 0.0, 0.0)) -> SingularitySweep:
+                      sigma_min: float = DEFAULT_SIGMA_MIN, theta0=None, eta0=(0.0, 0.0, 0.0)) -> SingularitySweep:
     """Sweep the joint of singularity ``kind`` over ±``half_width_deg`` around its singular angle
     (the branch within the joint's limits nearest the nominal pose), the other joints at ``theta0``;
     the open-loop Δθ_d maps the fixed error ``OPEN_LOOP_ERROR`` with K_c = I."""

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from inertial_dr.control.laws import DEFAULT_SIGMA_MIN
 from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.inverses.reference import approx_pseudo_inverse, pseudo_inverse, wrist_blocks
 from inertial_dr.studies.cirsse130.closed_forms import SINGULAR_JOINT, SINGULARITIES, arm_angles, singular_angle
@@ -95,7 +96,7 @@ def norm_sweep(
     theta=None,
     half_width_deg: float = 40.0,
     n: int = 1601,
-    sigma_min: float = 0.1,
+    sigma_min: float = DEFAULT_SIGMA_MIN,
     eta=NOMINAL_ETA0,
 ) -> NormSweep:
     """Sweep the joint that crosses ``kind`` over the singular angle ± ``half_width_deg``.

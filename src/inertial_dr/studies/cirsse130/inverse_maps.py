@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from inertial_dr.control.laws import DEFAULT_SIGMA_MIN
 from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.inverses.reference import approx_pseudo_inverse, inverse, pseudo_inverse
 from inertial_dr.kinematics.jacobians import coordinate_frame_transform, jacobian, velocity_frame_transform
@@ -10,7 +11,7 @@ from inertial_dr.kinematics.poses import relative_pose
 METHODS = ("inverse", "pseudo_inverse", "approx_pseudo_inverse")
 
 
-def inverse_jacobian_3_E(robot, q, k="0", method: str = "approx_pseudo_inverse", sigma_min: float = 0.1):
+def inverse_jacobian_3_E(robot, q, k="0", method: str = "approx_pseudo_inverse", sigma_min: float = DEFAULT_SIGMA_MIN):
     """ᵏJ⁻¹_{3,E}, ᵏJ†_{3,E} or ᵏJ‡_{3,E} at configuration ``q`` (the maps of Table 2.2).
 
     J‡ is computed where J is block-triangular, in frame 6 about the wrist centre, then

@@ -18,6 +18,7 @@ import numpy as np
 from inertial_dr.studies.cirsse130 import cases as X
 from inertial_dr.studies.cirsse130.chapter2 import FIGURES as CHAPTER2_FIGURES
 from inertial_dr.studies.cirsse130.chapter2 import REPORT_HALF_WIDTH_DEG, chapter2_sweeps
+from inertial_dr.control.laws import DEFAULT_SIGMA_MIN
 from inertial_dr.core.errors import ConfigurationError, SimulationDivergedError
 from inertial_dr.core.files import atomic_write_text
 from inertial_dr.studies.cirsse130.closed_forms import SINGULARITIES
@@ -58,7 +59,7 @@ TABLE_2_2_QUANTITIES = {"inverse": "inverse_time", "pseudo_inverse": "pseudoinve
                         "approx_pseudo_inverse": "approx_pseudoinverse_time"}
 
 
-def table_2_2_rows(robot: Robot, sigma_min: float = 0.1, number: int = 2000, rounds: int = 7) -> list[dict]:
+def table_2_2_rows(robot: Robot, sigma_min: float = DEFAULT_SIGMA_MIN, number: int = 2000, rounds: int = 7) -> list[dict]:
     """Table 2.2 on this machine: one call of ᵏJ⁻¹_{3,E}, ᵏJ†_{3,E} and ᵏJ‡_{3,E} for k = 0 and 6, in
     ms (median over interleaved rounds; the Jacobians are computed beforehand). As in the
     benchmark, each map is its lean form without input validation: LAPACK's inverse, the

@@ -12,6 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import inertial_dr as idr
+from inertial_dr.studies import cirsse130
 from conftest import near_singular_configurations, random_configurations
 from inertial_dr.core.errors import ConfigurationError, NotSphericalWristError, ShapeError, SingularMatrixError
 from inertial_dr.inverses.reference import wrist_blocks
@@ -106,7 +107,7 @@ def test_pseudo_inverse_satisfies_the_four_moore_penrose_conditions(seed, shape,
 
 def test_pseudo_inverse_at_robot_singularities_satisfies_moore_penrose(robot, q_nominal):
     for kind in ("arm_fully_stretched", "hand_over_head", "wrist"):
-        J = idr.jacobian(robot, idr.singular_configuration(kind, q_nominal), "3", "E", "0")
+        J = idr.jacobian(robot, cirsse130.singular_configuration(kind, q_nominal), "3", "E", "0")
         P = idr.pseudo_inverse(J)
         _assert_moore_penrose(J, P, atol=1e-10)
         assert np.linalg.matrix_rank(J @ P, tol=1e-8) == 5
@@ -223,7 +224,7 @@ def test_J_ddag_is_not_the_pseudoinverse_when_singular(robot, q_nominal, kinds):
     conditions 2.25/2.26, so J‡ ≠ J†."""
     q = q_nominal.copy()
     for kind in kinds:
-        q = idr.singular_configuration(kind, q)
+        q = cirsse130.singular_configuration(kind, q)
     J = idr.jacobian(robot, q, "3", "9", "6")
     Jd = idr.approx_pseudo_inverse(J)
     np.testing.assert_allclose(J @ Jd @ J, J, atol=1e-12)
@@ -289,10 +290,10 @@ def test_erratum_eq_3_35_sigma_max_of_Mk_can_exceed_sigma_max_of_Kc(robot, q_nom
     """Eq. 3.35 claims σ̄(M_k) ≤ σ̄(J J‡) σ̄(K_c) ≤ σ̄(K_c) because "velocity and coordinate frame
     transformations are orthogonal". ⁶Φ_{9,E} is not orthogonal, and σ̄(J J‡) > 1 when E is
     singular ((I − E E†) D B† ≠ 0). At the wrist singularity, δ = 0, K_c = I: σ̄(M_k) > 1."""
-    q = idr.singular_configuration("wrist", q_nominal)
+    q = cirsse130.singular_configuration("wrist", q_nominal)
     J = idr.jacobian(robot, q, "3", "9", "6")
     assert np.linalg.norm(J @ idr.approx_pseudo_inverse(J, SIGMA_MIN), 2) > 1.2
-    M_k = idr.jacobian(robot, q, "3", "E", "0") @ idr.inverse_jacobian_3_E(robot, q, "0", sigma_min=SIGMA_MIN)
+    M_k = idr.jacobian(robot, q, "3", "E", "0") @ cirsse130.inverse_jacobian_3_E(robot, q, "0", sigma_min=SIGMA_MIN)
     assert np.linalg.norm(M_k, 2) > 1.2
     # The spectrum argument of Section 3.3.2 survives: eigenvalues are still r + s ones and zeros.
     np.testing.assert_allclose(np.sort(np.abs(np.linalg.eigvals(M_k))), [0, 1, 1, 1, 1, 1], atol=1e-9)
@@ -312,7 +313,7 @@ def test_inverse_jacobian_3_E_in_frame_k_nonsingular(robot, rng, k):
     J_inv = np.linalg.inv(J)
     tol = 1e-12 * np.linalg.norm(J_inv, 2) * np.linalg.cond(J)
     for method in ("inverse", "pseudo_inverse", "approx_pseudo_inverse"):
-        np.testing.assert_allclose(idr.inverse_jacobian_3_E(robot, q, k, method, sigma_min=0.0), J_inv, atol=tol)
+        np.testing.assert_allclose(cirsse130.inverse_jacobian_3_E(robot, q, k, method, sigma_min=0.0), J_inv, atol=tol)
 
 
 @pytest.mark.parametrize("k", FRAMES)
@@ -320,24 +321,24 @@ def test_inverse_jacobian_3_E_in_frame_k_at_singularities(robot, q_nominal, k):
     """ᵏJ‡_{3,E} ᵏJ_{3,E} = ⁶J‡_{3,9} ⁶J_{3,9} (the frame maps cancel), and changing the
     coordinate frame only right-multiplies by a rotation: ᵏJ‡ = ⁰J‡ ⁰ₖR."""
     for kind in ("arm_fully_stretched", "hand_over_head", "wrist"):
-        q = idr.singular_configuration(kind, q_nominal)
-        Jd_k = idr.inverse_jacobian_3_E(robot, q, k, sigma_min=SIGMA_MIN)
+        q = cirsse130.singular_configuration(kind, q_nominal)
+        Jd_k = cirsse130.inverse_jacobian_3_E(robot, q, k, sigma_min=SIGMA_MIN)
         J_k = idr.jacobian(robot, q, "3", "E", k)
         J39 = idr.jacobian(robot, q, "3", "9", "6")
         np.testing.assert_allclose(Jd_k @ J_k, idr.approx_pseudo_inverse(J39, SIGMA_MIN) @ J39, atol=1e-10)
         R_0_k = idr.relative_pose(robot, q, "0", k)[:3, :3]
-        Jd_0 = idr.inverse_jacobian_3_E(robot, q, "0", sigma_min=SIGMA_MIN)
+        Jd_0 = cirsse130.inverse_jacobian_3_E(robot, q, "0", sigma_min=SIGMA_MIN)
         np.testing.assert_allclose(Jd_k, Jd_0 @ idr.coordinate_frame_transform(R_0_k), atol=1e-10)
 
 
 def test_inverse_jacobian_3_E_refuses_singular_J_inverse_and_unknown_method(robot, q_nominal):
-    q = idr.singular_configuration("wrist", q_nominal)
+    q = cirsse130.singular_configuration("wrist", q_nominal)
     with pytest.raises(SingularMatrixError, match="J is singular.*use pseudo_inverse or approx_pseudo_inverse"):
-        idr.inverse_jacobian_3_E(robot, q, "0", "inverse")
+        cirsse130.inverse_jacobian_3_E(robot, q, "0", "inverse")
     with pytest.raises(ConfigurationError, match="unknown method 'svd'; expected one of"):
-        idr.inverse_jacobian_3_E(robot, q, "0", "svd")
+        cirsse130.inverse_jacobian_3_E(robot, q, "0", "svd")
     with pytest.raises(idr.UnknownFrameError, match="valid frames"):
-        idr.inverse_jacobian_3_E(robot, q, "tool")
+        cirsse130.inverse_jacobian_3_E(robot, q, "tool")
 
 
 # --------------------------------------------------------------------------- batches

@@ -13,6 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import inertial_dr as idr
+from inertial_dr.studies import cirsse130
 import conftest
 from conftest import random_configurations
 from inertial_dr.kinematics import jacobians as K
@@ -90,13 +91,13 @@ def test_closed_form_eq_2_7_equals_pinocchio(robot, rng):
     worst = 0.0
     for q in random_configurations(robot, rng, 200):
         J = idr.jacobian(robot, q, "3", "9", "6")
-        worst = max(worst, np.abs(J - idr.jacobian_3_9_in_6_closed_form(q)).max())
+        worst = max(worst, np.abs(J - cirsse130.jacobian_3_9_in_6_closed_form(q)).max())
     assert worst < 1e-10
 
 
 def test_closed_form_accepts_the_six_arm_angles(q_nominal):
     np.testing.assert_array_equal(
-        idr.jacobian_3_9_in_6_closed_form(q_nominal[3:]), idr.jacobian_3_9_in_6_closed_form(q_nominal)
+        cirsse130.jacobian_3_9_in_6_closed_form(q_nominal[3:]), cirsse130.jacobian_3_9_in_6_closed_form(q_nominal)
     )
 
 
@@ -160,7 +161,7 @@ def test_eq_2_6_gives_J_3_E_in_0_from_J_3_9_in_6(robot, rng):
         J = (
             idr.coordinate_frame_transform(R_0_6)
             @ idr.velocity_frame_transform(T_6_E.translation - T_6_9.translation)
-            @ idr.jacobian_3_9_in_6_closed_form(q)
+            @ cirsse130.jacobian_3_9_in_6_closed_form(q)
         )
         np.testing.assert_allclose(J, idr.jacobian(robot, q, "3", "E", "0"), atol=1e-12)
 
@@ -192,14 +193,14 @@ def test_erratum_eq_2_10_det_J_has_a_minus_sign(robot, rng):
         det = np.linalg.det(J)
         assert np.linalg.det(J[3:, 3:]) == pytest.approx(-math.sin(q[7]), abs=1e-12)
         assert np.linalg.det(J[:3, :3]) == pytest.approx(-det / math.sin(q[7]), rel=1e-9)
-        assert idr.det_closed_form(q) == pytest.approx(det, rel=1e-9, abs=1e-14)
+        assert cirsse130.det_closed_form(q) == pytest.approx(det, rel=1e-9, abs=1e-14)
         assert printed_det_eq_2_10(q[3:]) == pytest.approx(-det, rel=1e-9, abs=1e-14)
 
 
 @pytest.mark.parametrize("n", [-1, 0, 1])
 def test_eq_2_11_arm_fully_stretched_angle_zeroes_det_J(robot, q_nominal, n):
     q6 = math.atan(d7 / a6) + n * math.pi
-    assert idr.singular_angle("arm_fully_stretched", q_nominal, n) == pytest.approx(q6, abs=1e-15)
+    assert cirsse130.singular_angle("arm_fully_stretched", q_nominal, n) == pytest.approx(q6, abs=1e-15)
     q = q_nominal.copy()
     q[5] = q6
     assert abs(np.linalg.det(idr.jacobian(robot, q, "3", "9", "6"))) < 1e-14
@@ -208,7 +209,7 @@ def test_eq_2_11_arm_fully_stretched_angle_zeroes_det_J(robot, q_nominal, n):
 @pytest.mark.parametrize("n", [-1, 0, 1])
 def test_eq_2_12_hand_over_head_angle_zeroes_det_J(robot, rng, n):
     for q in random_configurations(robot, rng, 10):
-        q[4] = idr.singular_angle("hand_over_head", q, n)
+        q[4] = cirsse130.singular_angle("hand_over_head", q, n)
         assert abs(np.linalg.det(idr.jacobian(robot, q, "3", "9", "6"))) < 1e-14
 
 
@@ -218,7 +219,7 @@ def test_erratum_eq_2_12_denominator_is_a6_S6_minus_d7_C6(robot, rng):
     misses = 0
     for q in random_configurations(robot, rng, 20):
         theta = q[3:].copy()
-        theta[1] = idr.singular_angle("hand_over_head", theta)  # corrected formula
+        theta[1] = cirsse130.singular_angle("hand_over_head", theta)  # corrected formula
         q_true = np.r_[q[:3], theta]
         det_scale = np.abs(np.linalg.det(idr.jacobian(robot, q, "3", "9", "6")))
         assert abs(np.linalg.det(idr.jacobian(robot, q_true, "3", "9", "6"))) < 1e-14
@@ -237,16 +238,16 @@ def test_hand_over_head_angle_where_the_denominator_is_exactly_zero(robot, q_nom
     q = q_nominal.copy()
     q[5] = 1.617667284989263
     assert a6 * math.sin(q[5]) - d7 * math.cos(q[5]) == 0.0
-    q5 = idr.singular_angle("hand_over_head", q)
+    q5 = cirsse130.singular_angle("hand_over_head", q)
     assert _angle_mod_pi(q5, math.pi / 2) < 1e-15
     q[4] = q5
-    assert idr.singularities_at(q) == ["arm_fully_stretched", "hand_over_head"]
+    assert cirsse130.singularities_at(q) == ["arm_fully_stretched", "hand_over_head"]
 
 
 @pytest.mark.parametrize("n", [-1, 0, 1, 2])
 def test_eq_2_13_wrist_angle_zeroes_det_J(robot, q_nominal, n):
     q = q_nominal.copy()
-    q[7] = idr.singular_angle("wrist", q, n)
+    q[7] = cirsse130.singular_angle("wrist", q, n)
     assert q[7] == n * math.pi
     assert abs(np.linalg.det(idr.jacobian(robot, q, "3", "9", "6"))) < 1e-14
 
@@ -254,26 +255,26 @@ def test_eq_2_13_wrist_angle_zeroes_det_J(robot, q_nominal, n):
 @pytest.mark.parametrize("kind", CF.SINGULARITIES)
 def test_singular_configuration_changes_one_joint_and_is_detected(robot, rng, kind):
     for q in random_configurations(robot, rng, 10):
-        assert idr.singularities_at(q) == []
-        qs = idr.singular_configuration(kind, q)
+        assert cirsse130.singularities_at(q) == []
+        qs = cirsse130.singular_configuration(kind, q)
         changed = np.flatnonzero(qs != q)
         assert changed.tolist() == [3 + CF.SINGULAR_JOINT[kind]]
-        assert idr.singularities_at(qs) == [kind]
-        assert abs(idr.singularity_factors(qs)[kind]) < 1e-12
+        assert cirsse130.singularities_at(qs) == [kind]
+        assert abs(cirsse130.singularity_factors(qs)[kind]) < 1e-12
         s = np.linalg.svd(idr.jacobian(robot, qs, "3", "9", "6"), compute_uv=False)
         assert s[-1] < 1e-12 * s[0]
         # The arm-angle form gives the same answer.
-        np.testing.assert_array_equal(idr.singular_configuration(kind, q[3:]), qs[3:])
+        np.testing.assert_array_equal(cirsse130.singular_configuration(kind, q[3:]), qs[3:])
 
 
 @pytest.mark.parametrize("kind", CF.SINGULARITIES)
 def test_singularity_factor_changes_sign_across_the_singular_angle(robot, q_nominal, kind):
-    qs = idr.singular_configuration(kind, q_nominal)
+    qs = cirsse130.singular_configuration(kind, q_nominal)
     idx = 3 + CF.SINGULAR_JOINT[kind]
     below, above = qs.copy(), qs.copy()
     below[idx] -= 0.01
     above[idx] += 0.01
-    f_below, f_above = idr.singularity_factors(below)[kind], idr.singularity_factors(above)[kind]
+    f_below, f_above = cirsse130.singularity_factors(below)[kind], cirsse130.singularity_factors(above)[kind]
     assert f_below * f_above < 0
     assert np.sign(np.linalg.det(idr.jacobian(robot, below, "3", "9", "6"))) != np.sign(
         np.linalg.det(idr.jacobian(robot, above, "3", "9", "6"))
@@ -281,8 +282,8 @@ def test_singularity_factor_changes_sign_across_the_singular_angle(robot, q_nomi
 
 
 def test_two_singularities_at_once_are_both_reported(q_nominal):
-    q = idr.singular_configuration("wrist", idr.singular_configuration("arm_fully_stretched", q_nominal))
-    assert idr.singularities_at(q) == ["arm_fully_stretched", "wrist"]
+    q = cirsse130.singular_configuration("wrist", cirsse130.singular_configuration("arm_fully_stretched", q_nominal))
+    assert cirsse130.singularities_at(q) == ["arm_fully_stretched", "wrist"]
 
 
 def test_section_2_1_4_hand_over_head_blocks_inertial_Y(robot, q_nominal):
@@ -290,7 +291,7 @@ def test_section_2_1_4_hand_over_head_blocks_inertial_Y(robot, q_nominal):
     direction is impossible": the left null vector of ⁰J_{3,9} is ±Y."""
     q = q_nominal.copy()
     q[1:4] = 0.0
-    q = idr.singular_configuration("hand_over_head", q)
+    q = cirsse130.singular_configuration("hand_over_head", q)
     U, s, _ = np.linalg.svd(idr.jacobian(robot, q, "3", "9", "0"))
     assert s[-1] < 1e-12
     np.testing.assert_allclose(np.abs(U[:, -1]), [0, 1, 0, 0, 0, 0], atol=1e-12)
@@ -298,7 +299,7 @@ def test_section_2_1_4_hand_over_head_blocks_inertial_Y(robot, q_nominal):
 
 def test_section_2_1_4_wrist_singularity_at_home_blocks_rotation_about_inertial_X(robot):
     U, s, _ = np.linalg.svd(idr.jacobian(robot, np.zeros(9), "3", "E", "0"))
-    assert idr.singularities_at(np.zeros(9)) == ["wrist"]
+    assert cirsse130.singularities_at(np.zeros(9)) == ["wrist"]
     assert s[-1] < 1e-12
     np.testing.assert_allclose(np.abs(U[:, -1]), [0, 0, 0, 1, 0, 0], atol=1e-12)
 
@@ -314,7 +315,7 @@ def test_section_2_1_4_arm_fully_stretched_is_the_workspace_boundary(robot, q_no
         return np.linalg.norm(_T(robot, q, "5", "9").translation)
 
     reaches = np.array([reach(x) for x in q6_grid])
-    stretched = [idr.singular_angle("arm_fully_stretched", q_nominal, n) for n in (0, 1)]
+    stretched = [cirsse130.singular_angle("arm_fully_stretched", q_nominal, n) for n in (0, 1)]
     extremes = (q6_grid[reaches.argmax()], q6_grid[reaches.argmin()])
     for q6 in stretched:
         assert min(abs((q6 - e + math.pi) % (2 * math.pi) - math.pi) for e in extremes) <= math.radians(0.5)
@@ -365,7 +366,7 @@ def test_condition_number_eq_2_17(robot, random_qs):
 
 def test_condition_number_grows_without_bound_at_each_singularity(robot, q_nominal):
     for kind in CF.SINGULARITIES:
-        J = idr.jacobian(robot, idr.singular_configuration(kind, q_nominal), "3", "9", "6")
+        J = idr.jacobian(robot, cirsse130.singular_configuration(kind, q_nominal), "3", "9", "6")
         assert idr.condition_number(J) > 1e12
         assert idr.manipulability(J) < 1e-14
 
@@ -409,9 +410,9 @@ def test_unknown_frame_lists_the_valid_frames(robot, q_nominal, call):
 
 def test_bad_arm_angles_and_transform_shapes():
     with pytest.raises(ShapeError, match=r"theta must have shape \(6,\)"):
-        idr.jacobian_3_9_in_6_closed_form(np.zeros(7))
+        cirsse130.jacobian_3_9_in_6_closed_form(np.zeros(7))
     with pytest.raises(ShapeError, match="NaN"):
-        idr.det_closed_form(np.full(6, np.nan))
+        cirsse130.det_closed_form(np.full(6, np.nan))
     with pytest.raises(ShapeError, match=r"p must have shape \(3,\)"):
         idr.velocity_frame_transform(np.zeros(4))
     with pytest.raises(ShapeError, match=r"rotation must have shape \(3, 3\)"):
@@ -420,6 +421,6 @@ def test_bad_arm_angles_and_transform_shapes():
 
 def test_unknown_singularity_lists_the_known_ones(q_nominal):
     with pytest.raises(ConfigurationError, match="unknown singularity 'elbow'.*arm_fully_stretched"):
-        idr.singular_angle("elbow", q_nominal)
+        cirsse130.singular_angle("elbow", q_nominal)
     with pytest.raises(ConfigurationError, match="unknown singularity 'elbow'"):
-        idr.singular_configuration("elbow", q_nominal)
+        cirsse130.singular_configuration("elbow", q_nominal)

@@ -1,16 +1,22 @@
-"""inertial_dr: inertial-space disturbance rejection for manipulators on moving platforms.
+"""inertial_dr: inertial-space disturbance rejection for robot arms on moving bases.
 
-A reproduction and extension of CIRSSE report #130 (1992): a PUMA 560 on a 3-DOF
-platform cart holds its end-effector fixed in inertial space while the platform moves.
+One closed loop built from parts (robot, base, sensor, law, servo, plant, schedule), for the
+report's cart + PUMA and for arms from example-robot-data; CIRSSE report #130 (1992) is one
+study on it (:mod:`inertial_dr.studies.cirsse130`).
+
+>>> import inertial_dr as idr
+>>> result = idr.simulate(idr.Scenario(duration_s=0.5))   # the cart + PUMA, J‡, no disturbance
 """
 
-from inertial_dr.kinematics.attitude import attitude_error_matrix, equivalent_axis_angle, small_angle_vector
+from inertial_dr.bases.cart import CartBase
+from inertial_dr.bases.disturbances import RandomSteps, Sampled, Sine, Step
+from inertial_dr.control import JdaggerLaw, JddagLaw, KinematicLaw, PIDGains, law_by_name
 from inertial_dr.core.errors import (
     ConfigurationError,
     InertialDRError,
     ModelFileNotFoundError,
-    ResultFileNotFoundError,
     NotSphericalWristError,
+    ResultFileNotFoundError,
     ShapeError,
     SimulationDivergedError,
     SingularMatrixError,
@@ -19,60 +25,45 @@ from inertial_dr.core.errors import (
     URDFError,
     ViewerError,
 )
-from inertial_dr.inverses.reference import approx_pseudo_inverse, approximation_error_bound, generalized_inverse_error, inverse, pseudo_inverse
-from inertial_dr.inverses.fast import approx_pseudo_inverse_3_E, approx_pseudo_inverse_fast
-from inertial_dr.studies.cirsse130.inverse_maps import inverse_jacobian_3_E
-from inertial_dr.kinematics.measures import condition_number, manipulability
-from inertial_dr.kinematics.jacobians import coordinate_frame_transform, jacobian, velocity_frame_transform
-from inertial_dr.studies.cirsse130.closed_forms import det_closed_form, jacobian_3_9_in_6_closed_form, singular_angle, singular_configuration, singularities_at, singularity_factors
-from inertial_dr.kinematics.dynamics import forward_dynamics, gravity, inverse_dynamics, mass_matrix
-from inertial_dr.kinematics.poses import frame_pose, relative_pose
-from inertial_dr.robots import Robot, default_urdf_path, load_robot
+from inertial_dr.inverses import (
+    approx_pseudo_inverse,
+    approx_pseudo_inverse_3_E,
+    approximation_error_bound,
+    generalized_inverse_error,
+    inverse,
+    pseudo_inverse,
+)
+from inertial_dr.kinematics import (
+    attitude_error_matrix,
+    condition_number,
+    coordinate_frame_transform,
+    equivalent_axis_angle,
+    forward_dynamics,
+    frame_pose,
+    gravity,
+    inertial_error,
+    inverse_dynamics,
+    jacobian,
+    manipulability,
+    mass_matrix,
+    relative_pose,
+    small_angle_vector,
+    velocity_frame_transform,
+)
+from inertial_dr.robots import FrameRoles, Robot, default_urdf_path, load_robot
+from inertial_dr.sim import Scenario, Schedule, SensorModel, SimResult, simulate
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 __all__ = [
-    "ConfigurationError",
-    "InertialDRError",
-    "ModelFileNotFoundError",
-    "ResultFileNotFoundError",
-    "NotSphericalWristError",
-    "Robot",
-    "ShapeError",
-    "SimulationDivergedError",
-    "SingularMatrixError",
-    "URDFError",
-    "UnknownFrameError",
-    "UnstableGainWarning",
-    "ViewerError",
-    "approx_pseudo_inverse",
-    "approx_pseudo_inverse_3_E",
-    "approx_pseudo_inverse_fast",
-    "approximation_error_bound",
-    "attitude_error_matrix",
-    "condition_number",
-    "coordinate_frame_transform",
-    "default_urdf_path",
-    "det_closed_form",
-    "equivalent_axis_angle",
-    "forward_dynamics",
-    "frame_pose",
-    "generalized_inverse_error",
-    "gravity",
-    "inverse",
-    "inverse_dynamics",
-    "inverse_jacobian_3_E",
-    "jacobian",
-    "jacobian_3_9_in_6_closed_form",
-    "load_robot",
-    "manipulability",
-    "mass_matrix",
-    "pseudo_inverse",
-    "relative_pose",
-    "singular_angle",
-    "singular_configuration",
-    "singularities_at",
-    "singularity_factors",
-    "small_angle_vector",
+    "CartBase", "ConfigurationError", "FrameRoles", "InertialDRError", "JdaggerLaw", "JddagLaw", "KinematicLaw",
+    "ModelFileNotFoundError", "NotSphericalWristError", "PIDGains", "RandomSteps", "ResultFileNotFoundError",
+    "Robot", "Sampled", "Scenario", "Schedule", "SensorModel", "ShapeError", "SimResult",
+    "SimulationDivergedError", "Sine", "SingularMatrixError", "Step", "URDFError", "UnknownFrameError",
+    "UnstableGainWarning", "ViewerError", "approx_pseudo_inverse", "approx_pseudo_inverse_3_E",
+    "approximation_error_bound", "attitude_error_matrix", "condition_number", "coordinate_frame_transform",
+    "default_urdf_path", "equivalent_axis_angle", "forward_dynamics", "frame_pose", "generalized_inverse_error",
+    "gravity", "inertial_error", "inverse", "inverse_dynamics", "jacobian", "law_by_name", "load_robot",
+    "manipulability", "mass_matrix", "pseudo_inverse", "relative_pose", "simulate", "small_angle_vector",
     "velocity_frame_transform",
 ]

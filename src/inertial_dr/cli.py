@@ -102,8 +102,15 @@ def scenario_from_args(args):
 
 def _cmd_simulate(args) -> int:
     from inertial_dr.sim import simulate
+    from inertial_dr.sim.scenario_file import load_scenario, save_scenario, with_seed
 
-    scenario = scenario_from_args(args)
+    scenario = load_scenario(args.scenario) if args.scenario else scenario_from_args(args)
+    if args.scenario and args.duration is not None:
+        scenario = scenario.with_(duration_s=args.duration)
+    if args.seed is not None:
+        scenario = with_seed(scenario, args.seed)
+    if args.save_scenario:
+        print(f"saved {save_scenario(scenario, args.save_scenario)}")
     result = simulate(scenario, progress=not args.quiet)
     e = result.error
     print(f"{scenario.name} on {scenario.robot} ({'no law' if scenario.law is None else scenario.law.name}): "
@@ -113,6 +120,8 @@ def _cmd_simulate(args) -> int:
     print(f"  final |error| {np.linalg.norm(e[-1, :3]) * 1e3:.4g} mm, {math.degrees(e[-1, 3]):.4g} deg")
     if args.save:
         print(f"saved {result.save(args.save)}")
+    if args.csv:
+        print(f"saved {result.to_csv(args.csv)}")
     return 0
 
 
@@ -303,7 +312,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("simulate", help="run one closed-loop case and print its errors")
     add_scenario_arguments(p)
+    p.add_argument("--scenario", default=None, metavar="FILE.toml",
+                   help="run this scenario file instead of --case/--robot/--law (--duration still applies)")
+    p.add_argument("--seed", type=int, default=None, help="set every seed of the scenario (disturbance, sensor)")
+    p.add_argument("--save-scenario", default=None, metavar="FILE.toml", help="write the scenario as TOML")
     p.add_argument("--save", default=None, help="save the run as .npz (atomic)")
+    p.add_argument("--csv", default=None, metavar="FILE.csv", help="save the run as CSV, one row per sample")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_simulate)
 

@@ -63,5 +63,9 @@ class ViewerError(InertialDRError, RuntimeError):
     """The 3-D viewer's server could not start (busy port, bad host) or stopped answering."""
 
 
+class MissingDependencyError(InertialDRError, ImportError):
+    """An optional dependency a function needs is not installed (the message says how to add it)."""
+
+
 class UnstableGainWarning(UserWarning):
     """A control gain violates a stability bound (the run still proceeds)."""

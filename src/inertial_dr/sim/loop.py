@@ -131,7 +131,7 @@ def simulate(
     space = None if robot.is_vector_space else ArmSpace(robot, q)
     interp = LinearInterpolator(theta0, sched.law_period_s, space)
     sensor = EndPointSensor(sc.sensor, T_des, h, sched.sensor_ticks)
-    log = Log(n_logs, robot.nq, robot.nv, robot.n_arm, T_des, {"scenario": sc.describe(), "robot": robot.name})
+    log = Log(n_logs, robot.nq, robot.nv, robot.n_arm, T_des, _meta(robot, sc))
 
     lo = robot.lower_limits - DIVERGENCE_MARGIN
     hi = robot.upper_limits + DIVERGENCE_MARGIN
@@ -234,6 +234,17 @@ def _progress_bar(sc: Scenario, enabled: bool):
 
     return tqdm(total=float(sc.duration_s), desc=sc.name, unit="s", leave=False,
                 bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} s sim")
+
+
+def _meta(robot: Robot, scenario: Scenario) -> dict:
+    """What a saved run records besides its arrays: the scenario, the robot and the column names."""
+    v_names = [""] * robot.nv
+    for j in range(1, robot.model.njoints):
+        joint = robot.model.joints[j]
+        for k in range(joint.nv):
+            v_names[joint.idx_v + k] = robot.model.names[j] + (f"[{k}]" if joint.nv > 1 else "")
+    return {"scenario": scenario.describe(), "robot": scenario.robot, "q_names": _coordinate_names(robot),
+            "v_names": v_names, "arm_v_names": [v_names[i] for i in robot.arm_v]}
 
 
 def _coordinate_names(robot: Robot) -> list[str]:

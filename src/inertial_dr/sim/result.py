@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from inertial_dr.core.errors import ConfigurationError, ResultFileNotFoundError
+from inertial_dr.core.errors import ConfigurationError, MissingDependencyError, ResultFileNotFoundError
 from inertial_dr.core.files import atomic_write
 from inertial_dr.kinematics.attitude import rotation_angles
 
@@ -37,6 +37,54 @@ class SimResult:
 
     def __len__(self) -> int:
         return self.t.size
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """The run as named columns of equal length (SI units in the names): time, the four errors,
+        the tool position, and per coordinate q, v, τ, the setpoint and Δθ_d."""
+        q_names = self.meta.get("q_names") or [f"{i}" for i in range(self.q.shape[1])]
+        v_names = self.meta.get("v_names") or [f"{i}" for i in range(self.v.shape[1])]
+        arm_names = self.meta.get("arm_v_names") or [f"{i}" for i in range(self.delta_theta_d.shape[1])]
+        cols = {"t_s": self.t, "error_x_m": self.error[:, 0], "error_y_m": self.error[:, 1],
+                "error_z_m": self.error[:, 2], "error_phi_rad": self.error[:, 3],
+                "tool_x_m": self.T_0_E[:, 0, 3], "tool_y_m": self.T_0_E[:, 1, 3], "tool_z_m": self.T_0_E[:, 2, 3]}
+        for prefix, names, arr in (("q", q_names, self.q), ("v", v_names, self.v), ("tau", v_names, self.tau),
+                                   ("setpoint", q_names, self.q_setpoint), ("dtheta", arm_names, self.delta_theta_d)):
+            cols.update({f"{prefix}_{n}": arr[:, i] for i, n in enumerate(names)})
+        return cols
+
+    def to_dataframe(self):
+        """The run as a pandas DataFrame, one row per logged sample (:meth:`columns`).
+
+        Raises
+        ------
+        MissingDependencyError
+            pandas is not installed (``pip install "inertial_dr[data]"``).
+        """
+        try:
+            import pandas as pd
+        except ImportError:
+            raise MissingDependencyError('to_dataframe needs pandas: pip install "inertial_dr[data]"') from None
+        return pd.DataFrame(self.columns())
+
+    def to_csv(self, path: str | Path) -> Path:
+        """Write :meth:`columns` as CSV (atomically), with the scenario as '#' comment lines above."""
+        cols = self.columns()
+        header = "".join(f"# {line}\n" for line in json.dumps(self.meta.get("scenario", {})).splitlines())
+        data = np.column_stack(list(cols.values()))
+
+        def write(f):
+            f.write((header + ",".join(cols) + "\n").encode())
+            np.savetxt(f, data, delimiter=",", fmt="%.17g")
+
+        return atomic_write(path, write)
+
+    def scenario(self):
+        """The Scenario that produced this run (from ``meta["scenario"]``), to rerun it."""
+        from inertial_dr.sim.scenario_file import scenario_from_dict
+
+        if "scenario" not in self.meta:
+            raise ConfigurationError("this result records no scenario")
+        return scenario_from_dict(self.meta["scenario"])
 
     def save(self, path: str | Path) -> Path:
         """Write an .npz atomically: an interrupted save leaves no half-written file."""

@@ -112,20 +112,8 @@ class Scenario:
         return replace(self, **changes)
 
     def describe(self) -> dict:
-        """JSON-safe summary stored with saved results."""
-        return {
-            "name": self.name,
-            "robot": self.robot,
-            "duration_s": float(self.duration_s),
-            "disturbance": repr(self.disturbance),
-            "law": None if self.law is None else self.law.describe(),
-            "base": self.base.describe(),
-            "theta0": None if self.theta0 is None else self.theta0.tolist(),
-            "arm_gains": None if self.arm_gains is None else self.arm_gains.describe(),
-            "schedule": self.schedule.describe(),
-            "sensor": self.sensor.describe(),
-            "integrator": self.integrator,
-            "gravity": bool(self.gravity),
-            "torque_limits": bool(self.torque_limits),
-            "log_every": int(self.log_every),
-        }
+        """The scenario as plain data, stored with saved runs: ``scenario_file.scenario_from_dict``
+        reads it back (see :mod:`inertial_dr.sim.scenario_file`)."""
+        from inertial_dr.sim.scenario_file import scenario_to_dict
+
+        return scenario_to_dict(self, strict=False)

@@ -99,6 +99,21 @@ def scenario(case: Case | str, rejection: bool = True, *, law=None, **overrides)
     return Scenario(**fields)
 
 
+def case_files() -> dict[str, str]:
+    """The report's Chapter 5 cases as scenario files (file name → TOML text), with and without
+    rejection: the files shipped in ``examples/scenarios/``."""
+    from inertial_dr.core.toml_writer import dumps
+    from inertial_dr.sim.scenario_file import scenario_to_dict
+
+    out = {}
+    for case in chapter5_cases().values():
+        for rejection in case.conditions:
+            sc = scenario(case, rejection)
+            out[f"{sc.name}.toml"] = f"# CIRSSE #130, {case.title} (Table {case.table}); SI units, radians\n" + \
+                dumps(scenario_to_dict(sc))
+    return out
+
+
 def step_scenario(amplitude_deg: float, duration_s: float = 8.0, **overrides) -> Scenario:
     """A pan step of any size (for probing the stability limit)."""
     fields = dict(law=report_law(), name=f"step_{amplitude_deg:g}deg")

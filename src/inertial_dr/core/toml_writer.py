@@ -1,0 +1,53 @@
+"""A small TOML writer for nested dicts of numbers, strings, bools and lists (the standard
+library reads TOML, ``tomllib``, but does not write it). Floats are written with ``repr``, which
+round-trips exactly."""
+
+from __future__ import annotations
+
+import math
+from numbers import Integral, Real
+
+from inertial_dr.core.errors import ConfigurationError
+
+
+def _key(k: str) -> str:
+    return k if k and all(c.isalnum() or c in "_-" for c in k) else '"' + _escape(k) + '"'
+
+
+def _escape(s: str) -> str:
+    return s.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n").replace("\t", "\\t")
+
+
+def _value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, Integral):
+        return str(int(v))
+    if isinstance(v, Real):
+        f = float(v)
+        if math.isnan(f):
+            return "nan"
+        if math.isinf(f):
+            return "inf" if f > 0 else "-inf"
+        return repr(f)
+    if isinstance(v, str):
+        return '"' + _escape(v) + '"'
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_value(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{_key(k)} = {_value(x)}" for k, x in v.items() if x is not None) + "}"
+    raise ConfigurationError(f"cannot write {type(v).__name__} {v!r} to TOML")
+
+
+def dumps(data: dict) -> str:
+    """``data`` as TOML text: scalars and lists at each level first, then one table per dict."""
+
+    def table(d: dict, path: list[str]) -> list[str]:
+        lines = [f"{_key(k)} = {_value(v)}" for k, v in d.items() if v is not None and not isinstance(v, dict)]
+        out = ([f"[{'.'.join(map(_key, path))}]"] if path and (lines or not d) else []) + lines
+        for k, v in d.items():
+            if isinstance(v, dict):
+                out += ([""] if out else []) + table(v, path + [k])
+        return out
+
+    return "\n".join(table(data, [])) + "\n"

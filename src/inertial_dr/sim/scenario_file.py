@@ -1,0 +1,174 @@
+"""Scenario files: a :class:`~inertial_dr.sim.scenario.Scenario` (its robot, base, disturbance,
+law, servo gains, sensor and schedule) as plain data, and as TOML.
+
+Every part is a frozen dataclass; it is written as a table with its class under ``kind`` and its
+fields, arrays as (nested) lists of floats, so a file read back gives the same scenario bit for
+bit. ``law = "none"`` is a run without a law. Only the kinds registered here can be read back
+(a disturbance wrapping a Python callable cannot be written).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from inertial_dr.bases import disturbances as D
+from inertial_dr.bases.cart import CartBase
+from inertial_dr.control.laws import LAWS
+from inertial_dr.control.servo import PIDGains
+from inertial_dr.core.errors import ConfigurationError, ResultFileNotFoundError
+from inertial_dr.core.files import atomic_write_text
+from inertial_dr.core.toml_writer import dumps
+from inertial_dr.sim.scenario import Scenario
+from inertial_dr.sim.schedule import Schedule
+from inertial_dr.sim.sensor import SensorModel
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
+
+#: The part kinds a file may name.
+KINDS: dict[str, type] = {
+    **{cls.__name__: cls for cls in (D.Zero, D.Step, D.Sine, D.RandomSteps, D.Sampled, D.Sum)},
+    **{cls.__name__: cls for cls in LAWS.values()},
+    "CartBase": CartBase, "PIDGains": PIDGains, "Schedule": Schedule, "SensorModel": SensorModel,
+}
+
+
+def _plain(value, strict: bool = True):
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, (np.floating, np.integer, np.bool_)):
+        return value.item()
+    if isinstance(value, (list, tuple)):
+        return [_plain(v, strict) for v in value]
+    if dataclasses.is_dataclass(value):
+        return part_to_dict(value, strict)
+    return value
+
+
+def part_to_dict(part, strict: bool = True) -> dict:
+    """A registered part as ``{"kind": class name, field: value, ...}`` (None fields left out).
+    With ``strict=False`` an unregistered part is described as ``{"kind": ..., "repr": ...}``
+    (for the record of a run; it cannot be read back)."""
+    kind = type(part).__name__
+    if kind not in KINDS or KINDS[kind] is not type(part):
+        if not strict:
+            return {"kind": kind, "repr": repr(part)}
+        raise ConfigurationError(f"a {kind} cannot be written to a scenario file; parts: {', '.join(KINDS)}")
+    out = {"kind": kind}
+    for f in dataclasses.fields(part):
+        if f.init and getattr(part, f.name) is not None:
+            out[f.name] = _plain(getattr(part, f.name), strict)
+    return out
+
+
+def part_from_dict(data: dict, where: str = "part"):
+    """The part a dict of :func:`part_to_dict` describes."""
+    if not isinstance(data, dict) or "kind" not in data:
+        raise ConfigurationError(f"{where} must be a table with a 'kind'; got {data!r}")
+    kind = data["kind"]
+    if kind not in KINDS:
+        raise ConfigurationError(f"{where}: unknown kind {kind!r}; kinds: {', '.join(KINDS)}")
+    cls = KINDS[kind]
+    names = {f.name for f in dataclasses.fields(cls) if f.init}
+    unknown = set(data) - names - {"kind"}
+    if unknown:
+        raise ConfigurationError(f"{where}: {kind} has no field(s) {sorted(unknown)}; fields: {sorted(names)}")
+    fields = {}
+    for k, v in data.items():
+        if k == "kind":
+            continue
+        if isinstance(v, dict):
+            v = part_from_dict(v, f"{where}.{k}")
+        elif isinstance(v, list) and v and all(isinstance(x, dict) for x in v):
+            v = tuple(part_from_dict(x, f"{where}.{k}") for x in v)
+        elif isinstance(v, list):
+            v = np.array(v, dtype=float)
+        fields[k] = v
+    try:
+        return cls(**fields)
+    except TypeError as exc:
+        raise ConfigurationError(f"{where}: {exc}") from None
+
+
+def scenario_to_dict(scenario: Scenario, strict: bool = True) -> dict:
+    """The scenario as plain data (JSON- and TOML-safe); ``strict=False`` describes parts that
+    cannot be read back (a callable disturbance) by their repr instead of refusing them."""
+    out = {}
+    for f in dataclasses.fields(Scenario):
+        value = getattr(scenario, f.name)
+        if f.name == "law" and value is None:
+            out["law"] = "none"
+        elif value is not None:
+            out[f.name] = _plain(value, strict)
+    return out
+
+
+def scenario_from_dict(data: dict) -> Scenario:
+    """The Scenario a dict of :func:`scenario_to_dict` describes (validated as any Scenario)."""
+    if not isinstance(data, dict):
+        raise ConfigurationError(f"a scenario must be a table, got {type(data).__name__}")
+    names = {f.name for f in dataclasses.fields(Scenario)}
+    unknown = set(data) - names
+    if unknown:
+        raise ConfigurationError(f"a scenario has no field(s) {sorted(unknown)}; fields: {sorted(names)}")
+    if "duration_s" not in data:
+        raise ConfigurationError("a scenario needs duration_s")
+    fields = {}
+    for k, v in data.items():
+        if k == "law" and v == "none":
+            v = None
+        elif isinstance(v, dict):
+            v = part_from_dict(v, k)
+        elif k == "theta0":
+            v = np.array(v, dtype=float)
+        fields[k] = v
+    return Scenario(**fields)
+
+
+def save_scenario(scenario: Scenario, path: str | Path) -> Path:
+    """Write ``scenario`` as a TOML file (atomically)."""
+    return atomic_write_text(path, "# inertial_dr scenario (SI units, radians)\n" + dumps(scenario_to_dict(scenario)))
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read a TOML scenario file.
+
+    Raises
+    ------
+    ResultFileNotFoundError
+        No such file.
+    ConfigurationError
+        Not TOML, or not a valid scenario (the message names the field).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ResultFileNotFoundError(f"no scenario file at {path}")
+    try:
+        data = tomllib.loads(path.read_text())
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ConfigurationError(f"{path} is not a TOML file: {exc}") from None
+    return scenario_from_dict(data)
+
+
+def with_seed(scenario: Scenario, seed: int) -> Scenario:
+    """The scenario with every seed in it (random disturbances, sensor noise) set to ``seed``."""
+
+    def reseed(d):
+        if isinstance(d, D.RandomSteps):
+            return dataclasses.replace(d, seed=seed)
+        if isinstance(d, D.Sum):
+            return D.Sum(tuple(reseed(t) for t in d.terms))
+        return d
+
+    return scenario.with_(disturbance=reseed(scenario.disturbance),
+                          sensor=dataclasses.replace(scenario.sensor, seed=seed))
+
+
+__all__ = ["KINDS", "load_scenario", "part_from_dict", "part_to_dict", "save_scenario",
+           "scenario_from_dict", "scenario_to_dict", "with_seed"]

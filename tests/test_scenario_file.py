@@ -1,0 +1,103 @@
+"""Scenario files: a Scenario round-trips through TOML exactly, and the shipped case files are
+the report's cases."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from inertial_dr.bases.disturbances import RandomSteps, Sampled, Sine, Step
+from inertial_dr.bases.cart import CartBase
+from inertial_dr.cli import main
+from inertial_dr.control import JdaggerLaw, PIDGains, default_arm_gains
+from inertial_dr.core.errors import ConfigurationError, ResultFileNotFoundError
+from inertial_dr.sim import Scenario, Schedule, SensorModel, SimResult, simulate
+from inertial_dr.sim.scenario_file import load_scenario, save_scenario, scenario_to_dict, with_seed
+from inertial_dr.studies.cirsse130 import cases as X
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples" / "scenarios"
+
+
+def _rich_scenario():
+    """Every kind of part, with values that do not print exactly in decimal."""
+    return Scenario(
+        duration_s=0.25,
+        disturbance=Sine("pan", np.radians(7.3), 1.7, phase_rad=0.1) + Step("tilt", 1 / 3, 0.05)
+        + RandomSteps("track", "normal", 1e-3, 0.01, 1.0, seed=11)
+        + Sampled(np.array([0.0, 0.1, 0.2]), np.array([0.0, 0.01, -0.02]), joint="pan"),
+        law=JdaggerLaw(Kc=np.diag([1.0, 0.9, 0.8, 1.1, 1.2, 2 / 3]), sigma_min=0.07),
+        base=CartBase(eta0=[0.01, 0.02, -0.03], gains=PIDGains([4e4, 2e3, 3e3], [1e4, 5e2, 6e2], [9e3, 4e2, 5e2])),
+        theta0=np.radians([4.1, -20.2, 160.3, 0.4, 40.5, 0.6]),
+        arm_gains=default_arm_gains(6).scaled(1.1),
+        schedule=Schedule(0.0003, 15, 12, 17),
+        sensor=SensorModel(noise_position_m=1e-4, noise_angle_rad=2e-4, delay_s=0.0072, seed=5),
+        name="every part",
+    )
+
+
+def test_scenario_to_toml_to_scenario_simulates_bit_identically(tmp_path, robot):
+    sc = _rich_scenario()
+    back = load_scenario(save_scenario(sc, tmp_path / "s.toml"))
+    assert scenario_to_dict(back) == scenario_to_dict(sc)
+    a, b = simulate(sc, robot), simulate(back, robot)
+    np.testing.assert_array_equal(a.q, b.q)
+    np.testing.assert_array_equal(a.error, b.error)
+
+
+def test_a_saved_run_reruns_from_its_own_record(tmp_path, robot):
+    sc = X.scenario("sine_10deg_4s", duration_s=0.2)
+    saved = SimResult.load(simulate(sc, robot).save(tmp_path / "run.npz"))
+    np.testing.assert_array_equal(simulate(saved.scenario(), robot).q, saved.q)
+
+
+def test_shipped_case_files_are_the_reports_cases():
+    files = X.case_files()
+    assert sorted(p.name for p in EXAMPLES.glob("*.toml")) == sorted(files)
+    for name, text in files.items():
+        assert (EXAMPLES / name).read_text() == text
+    sc = load_scenario(EXAMPLES / "step_10deg_with.toml")
+    assert scenario_to_dict(sc) == scenario_to_dict(X.scenario("step_10deg"))
+
+
+def test_seed_sets_every_seed():
+    sc = with_seed(_rich_scenario(), 42)
+    d = scenario_to_dict(sc)
+    assert d["sensor"]["seed"] == 42
+    assert [t["seed"] for t in d["disturbance"]["terms"] if t["kind"] == "RandomSteps"] == [42]
+
+
+@pytest.mark.parametrize("text, message", [
+    ("duration_s = ", "not a TOML file"),
+    ("name = 'x'", "needs duration_s"),
+    ("duration_s = 1.0\nspeed = 2", r"no field\(s\) \['speed'\]"),
+    ("duration_s = 1.0\n[law]\nkind = 'Foo'", "unknown kind 'Foo'"),
+    ("duration_s = 1.0\n[law]\nkind = 'JddagLaw'\nsigma = 0.1", r"JddagLaw has no field\(s\) \['sigma'\]"),
+    ("duration_s = 1.0\n[law]\nkind = 'JddagLaw'\nsigma_min = -1.0", "sigma_min must be >= 0"),
+    ("duration_s = -1.0", "duration_s must be > 0"),
+])
+def test_bad_scenario_files_are_one_line_errors(tmp_path, text, message):
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(ConfigurationError, match=message):
+        load_scenario(path)
+
+
+def test_missing_file_and_callable_disturbance_are_refused(tmp_path):
+    with pytest.raises(ResultFileNotFoundError):
+        load_scenario(tmp_path / "none.toml")
+    with pytest.raises(ConfigurationError, match="cannot be written"):
+        save_scenario(Scenario(duration_s=1.0, disturbance=lambda t: np.zeros(3)), tmp_path / "c.toml")
+
+
+def test_simulate_command_runs_a_scenario_file_with_a_seed_and_writes_csv(tmp_path, capsys):
+    csv = tmp_path / "run.csv"
+    assert main(["simulate", "--scenario", str(EXAMPLES / "random_uniform_0.5deg_with.toml"), "--duration", "0.2",
+                 "--seed", "3", "--quiet", "--csv", str(csv)]) == 0
+    lines = [line for line in csv.read_text().splitlines() if not line.startswith("#")]
+    header = lines[0].split(",")
+    assert header[:5] == ["t_s", "error_x_m", "error_y_m", "error_z_m", "error_phi_rad"]
+    assert "q_joint_2" in header and "tau_joint_9" in header and len(lines) - 1 == 56
+    data = np.loadtxt(lines[1:], delimiter=",")
+    assert data.shape == (56, len(header)) and data[1, 0] == pytest.approx(0.0036)

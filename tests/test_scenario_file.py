@@ -101,3 +101,19 @@ def test_simulate_command_runs_a_scenario_file_with_a_seed_and_writes_csv(tmp_pa
     assert "q_joint_2" in header and "tau_joint_9" in header and len(lines) - 1 == 56
     data = np.loadtxt(lines[1:], delimiter=",")
     assert data.shape == (56, len(header)) and data[1, 0] == pytest.approx(0.0036)
+
+
+def test_to_dataframe_has_the_columns_or_names_the_missing_extra(robot, monkeypatch):
+    from inertial_dr.core.errors import MissingDependencyError
+
+    result = simulate(X.scenario("step_10deg", duration_s=0.1), robot)
+    cols = result.columns()
+    assert all(v.shape == (len(result),) for v in cols.values())
+    np.testing.assert_array_equal(cols["q_joint_5"], result.q[:, 4])
+    np.testing.assert_array_equal(cols["error_phi_rad"], result.error[:, 3])
+    pd = pytest.importorskip("pandas", reason="pandas is the optional 'data' extra")
+    frame = result.to_dataframe()
+    assert isinstance(frame, pd.DataFrame) and list(frame.columns) == list(cols)
+    monkeypatch.setitem(__import__("sys").modules, "pandas", None)
+    with pytest.raises(MissingDependencyError, match=r"inertial_dr\[data\]"):
+        result.to_dataframe()

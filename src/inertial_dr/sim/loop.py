@@ -105,104 +105,111 @@ def simulate(
     if not isinstance(scenario, Scenario):
         raise ConfigurationError(f"simulate() needs a Scenario, got {type(scenario).__name__}")
     robot = robot_for(scenario) if robot is None else robot
-    sc, sched = scenario, scenario.schedule
-    h = sched.base_dt_s
-    n_ticks = sc.n_ticks
-    n_logs = (n_ticks - 1) // (sched.sensor_ticks * sc.log_every) + 1
-    log_bytes = n_logs * Log.row_bytes(robot.nq, robot.nv, robot.n_arm)
-    if log_bytes > MAX_LOG_BYTES:
-        raise ConfigurationError(
-            f"a {sc.duration_s:g} s run logs {n_logs} samples ({log_bytes / 2**30:.3g} GiB, limit "
-            f"{MAX_LOG_BYTES / 2**30:g} GiB): raise log_every or shorten the run")
-
-    plant = RigidBodyPlant(robot, sc.integrator, sc.gravity) if plant is None else plant
-    model = robot.model if sc.gravity else _without_gravity(robot.model)  # what the servo evaluates M and g on
-    data = model.createData()
-    av, aq, bv = as_slice(robot.arm_v), as_slice(robot.arm_q), as_slice(robot.base_q)
-    f_tool = robot.frame_id(robot.roles.tool)
-
-    q = initial_configuration(robot, sc)
-    v = np.zeros(robot.nv)
-    pin.framesForwardKinematics(model, data, q)
-    T_des = data.oMf[f_tool].homogeneous.copy()
-    servo = build_servo(robot, sc, model, q)
-    law = None if sc.law is None else sc.law.bind(robot, q, T_des)
-    theta0 = q[aq].copy()
-    space = None if robot.is_vector_space else ArmSpace(robot, q)
-    interp = LinearInterpolator(theta0, sched.law_period_s, space)
-    sensor = EndPointSensor(sc.sensor, T_des, h, sched.sensor_ticks)
-    log = Log(n_logs, robot.nq, robot.nv, robot.n_arm, T_des, _meta(robot, sc))
-
-    lo = robot.lower_limits - DIVERGENCE_MARGIN
-    hi = robot.upper_limits + DIVERGENCE_MARGIN
-    tau = np.zeros(robot.nv)
-    setpoint = q.copy()
-    theta_enc = theta0.copy()  # encoder reading, refreshed at the servo rate
-    dtheta = np.zeros(robot.n_arm)
-    T_meas = T_des
-    eta0 = sc.base.eta0
-    bar = _progress_bar(sc, progress)
-    pattern = [(e.tick, e.sensor, e.law, e.servo) for e in sched.events(law is not None)]
-    period = sched.hyperperiod_ticks
-    sensor_k = 0
-    n_done = 0  # ticks integrated so far
+    run = SingleRun(robot, scenario, plant, on_log)
+    bar = _progress_bar(scenario, progress)
+    run.bar = bar
     # A diverging state may overflow before the once-per-hyperperiod check catches it: the
     # SimulationDivergedError says so, numpy need not warn on the way.
     saved_err = np.seterr(over="ignore", invalid="ignore")
     try:
-        for block in range(0, n_ticks, period):
-            servo_n = np.arange(block, min(block + period, n_ticks), sched.servo_ticks)
-            base_sp = eta0 + sc.disturbance(servo_n * h)
-            servo_k = 0
-            for offset, is_sensor, is_law, is_servo in pattern:
-                n = block + offset
-                if n >= n_ticks:
-                    break
-                plant.step(q, v, tau, h, n - n_done)
-                n_done = n
-                t = n * h
-                if is_sensor:
-                    pin.forwardKinematics(model, data, q)
-                    T_true = pin.updateFramePlacement(model, data, f_tool).homogeneous
-                    if sensor_k % sc.log_every == 0:
-                        k = log.k
-                        log.t[k] = t
-                        log.q[k] = q
-                        log.v[k] = v
-                        log.tau[k] = tau
-                        log.sp[k] = setpoint
-                        log.T[k] = T_true
-                        log.dth[k] = dtheta
-                        log.k += 1
-                        if on_log is not None:
-                            on_log(t, q.copy(), T_true.copy())
-                        if bar is not None and k % 250 == 0:
-                            bar.update(t - bar.n)
-                    sensor_k += 1
-                    T_meas = sensor.read(T_true)
-                if is_law:
-                    dtheta = law.delta_theta(theta_enc, T_meas)
-                    target = theta_enc + dtheta if space is None else space.integrate(theta_enc, dtheta)
-                    interp.set_target(t, target)
-                if is_servo:
-                    theta_enc = q[aq].copy()
-                    setpoint[aq] = interp.value(t) if law is not None else theta0
-                    setpoint[bv] = base_sp[servo_k]
-                    servo_k += 1
-                    servo.torque(q, setpoint, tau)
-            # Divergence is checked once per hyperperiod; the error then names the first logged
-            # sample past the margin, so "when" keeps the sensor's resolution.
-            if not ((q >= lo).all() and (q <= hi).all()):  # NaN fails both comparisons
-                raise _diverged(robot, q, n_done * h, log, lo, hi)
-        plant.step(q, v, tau, h, n_ticks - n_done)
+        scenario.schedule.walk(scenario.n_ticks, run, law=run.bound_law is not None)
     finally:
         np.seterr(**saved_err)
         if bar is not None:
-            bar.update(max(0.0, sc.duration_s - bar.n))
+            bar.update(max(0.0, scenario.duration_s - bar.n))
             bar.close()
-    if not ((q >= lo).all() and (q <= hi).all()):
-        raise _diverged(robot, q, n_ticks * h, log, lo, hi)
-    return log.result()
+    run.end_block(scenario.n_ticks)
+    return run.log.result()
+
+
+class SingleRun:
+    """One run's parts and state, driven by :meth:`~inertial_dr.sim.schedule.Schedule.walk`."""
+
+    def __init__(self, robot: Robot, scenario: Scenario, plant: Plant | None, on_log=None):
+        sc, sched = scenario, scenario.schedule
+        self.h = h = sched.base_dt_s
+        n_logs = (sc.n_ticks - 1) // (sched.sensor_ticks * sc.log_every) + 1
+        log_bytes = n_logs * Log.row_bytes(robot.nq, robot.nv, robot.n_arm)
+        if log_bytes > MAX_LOG_BYTES:
+            raise ConfigurationError(
+                f"a {sc.duration_s:g} s run logs {n_logs} samples ({log_bytes / 2**30:.3g} GiB, limit "
+                f"{MAX_LOG_BYTES / 2**30:g} GiB): raise log_every or shorten the run")
+        self.robot, self.scenario, self.on_log, self.bar = robot, sc, on_log, None
+        self.plant = RigidBodyPlant(robot, sc.integrator, sc.gravity) if plant is None else plant
+        model = robot.model if sc.gravity else _without_gravity(robot.model)  # what the servo evaluates
+        self.model, self.data = model, model.createData()
+        self.aq, self.bq = as_slice(robot.arm_q), as_slice(robot.base_q)
+        self.f_tool = robot.frame_id(robot.roles.tool)
+
+        self.q = q = initial_configuration(robot, sc)
+        self.v = np.zeros(robot.nv)
+        pin.framesForwardKinematics(model, self.data, q)
+        T_des = self.data.oMf[self.f_tool].homogeneous.copy()
+        self.joint_servo = build_servo(robot, sc, model, q)
+        self.bound_law = None if sc.law is None else sc.law.bind(robot, q, T_des)
+        self.theta0 = q[self.aq].copy()
+        self.space = None if robot.is_vector_space else ArmSpace(robot, q)
+        self.interp = LinearInterpolator(self.theta0, sched.law_period_s, self.space)
+        self.end_point = EndPointSensor(sc.sensor, T_des, h, sched.sensor_ticks)
+        self.log = Log(n_logs, robot.nq, robot.nv, robot.n_arm, T_des, _meta(robot, sc))
+        self.lo = robot.lower_limits - DIVERGENCE_MARGIN
+        self.hi = robot.upper_limits + DIVERGENCE_MARGIN
+        self.tau = np.zeros(robot.nv)
+        self.setpoint = q.copy()
+        self.theta_enc = self.theta0.copy()  # encoder reading, refreshed at the servo rate
+        self.dtheta = np.zeros(robot.n_arm)
+        self.T_meas = T_des
+        self.sensor_k = 0
+        self.base_sp = None
+        self._servo_ticks = sched.servo_ticks
+
+    def block(self, start: int, stop: int) -> None:
+        # the base's setpoints at this hyperperiod's servo ticks, at once
+        servo_n = np.arange(start, stop, self._servo_ticks)
+        self.base_sp = self.scenario.base.eta0 + self.scenario.disturbance(servo_n * self.h)
+
+    def advance(self, ticks: int) -> None:
+        self.plant.step(self.q, self.v, self.tau, self.h, ticks)
+
+    def sensor(self, n: int) -> None:
+        q, log = self.q, self.log
+        pin.forwardKinematics(self.model, self.data, q)
+        T_true = pin.updateFramePlacement(self.model, self.data, self.f_tool).homogeneous
+        if self.sensor_k % self.scenario.log_every == 0:
+            k, t = log.k, n * self.h
+            log.t[k] = t
+            log.q[k] = q
+            log.v[k] = self.v
+            log.tau[k] = self.tau
+            log.sp[k] = self.setpoint
+            log.T[k] = T_true
+            log.dth[k] = self.dtheta
+            log.k += 1
+            if self.on_log is not None:
+                self.on_log(t, q.copy(), T_true.copy())
+            if self.bar is not None and k % 250 == 0:
+                self.bar.update(t - self.bar.n)
+        self.sensor_k += 1
+        self.T_meas = self.end_point.read(T_true)
+
+    def law(self, n: int) -> None:
+        theta, space = self.theta_enc, self.space
+        self.dtheta = dtheta = self.bound_law.delta_theta(theta, self.T_meas)
+        self.interp.set_target(n * self.h, theta + dtheta if space is None else space.integrate(theta, dtheta))
+
+    def servo(self, n: int, k: int) -> None:
+        q, aq = self.q, self.aq
+        self.theta_enc = q[aq].copy()
+        self.setpoint[aq] = self.interp.value(n * self.h) if self.bound_law is not None else self.theta0
+        self.setpoint[self.bq] = self.base_sp[k]
+        self.joint_servo.torque(q, self.setpoint, self.tau)
+
+    def end_block(self, n: int) -> None:
+        # Divergence is checked once per hyperperiod; the error then names the first logged
+        # sample past the margin, so "when" keeps the sensor's resolution.
+        q = self.q
+        if not ((q >= self.lo).all() and (q <= self.hi).all()):  # NaN fails both comparisons
+            raise _diverged(self.robot, q, n * self.h, self.log, self.lo, self.hi)
 
 
 def _diverged(robot: Robot, q: np.ndarray, t: float, log: Log, lo: np.ndarray, hi: np.ndarray) -> SimulationDivergedError:

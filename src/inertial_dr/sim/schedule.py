@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import cached_property
+from typing import Protocol
 
 from inertial_dr.core.checks import check_int, check_number
 from inertial_dr.core.errors import ConfigurationError
@@ -32,6 +33,17 @@ class Event:
     law: bool
     servo: bool
     law_phase: float
+
+
+class Tasks(Protocol):
+    """What :meth:`Schedule.walk` drives (a single run, or a batch of runs in lockstep)."""
+
+    def block(self, start: int, stop: int) -> None: ...
+    def advance(self, ticks: int) -> None: ...
+    def sensor(self, n: int) -> None: ...
+    def law(self, n: int) -> None: ...
+    def servo(self, n: int, k: int) -> None: ...
+    def end_block(self, n: int) -> None: ...
 
 
 @dataclass(frozen=True)
@@ -113,6 +125,37 @@ class Schedule:
             if sensor or (law and with_law) or servo:
                 out.append(Event(n, sensor, law and with_law, servo, (n % self.law_ticks) / self.law_ticks))
         return tuple(out)
+
+    def walk(self, n_ticks: int, tasks: "Tasks", law: bool = True) -> None:
+        """Drive ``tasks`` through ``n_ticks`` base ticks, one hyperperiod of the event pattern at a
+        time: the one loop that a single run and a batch of runs share.
+
+        Per hyperperiod ``tasks.block(start, stop)`` first; then for each event tick n, the plant
+        ``tasks.advance(ticks)`` up to n and the due tasks in the order sensor → law → servo
+        (``servo(n, k)`` with k counting the block's servo ticks); ``tasks.end_block(n)`` after
+        the block's last event; finally the plant runs to ``n_ticks``.
+        """
+        pattern = [(e.tick, e.sensor, e.law, e.servo) for e in self.events(law)]
+        period = self.hyperperiod_ticks
+        done = 0
+        for block in range(0, n_ticks, period):
+            tasks.block(block, min(block + period, n_ticks))
+            k = 0
+            for offset, is_sensor, is_law, is_servo in pattern:
+                n = block + offset
+                if n >= n_ticks:
+                    break
+                tasks.advance(n - done)
+                done = n
+                if is_sensor:
+                    tasks.sensor(n)
+                if is_law:
+                    tasks.law(n)
+                if is_servo:
+                    tasks.servo(n, k)
+                    k += 1
+            tasks.end_block(done)
+        tasks.advance(n_ticks - done)
 
     def describe(self) -> dict:
         return {"base_dt_s": self.base_dt_s, "servo_ticks": self.servo_ticks, "sensor_ticks": self.sensor_ticks,

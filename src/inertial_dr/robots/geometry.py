@@ -9,13 +9,21 @@ from inertial_dr.robots.robot import Robot
 
 
 def load_visual_model(robot: Robot) -> pin.GeometryModel:
-    """The robot's visual geometry (``pin.GeometryModel``), meshes resolved beside its URDF.
+    """The robot's visual geometry (``pin.GeometryModel``) for ``robot.model``.
+
+    A catalog arm's is composed like its model (fingers locked, on the cart with its pedestal),
+    meshes resolved in example-robot-data; any other robot's is read from its URDF, meshes
+    resolved beside it.
 
     Raises
     ------
     URDFError
         The robot has no URDF source, or its visual geometry cannot be read.
     """
+    if robot.assembly is not None:
+        from inertial_dr.robots.arms import assembled_visual_model
+
+        return assembled_visual_model(robot)
     if robot.source is None:
         raise URDFError(f"robot {robot.name!r} has no URDF file to read visual geometry from")
     try:

@@ -1,10 +1,12 @@
-"""``load_robot``: a URDF (the bundled cart + PUMA by default) as a :class:`Robot` with its roles.
+"""``load_robot``: the bundled cart + PUMA, an example-robot-data arm by name (mounted on the
+report's cart, :mod:`inertial_dr.robots.arms`), or a URDF file, as a :class:`Robot` with its roles.
 
 Roles are found from the model where possible and can be given explicitly:
 
 * base joints: the SRDF group ``base`` (or ``base_joints=``); none for a fixed arm;
 * arm joints: the SRDF group ``arm``, else every other actuated joint;
-* world: the root link; mount: the parent link of the first arm joint; arm root: the same;
+* world: the root link; arm root: the parent link of the first arm joint; mount: the child link
+  of the last base joint (the arm root when there is no base);
 * tool: the SRDF end-effector link, else the deepest link after the last arm joint;
 * wrist centre: fitted to the last three arm axes (:mod:`inertial_dr.robots.wrist`);
 * nominal configuration: the SRDF group state ``nominal``, else the neutral one.
@@ -20,8 +22,10 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from inertial_dr.core.errors import UnknownFrameError, URDFError
-from inertial_dr.robots.robot import FrameRoles, Robot, WristGeometry, configuration_indices, velocity_indices
+from inertial_dr.core.checks import check_vector
+from inertial_dr.core.errors import ConfigurationError, UnknownFrameError, URDFError
+from inertial_dr.robots.robot import (Assembly, FrameRoles, Robot, WristGeometry, configuration_indices,
+                                      velocity_indices)
 from inertial_dr.robots.srdf import SemanticInfo, read_srdf
 from inertial_dr.robots.urdf import read_urdf
 from inertial_dr.robots.wrist import fit_wrist_centre, wrist_centre_frame
@@ -34,13 +38,43 @@ def default_urdf_path() -> Path:
     return Path(str(resources.files("inertial_dr.data").joinpath(f"{BUNDLED}.urdf")))
 
 
-def load_robot(spec: str | Path | None = None, *, base_joints=None, roles: dict | None = None) -> Robot:
-    """Load a robot: ``None`` or ``"cart_puma"`` (the bundled model) or a URDF path.
+def load_robot(spec: str | Path | None = None, *, base="cart", base_joints=None, roles: dict | None = None) -> Robot:
+    """Load a robot.
 
-    A ``.srdf`` file next to the URDF, with the same stem, supplies groups, the tool and the
-    nominal configuration. ``base_joints`` overrides the SRDF's base group; ``roles`` overrides
-    any detected frame role (keys of :class:`FrameRoles`).
+    Parameters
+    ----------
+    spec : None, str or Path
+        None or ``"cart_puma"``: the bundled cart + PUMA 560 (its SRDF's groups, tool and nominal
+        pose). A name of :func:`inertial_dr.robots.catalog.available_arms` (``"ur5"``,
+        ``"panda"``, ...): that example-robot-data arm (:func:`inertial_dr.robots.arms.load_arm`).
+        Otherwise a URDF path; a ``.srdf`` file next to it with the same stem supplies groups, the
+        tool and the nominal configuration.
+    base : {"cart", None}
+        For a catalog arm: on the report's 3-DOF cart (default) or fixed (None). Other robots
+        are read as their file says, and take only the default.
+    base_joints : sequence of str, optional
+        Overrides the SRDF's base group (URDF files only).
+    roles : dict, optional
+        Overrides any detected frame role (keys of :class:`FrameRoles`).
+
+    Returns
+    -------
+    Robot
+
+    Raises
+    ------
+    ModelFileNotFoundError, URDFError, UnknownFrameError, ConfigurationError
+        Missing or unusable file, unknown joint or frame, unknown base.
     """
+    from inertial_dr.robots import arms, catalog
+
+    if isinstance(spec, str) and spec in catalog.ARMS:
+        if base_joints is not None:
+            raise ConfigurationError(f"{spec!r} takes base= ('cart' or None), not base_joints=")
+        return arms.load_arm(spec, base, roles=roles)
+    if base != "cart":
+        raise ConfigurationError(f"base= applies to the example-robot-data arms {catalog.available_arms()}, "
+                                 f"not to {spec!r}")
     path = default_urdf_path() if spec is None or str(spec) == BUNDLED else Path(spec)
     model, _ = read_urdf(path)
     srdf_path = path.with_suffix(".srdf")
@@ -55,7 +89,7 @@ def _report_frame_aliases(model: pin.Model, frames: dict[str, int]) -> None:
     if "link_0" not in frames:
         return
     for name, fid in list(frames.items()):
-        if name.startswith("link_") and name[5:] not in frames:
+        if name.startswith("link_") and (name[5:].isdigit() or name[5:] == "E") and name[5:] not in frames:
             frames[name[5:]] = fid
 
 
@@ -86,8 +120,13 @@ def _deepest_link_after(model: pin.Model, frames: dict[str, int], joint_id: int)
 
 
 def build_robot(model: pin.Model, name: str, source: Path | None, semantic: SemanticInfo = SemanticInfo(), *,
-                base_joints=None, roles: dict | None = None) -> Robot:
-    """A :class:`Robot` from a Pinocchio model, with roles detected (see the module note)."""
+                base_joints=None, roles: dict | None = None, nominal_q: np.ndarray | None = None,
+                assembly: Assembly | None = None) -> Robot:
+    """A :class:`Robot` from a Pinocchio model, with roles detected (see the module note).
+
+    ``nominal_q`` (shape (nq,)), when given, replaces the SRDF's nominal state; ``assembly``
+    records how a catalog arm was built.
+    """
     _finite_limits(model)
     frames = {model.frames[f].name: f for f in range(model.nframes)}
     _report_frame_aliases(model, frames)
@@ -108,14 +147,16 @@ def build_robot(model: pin.Model, name: str, source: Path | None, semantic: Sema
 
     first_arm, last_arm = model.getJointId(arm[0]), model.getJointId(arm[-1])
     world = model.frames[1].name if model.nframes > 1 else "universe"
-    mount = next(n for n, f in frames.items() if f == _parent_body_frame(model, first_arm))
+    arm_root = next(n for n, f in frames.items() if f == _parent_body_frame(model, first_arm))
+    mount = arm_root if not base else next(
+        n for n, f in frames.items() if f == _joint_body_frame(model, model.getJointId(base[-1])))
     tool = semantic.end_effector_link or _deepest_link_after(model, frames, last_arm)
     wrist, wrist_frame = None, tool  # fewer than three arm joints: no wrist
     if len(arm) >= 3:
-        centre, miss, forearm_id = fit_wrist_centre(model, arm[-3:])
+        centre, miss, forearm_id, offset = fit_wrist_centre(model, arm[-3:])
         wrist_frame = given.get("wrist_centre") or wrist_centre_frame(model, forearm_id, centre, frames, arm[-3:])
         forearm = next(n for n, f in frames.items() if f == _joint_body_frame(model, forearm_id))
-    detected = {"world": world, "mount": mount, "arm_root": mount, "wrist_centre": wrist_frame, "tool": tool}
+    detected = {"world": world, "mount": mount, "arm_root": arm_root, "wrist_centre": wrist_frame, "tool": tool}
     detected.update(given)
     for role, frame in detected.items():
         if frame not in frames:
@@ -125,10 +166,11 @@ def build_robot(model: pin.Model, name: str, source: Path | None, semantic: Sema
     roles_ = FrameRoles(**{r: short.get(frames[f], f) for r, f in detected.items()})
     if len(arm) >= 3:
         wrist = WristGeometry(joints=tuple(arm[-3:]), miss_distance_m=miss,
-                              forearm_frame=short.get(frames[forearm], forearm), centre_in_forearm=centre)
+                              forearm_frame=short.get(frames[forearm], forearm), centre_in_forearm=centre,
+                              axes_offset_m=offset)
 
-    nominal = pin.neutral(model)
-    state = semantic.states.get("nominal", {})
+    nominal = pin.neutral(model) if nominal_q is None else check_vector(nominal_q, model.nq, "nominal_q")
+    state = {} if nominal_q is not None else semantic.states.get("nominal", {})
     for joint, value in state.items():
         if joint not in joint_names:
             raise URDFError(f"{name}: nominal state names unknown joint {joint!r}")
@@ -139,7 +181,7 @@ def build_robot(model: pin.Model, name: str, source: Path | None, semantic: Sema
     return Robot(model=model, name=name, source=source, frames=frames, roles=roles_, base_joints=base,
                  arm_joints=arm, base_v=velocity_indices(model, base), arm_v=velocity_indices(model, arm),
                  base_q=configuration_indices(model, base), arm_q=configuration_indices(model, arm),
-                 nominal_q=nominal, wrist=wrist, data=model.createData())
+                 nominal_q=nominal, wrist=wrist, data=model.createData(), assembly=assembly)
 
 
 def _joint_body_frame(model: pin.Model, joint_id: int) -> int:

@@ -39,13 +39,18 @@ class WristGeometry:
 
     ``miss_distance_m`` is the largest distance from the wrist centre to any of the three axes
     over the sampled configurations: 0 (to rounding) for a spherical wrist. ``forearm_frame`` is
-    the frame the centre is fixed in (the link before the three axes).
+    the frame the centre is fixed in (the link before the three axes). ``axes_offset_m`` is how
+    nearly the axes meet in one configuration (the largest distance from that configuration's
+    least-squares point to an axis, maximised over the same configurations): the usual wrist
+    offset figure (UR5 47 mm); the forearm-fixed centre misses by more (UR5 104 mm) since the
+    axes' near-meeting point moves in the forearm as the wrist turns.
     """
 
     joints: tuple[str, str, str]
     miss_distance_m: float
     forearm_frame: str
     centre_in_forearm: np.ndarray  # (3,) m
+    axes_offset_m: float
 
     #: Axes closer than this (m) count as meeting: a spherical wrist.
     SPHERICAL_TOL_M = 1e-6
@@ -53,6 +58,18 @@ class WristGeometry:
     @property
     def spherical(self) -> bool:
         return self.miss_distance_m <= self.SPHERICAL_TOL_M
+
+
+@dataclass(frozen=True)
+class Assembly:
+    """How a catalog arm was put together (:mod:`inertial_dr.robots.arms`): enough to rebuild
+    its visual geometry the same way."""
+
+    arm: str  # catalog name, e.g. "ur5"
+    base: str | None  # "cart", or None for the arm fixed at the world origin
+    pedestal_height_m: float  # h in T_3_root = Rx(90 deg) Tz(h) (the height it would have on the cart)
+    locked_joints: tuple[str, ...]  # held at neutral (gripper fingers)
+    tool_target_in_root: np.ndarray  # (3,) m: where the nominal pose holds the tool, arm root frame
 
 
 @dataclass(frozen=True)
@@ -82,6 +99,8 @@ class Robot:
     data: pin.Data = field(repr=False, compare=False)
     #: derived, per-model lookups (e.g. the columns of J_i_j_in_k per reference frame)
     cache: dict = field(default_factory=dict, repr=False, compare=False)
+    #: set for the arms of :mod:`inertial_dr.robots.catalog`; None for a URDF read as it is
+    assembly: Assembly | None = None
 
     @property
     def nq(self) -> int:
@@ -150,9 +169,34 @@ class Robot:
         """Uniform within the joint limits (seeded by the caller's generator), shape (nq,)."""
         if self.is_vector_space:
             return rng.uniform(self.lower_limits, self.upper_limits)
-        lo = np.where(np.isfinite(self.lower_limits), self.lower_limits, -np.pi)
-        hi = np.where(np.isfinite(self.upper_limits), self.upper_limits, np.pi)
-        return pin.randomConfiguration(self.model, lo, hi)
+        return sample_configuration(self.model, rng)
+
+
+def sample_configuration(model: pin.Model, rng: np.random.Generator) -> np.ndarray:
+    """A configuration drawn from ``rng`` alone (Pinocchio's sampler uses a global C generator):
+    one-coordinate joints uniform within their limits (±π where unbounded), every other joint
+    (continuous: a cos/sin pair; free) moved from neutral by a velocity uniform in ±π.
+
+    Returns
+    -------
+    ndarray, shape (nq,)
+        A valid configuration.
+    """
+    v = np.zeros(model.nv)
+    direct = {}
+    for j in range(1, model.njoints):
+        jm = model.joints[j]
+        if jm.nq == 1 and jm.nv == 1:
+            lo, hi = model.lowerPositionLimit[jm.idx_q], model.upperPositionLimit[jm.idx_q]
+            lo = lo if np.isfinite(lo) and lo > -1e10 else -np.pi
+            hi = hi if np.isfinite(hi) and hi < 1e10 else np.pi
+            direct[jm.idx_q] = rng.uniform(lo, hi)
+        else:
+            v[jm.idx_v:jm.idx_v + jm.nv] = rng.uniform(-np.pi, np.pi, jm.nv)
+    q = pin.integrate(model, pin.neutral(model), v)
+    for i, value in direct.items():
+        q[i] = value
+    return q
 
 
 def _is_vector_space(model: pin.Model) -> bool:

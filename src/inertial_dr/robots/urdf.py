@@ -1,5 +1,5 @@
 """Reading a URDF into a Pinocchio model: structure checks urdfdom would reject without saying
-why, and reflected rotor inertia (Jm·G²) from ``<transmission>`` elements as armature."""
+why, physical consistency (:mod:`inertial_dr.robots.consistency`), and reflected rotor inertia (Jm·G²) from ``<transmission>`` elements as armature."""
 
 from __future__ import annotations
 
@@ -9,6 +9,7 @@ from pathlib import Path
 import pinocchio as pin
 
 from inertial_dr.core.errors import ModelFileNotFoundError, URDFError
+from inertial_dr.robots.consistency import check_physical_consistency
 
 
 def _check_structure(root: ET.Element, urdf_path: Path) -> None:
@@ -52,6 +53,7 @@ def _read_armature(root: ET.Element) -> dict[str, float]:
                             "mechanicalReduction must be numbers") from None
     return armature
 
+
 def read_urdf(path: str | Path) -> tuple[pin.Model, ET.Element]:
     """The Pinocchio model of a URDF file (armature applied) and its XML root."""
     urdf_path = Path(path)
@@ -63,6 +65,7 @@ def read_urdf(path: str | Path) -> tuple[pin.Model, ET.Element]:
     except (ET.ParseError, UnicodeDecodeError) as exc:
         raise URDFError(f"{urdf_path} is not well-formed XML: {exc}") from None
     _check_structure(root, urdf_path)
+    check_physical_consistency(root, urdf_path)
     armature = _read_armature(root)
     try:
         model = pin.buildModelFromXML(text)

@@ -2,7 +2,8 @@
 
 The centre is the least-squares point of the three axis lines, fixed in the link before them
 (the forearm) and fitted over several configurations at once, so for a non-spherical wrist it
-is the single forearm-fixed point of least offset. A spherical wrist misses by 0 (to rounding).
+is the single forearm-fixed point of least offset. A spherical wrist misses by 0 (to rounding),
+and so does its per-configuration axes offset (:func:`fit_wrist_centre`).
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ import numpy as np
 import pinocchio as pin
 
 from inertial_dr.core.errors import URDFError
+from inertial_dr.robots.robot import sample_configuration
 
 #: Configurations sampled (seeded) to fit the centre and measure the miss distance.
 SAMPLES = 16
@@ -35,28 +37,43 @@ def _axes_in_forearm(model, data, q, wrist_ids, forearm_id):
     return np.array(points), np.array(dirs)
 
 
+def _least_squares_point(lines) -> np.ndarray:
+    """The point of least summed squared distance to the lines ``[(point, unit direction), ...]``."""
+    A, b = np.zeros((3, 3)), np.zeros(3)
+    for c, a in lines:
+        P = np.eye(3) - np.outer(a, a)
+        A += P
+        b += P @ c
+    return np.linalg.lstsq(A, b, rcond=None)[0]
+
+
+def _largest_distance(point, lines) -> float:
+    return float(max(np.linalg.norm((np.eye(3) - np.outer(a, a)) @ (point - c)) for c, a in lines))
+
+
 def fit_wrist_centre(model: pin.Model, wrist_joints, rng_seed: int = 0):
-    """(centre in the forearm frame (3,), miss distance m, forearm joint id) for three joints."""
+    """Wrist geometry of three joints: (centre in the forearm frame (3,), miss distance m,
+    forearm joint id, axes offset m).
+
+    The centre is the least-squares point of the axes over ``SAMPLES`` seeded configurations at
+    once, fixed in the forearm; the miss distance is its largest distance to an axis over them
+    (what the wrist joints' motion moves that point by, per rad/s). The axes offset says how nearly
+    the axes meet in each configuration: the largest distance from that configuration's own
+    least-squares point to an axis, maximised over the configurations (UR5: 47.3 mm, half the
+    94.65 mm between its two axis crossings).
+    """
     if len(wrist_joints) != 3:
         raise URDFError(f"a wrist has three joints, got {list(wrist_joints)}")
     data = model.createData()
     wrist_ids = [model.getJointId(n) for n in wrist_joints]
     forearm_id = model.parents[wrist_ids[0]]
     rng = np.random.default_rng(rng_seed)
-    lo = np.where(np.isfinite(model.lowerPositionLimit), model.lowerPositionLimit, -np.pi)
-    hi = np.where(np.isfinite(model.upperPositionLimit), model.upperPositionLimit, np.pi)
-    configs = [pin.neutral(model)] + [pin.randomConfiguration(model, lo, hi) for _ in range(SAMPLES - 1)]
-    A, b, lines = np.zeros((3, 3)), np.zeros(3), []
-    for q in configs:
-        points, dirs = _axes_in_forearm(model, data, q, wrist_ids, forearm_id)
-        for c, a in zip(points, dirs):
-            P = np.eye(3) - np.outer(a, a)
-            A += P
-            b += P @ c
-            lines.append((c, a))
-    centre = np.linalg.lstsq(A, b, rcond=None)[0]
-    miss = max(np.linalg.norm((np.eye(3) - np.outer(a, a)) @ (centre - c)) for c, a in lines)
-    return centre, float(miss), forearm_id
+    configs = [pin.neutral(model)] + [sample_configuration(model, rng) for _ in range(SAMPLES - 1)]
+    per_config = [list(zip(*_axes_in_forearm(model, data, q, wrist_ids, forearm_id))) for q in configs]
+    lines = [line for group in per_config for line in group]
+    centre = _least_squares_point(lines)
+    offset = max(_largest_distance(_least_squares_point(group), group) for group in per_config)
+    return centre, _largest_distance(centre, lines), forearm_id, offset
 
 
 def wrist_centre_frame(model: pin.Model, forearm_id: int, centre: np.ndarray, frames: dict[str, int],
@@ -66,9 +83,7 @@ def wrist_centre_frame(model: pin.Model, forearm_id: int, centre: np.ndarray, fr
     data = model.createData()
     wrist_ids = {model.getJointId(n) for n in wrist_joints} | {forearm_id}
     rng = np.random.default_rng(1)
-    lo = np.where(np.isfinite(model.lowerPositionLimit), model.lowerPositionLimit, -np.pi)
-    hi = np.where(np.isfinite(model.upperPositionLimit), model.upperPositionLimit, np.pi)
-    configs = [pin.neutral(model)] + [pin.randomConfiguration(model, lo, hi) for _ in range(3)]
+    configs = [pin.neutral(model)] + [sample_configuration(model, rng) for _ in range(3)]
     names = [n for n, f in frames.items() if model.frames[f].parentJoint in wrist_ids]
     ok = set(names)
     for q in configs:

@@ -173,3 +173,40 @@ def test_generator_refuses_theta_offsets(monkeypatch):
     monkeypatch.setattr(mdh, "CART_PUMA_MDH", tuple(table))
     with pytest.raises(ValueError, match="theta offsets must be zero"):
         mdh.generate_urdf()
+
+
+# ------------------------------------------------------------------- the cart alone
+
+
+CART_ON_DISK = REPO / "urdf" / "cart.urdf"
+
+
+def test_cart_urdf_on_disk_and_packaged_equal_the_generator():
+    from inertial_dr.robots.mount import cart_urdf_path
+
+    assert CART_ON_DISK.read_text() == mdh.generate_cart_urdf()
+    assert cart_urdf_path().read_text() == mdh.generate_cart_urdf()
+
+
+def test_cart_frames_equal_table_2_1_rows_1_to_3(rng):
+    """yourdfpy's FK of cart.urdf equals the plain-numpy MDH product of rows 1-3."""
+    urdf = yourdfpy.URDF.load(str(CART_ON_DISK), load_meshes=False)
+    assert urdf.validate() and [j.name for j in urdf.actuated_joints] == list(mdh.PLATFORM_JOINTS)
+    lo, hi = np.array(mdh.JOINT_LIMITS[:3]).T
+    for q in rng.uniform(lo, hi, size=(20, 3)):
+        urdf.update_cfg(q)
+        for i, T in enumerate(mdh.mdh_forward_kinematics(q, mdh.CART_PUMA_MDH[:3])[:3], start=1):
+            np.testing.assert_allclose(urdf.get_transform(f"link_{i}", "link_0"), T, atol=1e-12)
+
+
+def test_cart_inertials_and_limits_are_the_platform_rows_of_cart_puma():
+    """The cart's links and joints are byte-for-byte those of the bundled model's platform."""
+    cart = ET.fromstring(mdh.generate_cart_urdf())
+    full = ET.fromstring(mdh.generate_urdf())
+    for i in (1, 2, 3):
+        for kind in ("link", "joint"):
+            a = cart.find(f"{kind}[@name='{kind}_{i}']")
+            b = full.find(f"{kind}[@name='{kind}_{i}']")
+            part = "inertial" if kind == "link" else "limit"
+            assert ET.tostring(a.find(part)) == ET.tostring(b.find(part))
+    assert {link.get("name") for link in cart.findall("link")} == {"link_0", "link_1", "link_2", "link_3"}

@@ -26,7 +26,10 @@ from inertial_dr.robots.robot import sample_configuration
 
 SEED = 0
 SEEDS = 24
-MAX_ITERATIONS = 200
+MAX_ITERATIONS = 100
+#: A start still this far off (m and chord) after ``GIVE_UP_AFTER`` steps is stuck (at a limit,
+#: or circling): dropped, so the search stays fast.
+GIVE_UP_AFTER, GIVE_UP_ERROR = 30, 0.05
 DAMPING = 1e-3
 #: Pose error (m, and the chord of the approach-axis error) below which a start has converged.
 TOLERANCE = 1e-9
@@ -73,13 +76,16 @@ def _wrapped(q: np.ndarray, bounded) -> np.ndarray:
 
 def _solve(model, data, q, arm_v, tool_id, approach_in_tool, target, down, bounded):
     """Damped least squares from ``q``; the converged configuration, or None."""
-    for _ in range(MAX_ITERATIONS):
+    for step in range(MAX_ITERATIONS):
         pin.framesForwardKinematics(model, data, q)
         M = data.oMf[tool_id]
         a = M.rotation @ approach_in_tool
         err = np.r_[M.translation - target, a - down]  # not a x down: that also vanishes pointing up
-        if np.linalg.norm(err) < TOLERANCE:
+        size = np.linalg.norm(err)
+        if size < TOLERANCE:
             return _wrapped(q, bounded)
+        if step == GIVE_UP_AFTER and size > GIVE_UP_ERROR:
+            return None
         J6 = pin.computeFrameJacobian(model, data, q, tool_id, pin.LOCAL_WORLD_ALIGNED)[:, arm_v]
         J = np.vstack([J6[:3], -_skew(a) @ J6[3:]])  # d(a)/dt = ω × a
         dv = np.zeros(model.nv)

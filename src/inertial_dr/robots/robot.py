@@ -172,10 +172,17 @@ class Robot:
         return sample_configuration(self.model, rng)
 
 
-def sample_configuration(model: pin.Model, rng: np.random.Generator) -> np.ndarray:
+def sample_configuration(model: pin.Model, rng: np.random.Generator, joint_ids=None) -> np.ndarray:
     """A configuration drawn from ``rng`` alone (Pinocchio's sampler uses a global C generator):
     one-coordinate joints uniform within their limits (±π where unbounded), every other joint
     (continuous: a cos/sin pair; free) moved from neutral by a velocity uniform in ±π.
+
+    Parameters
+    ----------
+    model : pinocchio.Model
+    rng : numpy.random.Generator
+    joint_ids : sequence of int, optional
+        Draw only these joints, in this order; the others stay at neutral (default: all).
 
     Returns
     -------
@@ -184,7 +191,7 @@ def sample_configuration(model: pin.Model, rng: np.random.Generator) -> np.ndarr
     """
     v = np.zeros(model.nv)
     direct = {}
-    for j in range(1, model.njoints):
+    for j in range(1, model.njoints) if joint_ids is None else joint_ids:
         jm = model.joints[j]
         if jm.nq == 1 and jm.nv == 1:
             lo, hi = model.lowerPositionLimit[jm.idx_q], model.upperPositionLimit[jm.idx_q]

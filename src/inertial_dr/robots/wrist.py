@@ -55,8 +55,8 @@ def fit_wrist_centre(model: pin.Model, wrist_joints, rng_seed: int = 0):
     """Wrist geometry of three joints: (centre in the forearm frame (3,), miss distance m,
     forearm joint id, axes offset m).
 
-    The centre is the least-squares point of the axes over ``SAMPLES`` seeded configurations at
-    once, fixed in the forearm; the miss distance is its largest distance to an axis over them
+    The centre is the least-squares point of the axes over ``SAMPLES`` seeded configurations of
+    the three wrist joints at once (neutral, then draws), fixed in the forearm; the miss distance is its largest distance to an axis over them
     (what the wrist joints' motion moves that point by, per rad/s). The axes offset says how nearly
     the axes meet in each configuration: the largest distance from that configuration's own
     least-squares point to an axis, maximised over the configurations (UR5: 47.3 mm, half the
@@ -68,7 +68,9 @@ def fit_wrist_centre(model: pin.Model, wrist_joints, rng_seed: int = 0):
     wrist_ids = [model.getJointId(n) for n in wrist_joints]
     forearm_id = model.parents[wrist_ids[0]]
     rng = np.random.default_rng(rng_seed)
-    configs = [pin.neutral(model)] + [sample_configuration(model, rng) for _ in range(SAMPLES - 1)]
+    # only the wrist joints move the axes relative to the forearm: draw those alone, so the fit
+    # is the same whatever carries the arm
+    configs = [pin.neutral(model)] + [sample_configuration(model, rng, wrist_ids) for _ in range(SAMPLES - 1)]
     per_config = [list(zip(*_axes_in_forearm(model, data, q, wrist_ids, forearm_id))) for q in configs]
     lines = [line for group in per_config for line in group]
     centre = _least_squares_point(lines)

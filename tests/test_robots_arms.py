@@ -52,6 +52,14 @@ def _angles(robot, q) -> dict[str, float]:
     return out
 
 
+def cart_then_arm(robot, urdf) -> np.ndarray:
+    """T_0_root at base 0: frame 3 of cart.urdf (yourdfpy) then the pedestal Rx(90°) Tz(h)."""
+    cart = yourdfpy.URDF.load(str(cart_urdf_path()), load_meshes=False)
+    T_3_root = _rx(math.pi / 2)
+    T_3_root[:3, 3] = T_3_root[:3, :3] @ [0.0, 0.0, robot.assembly.pedestal_height_m]
+    return cart.get_transform("link_3", "link_0") @ T_3_root
+
+
 def _rx(angle) -> np.ndarray:
     T = np.eye(4)
     c, s = math.cos(angle), math.sin(angle)
@@ -198,11 +206,18 @@ def test_nominal_tool_is_held_at_the_pumas_height_pointing_down(mounted, name):
     M = _tool(robot, robot.nominal_q)
     np.testing.assert_allclose(M.translation[2], E.translation[2], atol=1e-8)
     radius = M.translation[0] - PAN_AXIS_X
-    assert abs(M.translation[1]) < 1e-8 and 0.3 < radius <= math.hypot(E.translation[0] - PAN_AXIS_X, E.translation[1]) + 1e-8
+    puma_radius = math.hypot(E.translation[0] - PAN_AXIS_X, E.translation[1])
+    assert abs(M.translation[1]) < 1e-8 and 0.3 < radius <= puma_radius + 1e-8
     last = robot.model.getJointId(robot.arm_joints[-1])
     pin.computeJointJacobians(robot.model, robot.data, robot.nominal_q)
-    axis = pin.getJointJacobian(robot.model, robot.data, last, pin.LOCAL_WORLD_ALIGNED)[3:, robot.model.joints[last].idx_v]
+    J = pin.getJointJacobian(robot.model, robot.data, last, pin.LOCAL_WORLD_ALIGNED)
+    axis = J[3:, robot.model.joints[last].idx_v]
     assert abs(axis @ [0, 0, -1]) == pytest.approx(1.0, abs=1e-8)  # the flange axis is vertical
+    urdf = _urdf(name)  # nothing hangs below the tool: every joint but the flange is 2 cm above it
+    urdf.update_cfg({j: a for j, a in _angles(robot, robot.nominal_q).items() if j in urdf.actuated_joint_names})
+    T = cart_then_arm(robot, urdf)
+    heights = [(T @ urdf.get_transform(urdf.joint_map[j].child, urdf.base_link))[2, 3] for j in robot.arm_joints[:-1]]
+    assert min(heights) >= M.translation[2] + 0.02 - 1e-9
 
 
 @pytest.mark.parametrize("name", ARMS)

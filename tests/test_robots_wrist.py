@@ -39,7 +39,8 @@ def arms():
 @pytest.mark.parametrize("name", ["ur5", "z1"])
 def test_wrist_fit_is_the_same_on_the_cart(arms, name):
     fixed, mounted = arms[name].wrist, idr.load_robot(name).wrist
-    assert (fixed.miss_distance_m, fixed.axes_offset_m) == pytest.approx((mounted.miss_distance_m, mounted.axes_offset_m), abs=1e-12)
+    assert fixed.miss_distance_m == pytest.approx(mounted.miss_distance_m, abs=1e-12)
+    assert fixed.axes_offset_m == pytest.approx(mounted.axes_offset_m, abs=1e-12)
     np.testing.assert_allclose(fixed.centre_in_forearm, mounted.centre_in_forearm, atol=1e-12)
 
 
@@ -97,7 +98,8 @@ def test_wrist_offsets_equal_an_independent_least_squares_and_are_pinned(arms, n
     assert robot.wrist.axes_offset_m == pytest.approx(offset, abs=1e-6)
     assert robot.wrist.miss_distance_m == pytest.approx(miss, abs=1e-6)
     np.testing.assert_allclose(robot.wrist.centre_in_forearm, centre, atol=1e-5)
-    assert (robot.wrist.axes_offset_m * 1e3, robot.wrist.miss_distance_m * 1e3) == pytest.approx(PINNED_MM[name], abs=0.01)
+    measured_mm = (robot.wrist.axes_offset_m * 1e3, robot.wrist.miss_distance_m * 1e3)
+    assert measured_mm == pytest.approx(PINNED_MM[name], abs=0.01)
     assert robot.wrist.spherical == (name == "kinova")
 
 

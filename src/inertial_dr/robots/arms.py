@@ -3,7 +3,8 @@
 Steps (each in its own module): read the URDF with its checks (:mod:`.urdf`); lock the gripper
 fingers at neutral (:func:`.mount.lock_other_joints`); choose the pedestal height and the tool
 target (:func:`.mount.pedestal_for`, against the bundled cart + PUMA); find the nominal pose
-(:mod:`.nominal`), over a few pedestal heights; append the arm to the cart on frame 3 (:func:`.mount.mount_on_cart`).
+(:mod:`.nominal`), over a few pedestal heights; append the arm to the cart on frame 3
+(:func:`.mount.mount_on_cart`).
 
 The pedestal, target and nominal arm pose are the same with or without the cart (the fixed arm's
 world frame is its root frame, where the pedestal's top would be), so a fixed arm and a mounted
@@ -19,9 +20,10 @@ import pinocchio as pin
 
 from inertial_dr.core.errors import ConfigurationError, URDFError
 from inertial_dr.robots.catalog import arm_entry, arm_urdf, package_dirs
-from inertial_dr.robots.mount import (CART, CART_JOINTS, SHOULDER_FRACTIONS, Pedestal, chain_joints, lock_other_joints, mount_on_cart,
-                                      pedestal_for, reference_workspace, rename_clashing_frames)
-from inertial_dr.robots.nominal import automatic_nominal, pose_score
+from inertial_dr.robots.mount import (CART, CART_JOINTS, SHOULDER_FRACTIONS, Pedestal, chain_joints,
+                                      lock_other_joints, mount_on_cart, pedestal_for, reference_workspace,
+                                      rename_clashing_frames)
+from inertial_dr.robots.nominal import automatic_nominal, pose_key
 from inertial_dr.robots.robot import Assembly, Robot, configuration_indices, velocity_indices
 from inertial_dr.robots.srdf import SemanticInfo
 from inertial_dr.robots.urdf import read_urdf
@@ -72,21 +74,22 @@ def _reference():
 @lru_cache(maxsize=None)
 def _plan(name: str) -> tuple[Pedestal, tuple[str, ...], tuple[str, ...], np.ndarray]:
     """(pedestal, arm joints, locked joints, nominal arm coordinates) of a catalog arm: the
-    pedestal of :data:`SHOULDER_FRACTIONS` whose nominal pose scores best (first on ties)."""
+    pedestal of :data:`SHOULDER_FRACTIONS` whose nominal pose ranks best by
+    :func:`~inertial_dr.robots.nominal.pose_key` (first on ties)."""
     model, _, arm, locked = _fixed_arm(name, False)
     tool = arm_entry(name).tool
     arm_v, tool_id = velocity_indices(model, arm), model.getFrameId(tool)
     approach = approach_axis(model, pin.neutral(model), arm[-1], tool)
-    best, best_score = None, -np.inf
+    best, best_key = None, (False, -np.inf)
     for fraction in SHOULDER_FRACTIONS:
         try:
             pedestal = pedestal_for(model, arm, tool, _reference(), fraction)
             q = automatic_nominal(model, arm_v, tool_id, approach, pedestal.target_in_root, pedestal.reach_m)
         except (ConfigurationError, URDFError):
             continue  # out of reach, or no room for a pedestal: try the next height
-        score = pose_score(model, model.createData(), q, arm_v, tool_id, pedestal.reach_m)
-        if score > best_score:
-            best, best_score = (pedestal, q), score
+        key = pose_key(model, model.createData(), q, arm_v, tool_id, pedestal.reach_m)
+        if key > best_key:
+            best, best_key = (pedestal, q), key
     if best is None:
         raise ConfigurationError(f"{name}: no pedestal height lets the tool reach the report's workspace")
     pedestal, q = best

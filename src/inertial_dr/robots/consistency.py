@@ -65,7 +65,8 @@ def _check_no_nan(root: ET.Element, path: Path) -> None:
 
 
 def _inertia_matrix(element: ET.Element, what: str) -> np.ndarray:
-    v = {k: _numbers(element.get(k, "0"), f"{what} <inertia {k}>")[0] for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
+    keys = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+    v = {k: _numbers(element.get(k, "0"), f"{what} <inertia {k}>")[0] for k in keys}
     return np.array([[v["ixx"], v["ixy"], v["ixz"]], [v["ixy"], v["iyy"], v["iyz"]], [v["ixz"], v["iyz"], v["izz"]]])
 
 

@@ -18,7 +18,7 @@ shoulder-to-tool distance over seeded configurations, the same estimator for bot
   the PUMA does, a smaller one nearer the axis at the same height;
 * the shoulder sits ``f s (z_S - z_P)`` above the tool target, which fixes ``h``; ``f`` is the
   first of :data:`SHOULDER_FRACTIONS` (1: the PUMA's proportions) whose automatic nominal pose
-  scores best (:mod:`inertial_dr.robots.nominal`), since a fixed proportion puts some arms
+  ranks best (:func:`inertial_dr.robots.nominal.pose_key`), since a fixed proportion puts some arms
   against their limits (z1's shoulder range 0..170 deg at ``f = 1``: margin 0.06).
 """
 
@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 

@@ -9,7 +9,10 @@ Rule (deterministic: fixed seed, fixed sample count, first best kept on ties):
    and the tool's approach axis points along ``down`` (5 constraints; the rotation about the
    approach axis, and a 7-DOF arm's self-motion, stay free), clipping at the joint limits;
    angles of joints that span more than a turn are then wrapped into [-π, π);
-3. of the converged poses, keep the one of largest score ``sigma_min(J~) * margin``:
+3. of the converged poses, keep those where the tool is the arm's lowest point (every arm joint
+   origin but the flange's at least ``CLEARANCE_M`` above it: nothing hangs below a tool pointing down at its
+   work, e.g. a UR5's upper arm down along the pedestal), or all of them if none is, and of
+   these the one of largest score ``sigma_min(J~) * margin``:
    ``J~`` is the 6 x n arm Jacobian of the tool (world-aligned) with its linear rows divided by
    the arm's reach, so both halves are dimensionless; ``margin`` is the smallest distance of a
    bounded joint to its nearest limit over half its range (1 at mid-range, 0 at a limit;
@@ -26,6 +29,7 @@ from inertial_dr.robots.robot import sample_configuration
 
 SEED = 0
 SEEDS = 24
+CLEARANCE_M = 0.02
 MAX_ITERATIONS = 100
 #: A start still this far off (m and chord) after ``GIVE_UP_AFTER`` steps is stuck (at a limit,
 #: or circling): dropped, so the search stays fast.
@@ -72,6 +76,23 @@ def _wrapped(q: np.ndarray, bounded) -> np.ndarray:
         if hi - lo > 2 * np.pi and lo <= w <= hi:
             q[iq] = w
     return q
+
+
+def tool_is_lowest(model: pin.Model, data: pin.Data, q: np.ndarray, arm_v, tool_id: int,
+                   up: np.ndarray = np.array([0.0, 0.0, 1.0])) -> bool:
+    """True when every arm joint origin but the last (the flange, which may be the tool's origin:
+    xArm's ``link_eef``) is at least ``CLEARANCE_M`` above the tool origin."""
+    pin.framesForwardKinematics(model, data, q)
+    tool = data.oMf[tool_id].translation @ up
+    arm = set(int(i) for i in arm_v)
+    joints = [j for j in range(1, model.njoints) if model.joints[j].nv > 0 and model.joints[j].idx_v in arm]
+    return all(data.oMi[j].translation @ up >= tool + CLEARANCE_M for j in joints[:-1])
+
+
+def pose_key(model: pin.Model, data: pin.Data, q: np.ndarray, arm_v, tool_id: int, reach_m: float,
+             down: np.ndarray = np.array([0.0, 0.0, -1.0])) -> tuple[bool, float]:
+    """What the search maximises: (tool is the lowest point, ``pose_score``), compared in order."""
+    return (tool_is_lowest(model, data, q, arm_v, tool_id, -down), pose_score(model, data, q, arm_v, tool_id, reach_m))
 
 
 def _solve(model, data, q, arm_v, tool_id, approach_in_tool, target, down, bounded):
@@ -134,16 +155,16 @@ def automatic_nominal(model: pin.Model, arm_v, tool_id: int, approach_in_tool: n
     neutral = pin.neutral(model)
     arm_q = [model.joints[j].idx_q + k for j in range(1, model.njoints) if model.joints[j].idx_v in set(arm_v)
              for k in range(model.joints[j].nq)]
-    best, best_score = None, -np.inf
+    best, best_key = None, (False, -np.inf)
     for i in range(SEEDS):
         start = neutral.copy()
         if i:
             start[arm_q] = sample_configuration(model, rng)[arm_q]
         q = _solve(model, data, start, arm_v, tool_id, approach_in_tool, target, down, bounded)
         if q is not None:
-            score = pose_score(model, data, q, arm_v, tool_id, reach_m)
-            if score > best_score:
-                best, best_score = q, score
+            key = pose_key(model, data, q, arm_v, tool_id, reach_m, down)
+            if key > best_key:
+                best, best_key = q, key
     if best is None:
         raise ConfigurationError(f"no nominal pose puts the tool at {np.round(target, 4).tolist()} m pointing down "
                                  f"from {SEEDS} starts: the target is out of reach")

@@ -80,7 +80,10 @@ class Robot:
     ``arm_joints`` are the actuated arm joints the kinematic law commands. ``*_v`` are their
     velocity indices, ``*_q`` their configuration indices (they differ where nq ≠ nv, e.g. a
     continuous joint stores cos and sin). ``nominal_q`` is the configuration scenarios start from
-    unless they say otherwise.
+    unless they say otherwise: the SRDF's ``nominal`` state for the bundled cart + PUMA, the
+    automatic pose of :mod:`inertial_dr.robots.nominal` (base at 0) for a catalog arm, whose
+    ``assembly`` records how it was built (``name`` is then ``"cart_<arm>"``, or ``"<arm>"``
+    fixed).
     """
 
     model: pin.Model

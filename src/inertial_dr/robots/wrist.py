@@ -56,8 +56,9 @@ def fit_wrist_centre(model: pin.Model, wrist_joints, rng_seed: int = 0):
     forearm joint id, axes offset m).
 
     The centre is the least-squares point of the axes over ``SAMPLES`` seeded configurations of
-    the three wrist joints at once (neutral, then draws), fixed in the forearm; the miss distance is its largest distance to an axis over them
-    (what the wrist joints' motion moves that point by, per rad/s). The axes offset says how nearly
+    the three wrist joints at once (neutral, then draws), fixed in the forearm; the miss distance
+    is its largest distance to an axis over them (what the wrist joints' motion moves that point
+    by, per rad/s). The axes offset says how nearly
     the axes meet in each configuration: the largest distance from that configuration's own
     least-squares point to an axis, maximised over the configurations (UR5: 47.3 mm, half the
     94.65 mm between its two axis crossings).

@@ -1,5 +1,5 @@
 """MujocoPlant against RigidBodyPlant on the same (adjusted) URDF: one tick's accelerations, a
-free-motion run, the mass matrix."""
+free-motion run, the mass matrix, and the closed loop with only the plant swapped."""
 
 from __future__ import annotations
 
@@ -10,6 +10,7 @@ import pytest
 
 from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.kinematics.dynamics import mass_matrix
+from inertial_dr.sim.loop import simulate
 from inertial_dr.sim.mujoco_plant import MIN_MASS_KG, _fix_inertial, mujoco_urdf, pinocchio_twin
 from inertial_dr.sim.plant import INTEGRATORS, RigidBodyPlant
 
@@ -117,6 +118,17 @@ def test_zero_ticks_leave_the_state_alone(plants, robot):
     plants["rk4"].step(q, v, np.zeros(robot.nv), H, 0)
     np.testing.assert_array_equal(q, robot.nominal_q)
     np.testing.assert_array_equal(v, 1.0)
+
+
+def test_closed_loop_on_mujoco_matches_our_plant_of_the_same_model(robot, twin, plants):
+    from inertial_dr.bench.scenario import bench_scenario
+
+    sc = bench_scenario(0.3)
+    res_mj = simulate(sc, robot, plant=plants["semi_implicit_euler"])
+    res_pin = simulate(sc, robot, plant=RigidBodyPlant(twin))
+    assert np.abs(res_pin.error[:, :3]).max() > 1e-5  # the disturbance really moved the tool
+    np.testing.assert_allclose(res_mj.error, res_pin.error, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(res_mj.q, res_pin.q, rtol=0, atol=1e-13)
 
 
 def test_bad_input_gets_a_configuration_error(robot, twin):

@@ -290,7 +290,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("bench", help="performance: ratios to the floor and to peers, measured side by side")
     p.add_argument("--json", default=None, metavar="FILE", help="also write the results as JSON (atomic)")
-    p.add_argument("--quick", action="store_true", help="smaller batches and shorter runs (about 2 min)")
+    p.add_argument("--quick", action="store_true", help="smaller batches and shorter runs (about 1 min)")
     p.add_argument("--sections", nargs="+", choices=SECTIONS, default=None, help="only these sections")
     p.set_defaults(func=_cmd_bench)
 

@@ -64,8 +64,8 @@ def table_2_2_rows(robot: Robot, sigma_min: float = 0.1, number: int = 2000, rou
     benchmark, each map is its lean form without input validation: LAPACK's inverse, the
     thresholded SVD pseudoinverse, the fast J‡. The rows keep the reference table's keys
     (condition ``mc68030``) so they join it row by row; the values are ours."""
-    from inertial_dr.bench import _pinv_numpy as pseudo_inverse
-    from inertial_dr.bench import interleaved
+    from inertial_dr.bench.inverses import pinv_numpy as pseudo_inverse
+    from inertial_dr.bench.timing import interleaved
     from inertial_dr.inverses.fast import approx_pseudo_inverse_3_E
     from inertial_dr.kinematics.jacobians import jacobian
     from inertial_dr.kinematics.poses import relative_pose

@@ -27,7 +27,9 @@ def lapack_inv_batch(J):
 
 @_jit
 def svd_pinv(J, sigma_min):
-    """J† = V Σ† Uᵀ with threshold σ_min (and the machine-precision floor of pseudo_inverse)."""
+    """J† = V Σ† Uᵀ, compiled. A deliberately lean competitor: the keep rule of
+    ``inertial_dr.inverses.reference.pseudo_inverse`` (σ ≥ σ_min and σ above its machine-precision
+    floor) is written out here because numba cannot call that numpy function."""
     U, s, Vt = np.linalg.svd(J)
     floor = 2.220446049250313e-16 * max(J.shape[0], J.shape[1]) * s[0]
     out = np.zeros((J.shape[1], J.shape[0]))

@@ -177,7 +177,7 @@ def _cmd_view(args) -> int:
     import time
     import warnings
 
-    from inertial_dr.sim.loop import SimResult
+    from inertial_dr.sim import SimResult
     from inertial_dr.viz.viewer import Viewer, export_html
 
     if args.load and not Path(args.load).is_file():

@@ -16,6 +16,7 @@ from inertial_dr.bench.report import TARGETS, Report
 from inertial_dr.bench.scenario import bench_scenario
 from inertial_dr.bench.timing import interleaved
 from inertial_dr.robots import Robot
+from inertial_dr.sim.loop import initial_configuration
 
 
 @dataclass(frozen=True)
@@ -41,11 +42,11 @@ def loop_counts(scenario) -> LoopCounts:
     -------
     LoopCounts
     """
-    r = scenario.rates
-    n = int(round(scenario.duration_s / r.base_dt_s))
+    r = scenario.schedule
+    n = scenario.n_ticks
     per_tick = 4 if scenario.integrator == "rk4" else 1
     ev = lambda every: len(range(0, n, every))  # noqa: E731
-    return LoopCounts(n, per_tick * n, ev(r.sensor_ticks), ev(r.jddag_ticks) if scenario.rejection else 0,
+    return LoopCounts(n, per_tick * n, ev(r.sensor_ticks), ev(r.law_ticks) if scenario.law is not None else 0,
                       ev(r.servo_ticks))
 
 
@@ -70,7 +71,7 @@ def floor_run(robot: Robot, scenario, counts: LoopCounts) -> float:
 
     m = robot.model
     d, dc = m.createData(), m.createData()
-    q = robot.configuration(scenario.eta0, scenario.theta0)
+    q = initial_configuration(robot, scenario)
     v = np.zeros(m.nv)
     tau = pin.computeGeneralizedGravity(m, dc, q).copy()
     fE, f9 = robot.frame_id("E"), robot.frame_id("9")
@@ -87,7 +88,7 @@ def floor_run(robot: Robot, scenario, counts: LoopCounts) -> float:
     for _ in range(counts.servo):
         pin.crba(m, dc, q)
         pin.computeGeneralizedGravity(m, dc, q)
-    plant.step(q, v, tau, scenario.rates.base_dt_s, counts.ticks)
+    plant.step(q, v, tau, scenario.schedule.base_dt_s, counts.ticks)
     return time.perf_counter() - t0
 
 
@@ -130,17 +131,16 @@ def bench_closed_loop(rep: Report, robot: Robot) -> None:
 
 def _where_the_time_goes(rep: Report, sec: str, robot: Robot, sc, counts: LoopCounts, t_sim: float) -> None:
     """The J‡ law's share measured directly, then cProfile's top entries of a short run."""
-    from inertial_dr.control import JddagLaw
     from inertial_dr.sim.loop import simulate
 
-    q = robot.configuration(sc.eta0, sc.theta0)
+    q = initial_configuration(robot, sc)
     pin.framesForwardKinematics(robot.model, robot.data, q)
-    T = robot.data.oMf[robot.frame_id("E")].homogeneous.copy()
-    law = JddagLaw(robot, sc.eta0, sc.Kc, sc.sigma_min, T)
-    theta = sc.theta0.copy()
+    T = robot.data.oMf[robot.frame_id(robot.roles.tool)].homogeneous.copy()
+    law = sc.law.bind(robot, q, T)
+    theta = q[robot.arm_q].copy()
     times = interleaved({"law": lambda: law.delta_theta(theta, T)}, 500, 5)
     t_law = float(np.median(times["law"]))
-    rep.add(sec, "J‡ law (JddagLaw.delta_theta) per call", t_law * 1e6, "µs/call")
+    rep.add(sec, "J‡ law (BoundJddag.delta_theta) per call", t_law * 1e6, "µs/call")
     rep.add(sec, "J‡ law share of the run", t_law * counts.jddag / t_sim * 100, "%")
     prof = cProfile.Profile()
     short = sc.with_(duration_s=2.0)

@@ -17,6 +17,7 @@ from inertial_dr.bench.report import Report
 from inertial_dr.bench.scenario import bench_scenario
 from inertial_dr.bench.timing import interleaved, median_ratio
 from inertial_dr.robots import Robot
+from inertial_dr.sim.loop import initial_configuration
 
 
 def bench_mujoco(rep: Report, robot: Robot) -> None:
@@ -52,9 +53,9 @@ def bench_mujoco(rep: Report, robot: Robot) -> None:
     rep.add(sec, "link-1 adjustment: max |ΔM| it causes in our model", float(np.abs(M_twin - mass_matrix(robot, q)).max()))
 
     # The plants alone, one servo period (15 ticks) a call, from the start pose at rest.
-    q0 = robot.configuration(sc.eta0, sc.theta0)
+    q0 = initial_configuration(robot, sc)
     ours = RigidBodyPlant(robot, sc.integrator, sc.gravity)
-    h, ticks = sc.rates.base_dt_s, sc.rates.servo_ticks
+    h, ticks = sc.schedule.base_dt_s, sc.schedule.servo_ticks
     tau0 = np.zeros(robot.nv)
     times = interleaved({"mujoco": lambda: plant.step(q0.copy(), np.zeros(robot.nv), tau0, h, ticks),
                          "ours": lambda: ours.step(q0.copy(), np.zeros(robot.nv), tau0, h, ticks)}, 200, 5)

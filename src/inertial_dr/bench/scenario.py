@@ -15,9 +15,9 @@ def bench_scenario(duration_s: float):
 
     Returns
     -------
-    inertial_dr.sim.loop.Scenario
+    inertial_dr.sim.Scenario
     """
     from inertial_dr.bases.disturbances import Sine
-    from inertial_dr.sim.loop import Scenario
+    from inertial_dr.sim import Scenario
 
     return Scenario(duration_s=duration_s, disturbance=Sine("pan", math.radians(10.0), 16.0), name="bench_sine")

@@ -26,6 +26,7 @@ import umsgpack
 import yourdfpy
 
 import inertial_dr.viz.viewer as V
+from inertial_dr.robots import load_robot, with_roles
 from inertial_dr.studies.cirsse130 import cases as X
 from inertial_dr.cli import main as cli_main
 from inertial_dr.core.errors import ConfigurationError, ShapeError, ViewerError
@@ -164,10 +165,11 @@ def step_run(robot) -> SimResult:
 # ---------------------------------------------------------------- scheduling (no server)
 
 
-@pytest.mark.parametrize("speed,fps", [(1.0, 30.0), (0.5, 30.0), (3.0, 24.0), (1.0, 7.0)])
-def test_sample_times_pick_the_last_sample_at_or_before_each_frame(speed, fps):
+@pytest.mark.parametrize("speed,fps", [(1.0, 30.0), (0.5, 30.0), (3.0, 24.0), (1.0, 7.0), (0.02, 30.0)])
+def test_keyframes_show_the_last_sample_at_or_before_each_frame(speed, fps):
     t = np.cumsum(np.r_[0.0, np.random.default_rng(1).uniform(0.001, 0.01, 400)])
-    idx = V._sample_times(t, speed, fps)
+    frames, samples = V.keyframes(t, speed, fps)
+    # Oracle: every frame of the grid, brute force; a final frame shows the last sample.
     expected = []
     k = 0
     while t[0] + k * speed / fps <= t[-1] + 1e-12:
@@ -176,7 +178,32 @@ def test_sample_times_pick_the_last_sample_at_or_before_each_frame(speed, fps):
         k += 1
     if expected[-1] != t.size - 1:
         expected.append(t.size - 1)
-    assert idx.tolist() == expected
+    assert np.all(np.diff(frames) > 0) and frames[0] == 0 and frames[-1] == len(expected) - 1
+    # the animation holds each key until the next one
+    shown = samples[np.searchsorted(frames, np.arange(len(expected)), side="right") - 1]
+    assert shown.tolist() == expected
+    assert len(frames) <= 2 * len(set(expected))  # slow motion costs keys per sample, not per frame
+
+
+def test_playback_limits_are_checked_from_the_numbers_before_anything_is_allocated():
+    import tracemalloc
+
+    t = np.arange(0.0, 16.0, 0.0036)
+    tracemalloc.start()
+    try:
+        for speed in (1e-300, 1e-6):
+            with pytest.raises(ConfigurationError, match="raise --speed"):
+                V.check_playback(t[-1], speed, 30.0, len(t))
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert peak < 1_000_000
+    # frames: duration / speed × fps slots and a final frame, capped by the samples
+    assert V.check_playback(2.0, 0.5, 30.0) == 122
+    assert V.check_playback(2.0, 0.01, 30.0, n_samples=556) == 556
+    n = V.MAX_ANIMATION_FRAMES + 1
+    with pytest.raises(ConfigurationError, match=f"{n} frames .* exceed {V.MAX_ANIMATION_FRAMES}: raise --speed"):
+        V.check_playback(100.0, 0.1, 30.0, n_samples=n)
 
 
 class _Recorder:
@@ -263,10 +290,12 @@ def test_drawn_scene_matches_independent_urdf_kinematics(viewer, robot, q_nomina
     assert checked == 16
 
     assert np.allclose(tf["/meshcat/markers/actual"], urdf.get_transform("link_E", "link_0"), atol=1e-9)
-    assert np.allclose(tf["/meshcat/markers/platform"], urdf.get_transform("link_3", "link_0"), atol=1e-9)
+    # the base marker rides on the link the last base joint moves
+    assert V.base_marker_frame(robot) == "3"
+    assert np.allclose(tf["/meshcat/markers/base"], urdf.get_transform("link_3", "link_0"), atol=1e-9)
 
 
-def test_carried_marker_is_the_reference_tool_point_turned_with_the_pan(viewer, robot, q_nominal):
+def test_held_still_marker_is_the_reference_tool_point_turned_with_the_pan(viewer, robot, q_nominal):
     viewer.reset(reference_q=q_nominal)
     q = q_nominal.copy()
     q[1] = 0.4  # pan only
@@ -277,7 +306,7 @@ def test_carried_marker_is_the_reference_tool_point_turned_with_the_pan(viewer, 
     p = frame_pose(robot, q_nominal, "E")[:3, 3] - axis
     c, s = math.cos(0.4), math.sin(0.4)
     expected = axis + np.array([c * p[0] - s * p[1], s * p[0] + c * p[1], p[2]])
-    assert np.allclose(tf["/meshcat/markers/carried"][:3, 3], expected, atol=1e-9)
+    assert np.allclose(tf["/meshcat/markers/held"][:3, 3], expected, atol=1e-9)
 
 
 def test_desired_triad_is_shown_at_the_desired_pose_and_hidden_without_one(viewer, robot, q_nominal):
@@ -295,7 +324,10 @@ def test_desired_triad_is_shown_at_the_desired_pose_and_hidden_without_one(viewe
 
 def test_animation_keyframes_follow_the_run(viewer, step_run):
     n = viewer.animate(step_run, speed=0.5, fps=20.0)
-    idx = V._sample_times(step_run.t, 0.5, 20.0)
+    # frame k shows the last sample at or before k × 0.5 / 20 s (samples every 3.6 ms: each frame a new one)
+    t = step_run.t
+    idx = [int(np.flatnonzero(t <= t[0] + k * 0.025 + 1e-9)[-1]) for k in range(int((t[-1] - t[0]) / 0.025 + 1e-9) + 1)]
+    idx += [] if idx[-1] == len(t) - 1 else [len(t) - 1]
     assert n == len(idx)
     (anim,) = [c for c in scene_commands(viewer.static_html()) if c["type"] == "set_animation"]
     clips = {a["path"]: a["clip"] for a in anim["animations"]}
@@ -397,12 +429,13 @@ def test_server_answers_on_loopback_only(viewer):
         assert not answers(address, port)
 
 
-def test_wide_host_warns_and_listens_everywhere_but_keeps_commands_local(robot):
+@pytest.mark.parametrize("host", ["0.0.0.0", ""])
+def test_wide_host_warns_and_listens_everywhere_but_keeps_commands_local(robot, host):
     with pytest.warns(UserWarning, match="anyone who can reach"):
-        v = V.Viewer(robot, host="0.0.0.0")
+        v = V.Viewer(robot, host=host)
     with v:
-        port = port_of(v._server.web_url)
-        assert listening(port) == ["0.0.0.0"]
+        port = v._server.port
+        assert "0.0.0.0" in listening(port)  # "" also listens on "::"
         assert listening(int(v._server.zmq_url.rsplit(":", 1)[1])) == ["127.0.0.1"]
         for address in other_addresses():
             assert answers(address, port)

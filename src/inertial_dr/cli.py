@@ -153,25 +153,23 @@ def _cmd_view(args) -> int:
     import time
     import warnings
 
-    from inertial_dr.sim.loop import SimResult
-    from inertial_dr.viz.viewer import Viewer, export_html
+    from inertial_dr.viz.viewer import Viewer, check_playback, export_html, load_run
 
-    if args.load and not Path(args.load).is_file():
-        print(f"inertial-dr: error: no saved run at {args.load}", file=sys.stderr)
-        return 2
     if args.load:
-        result, scenario = SimResult.load(args.load), None
+        (result, robot), scenario = load_run(args.load), None  # the run's own robot
+        check_playback(result.t[-1] - result.t[0], args.speed, args.fps, len(result.t))
     else:
         from inertial_dr.studies.cirsse130 import cases as X
 
         overrides = {k: v for k, v in (("duration_s", args.duration), ("Kc", args.kc)) if v is not None}
-        result, scenario = None, X.scenario(args.case, rejection=not args.no_rejection, **overrides)
+        result, scenario, robot = None, X.scenario(args.case, rejection=not args.no_rejection, **overrides), None
+        check_playback(scenario.duration_s, args.speed, args.fps)  # before a minute of simulation
     if args.html:
         if result is None:
             from inertial_dr.sim.loop import simulate
 
             result = simulate(scenario, progress=True)
-        print(f"wrote {export_html(result, args.html, speed=args.speed, fps=args.fps)}")
+        print(f"wrote {export_html(result, args.html, robot=robot, speed=args.speed, fps=args.fps)}")
         return 0
 
     def on_sigterm(signum, frame):
@@ -181,7 +179,7 @@ def _cmd_view(args) -> int:
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            viewer = Viewer(host=args.host, port=args.port)
+            viewer = Viewer(robot, host=args.host, port=args.port)
         for w in caught:
             if issubclass(w.category, UserWarning):
                 print(f"inertial-dr: warning: {w.message}", file=sys.stderr)
@@ -272,7 +270,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--speed", type=_positive_float, default=1.0, help="playback speed, x real time (default 1)")
     p.add_argument("--fps", type=_positive_float, default=30.0, help="frames drawn per second (default 30)")
     p.add_argument("--host", default="127.0.0.1",
-                   help="address the page listens on (default 127.0.0.1; 0.0.0.0 opens it to the network)")
+                   help="address the page listens on (default 127.0.0.1; 0.0.0.0, :: or '' open it to the network)")
     p.add_argument("--port", type=int, default=None, help="web port (default: first free from 7000)")
     p.add_argument("--open", action="store_true", help="open the page in the default browser")
     p.add_argument("--no-wait", action="store_true", help="start without waiting for a browser to connect")

@@ -1,0 +1,86 @@
+"""Runs the viewer plays: a ``SimResult``'s arrays checked against its robot, and a saved run
+loaded with the robot it was computed on."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from inertial_dr.core.errors import ConfigurationError, ResultFileNotFoundError, ShapeError
+from inertial_dr.robots import Robot, load_robot
+
+_ZIP_MAGIC = b"PK\x03\x04"  # a saved run is an .npz, i.e. a zip archive
+
+
+def check_result(result, robot: Robot) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(t, q, T_0_E)`` of a ``SimResult``, checked for shape, finiteness and order.
+
+    Parameters
+    ----------
+    result : SimResult
+        Anything with ``t`` (N,), ``q`` (N, nq) and ``T_0_E`` (N, 4, 4).
+    robot : Robot
+        The robot the run was computed on.
+
+    Returns
+    -------
+    tuple of ndarray
+        ``t`` (N,) s, ``q`` (N, nq), ``T_0_E`` (N, 4, 4) as float arrays.
+
+    Raises
+    ------
+    ShapeError
+        A field is missing, of the wrong shape, non-finite, or the times decrease.
+    """
+    try:
+        t = np.asarray(result.t, dtype=float)
+        q = np.asarray(result.q, dtype=float)
+        T = np.asarray(result.T_0_E, dtype=float)
+    except AttributeError as exc:
+        raise ShapeError(f"expected a SimResult with t, q and T_0_E: {exc}") from None
+    n = len(t)
+    if t.ndim != 1 or n == 0 or q.shape != (n, robot.nq) or T.shape != (n, 4, 4):
+        raise ShapeError(
+            f"SimResult arrays must be t (N,), q (N, {robot.nq}), T_0_E (N, 4, 4); "
+            f"got {t.shape}, {q.shape}, {T.shape}"
+        )
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(q)) and np.all(np.isfinite(T))):
+        raise ShapeError("SimResult contains NaN or inf (a diverged run? view its .partial up to the failure)")
+    if np.any(np.diff(t) < 0):
+        raise ShapeError("SimResult times t must be non-decreasing")
+    return t, q, T
+
+
+def load_run(path: str | Path):
+    """A run saved by ``simulate --save`` (``SimResult.save``) and the robot it names.
+
+    Parameters
+    ----------
+    path : path
+        The .npz file.
+
+    Returns
+    -------
+    result : SimResult
+    robot : Robot
+        ``load_robot(result.meta.get("robot"))``: the bundled cart + PUMA when the run names none.
+
+    Raises
+    ------
+    ResultFileNotFoundError
+        No file at ``path``.
+    ConfigurationError
+        The file is not a saved run (not an .npz archive, or one without a run's arrays).
+    """
+    from inertial_dr.sim.loop import SimResult
+
+    path = Path(path)
+    if not path.is_file():
+        raise ResultFileNotFoundError(f"no saved run at {path}")
+    with open(path, "rb") as f:
+        head = f.read(len(_ZIP_MAGIC))
+    if head != _ZIP_MAGIC:
+        raise ConfigurationError(f"{path} is not a saved run (expected an .npz written by `simulate --save`)")
+    result = SimResult.load(path)
+    return result, load_robot(result.meta.get("robot"))

@@ -403,15 +403,31 @@ def test_notebook_display_embeds_the_live_page(viewer):
     assert viewer.jupyter_cell().data == html
 
 
-def test_view_command_refuses_bad_options_before_starting_a_server(tmp_path, capsys):
+def test_view_command_refuses_bad_options_before_starting_a_server(tmp_path, capsys, step_run):
     before = server_children(os.getpid())
     assert cli_main(["view", "--load", str(tmp_path / "missing.npz")]) == 2
     assert "no saved run at" in capsys.readouterr().err
+    text = tmp_path / "notes.npz"
+    text.write_text("not an archive\n")
+    assert cli_main(["view", "--load", str(text)]) == 2
+    assert capsys.readouterr().err == f"inertial-dr: error: {text} is not a saved run (expected an .npz written by `simulate --save`)\n"
     for bad in (["--speed", "0"], ["--fps", "-3"], ["--speed", "nan"]):
         with pytest.raises(SystemExit) as exc:
             cli_main(["view", *bad])
         assert exc.value.code == 2
         assert "must be a positive number" in capsys.readouterr().err
+    # A playback of centuries (or of 1e-300 speed) is refused from the numbers, before any frame is built.
+    saved = step_run.save(tmp_path / "run.npz")
+    for args in (["--load", str(saved), "--speed", "1e-6", "--html", str(tmp_path / "x.html")],
+                 ["--load", str(saved), "--speed", "1e-300", "--no-wait"], ["--speed", "1e-6", "--no-wait"]):
+        assert cli_main(["view", *args]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("inertial-dr: error: playing ") and "raise --speed" in err and err.count("\n") == 1
+    assert not (tmp_path / "x.html").exists()
+    # An address of another machine (TEST-NET-1, RFC 5737): one line, found by binding locally (no traffic).
+    assert cli_main(["view", "--load", str(saved), "--host", "192.0.2.1", "--no-wait"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("inertial-dr: error: cannot listen on 192.0.2.1: ") and err.count("\n") == 1
     assert server_children(os.getpid()) == before
 
 
@@ -449,6 +465,65 @@ def test_busy_port_gives_a_clear_error_and_leaves_no_process(robot):
         port = s.getsockname()[1]
         with pytest.raises(ViewerError, match=f"port {port} on 127.0.0.1 is already in use"):
             V.Viewer(robot, port=port)
+    assert server_children(os.getpid()) == before
+
+
+def test_page_url_puts_an_ipv6_address_in_brackets():
+    assert V.page_url("::1", 7000) == "http://[::1]:7000/static/"
+    assert V.page_url("127.0.0.1", 7001) == "http://127.0.0.1:7001/static/"
+    assert V.page_url("0.0.0.0", 7002) == V.page_url("", 7002) == f"http://{socket.gethostname()}:7002/static/"
+
+
+def test_ipv6_loopback_viewer_prints_a_url_that_opens(robot):
+    try:
+        with socket.socket(socket.AF_INET6) as s:
+            s.bind(("::1", 0))
+    except OSError:
+        pytest.skip("no IPv6 loopback on this machine")
+    with V.Viewer(robot, host="::1") as v:
+        assert v.url == f"http://[::1]:{v._server.port}/static/"
+        with urllib.request.urlopen(v.url, timeout=5) as r:  # the printed URL itself
+            assert r.status == 200 and b"MeshCat" in r.read()
+        found = listening(v._server.port)  # another viewer may hold the same port on 127.0.0.1
+        assert "::1" in found and all(ipaddress.ip_address(a).is_loopback for a in found)
+
+
+def test_wait_for_browser_gives_up_after_its_timeout_and_the_viewer_still_draws(viewer, q_nominal):
+    assert viewer.wait_for_browser(timeout_s=0.3) is False
+    viewer.draw(q_nominal)  # the command channel was renewed
+
+
+def test_wait_closes_the_viewer_after_its_timeout(robot):
+    v = V.Viewer(robot)
+    pid = v.server_pid
+    assert v.wait(timeout_s=0.2) is False
+    assert v.closed and wait_gone(pid, 5.0)
+
+
+def test_a_script_keeps_its_viewer_until_ctrl_c():
+    code = ("import inertial_dr.viz.viewer as V; v = V.Viewer(); print(v.url, v.server_pid, flush=True); "
+            "print('interrupted' if v.serve_forever() is None and v.closed else 'open', flush=True)")
+    script = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        url, pid = script.stdout.readline().split()
+        # the script's last line is running: the page answers until Ctrl-C
+        with urllib.request.urlopen(url, timeout=5) as r:
+            assert r.status == 200
+        assert script.poll() is None
+        script.send_signal(signal.SIGINT)
+        out, err = script.communicate(timeout=15)
+    finally:
+        if script.poll() is None:
+            script.kill()
+            script.wait()
+    assert script.returncode == 0 and out == "interrupted\n" and "Traceback" not in err
+    assert wait_gone(int(pid), 5.0)
+
+
+def test_foreign_address_is_refused_in_one_line_before_starting_anything(robot):
+    before = server_children(os.getpid())
+    with pytest.raises(ViewerError, match=r"^cannot listen on 192\.0\.2\.1: [^\n]+$"):
+        V.Viewer(robot, host="192.0.2.1")  # TEST-NET-1: no address of this machine (bound locally, no traffic)
     assert server_children(os.getpid()) == before
 
 

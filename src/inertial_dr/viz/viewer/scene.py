@@ -41,6 +41,7 @@ from inertial_dr.viz.viewer.runs import check_result
 from inertial_dr.viz.viewer.server import DEFAULT_HOST, Server, check_host
 
 _REPLY_TIMEOUT_MS = 20_000
+_BROWSER_POLL_S = 0.1
 
 # Marker colours (0xRRGGBB); sizes are fractions of the robot's size (see _Camera).
 _AXIS_COLORS = (0xE0302B, 0x2DB84B, 0x2B6FE0)
@@ -234,24 +235,21 @@ class Viewer:
         Raises
         ------
         ViewerError
-            The viewer is closed.
+            The viewer is closed, or its server stopped answering.
         """
-        if self.closed:
-            raise ViewerError("the viewer is closed")
         if timeout_s is not None:
             timeout_s = check_number(timeout_s, "timeout_s", minimum=0.0)
-        window = self._vis.window
-        window.zmq_socket.send(b"wait")
         deadline = None if timeout_s is None else time.monotonic() + timeout_s
-        while not window.zmq_socket.poll(200):
-            if deadline is not None and time.monotonic() > deadline:
-                # A REQ socket cannot drop its pending request: start a fresh one.
-                window.zmq_socket.close(linger=0)
-                window.connect_zmq()
-                self._configure_socket()
+        while not self._send(self._browser_connected):
+            if deadline is not None and time.monotonic() >= deadline:
                 return False
-        window.zmq_socket.recv()
+            time.sleep(_BROWSER_POLL_S)
         return True
+
+    def _browser_connected(self) -> bool:
+        sock = self._vis.window.zmq_socket
+        sock.send(b"wait")  # the server answers at once (see server.serve)
+        return sock.recv() == b"ok"
 
     def wait(self, timeout_s: float | None = None) -> bool:
         """Keep the page up: block until Ctrl-C or ``timeout_s``, then close the viewer.

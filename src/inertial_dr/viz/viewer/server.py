@@ -180,7 +180,8 @@ def serve(host: str, port: int | None) -> int:
 
     meshcat 0.3.2's own server binds its web port on every interface and offers no host
     option, so ``listen`` is given the address here. The zmq command channel takes a free
-    port on 127.0.0.1. Prints ``zmq_url=``/``web_port=`` lines or one ``error=`` line.
+    port on 127.0.0.1; its ``wait`` command answers at once whether a browser is connected.
+    Prints ``zmq_url=``/``web_port=`` lines or one ``error=`` line.
 
     Returns
     -------
@@ -199,13 +200,10 @@ def serve(host: str, port: int | None) -> int:
             return app
 
         def wait_for_websockets(self):
-            # meshcat answers "wait" on the raw socket from a timer; outside the stream's
-            # event handler that loses the stream's next read event and every later
-            # command hangs. Reply through the stream instead.
-            if self.websocket_pool:
-                self.zmq_stream.send(b"ok")
-            else:
-                self.ioloop.call_later(0.1, self.wait_for_websockets)
+            # Answer "wait" at once, "ok" when a browser has the page open and "no" otherwise:
+            # meshcat holds the reply until a browser comes, and a REP socket with a reply
+            # pending takes no other command, so a client that stops waiting could never draw.
+            self.zmq_stream.send(b"ok" if self.websocket_pool else b"no")
 
     try:
         bridge = Bridge(zmq_url="tcp://127.0.0.1:*", host=host, port=port)

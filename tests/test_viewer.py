@@ -150,6 +150,23 @@ def pan_sweep(robot, q0, duration=2.0, dt=0.0036, amplitude=0.5) -> Run:
     return Run(t, q, T, frame_pose(robot, q0, "E"))
 
 
+def turning_run(robot, name: str, duration=2.0, dt=0.01, angle=0.5) -> SimResult:
+    """A saved-run-shaped SimResult of ``robot`` (named ``name`` in its meta): from its nominal
+    configuration, its first revolute joint (the cart's pan, an arm's shoulder) turns ``angle``
+    rad between 0.5 s and 1 s."""
+    model = robot.model
+    joint = next(model.getJointId(j) for j in robot.base_joints + robot.arm_joints
+                 if model.joints[model.getJointId(j)].shortname().startswith("JointModelR"))
+    t = np.arange(0.0, duration + 1e-12, dt)
+    q = np.tile(robot.nominal_q, (t.size, 1))
+    q[:, model.joints[joint].idx_q] += angle * np.clip((t - 0.5) / 0.5, 0.0, 1.0)
+    T = np.array([frame_pose(robot, qi, robot.roles.tool) for qi in q])
+    n, nv = t.size, robot.nv
+    zeros = np.zeros((n, nv))
+    return SimResult(t=t, q=q, v=zeros, tau=zeros, q_setpoint=q.copy(), T_0_E=T, T_0_E_desired=T[0],
+                     error=np.zeros((n, 4)), delta_theta_d=np.zeros((n, 6)), meta={"robot": name})
+
+
 @pytest.fixture(scope="module")
 def viewer(robot):
     with V.Viewer(robot) as v:
@@ -307,6 +324,37 @@ def test_held_still_marker_is_the_reference_tool_point_turned_with_the_pan(viewe
     c, s = math.cos(0.4), math.sin(0.4)
     expected = axis + np.array([c * p[0] - s * p[1], s * p[0] + c * p[1], p[2]])
     assert np.allclose(tf["/meshcat/markers/held"][:3, 3], expected, atol=1e-9)
+
+
+def test_markers_follow_the_roles_of_a_robot_without_a_base(q_nominal):
+    arm = with_roles(load_robot(base_joints=()), tool="9")  # no base joints, the tool on the wrist flange
+    assert V.base_marker_frame(arm) is None
+    q = q_nominal.copy()
+    q[1] = 0.4
+    q[5] -= 0.3
+    with V.Viewer(arm) as v:
+        v.reset(reference_q=q_nominal)
+        v.draw(q)
+        tf = transforms(scene_commands(v.static_html()))
+    urdf = yourdfpy.URDF.load(str(arm.source), load_meshes=False, build_collision_scene_graph=False)
+    urdf.update_cfg(q)
+    assert np.allclose(tf["/meshcat/markers/actual"], urdf.get_transform("link_9", "link_0"), atol=1e-9)
+    assert not [p for p in tf if p.startswith("/meshcat/markers/base")]
+    urdf.update_cfg(q_nominal)  # nothing moves the base: held still, the tool stays where it started
+    assert np.allclose(tf["/meshcat/markers/held"][:3, 3], urdf.get_transform("link_9", "link_0")[:3, 3], atol=1e-9)
+
+
+def test_default_camera_sees_every_link_of_the_nominal_robot(robot):
+    target, eye = V.default_camera(robot)
+    urdf = yourdfpy.URDF.load(str(robot.source), load_meshes=False, build_collision_scene_graph=False)
+    urdf.update_cfg(robot.nominal_q)
+    points = np.array([urdf.get_transform(link.name, "link_0")[:3, 3] for link in urdf.robot.links])
+    axis = (target - eye) / np.linalg.norm(target - eye)
+    rays = (points - eye) / np.linalg.norm(points - eye, axis=1, keepdims=True)
+    # meshcat's default camera has a 75° vertical field of view: keep every link well inside it
+    assert np.degrees(np.arccos(np.clip(rays @ axis, -1, 1))).max() < 30
+    assert np.linalg.norm(target - points.mean(axis=0)) < 0.5 * np.ptp(points, axis=0).max()
+    assert eye[2] > points[:, 2].max()  # from above
 
 
 def test_desired_triad_is_shown_at_the_desired_pose_and_hidden_without_one(viewer, robot, q_nominal):
@@ -615,12 +663,18 @@ def _pixels(png: bytes) -> np.ndarray:
     return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=np.int16)
 
 
-def test_exported_page_renders_the_robot_in_headless_chromium(tmp_path, step_run):
+#: Robots the exported page is rendered for (by ``load_robot`` name).
+ARMS = ["cart_puma"]
+
+
+@pytest.mark.parametrize("robot_name", ARMS)
+def test_exported_page_renders_the_robot_in_headless_chromium(tmp_path, robot_name):
     _require_browser()
-    saved = step_run.save(tmp_path / "run.npz")
+    run = turning_run(load_robot(robot_name), robot_name)
+    saved = run.save(tmp_path / "run.npz")
     page = tmp_path / "run.html"
-    assert cli_main(["view", "--load", str(saved), "--html", str(page)]) == 0
-    late = float(step_run.t[-1])  # speed 1: playback seconds = simulated seconds
+    assert cli_main(["view", "--load", str(saved), "--html", str(page)]) == 0  # the robot named in the run
+    late = float(run.t[-1])  # speed 1: playback seconds = simulated seconds
     hide = "viewer.scene_tree.find(['meshcat']).object.visible = false;"
     shot0, shot0_again, shot_late = V.render_png(page, [0.0, 0.0, late], size=(640, 420))
     (background,) = V.render_png(page, [0.0], size=(640, 420), script=hide)
@@ -632,7 +686,7 @@ def test_exported_page_renders_the_robot_in_headless_chromium(tmp_path, step_run
     assert np.abs(a[robot_region].mean(0) - bg[robot_region].mean(0)).max() > 30
     assert bg.std(axis=(0, 1)).max() > 5  # the background itself was drawn (WebGL works)
 
-    # Same time twice: identical; 30° of pan later: the robot region changed.
+    # Same time twice: identical; after the joint turned: the robot region changed.
     assert np.abs(a - a2).max(axis=2).mean() < 1e-3
     changed = np.abs(a - b).max(axis=2) > 40
     assert changed.mean() > 0.002

@@ -268,7 +268,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--load", default=None, metavar="FILE.npz", help="replay a run saved by `simulate --save`")
     p.add_argument("--html", default=None, metavar="FILE", help="write a self-contained animated HTML file and exit")
     p.add_argument("--speed", type=_positive_float, default=1.0,
-                   help="playback speed, x real time (default 1; a playback over 24 h or 20000 frames is refused)")
+                   help="playback speed, x real time (default 1; a playback too long or of too many frames is refused)")
     p.add_argument("--fps", type=_positive_float, default=30.0, help="frames drawn per second (default 30)")
     p.add_argument("--host", default="127.0.0.1",
                    help="address the page listens on (default 127.0.0.1; 0.0.0.0, :: or '' open it to the network)")

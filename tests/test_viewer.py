@@ -308,7 +308,7 @@ def test_drawn_scene_matches_independent_urdf_kinematics(viewer, robot, q_nomina
 
     assert np.allclose(tf["/meshcat/markers/actual"], urdf.get_transform("link_E", "link_0"), atol=1e-9)
     # the base marker rides on the link the last base joint moves
-    assert V.base_marker_frame(robot) == "3"
+    assert robot.frame_id(V.base_marker_frame(robot)) == robot.frame_id("3")
     assert np.allclose(tf["/meshcat/markers/base"], urdf.get_transform("link_3", "link_0"), atol=1e-9)
 
 

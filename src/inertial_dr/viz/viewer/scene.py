@@ -43,7 +43,7 @@ from inertial_dr.viz.viewer.server import DEFAULT_HOST, Server, check_host
 _REPLY_TIMEOUT_MS = 20_000
 _BROWSER_POLL_S = 0.1
 
-# Marker colours (0xRRGGBB); sizes are fractions of the robot's size (see _Camera).
+# Marker colours (0xRRGGBB); sizes are fractions of the robot's size (see robot_size).
 _AXIS_COLORS = (0xE0302B, 0x2DB84B, 0x2B6FE0)
 _TRAIL_COLOR = 0xFF8C00
 _HELD_COLOR = 0xD23CD2
@@ -61,30 +61,38 @@ _VIEW_DISTANCE = 1.15
 
 
 def base_marker_frame(robot: Robot) -> str | None:
-    """The frame the base marker sits on: the link moved by the last base joint (None: fixed arm).
+    """The frame the base marker sits on: the link moved by the last base joint.
+
+    Parameters
+    ----------
+    robot : Robot
 
     Returns
     -------
     str or None
-        A frame name of ``robot``.
+        The link's frame name; None for a fixed arm (no base joints).
     """
     if not robot.base_joints:
         return None
     joint = robot.model.getJointId(robot.base_joints[-1])
-    for name, fid in robot.frames.items():
-        f = robot.model.frames[fid]
-        if f.parentJoint == joint and f.type == pin.FrameType.BODY and name == f.name:
-            return next((k for k, v in robot.frames.items() if v == fid and len(k) < len(name)), name)
-    return None
+    return next((f.name for f in robot.model.frames if f.parentJoint == joint and f.type == pin.FrameType.BODY), None)
 
 
-def robot_size(robot: Robot, q=None) -> tuple[np.ndarray, float]:
-    """Centre (3,) and size (m) of the box around the robot's frame origins at ``q`` (default nominal).
+def robot_size(robot: Robot) -> tuple[np.ndarray, float]:
+    """Where the robot is and how big, at its nominal configuration.
 
-    The size is the box diagonal, at least the distance from the mount to the tool.
+    Parameters
+    ----------
+    robot : Robot
+
+    Returns
+    -------
+    centre : ndarray, shape (3,)
+        Centre of the box around the robot's frame origins (frame 0, m).
+    size : float
+        The box diagonal, at least the distance from the mount to the tool (m).
     """
-    q = robot.nominal_q if q is None else robot.check_q(q)
-    pin.framesForwardKinematics(robot.model, robot.data, q)
+    pin.framesForwardKinematics(robot.model, robot.data, robot.nominal_q)
     points = np.array([f.translation for f in robot.data.oMf])
     lo, hi = points.min(axis=0), points.max(axis=0)
     fm, ft = robot.frame_id(robot.roles.mount), robot.frame_id(robot.roles.tool)
@@ -93,10 +101,19 @@ def robot_size(robot: Robot, q=None) -> tuple[np.ndarray, float]:
 
 
 def default_camera(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
-    """Camera ``(target, position)`` (frame 0, m) that frames the robot at its nominal configuration.
+    """A camera that frames the robot at its nominal configuration.
 
-    The target is the centre of the box around the frame origins (the nominal tool among them);
-    the eye is :data:`_VIEW_DISTANCE` robot sizes away, front right and above in the world frame.
+    The target is the centre of the box around the frame origins (the nominal tool among
+    them); the eye is ``_VIEW_DISTANCE`` robot sizes away, front right and above in the world frame.
+
+    Parameters
+    ----------
+    robot : Robot
+
+    Returns
+    -------
+    target, position : ndarray, shape (3,)
+        Orbit target and eye (frame 0, m), for :meth:`Viewer.set_camera`.
     """
     centre, size = robot_size(robot)
     R_0_w = frame_pose(robot, robot.nominal_q, robot.roles.world)[:3, :3]

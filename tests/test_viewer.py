@@ -26,6 +26,7 @@ import umsgpack
 import yourdfpy
 
 import inertial_dr.viz.viewer as V
+from inertial_dr.robots import load_robot, with_roles
 from inertial_dr.studies.cirsse130 import cases as X
 from inertial_dr.cli import main as cli_main
 from inertial_dr.core.errors import ConfigurationError, ShapeError, ViewerError
@@ -149,6 +150,23 @@ def pan_sweep(robot, q0, duration=2.0, dt=0.0036, amplitude=0.5) -> Run:
     return Run(t, q, T, frame_pose(robot, q0, "E"))
 
 
+def turning_run(robot, name: str, duration=2.0, dt=0.01, angle=0.5) -> SimResult:
+    """A saved-run-shaped SimResult of ``robot`` (named ``name`` in its meta): from its nominal
+    configuration, its first revolute joint (the cart's pan, an arm's shoulder) turns ``angle``
+    rad between 0.5 s and 1 s."""
+    model = robot.model
+    joint = next(model.getJointId(j) for j in robot.base_joints + robot.arm_joints
+                 if model.joints[model.getJointId(j)].shortname().startswith("JointModelR"))
+    t = np.arange(0.0, duration + 1e-12, dt)
+    q = np.tile(robot.nominal_q, (t.size, 1))
+    q[:, model.joints[joint].idx_q] += angle * np.clip((t - 0.5) / 0.5, 0.0, 1.0)
+    T = np.array([frame_pose(robot, qi, robot.roles.tool) for qi in q])
+    n, nv = t.size, robot.nv
+    zeros = np.zeros((n, nv))
+    return SimResult(t=t, q=q, v=zeros, tau=zeros, q_setpoint=q.copy(), T_0_E=T, T_0_E_desired=T[0],
+                     error=np.zeros((n, 4)), delta_theta_d=np.zeros((n, 6)), meta={"robot": name})
+
+
 @pytest.fixture(scope="module")
 def viewer(robot):
     with V.Viewer(robot) as v:
@@ -164,10 +182,11 @@ def step_run(robot) -> SimResult:
 # ---------------------------------------------------------------- scheduling (no server)
 
 
-@pytest.mark.parametrize("speed,fps", [(1.0, 30.0), (0.5, 30.0), (3.0, 24.0), (1.0, 7.0)])
-def test_sample_times_pick_the_last_sample_at_or_before_each_frame(speed, fps):
+@pytest.mark.parametrize("speed,fps", [(1.0, 30.0), (0.5, 30.0), (3.0, 24.0), (1.0, 7.0), (0.02, 30.0)])
+def test_keyframes_show_the_last_sample_at_or_before_each_frame(speed, fps):
     t = np.cumsum(np.r_[0.0, np.random.default_rng(1).uniform(0.001, 0.01, 400)])
-    idx = V._sample_times(t, speed, fps)
+    frames, samples = V.keyframes(t, speed, fps)
+    # Oracle: every frame of the grid, brute force; a final frame shows the last sample.
     expected = []
     k = 0
     while t[0] + k * speed / fps <= t[-1] + 1e-12:
@@ -176,7 +195,32 @@ def test_sample_times_pick_the_last_sample_at_or_before_each_frame(speed, fps):
         k += 1
     if expected[-1] != t.size - 1:
         expected.append(t.size - 1)
-    assert idx.tolist() == expected
+    assert np.all(np.diff(frames) > 0) and frames[0] == 0 and frames[-1] == len(expected) - 1
+    # the animation holds each key until the next one
+    shown = samples[np.searchsorted(frames, np.arange(len(expected)), side="right") - 1]
+    assert shown.tolist() == expected
+    assert len(frames) <= 2 * len(set(expected))  # slow motion costs keys per sample, not per frame
+
+
+def test_playback_limits_are_checked_from_the_numbers_before_anything_is_allocated():
+    import tracemalloc
+
+    t = np.arange(0.0, 16.0, 0.0036)
+    tracemalloc.start()
+    try:
+        for speed in (1e-300, 1e-6):
+            with pytest.raises(ConfigurationError, match="raise --speed"):
+                V.check_playback(t[-1], speed, 30.0, len(t))
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert peak < 1_000_000
+    # frames: duration / speed × fps slots and a final frame, capped by the samples
+    assert V.check_playback(2.0, 0.5, 30.0) == 122
+    assert V.check_playback(2.0, 0.01, 30.0, n_samples=556) == 556
+    n = V.MAX_ANIMATION_FRAMES + 1
+    with pytest.raises(ConfigurationError, match=f"{n} frames .* exceed {V.MAX_ANIMATION_FRAMES}: raise --speed"):
+        V.check_playback(100.0, 0.1, 30.0, n_samples=n)
 
 
 class _Recorder:
@@ -263,10 +307,12 @@ def test_drawn_scene_matches_independent_urdf_kinematics(viewer, robot, q_nomina
     assert checked == 16
 
     assert np.allclose(tf["/meshcat/markers/actual"], urdf.get_transform("link_E", "link_0"), atol=1e-9)
-    assert np.allclose(tf["/meshcat/markers/platform"], urdf.get_transform("link_3", "link_0"), atol=1e-9)
+    # the base marker rides on the link the last base joint moves
+    assert robot.frame_id(V.base_marker_frame(robot)) == robot.frame_id("3")
+    assert np.allclose(tf["/meshcat/markers/base"], urdf.get_transform("link_3", "link_0"), atol=1e-9)
 
 
-def test_carried_marker_is_the_reference_tool_point_turned_with_the_pan(viewer, robot, q_nominal):
+def test_held_still_marker_is_the_reference_tool_point_turned_with_the_pan(viewer, robot, q_nominal):
     viewer.reset(reference_q=q_nominal)
     q = q_nominal.copy()
     q[1] = 0.4  # pan only
@@ -277,7 +323,38 @@ def test_carried_marker_is_the_reference_tool_point_turned_with_the_pan(viewer, 
     p = frame_pose(robot, q_nominal, "E")[:3, 3] - axis
     c, s = math.cos(0.4), math.sin(0.4)
     expected = axis + np.array([c * p[0] - s * p[1], s * p[0] + c * p[1], p[2]])
-    assert np.allclose(tf["/meshcat/markers/carried"][:3, 3], expected, atol=1e-9)
+    assert np.allclose(tf["/meshcat/markers/held"][:3, 3], expected, atol=1e-9)
+
+
+def test_markers_follow_the_roles_of_a_robot_without_a_base(q_nominal):
+    arm = with_roles(load_robot(base_joints=()), tool="9")  # no base joints, the tool on the wrist flange
+    assert V.base_marker_frame(arm) is None
+    q = q_nominal.copy()
+    q[1] = 0.4
+    q[5] -= 0.3
+    with V.Viewer(arm) as v:
+        v.reset(reference_q=q_nominal)
+        v.draw(q)
+        tf = transforms(scene_commands(v.static_html()))
+    urdf = yourdfpy.URDF.load(str(arm.source), load_meshes=False, build_collision_scene_graph=False)
+    urdf.update_cfg(q)
+    assert np.allclose(tf["/meshcat/markers/actual"], urdf.get_transform("link_9", "link_0"), atol=1e-9)
+    assert not [p for p in tf if p.startswith("/meshcat/markers/base")]
+    urdf.update_cfg(q_nominal)  # nothing moves the base: held still, the tool stays where it started
+    assert np.allclose(tf["/meshcat/markers/held"][:3, 3], urdf.get_transform("link_9", "link_0")[:3, 3], atol=1e-9)
+
+
+def test_default_camera_sees_every_link_of_the_nominal_robot(robot):
+    target, eye = V.default_camera(robot)
+    urdf = yourdfpy.URDF.load(str(robot.source), load_meshes=False, build_collision_scene_graph=False)
+    urdf.update_cfg(robot.nominal_q)
+    points = np.array([urdf.get_transform(link.name, "link_0")[:3, 3] for link in urdf.robot.links])
+    axis = (target - eye) / np.linalg.norm(target - eye)
+    rays = (points - eye) / np.linalg.norm(points - eye, axis=1, keepdims=True)
+    # meshcat's default camera has a 75° vertical field of view: keep every link well inside it
+    assert np.degrees(np.arccos(np.clip(rays @ axis, -1, 1))).max() < 30
+    assert np.linalg.norm(target - points.mean(axis=0)) < 0.5 * np.ptp(points, axis=0).max()
+    assert eye[2] > points[:, 2].max()  # from above
 
 
 def test_desired_triad_is_shown_at_the_desired_pose_and_hidden_without_one(viewer, robot, q_nominal):
@@ -295,7 +372,10 @@ def test_desired_triad_is_shown_at_the_desired_pose_and_hidden_without_one(viewe
 
 def test_animation_keyframes_follow_the_run(viewer, step_run):
     n = viewer.animate(step_run, speed=0.5, fps=20.0)
-    idx = V._sample_times(step_run.t, 0.5, 20.0)
+    # frame k shows the last sample at or before k × 0.5 / 20 s (samples every 3.6 ms: each frame a new one)
+    t = step_run.t
+    idx = [int(np.flatnonzero(t <= t[0] + k * 0.025 + 1e-9)[-1]) for k in range(int((t[-1] - t[0]) / 0.025 + 1e-9) + 1)]
+    idx += [] if idx[-1] == len(t) - 1 else [len(t) - 1]
     assert n == len(idx)
     (anim,) = [c for c in scene_commands(viewer.static_html()) if c["type"] == "set_animation"]
     clips = {a["path"]: a["clip"] for a in anim["animations"]}
@@ -371,15 +451,31 @@ def test_notebook_display_embeds_the_live_page(viewer):
     assert viewer.jupyter_cell().data == html
 
 
-def test_view_command_refuses_bad_options_before_starting_a_server(tmp_path, capsys):
+def test_view_command_refuses_bad_options_before_starting_a_server(tmp_path, capsys, step_run):
     before = server_children(os.getpid())
     assert cli_main(["view", "--load", str(tmp_path / "missing.npz")]) == 2
     assert "no saved run at" in capsys.readouterr().err
+    text = tmp_path / "notes.npz"
+    text.write_text("not an archive\n")
+    assert cli_main(["view", "--load", str(text)]) == 2
+    assert capsys.readouterr().err == f"inertial-dr: error: {text} is not a saved run (expected an .npz written by `simulate --save`)\n"
     for bad in (["--speed", "0"], ["--fps", "-3"], ["--speed", "nan"]):
         with pytest.raises(SystemExit) as exc:
             cli_main(["view", *bad])
         assert exc.value.code == 2
         assert "must be a positive number" in capsys.readouterr().err
+    # A playback of centuries (or of 1e-300 speed) is refused from the numbers, before any frame is built.
+    saved = step_run.save(tmp_path / "run.npz")
+    for args in (["--load", str(saved), "--speed", "1e-6", "--html", str(tmp_path / "x.html")],
+                 ["--load", str(saved), "--speed", "1e-300", "--no-wait"], ["--speed", "1e-6", "--no-wait"]):
+        assert cli_main(["view", *args]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("inertial-dr: error: playing ") and "raise --speed" in err and err.count("\n") == 1
+    assert not (tmp_path / "x.html").exists()
+    # An address of another machine (TEST-NET-1, RFC 5737): one line, found by binding locally (no traffic).
+    assert cli_main(["view", "--load", str(saved), "--host", "192.0.2.1", "--no-wait"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("inertial-dr: error: cannot listen on 192.0.2.1: ") and err.count("\n") == 1
     assert server_children(os.getpid()) == before
 
 
@@ -397,12 +493,13 @@ def test_server_answers_on_loopback_only(viewer):
         assert not answers(address, port)
 
 
-def test_wide_host_warns_and_listens_everywhere_but_keeps_commands_local(robot):
+@pytest.mark.parametrize("host", ["0.0.0.0", ""])
+def test_wide_host_warns_and_listens_everywhere_but_keeps_commands_local(robot, host):
     with pytest.warns(UserWarning, match="anyone who can reach"):
-        v = V.Viewer(robot, host="0.0.0.0")
+        v = V.Viewer(robot, host=host)
     with v:
-        port = port_of(v._server.web_url)
-        assert listening(port) == ["0.0.0.0"]
+        port = v._server.port
+        assert "0.0.0.0" in listening(port)  # "" also listens on "::"
         assert listening(int(v._server.zmq_url.rsplit(":", 1)[1])) == ["127.0.0.1"]
         for address in other_addresses():
             assert answers(address, port)
@@ -416,6 +513,65 @@ def test_busy_port_gives_a_clear_error_and_leaves_no_process(robot):
         port = s.getsockname()[1]
         with pytest.raises(ViewerError, match=f"port {port} on 127.0.0.1 is already in use"):
             V.Viewer(robot, port=port)
+    assert server_children(os.getpid()) == before
+
+
+def test_page_url_puts_an_ipv6_address_in_brackets():
+    assert V.page_url("::1", 7000) == "http://[::1]:7000/static/"
+    assert V.page_url("127.0.0.1", 7001) == "http://127.0.0.1:7001/static/"
+    assert V.page_url("0.0.0.0", 7002) == V.page_url("", 7002) == f"http://{socket.gethostname()}:7002/static/"
+
+
+def test_ipv6_loopback_viewer_prints_a_url_that_opens(robot):
+    try:
+        with socket.socket(socket.AF_INET6) as s:
+            s.bind(("::1", 0))
+    except OSError:
+        pytest.skip("no IPv6 loopback on this machine")
+    with V.Viewer(robot, host="::1") as v:
+        assert v.url == f"http://[::1]:{v._server.port}/static/"
+        with urllib.request.urlopen(v.url, timeout=5) as r:  # the printed URL itself
+            assert r.status == 200 and b"MeshCat" in r.read()
+        found = listening(v._server.port)  # another viewer may hold the same port on 127.0.0.1
+        assert "::1" in found and all(ipaddress.ip_address(a).is_loopback for a in found)
+
+
+def test_wait_for_browser_gives_up_after_its_timeout_and_the_viewer_still_draws(viewer, q_nominal):
+    assert viewer.wait_for_browser(timeout_s=0.3) is False
+    viewer.draw(q_nominal)  # the command channel was renewed
+
+
+def test_wait_closes_the_viewer_after_its_timeout(robot):
+    v = V.Viewer(robot)
+    pid = v.server_pid
+    assert v.wait(timeout_s=0.2) is False
+    assert v.closed and wait_gone(pid, 5.0)
+
+
+def test_a_script_keeps_its_viewer_until_ctrl_c():
+    code = ("import inertial_dr.viz.viewer as V; v = V.Viewer(); print(v.url, v.server_pid, flush=True); "
+            "print('interrupted' if v.serve_forever() is None and v.closed else 'open', flush=True)")
+    script = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        url, pid = script.stdout.readline().split()
+        # the script's last line is running: the page answers until Ctrl-C
+        with urllib.request.urlopen(url, timeout=5) as r:
+            assert r.status == 200
+        assert script.poll() is None
+        script.send_signal(signal.SIGINT)
+        out, err = script.communicate(timeout=15)
+    finally:
+        if script.poll() is None:
+            script.kill()
+            script.wait()
+    assert script.returncode == 0 and out == "interrupted\n" and "Traceback" not in err
+    assert wait_gone(int(pid), 5.0)
+
+
+def test_foreign_address_is_refused_in_one_line_before_starting_anything(robot):
+    before = server_children(os.getpid())
+    with pytest.raises(ViewerError, match=r"^cannot listen on 192\.0\.2\.1: [^\n]+$"):
+        V.Viewer(robot, host="192.0.2.1")  # TEST-NET-1: no address of this machine (bound locally, no traffic)
     assert server_children(os.getpid()) == before
 
 
@@ -507,12 +663,18 @@ def _pixels(png: bytes) -> np.ndarray:
     return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=np.int16)
 
 
-def test_exported_page_renders_the_robot_in_headless_chromium(tmp_path, step_run):
+#: Robots the exported page is rendered for (by ``load_robot`` name).
+ARMS = ["cart_puma"]
+
+
+@pytest.mark.parametrize("robot_name", ARMS)
+def test_exported_page_renders_the_robot_in_headless_chromium(tmp_path, robot_name):
     _require_browser()
-    saved = step_run.save(tmp_path / "run.npz")
+    run = turning_run(load_robot(robot_name), robot_name)
+    saved = run.save(tmp_path / "run.npz")
     page = tmp_path / "run.html"
-    assert cli_main(["view", "--load", str(saved), "--html", str(page)]) == 0
-    late = float(step_run.t[-1])  # speed 1: playback seconds = simulated seconds
+    assert cli_main(["view", "--load", str(saved), "--html", str(page)]) == 0  # the robot named in the run
+    late = float(run.t[-1])  # speed 1: playback seconds = simulated seconds
     hide = "viewer.scene_tree.find(['meshcat']).object.visible = false;"
     shot0, shot0_again, shot_late = V.render_png(page, [0.0, 0.0, late], size=(640, 420))
     (background,) = V.render_png(page, [0.0], size=(640, 420), script=hide)
@@ -524,7 +686,7 @@ def test_exported_page_renders_the_robot_in_headless_chromium(tmp_path, step_run
     assert np.abs(a[robot_region].mean(0) - bg[robot_region].mean(0)).max() > 30
     assert bg.std(axis=(0, 1)).max() > 5  # the background itself was drawn (WebGL works)
 
-    # Same time twice: identical; 30° of pan later: the robot region changed.
+    # Same time twice: identical; after the joint turned: the robot region changed.
     assert np.abs(a - a2).max(axis=2).mean() < 1e-3
     changed = np.abs(a - b).max(axis=2) > 40
     assert changed.mean() > 0.002

@@ -472,11 +472,11 @@ class Viewer:
         ConfigurationError
             The paced playback would be too long (see :func:`check_playback`).
         """
-        from inertial_dr.sim.loop import simulate
+        from inertial_dr.sim.loop import initial_configuration, simulate
 
         if speed is not None:
             check_playback(scenario.duration_s, speed, fps)
-        q0 = self.robot.configuration(base=scenario.eta0, arm=scenario.theta0)
+        q0 = initial_configuration(self.robot, scenario)
         drawer = self.live(desired=frame_pose(self.robot, q0, self._tool), fps=fps, speed=speed)
         try:
             return simulate(scenario, robot=self.robot, on_log=drawer)

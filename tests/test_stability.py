@@ -193,18 +193,21 @@ def test_linearised_plant_matches_central_differences_of_aba(robot, rng):
     np.testing.assert_array_equal(A[:n], np.hstack([np.zeros((n, n)), np.eye(n)]))
 
 
-def test_servo_torque_gradient_matches_central_differences(robot, scenario):
-    loop = S.linearize_loop(robot, scenario, [0.0, 0.0, 20 * DEG])
+@pytest.mark.parametrize("inertia", ["diagonal", "full"])
+def test_servo_torque_gradient_matches_central_differences(robot, scenario, inertia):
+    loop = S.linearize_loop(robot, scenario.with_(servo_inertia=inertia), [0.0, 0.0, 20 * DEG])
     q_nom = loop.q_eq.copy()
     q_nom[:3] = scenario.base.eta0
-    u = (loop.tau_eq[3:] - _nominal_gravity(robot, loop.q_eq, scenario.base.eta0)[3:]) / loop.arm_mass_diag
+    u = np.linalg.solve(loop.arm_mass, loop.tau_eq[3:] - _nominal_gravity(robot, loop.q_eq, scenario.base.eta0)[3:])
     assert np.abs(u).max() > 1e-3  # the gravity mismatch makes the M-derivative term matter
 
     def tau(theta):
         qq = q_nom.copy()
         qq[3:] = theta
         M = pin.crba(robot.model, robot.data, qq)
-        return np.diag(M)[3:] * u + pin.computeGeneralizedGravity(robot.model, robot.data, qq)[3:]
+        M = (np.triu(M) + np.triu(M, 1).T)[3:, 3:]
+        S_ = np.diag(np.diag(M)) if inertia == "diagonal" else M
+        return S_ @ u + pin.computeGeneralizedGravity(robot.model, robot.data, qq)[3:]
 
     h = 1e-6
     fd = np.column_stack([(tau(q_nom[3:] + h * e) - tau(q_nom[3:] - h * e)) / (2 * h) for e in np.eye(6)])

@@ -4,6 +4,11 @@ gravity compensation g(θ), both evaluated with the base at its *nominal* config
 does not know the true base either); the base's servo is the same law with M = I and g = 0.
 Torques are clipped to the robot's effort limits.
 
+``inertia="full"`` scales by the whole arm block of M(θ) instead (computed torque). The report's
+diagonal scaling decouples the joints only where M is nearly diagonal: each mode of the loop sees
+its gain multiplied by an eigenvalue of M⁻¹ diag M, and with equal gains on every joint the default
+servo is unstable past ≈ 14 (a Panda at a tool-down pose reaches 17–57, see ``robots.nominal``).
+
 Errors and velocities are tangent vectors (``pin.difference``), so joints whose configuration is
 not a plain angle (a continuous joint's cos/sin pair) are handled; on vector-space robots the
 difference is a subtraction, done in place.
@@ -16,8 +21,24 @@ import pinocchio as pin
 
 from inertial_dr.control.servo import PIDGains, PIDServo, servo_loop_poles
 from inertial_dr.core.arrays import as_slice
+from inertial_dr.core.checks import check_choice
 from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.robots import Robot
+
+
+#: How the arm servo scales its command: by diag M (the report's Eq. 4.1) or by the full M.
+SERVO_INERTIA = ("diagonal", "full")
+
+
+def arm_inertia(robot: Robot, model: pin.Model, data: pin.Data, q_nominal: np.ndarray, kind: str) -> np.ndarray:
+    """The matrix the arm servo multiplies its command u by at ``q_nominal``: diag M_arm or M_arm,
+    shape (n_arm, n_arm) (the arm block of the joint-space inertia, armature included)."""
+    M = pin.crba(model, data, q_nominal)
+    av = robot.arm_v
+    if kind == "diagonal":
+        return np.diag(M.diagonal()[av])
+    M = np.triu(M) + np.triu(M, 1).T
+    return M[np.ix_(av, av)]
 
 
 def default_arm_gains(n: int) -> PIDGains:
@@ -55,10 +76,13 @@ class JointServo:
         Initial integrator state of the base servo (e.g. holding gravity from the start).
     torque_limits : bool
         Clip the torques to ``robot.effort_limits``.
+    inertia : str
+        ``"diagonal"`` (Eq. 4.1) or ``"full"`` (see the module note).
     """
 
     def __init__(self, robot: Robot, model: pin.Model, arm_gains: PIDGains, base_gains: PIDGains | None,
-                 period_s: float, q0: np.ndarray, base_integral0=None, torque_limits: bool = True):
+                 period_s: float, q0: np.ndarray, base_integral0=None, torque_limits: bool = True,
+                 inertia: str = "diagonal"):
         self.robot = robot
         self._model = model
         self._data = model.createData()
@@ -75,6 +99,7 @@ class JointServo:
             self.pid = PIDServo.stacked(groups, period_s, np.zeros(model.nv), integral0)
             self._prev = np.array(q0, dtype=float)
         self.q_nominal = np.array(q0, dtype=float)  # arm part refreshed from the encoders each tick
+        self._full = check_choice(inertia, SERVO_INERTIA, "servo inertia") == "full"
         self._scale = np.ones(model.nv)  # diag M on the arm, 1 on the base (M = I)
         self._gcomp = np.zeros(model.nv)  # g on the arm, 0 on the base
         effort = robot.effort_limits if torque_limits else None
@@ -91,9 +116,13 @@ class JointServo:
             self._prev[:] = q
         qn, av = self.q_nominal, self._av
         qn[self._aq] = q[self._aq]
-        self._scale[av] = pin.crba(self._model, self._data, qn).diagonal()[av]
+        if self._full:
+            np.copyto(out, u)
+            out[av] = arm_inertia(self.robot, self._model, self._data, qn, "full") @ u[av]
+        else:
+            self._scale[av] = pin.crba(self._model, self._data, qn).diagonal()[av]
+            np.multiply(self._scale, u, out=out)
         self._gcomp[av] = pin.computeGeneralizedGravity(self._model, self._data, qn)[av]
-        np.multiply(self._scale, u, out=out)
         out += self._gcomp
         if self._effort is not None:
             np.minimum(np.maximum(out, self._neg_effort, out=out), self._effort, out=out)

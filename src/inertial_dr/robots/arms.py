@@ -80,7 +80,7 @@ def _plan(name: str) -> tuple[Pedestal, tuple[str, ...], tuple[str, ...], np.nda
     tool = arm_entry(name).tool
     arm_v, tool_id = velocity_indices(model, arm), model.getFrameId(tool)
     approach = approach_axis(model, pin.neutral(model), arm[-1], tool)
-    best, best_key = None, (False, -np.inf)
+    best, best_key = None, (False, False, -np.inf)
     for fraction in SHOULDER_FRACTIONS:
         try:
             pedestal = pedestal_for(model, arm, tool, _reference(), fraction)

@@ -9,7 +9,12 @@ Rule (deterministic: fixed seed, fixed sample count, first best kept on ties):
    and the tool's approach axis points along ``down`` (5 constraints; the rotation about the
    approach axis, and a 7-DOF arm's self-motion, stay free), clipping at the joint limits;
    angles of joints that span more than a turn are then wrapped into [-π, π);
-3. of the converged poses, keep those where the tool is the arm's lowest point (every arm joint
+3. of the converged poses, prefer those whose arm inertia is nearly decoupled: the largest
+   eigenvalue of M_arm⁻¹ diag(M_arm) at most ``DECOUPLING_LIMIT`` (a servo that scales each
+   joint's command by its own M_ii, the report's Eq. 4.1, sees each mode's gain multiplied by
+   that eigenvalue; with equal gains on every joint the default servo is unstable past ≈ 14,
+   e.g. a Panda with its first and third axes nearly aligned reaches 57); then keep those where
+   the tool is the arm's lowest point (every arm joint
    origin but the flange's at least ``CLEARANCE_M`` above it: nothing hangs below a tool pointing down at its
    work, e.g. a UR5's upper arm down along the pedestal), or all of them if none is, and of
    these the one of largest score ``sigma_min(J~) * margin``:
@@ -29,6 +34,8 @@ from inertial_dr.robots.robot import sample_configuration
 
 SEED = 0
 SEEDS = 24
+#: The most M_arm⁻¹ diag(M_arm) may amplify a mode at a preferred nominal pose (see step 3).
+DECOUPLING_LIMIT = 4.0
 CLEARANCE_M = 0.02
 MAX_ITERATIONS = 100
 #: A start still this far off (m and chord) after ``GIVE_UP_AFTER`` steps is stuck (at a limit,
@@ -89,10 +96,20 @@ def tool_is_lowest(model: pin.Model, data: pin.Data, q: np.ndarray, arm_v, tool_
     return all(data.oMi[j].translation @ up >= tool + CLEARANCE_M for j in joints[:-1])
 
 
+def inertia_coupling(model: pin.Model, data: pin.Data, q: np.ndarray, arm_v) -> float:
+    """The largest eigenvalue of M_arm⁻¹ diag(M_arm) at ``q`` (1 for a decoupled arm)."""
+    M = pin.crba(model, data, q)
+    M = np.triu(M) + np.triu(M, 1).T
+    A = M[np.ix_(arm_v, arm_v)]
+    return float(np.linalg.eigvals(np.linalg.solve(A, np.diag(np.diag(A)))).real.max())
+
+
 def pose_key(model: pin.Model, data: pin.Data, q: np.ndarray, arm_v, tool_id: int, reach_m: float,
-             down: np.ndarray = np.array([0.0, 0.0, -1.0])) -> tuple[bool, float]:
-    """What the search maximises: (tool is the lowest point, ``pose_score``), compared in order."""
-    return (tool_is_lowest(model, data, q, arm_v, tool_id, -down), pose_score(model, data, q, arm_v, tool_id, reach_m))
+             down: np.ndarray = np.array([0.0, 0.0, -1.0])) -> tuple[bool, bool, float]:
+    """What the search maximises, compared in order: (inertia nearly decoupled, tool is the
+    lowest point, ``pose_score``)."""
+    return (inertia_coupling(model, data, q, arm_v) <= DECOUPLING_LIMIT,
+            tool_is_lowest(model, data, q, arm_v, tool_id, -down), pose_score(model, data, q, arm_v, tool_id, reach_m))
 
 
 def _solve(model, data, q, arm_v, tool_id, approach_in_tool, target, down, bounded):
@@ -155,7 +172,7 @@ def automatic_nominal(model: pin.Model, arm_v, tool_id: int, approach_in_tool: n
     neutral = pin.neutral(model)
     arm_q = [model.joints[j].idx_q + k for j in range(1, model.njoints) if model.joints[j].idx_v in set(arm_v)
              for k in range(model.joints[j].nq)]
-    best, best_key = None, (False, -np.inf)
+    best, best_key = None, (False, False, -np.inf)
     for i in range(SEEDS):
         start = neutral.copy()
         if i:

@@ -17,7 +17,8 @@ import numpy as np
 import pinocchio as pin
 
 from inertial_dr.control.interpolation import ArmSpace, LinearInterpolator
-from inertial_dr.control.joint_servo import JointServo, check_servo_stable, default_arm_gains
+from inertial_dr.control.joint_servo import JointServo, arm_inertia, check_servo_stable, default_arm_gains
+from inertial_dr.control.servo import servo_loop_poles
 from inertial_dr.core.arrays import as_slice
 from inertial_dr.core.errors import ConfigurationError, SimulationDivergedError
 from inertial_dr.robots import Robot, load_robot
@@ -49,6 +50,23 @@ def initial_configuration(robot: Robot, scenario: Scenario) -> np.ndarray:
     return robot.configuration(base=scenario.base.eta0, arm=theta0)
 
 
+def check_servo_decoupled(robot: Robot, model: pin.Model, data: pin.Data, gains, period_s: float, q0,
+                          inertia: str) -> None:
+    """Refuse an arm servo whose coupled loop is unstable at the start: each mode of the arm sees the
+    servo's gain times an eigenvalue λ of M⁻¹ S (S the servo's scaling, diag M or M), so the
+    sampled single-joint loop must be stable on inertia 1/λ for every λ."""
+    qn = q0.copy()
+    M = arm_inertia(robot, model, data, qn, "full")
+    lam = np.linalg.eigvals(np.linalg.solve(M, arm_inertia(robot, model, data, qn, inertia))).real
+    for value in (lam.min(), lam.max()):
+        radius = np.abs(servo_loop_poles(gains, period_s, np.full(gains.n, 1.0 / value))).max()
+        if radius >= 1.0:
+            hint = " (servo_inertia=\"full\" scales by the whole M)" if inertia == "diagonal" else ""
+            raise ConfigurationError(
+                f"the arm servo is unstable on {robot.name} at its start pose: a mode of M⁻¹·{inertia} M has "
+                f"gain {value:.3g}, and the sampled loop's spectral radius is {radius:.4f} >= 1{hint}")
+
+
 def build_servo(robot: Robot, scenario: Scenario, model: pin.Model, q0: np.ndarray) -> JointServo:
     """The joint servo of ``scenario`` on ``robot`` at rest at ``q0``, its base integrator already
     holding gravity (the base law has g = 0)."""
@@ -59,13 +77,15 @@ def build_servo(robot: Robot, scenario: Scenario, model: pin.Model, q0: np.ndarr
     # With u scaled by M_ii each arm joint is a unit double integrator (Eq. 4.1).
     check_servo_stable(arm_gains, period, 1.0, "arm_gains")
     data = model.createData()
+    check_servo_decoupled(robot, model, data, arm_gains, period, q0, scenario.servo_inertia)
     base_gains = scenario.base.servo_gains(robot, q0)
     base_inertia = np.diag(pin.crba(model, data, q0))[robot.base_v]
     if scenario.base.gains is not None:  # M = I: the loop's plant is the joint's own inertia
         check_servo_stable(base_gains, period, base_inertia, "base gains")
     g0 = pin.computeGeneralizedGravity(model, data, q0)[robot.base_v]
     integral0 = np.divide(g0, base_gains.ki, out=np.zeros(g0.size), where=base_gains.ki > 0)
-    return JointServo(robot, model, arm_gains, base_gains, period, q0, integral0, scenario.torque_limits)
+    return JointServo(robot, model, arm_gains, base_gains, period, q0, integral0, scenario.torque_limits,
+                      scenario.servo_inertia)
 
 
 def simulate(

@@ -12,6 +12,7 @@ import numpy as np
 from inertial_dr.bases.cart import CartBase
 from inertial_dr.bases.disturbances import Disturbance, Zero, as_disturbance
 from inertial_dr.control.laws import JddagLaw, KinematicLaw
+from inertial_dr.control.joint_servo import SERVO_INERTIA
 from inertial_dr.control.servo import PIDGains
 from inertial_dr.core.checks import check_bool, check_choice, check_int, check_number
 from inertial_dr.core.errors import ConfigurationError
@@ -44,6 +45,9 @@ class Scenario:
         Initial arm configuration (arm configuration coordinates); default the robot's nominal.
     arm_gains : PIDGains, optional
         Arm servo gains (default :func:`~inertial_dr.control.joint_servo.default_arm_gains`).
+    servo_inertia : str
+        The arm servo scales its command by ``"diagonal"`` M (the report's Eq. 4.1) or the
+        ``"full"`` arm inertia (computed torque).
     schedule : Schedule
         Base tick and task periods.
     sensor : SensorModel
@@ -65,6 +69,7 @@ class Scenario:
     base: CartBase = field(default_factory=CartBase)
     theta0: np.ndarray | None = None
     arm_gains: PIDGains | None = None
+    servo_inertia: str = "diagonal"
     schedule: Schedule = field(default_factory=Schedule)
     sensor: SensorModel = field(default_factory=SensorModel)
     integrator: str = "semi_implicit_euler"
@@ -96,6 +101,7 @@ class Scenario:
         if self.arm_gains is not None and not isinstance(self.arm_gains, PIDGains):
             raise ConfigurationError(f"arm_gains must be PIDGains, got {type(self.arm_gains).__name__}")
         check_choice(self.integrator, INTEGRATORS, "integrator")
+        check_choice(self.servo_inertia, SERVO_INERTIA, "servo_inertia")
         check_bool(self.gravity, "gravity")
         check_bool(self.torque_limits, "torque_limits")
         check_int(self.log_every, "log_every", minimum=1)

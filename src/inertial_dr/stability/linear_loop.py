@@ -30,7 +30,7 @@ import numpy as np
 import pinocchio as pin
 
 from inertial_dr.control.interpolation import LinearInterpolator
-from inertial_dr.control.joint_servo import default_arm_gains
+from inertial_dr.control.joint_servo import arm_inertia, default_arm_gains
 from inertial_dr.control.servo import PIDCoefficients, PIDGains, pid_step
 from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.kinematics.jacobians import jacobian
@@ -134,8 +134,8 @@ class LinearLoop:
     plant: control.StateSpace  # continuous, 2 nv states
     J_pose: np.ndarray  # (6, nv): d[p; φ] of the tool in the world per dq (the sensor)
     G1: np.ndarray  # (n_arm, 6)
-    arm_mass_diag: np.ndarray  # diag M(η0, θ*) of the arm joints (the servo's scaling)
-    arm_torque_gradient: np.ndarray  # (n_arm, n_arm): ∂(diag M u* + g(η0, ·))/∂θ at θ*
+    arm_mass: np.ndarray  # (n_arm, n_arm): diag M or M of the arm at (η0, θ*), the servo's scaling
+    arm_torque_gradient: np.ndarray  # (n_arm, n_arm): ∂(S(η0, ·) u* + g(η0, ·))/∂θ at θ*, S the scaling
     arm_gains: PIDGains
     base_gains: PIDGains
     schedule: Schedule
@@ -231,7 +231,7 @@ class LinearLoop:
                 e[:, arm] += LinearInterpolator.blend(Z[:, L["IS"]], Z[:, L["IT"]] - Z[:, L["IS"]], arg)
                 u = pid_step(c, Z[:, L["SF"]], Z[:, L["SI"]], dq, e)
                 tau = Z[:, L["TAU"]]
-                tau[:, arm] = self.arm_mass_diag[:, None] * u[:, arm] + self.arm_torque_gradient @ enc
+                tau[:, arm] = self.arm_mass @ u[:, arm] + self.arm_torque_gradient @ enc
                 tau[:, base] = u[:, base]
         return Z
 
@@ -284,7 +284,7 @@ class LinearLoop:
         g0 = pin.computeGeneralizedGravity(robot.model, robot.model.createData(), q0)[base]
         si = z[L["SI"]]
         si[base] = (g0 - self.tau_eq[base]) / self.base_gains.ki
-        u_eq = (self.tau_eq[arm] - _nominal_gravity(robot, self.q_eq, scenario.base.eta0)[arm]) / self.arm_mass_diag
+        u_eq = np.linalg.solve(self.arm_mass, self.tau_eq[arm] - _nominal_gravity(robot, self.q_eq, scenario.base.eta0)[arm])
         si[arm] = -u_eq / self.arm_gains.ki
         return z
 
@@ -295,15 +295,19 @@ def _nominal_gravity(robot: Robot, q, eta0) -> np.ndarray:
     return pin.computeGeneralizedGravity(robot.model, robot.model.createData(), qn).copy()
 
 
-def _arm_torque_gradient(robot: Robot, q_nom: np.ndarray, u_eq: np.ndarray) -> np.ndarray:
-    """∂/∂θ of τ_arm = diag(M(η0, θ)) u + g(η0, θ) at fixed u = u*: Pinocchio's gravity
-    derivatives, and ∂M_ii/∂q from RNEA derivatives with a = e_i, v = 0:
-    ∂(M e_i + g)/∂q − ∂g/∂q."""
+def _arm_torque_gradient(robot: Robot, q_nom: np.ndarray, u_eq: np.ndarray, inertia: str) -> np.ndarray:
+    """∂/∂θ of τ_arm = S(η0, θ) u + g(η0, θ) at fixed u = u*, S = diag M or M (the servo's
+    scaling): Pinocchio's gravity and RNEA derivatives, since ∂(M a)/∂q = ∂RNEA(q, 0, a)/∂q − ∂g/∂q."""
     model, data = robot.model, robot.model.createData()
     arm = robot.arm_v
     dg = np.array(pin.computeGeneralizedGravityDerivatives(model, data, q_nom))
     out = dg[np.ix_(arm, arm)].copy()
     zeros = np.zeros(model.nv)
+    if inertia == "full":
+        a = zeros.copy()
+        a[arm] = u_eq
+        dMu_dq = np.array(pin.computeRNEADerivatives(model, data, q_nom, zeros, a)[0]) - dg
+        return out + dMu_dq[np.ix_(arm, arm)]
     for row, i in enumerate(arm):
         a = zeros.copy()
         a[i] = 1.0
@@ -367,8 +371,8 @@ def linearize_loop(robot: Robot, scenario: Scenario, delta, *, servo_gain: float
     base_gains = scenario.base.servo_gains(robot, q0)
     q_nom = q_eq.copy()
     q_nom[robot.base_q] = eta0  # the servo evaluates its model at the nominal base
-    mass_diag = np.diag(pin.crba(robot.model, data, q_nom))[arm].copy()
-    u_eq = (tau_eq[arm] - _nominal_gravity(robot, q_eq, eta0)[arm]) / mass_diag
+    mass = arm_inertia(robot, robot.model, data, q_nom, scenario.servo_inertia)
+    u_eq = np.linalg.solve(mass, tau_eq[arm] - _nominal_gravity(robot, q_eq, eta0)[arm])
     saturated = bool(np.any(np.abs(tau_eq) > robot.effort_limits))
 
     G1 = scenario.law.bind(robot, q0, T_des).linearization(theta)
@@ -379,8 +383,8 @@ def linearize_loop(robot: Robot, scenario: Scenario, delta, *, servo_gain: float
     sched = scenario.schedule
     return LinearLoop(
         robot=robot, delta=delta, q_eq=q_eq, tau_eq=tau_eq, plant=linearize_plant(robot, q_eq, tau_eq),
-        J_pose=J_pose, G1=G1, arm_mass_diag=mass_diag,
-        arm_torque_gradient=_arm_torque_gradient(robot, q_nom, u_eq),
+        J_pose=J_pose, G1=G1, arm_mass=mass,
+        arm_torque_gradient=_arm_torque_gradient(robot, q_nom, u_eq, scenario.servo_inertia),
         arm_gains=arm_gains, base_gains=base_gains, schedule=sched,
         delay_samples=scenario.sensor.delay_samples(sched.base_dt_s, sched.sensor_ticks), saturated=saturated,
     )

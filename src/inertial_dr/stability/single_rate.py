@@ -62,7 +62,7 @@ def single_rate_loop(loop: LinearLoop, kc: float, period_s: float | None = None)
         return control.ss(A, B, C, D, dt=T, inputs=inputs, outputs=outputs, name=name)
 
     arm_servo = pid(loop.arm_gains, na, th + sp, un, "arm_servo")
-    arm_torque = control.ss([], [], [], np.hstack([np.diag(loop.arm_mass_diag), loop.arm_torque_gradient]), dt=T,
+    arm_torque = control.ss([], [], [], np.hstack([loop.arm_mass, loop.arm_torque_gradient]), dt=T,
                             inputs=un + th, outputs=[tn[i] for i in arm], name="arm_torque")
     plat_servo = pid(loop.base_gains, nb, [qn[i] for i in plat], [tn[i] for i in plat], "base_servo",
                      with_setpoint=False)

@@ -159,8 +159,8 @@ def reproduce(out_dir: str | Path, robot: Robot | None = None, cases: list[str] 
             sweep = X.singularity_sweep(robot, kind)
             rep.half_widths_deg[kind] = sweep.half_width_deg
             fig = SINGULARITY_FIGURE[kind]
-            rep.figures[fig] = P.singularity_figure(
-                sweep, f"Fig. {fig}: 1/det J and open-loop Δθd near the {kind.replace('_', ' ')} singularity",
+            rep.figures[fig] = save_figure(P.singularity_figure(
+                sweep, f"Fig. {fig}: 1/det J and open-loop Δθd near the {kind.replace('_', ' ')} singularity"),
                 fig_dir / f"fig_{fig.replace('.', '_')}_{kind}.png")
             bar.update(1)
     if timings:
@@ -190,19 +190,19 @@ def _case_figures(all_cases, results, names, fig_dir: Path, rep: Reproduction) -
         case, res = all_cases[name], results[name]
         if name in step_figs:
             fe, fc = step_figs[name]
-            rep.figures[fe] = P.error_figure({"with rejection": res[True]}, f"Fig. {fe}: errors, {case.title}",
-                                             fig_dir / f"fig_{fe.replace('.', '_')}_{name}_errors.png")
-            rep.figures[fc] = P.control_figure(res[True], f"Fig. {fc}: control signals, {case.title}",
-                                               fig_dir / f"fig_{fc.replace('.', '_')}_{name}_control.png")
+            rep.figures[fe] = save_figure(P.error_figure({"with rejection": res[True]}, f"Fig. {fe}: errors, {case.title}"),
+                                          fig_dir / f"fig_{fe.replace('.', '_')}_{name}_errors.png")
+            rep.figures[fc] = save_figure(P.control_figure(res[True], f"Fig. {fc}: control signals, {case.title}"),
+                                          fig_dir / f"fig_{fc.replace('.', '_')}_{name}_control.png")
         elif name in sine_figs:
             fp, fo = sine_figs[name]
             both = {"without rejection": res[False], "with rejection": res[True]}
-            rep.figures[fp] = P.error_figure(both, f"Figs. {fp}/{fo}: errors, {case.title}",
-                                             fig_dir / f"fig_{fp.replace('.', '_')}_{name}_errors.png")
+            rep.figures[fp] = save_figure(P.error_figure(both, f"Figs. {fp}/{fo}: errors, {case.title}"),
+                                          fig_dir / f"fig_{fp.replace('.', '_')}_{name}_errors.png")
     steps = [n for n in ("step_10deg", "step_20deg", "step_30deg") if n in names]
     if steps:
-        rep.figures["5.7"] = P.xy_figure({n.replace("step_", "").replace("deg", "°"): results[n][True] for n in steps},
-                                         "Fig. 5.7: X–Y position error for step disturbances",
+        rep.figures["5.7"] = save_figure(P.xy_figure({n.replace("step_", "").replace("deg", "°"): results[n][True]
+                                                      for n in steps}, "Fig. 5.7: X–Y position error for step disturbances"),
                                          fig_dir / "fig_5_7_xy_steps.png")
 
 
@@ -226,8 +226,8 @@ def _probe_limit(robot: Robot, fig_dir: Path, rep: Reproduction, bar) -> None:
                 hi = mid
         rep.stability_limit_deg = (lo, hi)
     bar.update(2)
-    rep.figures["limit"] = P.step_limit_figure(runs, "Steps in platform rotation around the stability limit (K_c = I)",
-                                               fig_dir / "fig_stability_limit_steps.png")
+    rep.figures["limit"] = save_figure(P.step_limit_figure(runs, "Steps in platform rotation around the stability limit (K_c = I)"),
+                                       fig_dir / "fig_stability_limit_steps.png")
 
 
 # ------------------------------------------------------------------------------ markdown

@@ -2,10 +2,15 @@
 
 from __future__ import annotations
 
-import matplotlib.pyplot as plt
+from pathlib import Path
+
 import numpy as np
+from matplotlib.figure import Figure
 
 from inertial_dr.studies.cirsse130.chapter2 import FIGURES, NormSweep
+from inertial_dr.viz.plots import finish
+
+__all__ = ["norm_sweep_figure"]
 
 TITLES = {
     "hand_over_head": "Hand Over Head",
@@ -14,9 +19,23 @@ TITLES = {
 }
 
 
-def norm_sweep_figure(sweep: NormSweep):
-    """One of Figures 2.2–2.4 (log-scale y), with the J‡ and J† wells shaded."""
-    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+def norm_sweep_figure(sweep: NormSweep, path: str | Path | None = None) -> Figure:
+    """One of Figures 2.2–2.4 (log-scale y), with the J‡ and J† wells shaded.
+
+    Parameters
+    ----------
+    sweep : inertial_dr.studies.cirsse130.chapter2.NormSweep
+        Norms of J†, J‡ and J⁻¹ along a sweep of one joint through a singularity.
+    path : str, pathlib.Path or None, optional
+        Also write the figure here (atomically; format from the suffix).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure, one axes: 2-norm (log scale) against the swept joint angle (deg).
+    """
+    fig = Figure(figsize=(6.4, 4.2))
+    ax = fig.subplots()
     x = sweep.angle_deg
     ax.semilogy(x, sweep.norm_pseudo_inverse, "-", color="k", lw=1.4, label=r"$\|J^\dagger\|_2$")
     ax.semilogy(x, sweep.norm_approx_pseudo_inverse, "--", color="tab:red", lw=1.4, label=r"$\|J^\ddagger\|_2$")
@@ -38,4 +57,4 @@ def norm_sweep_figure(sweep: NormSweep):
     )
     ax.legend(loc="upper right", fontsize=8)
     ax.grid(True, which="both", alpha=0.25)
-    return fig
+    return finish(fig, path)

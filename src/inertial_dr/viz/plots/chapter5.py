@@ -4,20 +4,35 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 
-from inertial_dr.viz.plots import save_figure
+from inertial_dr.viz.plots import finish
+
+__all__ = ["control_figure", "error_figure", "singularity_figure", "step_limit_figure", "xy_figure"]
 
 LINESTYLES = ("-", "--", ":")  # X, Y, Z as in the report: solid, dashed, dotted
 
 
-def error_figure(results: dict, title: str, path: str | Path) -> Path:
+def error_figure(results: dict, title: str, path: str | Path | None = None) -> Figure:
     """Position errors (X solid, Y dashed, Z dotted; cm) above the orientation error φ_e (deg).
 
-    ``results`` maps a label (e.g. "with rejection") to a SimResult; one colour per label.
+    Parameters
+    ----------
+    results : dict of str to inertial_dr.sim.loop.SimResult
+        Runs by label (e.g. "with rejection"); one colour per label, at most four.
+    title : str
+        Title of the upper axes.
+    path : str, pathlib.Path or None, optional
+        Also write the figure here (atomically; format from the suffix).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two axes sharing time (s): position error (cm) and orientation error φ_e (deg).
     """
-    fig, (ax_p, ax_o) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    fig = Figure(figsize=(8, 6))
+    ax_p, ax_o = fig.subplots(2, 1, sharex=True)
     for colour, (label, r) in zip(("C0", "C3", "C2", "C1"), results.items()):
         for i, axis in enumerate("XYZ"):
             ax_p.plot(r.t, r.error[:, i] * 100, LINESTYLES[i], color=colour, lw=1.2, label=f"{axis} ({label})")
@@ -30,12 +45,28 @@ def error_figure(results: dict, title: str, path: str | Path) -> Path:
     ax_o.legend(fontsize=7)
     for ax in (ax_p, ax_o):
         ax.grid(alpha=0.3)
-    return save_figure(fig, path)
+    return finish(fig, path)
 
 
-def control_figure(result, title: str, path: str | Path) -> Path:
-    """Δθ_d(1..3) above Δθ_d(4..6) (deg): (1, 4) solid, (2, 5) dashed, (3, 6) dotted."""
-    fig, axes = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
+def control_figure(result, title: str, path: str | Path | None = None) -> Figure:
+    """Δθ_d(1..3) above Δθ_d(4..6) (deg): (1, 4) solid, (2, 5) dashed, (3, 6) dotted.
+
+    Parameters
+    ----------
+    result : inertial_dr.sim.loop.SimResult
+        One run; its ``delta_theta_d`` (N, 6) in rad is drawn in degrees.
+    title : str
+        Title of the upper axes.
+    path : str, pathlib.Path or None, optional
+        Also write the figure here (atomically; format from the suffix).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two axes sharing time (s).
+    """
+    fig = Figure(figsize=(8, 5))
+    axes = fig.subplots(2, 1, sharex=True)
     d = np.degrees(result.delta_theta_d)
     for row, ax in enumerate(axes):
         for i in range(3):
@@ -46,12 +77,28 @@ def control_figure(result, title: str, path: str | Path) -> Path:
         ax.grid(alpha=0.3)
     axes[0].set_title(title)
     axes[1].set_xlabel("time (s)")
-    return save_figure(fig, path)
+    return finish(fig, path)
 
 
-def xy_figure(results: dict, title: str, path: str | Path) -> Path:
-    """Position error in the X–Y plane, looking down −Z (Figure 5.7)."""
-    fig, ax = plt.subplots(figsize=(6, 6))
+def xy_figure(results: dict, title: str, path: str | Path | None = None) -> Figure:
+    """Position error in the X–Y plane, looking down −Z (Figure 5.7).
+
+    Parameters
+    ----------
+    results : dict of str to inertial_dr.sim.loop.SimResult
+        Runs by label; line styles cycle solid, dashed, dotted.
+    title : str
+        Axes title.
+    path : str, pathlib.Path or None, optional
+        Also write the figure here (atomically; format from the suffix).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One axes, X error against Y error (cm), equal aspect.
+    """
+    fig = Figure(figsize=(6, 6))
+    ax = fig.subplots()
     for ls, (label, r) in zip(LINESTYLES * 2, results.items()):
         ax.plot(r.error[:, 0] * 100, r.error[:, 1] * 100, ls, color="k", lw=1.0, label=label)
     ax.plot(0, 0, "k+", ms=12)
@@ -61,12 +108,28 @@ def xy_figure(results: dict, title: str, path: str | Path) -> Path:
     ax.set_title(title)
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
-    return save_figure(fig, path)
+    return finish(fig, path)
 
 
-def singularity_figure(sweep, title: str, path: str | Path) -> Path:
-    """1/det J above the open-loop control signals, against the swept joint angle (Figs. 5.18–5.20)."""
-    fig, (ax_d, ax_c) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+def singularity_figure(sweep, title: str, path: str | Path | None = None) -> Figure:
+    """1/det J above the open-loop control signals, against the swept joint angle (Figs. 5.18–5.20).
+
+    Parameters
+    ----------
+    sweep : inertial_dr.studies.cirsse130.cases.SingularitySweep
+        Open-loop J‡ signals along one joint's sweep through a singularity.
+    title : str
+        Title of the upper axes.
+    path : str, pathlib.Path or None, optional
+        Also write the figure here (atomically; format from the suffix).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two axes sharing the swept angle (deg): 1/det J (symlog) and Δθ_d (deg).
+    """
+    fig = Figure(figsize=(8, 6))
+    ax_d, ax_c = fig.subplots(2, 1, sharex=True)
     x = sweep.angle_deg
     inv_det = np.where(np.isfinite(sweep.inv_det), sweep.inv_det, np.nan)
     ax_d.plot(x, inv_det, "k", lw=1.0)
@@ -85,12 +148,28 @@ def singularity_figure(sweep, title: str, path: str | Path) -> Path:
         ax.grid(alpha=0.3)
     ax_c.legend(fontsize=7, ncol=6)
     ax_d.set_title(title)
-    return save_figure(fig, path)
+    return finish(fig, path)
 
 
-def step_limit_figure(results: dict, title: str, path: str | Path) -> Path:
-    """Position error norm of steps on both sides of the stability limit (log scale)."""
-    fig, ax = plt.subplots(figsize=(8, 4))
+def step_limit_figure(results: dict, title: str, path: str | Path | None = None) -> Figure:
+    """Position error norm of steps on both sides of the stability limit (log scale).
+
+    Parameters
+    ----------
+    results : dict of str to inertial_dr.sim.loop.SimResult
+        Runs by label (e.g. "50° step").
+    title : str
+        Axes title.
+    path : str, pathlib.Path or None, optional
+        Also write the figure here (atomically; format from the suffix).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One axes: ‖position error‖ (cm, log scale) against time (s).
+    """
+    fig = Figure(figsize=(8, 4))
+    ax = fig.subplots()
     for label, r in results.items():
         ax.semilogy(r.t, np.linalg.norm(r.error[:, :3], axis=1) * 100 + 1e-6, lw=1.0, label=label)
     ax.set_xlabel("time (s)")
@@ -98,4 +177,4 @@ def step_limit_figure(results: dict, title: str, path: str | Path) -> Path:
     ax.set_title(title)
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3, which="both")
-    return save_figure(fig, path)
+    return finish(fig, path)

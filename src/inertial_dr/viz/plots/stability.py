@@ -6,23 +6,43 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.colors import ListedColormap, TwoSlopeNorm
+from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Wedge
 
-from inertial_dr.viz.plots import save_figure as save
 from inertial_dr.stability import STABLE_BELOW, T_LAW_S, analytic_boundary_kc, rho
+from inertial_dr.viz.plots import finish
+
+__all__ = ["dynamic_vs_kinematic", "kinematic_maps", "lambda_plane", "servo_gain_maps", "validation", "write_figures"]
 
 #: Colour range of the full-loop maps: growth rate ln(ρ)/T_J in 1/s.
 _RATE_LIMIT = 6.0
 
 
-def lambda_plane(eigenvalues, alpha_rad: float, title: str = ""):
+def lambda_plane(eigenvalues, alpha_rad: float, title: str = "", path: str | Path | None = None) -> Figure:
     """Figure 3.2: the stable disc |λ − 1| ≤ 1, the wedge |arg λ| ≤ α, the points at distance
-    ρ(α) = 2 cos α on the disc boundary, and the eigenvalues of M_k."""
+    ρ(α) = 2 cos α on the disc boundary, and the eigenvalues of M_k.
+
+    Parameters
+    ----------
+    eigenvalues : array_like of complex
+        Eigenvalues of M_k (any shape; flattened).
+    alpha_rad : float
+        Largest eigenvalue rotation α (rad) that the wedge shows.
+    title : str, optional
+        Axes title (default: one naming α in degrees).
+    path : str, pathlib.Path or None, optional
+        Also write the figure here (atomically; format from the suffix).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One axes, the complex λ-plane with equal aspect.
+    """
     lam = np.asarray(eigenvalues, dtype=complex).ravel()
-    fig, ax = plt.subplots(figsize=(5.2, 5.0))
+    fig = Figure(figsize=(5.2, 5.0))
+    ax = fig.subplots()
     ax.add_patch(Circle((1.0, 0.0), 1.0, facecolor="tab:green", alpha=0.12, edgecolor="tab:green", lw=1.5,
                         label="stable: $|\\lambda - 1| \\leq 1$"))
     a_deg = math.degrees(alpha_rad)
@@ -44,7 +64,7 @@ def lambda_plane(eigenvalues, alpha_rad: float, title: str = ""):
     ax.set_ylabel("Im λ")
     ax.set_title(title or f"Region of stability in the λ-plane (α = {a_deg:.1f}°)")
     ax.legend(loc="lower left", fontsize=8)
-    return fig
+    return finish(fig, path)
 
 
 def _axes_names(smap):
@@ -56,11 +76,27 @@ def _analytic(ax, delta_deg):
     ax.plot(d, analytic_boundary_kc(np.radians(d)), "--", color="tab:blue", lw=1.4, label="kinematic $k_c = 2\\cos\\delta$")
 
 
-def kinematic_maps(smap, boundary_deg: dict[str, float] | None = None):
+def kinematic_maps(smap, boundary_deg: dict[str, float] | None = None, path: str | Path | None = None) -> Figure:
     """Spectral radius of I − M_k over (δ, k_c) for each axis, the computed boundary (black)
-    and the analytic 2 cos δ (dashed)."""
+    and the analytic 2 cos δ (dashed).
+
+    Parameters
+    ----------
+    smap : inertial_dr.stability.analysis.StabilityMap
+        The kinematic loop's map (servo gain 1).
+    boundary_deg : dict of str to float, optional
+        Bisected boundary δ (deg) at k_c = 1 per axis, marked as points.
+    path : str, pathlib.Path or None, optional
+        Also write the figure here (atomically; format from the suffix).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One axes per disturbed axis: k_c against δ (deg), with a colour bar.
+    """
     names = _axes_names(smap)
-    fig, axs = plt.subplots(1, len(names), figsize=(5.2 * len(names), 4.2), squeeze=False, layout="constrained")
+    fig = Figure(figsize=(5.2 * len(names), 4.2), layout="constrained")
+    axs = fig.subplots(1, len(names), squeeze=False)
     for ax, name in zip(axs[0], names):
         kc, dd, radius = smap.select(name)
         mesh = ax.pcolormesh(dd, kc, np.clip(radius.T, 0, 2), cmap="RdYlGn_r", vmin=0, vmax=2, shading="auto")
@@ -75,7 +111,7 @@ def kinematic_maps(smap, boundary_deg: dict[str, float] | None = None):
         ax.set_title(f"kinematic loop, {name} (perfect servo)")
         ax.legend(loc="upper right", fontsize=8)
     fig.colorbar(mesh, ax=axs[0].tolist(), label="spectral radius of $I - M_k$")
-    return fig
+    return finish(fig, path)
 
 
 def _rate(radius):
@@ -104,11 +140,30 @@ def _mark_unreachable(ax, dd, kc, radius):
                 ha="center", va="center", fontsize=8, bbox=dict(facecolor="white", edgecolor="none", alpha=0.8))
 
 
-def dynamic_vs_kinematic(kin_map, dyn_map, servo_gain: float = 1.0):
+def dynamic_vs_kinematic(kin_map, dyn_map, servo_gain: float = 1.0, path: str | Path | None = None) -> Figure:
     """Full-loop growth rate over (δ, k_c) with the kinematic boundary drawn over it.
-    White: no equilibrium (the offset puts the desired pose out of reach)."""
+    White: no equilibrium (the offset puts the desired pose out of reach).
+
+    Parameters
+    ----------
+    kin_map : inertial_dr.stability.analysis.StabilityMap
+        The kinematic loop's map (its boundary is drawn in closed form, 2 cos δ).
+    dyn_map : inertial_dr.stability.analysis.StabilityMap
+        The full sampled-data loop's map.
+    servo_gain : float, optional
+        Which servo gain scale of ``dyn_map`` to draw (default 1, the nominal gains).
+    path : str, pathlib.Path or None, optional
+        Also write the figure here (atomically; format from the suffix).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One axes per disturbed axis: k_c (log scale) against δ (deg), growth rate ln ρ / T_J
+        (1/s) in colour.
+    """
     names = _axes_names(dyn_map)
-    fig, axs = plt.subplots(1, len(names), figsize=(5.4 * len(names), 4.4), squeeze=False, layout="constrained")
+    fig = Figure(figsize=(5.4 * len(names), 4.4), layout="constrained")
+    axs = fig.subplots(1, len(names), squeeze=False)
     for ax, name in zip(axs[0], names):
         kc, dd, radius = dyn_map.select(name, servo_gain)
         mesh = _rate_image(ax, dd, kc, radius)
@@ -121,15 +176,30 @@ def dynamic_vs_kinematic(kin_map, dyn_map, servo_gain: float = 1.0):
         ax.set_title(f"full sampled-data loop, {name}")
         ax.legend(loc="upper right", fontsize=8)
     fig.colorbar(mesh, ax=axs[0].tolist(), label="growth rate ln ρ / $T_J$ (1/s); < 0 stable")
-    return fig
+    return finish(fig, path)
 
 
-def servo_gain_maps(dyn_map, deltas_deg):
+def servo_gain_maps(dyn_map, deltas_deg, path: str | Path | None = None) -> Figure:
     """Full-loop growth rate over (servo gain scale, k_c) at each δ of ``deltas_deg`` and axis,
-    with the kinematic bound 2 cos δ (independent of the servo) as a dashed line."""
+    with the kinematic bound 2 cos δ (independent of the servo) as a dashed line.
+
+    Parameters
+    ----------
+    dyn_map : inertial_dr.stability.analysis.StabilityMap
+        The full loop's map, including its servo-gain grid.
+    deltas_deg : sequence of float
+        Platform offsets δ (deg) of the servo-gain grid, one column of axes each.
+    path : str, pathlib.Path or None, optional
+        Also write the figure here (atomically; format from the suffix).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        A grid of axes (disturbed axis × δ): k_c against the servo gain scale, both log scale.
+    """
     names = _axes_names(dyn_map)
-    fig, axs = plt.subplots(len(names), len(deltas_deg), figsize=(5.0 * len(deltas_deg), 4.0 * len(names)),
-                            squeeze=False, layout="constrained")
+    fig = Figure(figsize=(5.0 * len(deltas_deg), 4.0 * len(names)), layout="constrained")
+    axs = fig.subplots(len(names), len(deltas_deg), squeeze=False)
     mesh = None
     for row, name in zip(axs, names):
         for ax, d in zip(row, deltas_deg):
@@ -147,13 +217,31 @@ def servo_gain_maps(dyn_map, deltas_deg):
             ax.set_title(f"{name}, δ = {d:g}°")
             ax.legend(loc="upper right", fontsize=8)
     fig.colorbar(mesh, ax=axs.ravel().tolist(), label="growth rate ln ρ / $T_J$ (1/s)")
-    return fig
+    return finish(fig, path)
 
 
-def validation(kin_map, dyn_map, runs):
-    """Simulation outcomes (o converged, x not) over both predicted boundaries (servo gain 1)."""
+def validation(kin_map, dyn_map, runs, path: str | Path | None = None) -> Figure:
+    """Simulation outcomes (o converged, x not) over both predicted boundaries (servo gain 1).
+
+    Parameters
+    ----------
+    kin_map : inertial_dr.stability.analysis.StabilityMap
+        The kinematic loop's map (its boundary is drawn in closed form, 2 cos δ).
+    dyn_map : inertial_dr.stability.analysis.StabilityMap
+        The full loop's map; its stable region at servo gain 1 is shaded.
+    runs : inertial_dr.stability.analysis.ValidationRuns
+        Nonlinear simulations at grid points and their outcomes.
+    path : str, pathlib.Path or None, optional
+        Also write the figure here (atomically; format from the suffix).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One axes per disturbed axis: k_c (log scale) against δ (deg).
+    """
     names = _axes_names(dyn_map)
-    fig, axs = plt.subplots(1, len(names), figsize=(5.4 * len(names), 4.4), squeeze=False, layout="constrained")
+    fig = Figure(figsize=(5.4 * len(names), 4.4), layout="constrained")
+    axs = fig.subplots(1, len(names), squeeze=False)
     for ax, name in zip(axs[0], names):
         kc, dd, radius = dyn_map.select(name, 1.0)
         finite = np.where(np.isfinite(radius), radius, 2.0)
@@ -178,23 +266,36 @@ def validation(kin_map, dyn_map, runs):
         a_kin = runs.agreement("kinematic", name)
         ax.set_title(f"{name}: agreement full loop {a_dyn:.0f} %, kinematic {a_kin:.0f} %", fontsize=10)
         ax.legend(loc="lower left", fontsize=7)
-    return fig
+    return finish(fig, path)
 
 
 def write_figures(results, out_dir) -> list[Path]:
-    """All stability figures of a :class:`~inertial_dr.stability.StabilityResults` into ``out_dir``."""
+    """All stability figures of a stability analysis, as PNGs in ``out_dir``.
+
+    Parameters
+    ----------
+    results : inertial_dr.stability.analysis.StabilityResults
+        What :func:`inertial_dr.stability.analysis.analyse` returns.
+    out_dir : str or pathlib.Path
+        Output folder (created if missing).
+
+    Returns
+    -------
+    list of pathlib.Path
+        The files written (four, five with the validation runs).
+    """
     out = Path(out_dir)
     s = results.summary
     ex = s["example"]
-    paths = [
-        save(lambda_plane(results.example_eigenvalues, results.example_alpha_rad,
-                          f"M_k eigenvalues, {ex['axis']} δ = {ex['delta_deg']:g}°, $K_c$ = I "
-                          f"(α = {math.degrees(results.example_alpha_rad):.1f}°)"), out / "stability_lambda_plane.png"),
-        save(kinematic_maps(results.kinematic, s["kinematic_boundary_deg_at_Kc_I"]), out / "stability_kinematic.png"),
-        save(dynamic_vs_kinematic(results.kinematic, results.dynamic), out / "stability_dynamic.png"),
-        save(servo_gain_maps(results.dynamic, s["grids"]["servo_gain_deltas_deg"]), out / "stability_servo_gain.png"),
-    ]
+    paths = [out / "stability_lambda_plane.png", out / "stability_kinematic.png", out / "stability_dynamic.png",
+             out / "stability_servo_gain.png"]
+    lambda_plane(results.example_eigenvalues, results.example_alpha_rad,
+                 f"M_k eigenvalues, {ex['axis']} δ = {ex['delta_deg']:g}°, $K_c$ = I "
+                 f"(α = {math.degrees(results.example_alpha_rad):.1f}°)", paths[0])
+    kinematic_maps(results.kinematic, s["kinematic_boundary_deg_at_Kc_I"], paths[1])
+    dynamic_vs_kinematic(results.kinematic, results.dynamic, path=paths[2])
+    servo_gain_maps(results.dynamic, s["grids"]["servo_gain_deltas_deg"], paths[3])
     if results.validation is not None:
-        paths.append(save(validation(results.kinematic, results.dynamic, results.validation),
-                          out / "stability_validation.png"))
+        paths.append(out / "stability_validation.png")
+        validation(results.kinematic, results.dynamic, results.validation, paths[4])
     return paths

@@ -1,0 +1,165 @@
+"""Where a result came from: package versions, the git commit of a checkout, the compiled
+kernels, the host, and when and how long it ran. One flat JSON-safe dict, for saved runs,
+CSV/JSON headers and REPORT.md (:func:`provenance_markdown`, :func:`provenance_comment_lines`).
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import os
+import platform
+import subprocess
+import sys
+import time
+from importlib import metadata
+from pathlib import Path
+
+from inertial_dr.core.checks import check_number
+
+__all__ = ["PACKAGES", "Provenance", "provenance", "provenance_comment_lines", "provenance_markdown"]
+
+#: Distributions whose versions are recorded (None when one is not installed).
+PACKAGES = ("inertial_dr", "pin", "numpy", "control", "numba", "scipy")
+#: The compiled J‡ kernels' module: loaded in this process once a J‡ ran on numba.
+_KERNELS_MODULE = "inertial_dr.inverses._kernels"
+#: `git` may not hang a run: a slow disk or a lock gets this long, then the commit is None.
+_GIT_TIMEOUT_S = 2.0
+_PACKAGE_DIR = Path(__file__).resolve().parents[1]
+
+
+def _version(name: str) -> str | None:
+    try:
+        return metadata.version(name)
+    except metadata.PackageNotFoundError:
+        return None
+
+
+def _git_commit() -> str | None:
+    """HEAD of the checkout this package runs from, or None (installed copy, no git, a timeout)."""
+    try:
+        out = subprocess.run(["git", "-C", str(_PACKAGE_DIR), "rev-parse", "--show-toplevel", "HEAD"],
+                             capture_output=True, text=True, timeout=_GIT_TIMEOUT_S, check=False)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    lines = out.stdout.split()
+    # the package's own repository (src layout), not a project whose folder holds a venv
+    if out.returncode != 0 or len(lines) != 2 or Path(lines[0]).resolve() / "src" / "inertial_dr" != _PACKAGE_DIR:
+        return None
+    return lines[1]
+
+
+def _utc_iso(epoch_s: float) -> str:
+    return _dt.datetime.fromtimestamp(epoch_s, _dt.timezone.utc).isoformat(timespec="seconds")
+
+
+def provenance(started: float | None = None) -> dict:
+    """The facts that identify how a result was made, as a flat JSON-safe dict.
+
+    Parameters
+    ----------
+    started : float, optional
+        When the work began, in seconds since the epoch (``time.time()``). Adds
+        ``started_at`` and ``wall_time_s`` (the seconds since then).
+
+    Returns
+    -------
+    dict
+        ``inertial_dr``, ``pin``, ``numpy``, ``control``, ``numba``, ``scipy``: installed
+        versions (str, None when absent); ``python``: its version; ``git_commit``: the
+        40-hex HEAD when the package runs from its own git checkout, else None;
+        ``numba_kernels_in_use``: whether this process has loaded the compiled J‡ kernels
+        (False before any J‡ ran, or when numba is missing); ``cpu_count``: the host's
+        logical cores (``os.cpu_count()``); ``platform``: OS, release and machine;
+        with ``started``, ``started_at`` (ISO 8601, UTC) and ``wall_time_s`` (s).
+
+    Raises
+    ------
+    ConfigurationError
+        ``started`` is not a finite number.
+    """
+    record: dict = {name: _version(name) for name in PACKAGES}
+    record.update(
+        python=platform.python_version(),
+        git_commit=_git_commit(),
+        numba_kernels_in_use=_KERNELS_MODULE in sys.modules,
+        cpu_count=os.cpu_count(),
+        platform=platform.platform(),
+    )
+    if started is not None:
+        started = check_number(started, "started")
+        record.update(started_at=_utc_iso(started), wall_time_s=round(time.time() - started, 3))
+    return record
+
+
+class Provenance:
+    """Context manager that times a block and records :func:`provenance` when it ends.
+
+    Attributes
+    ----------
+    started_at : float
+        ``time.time()`` on entry (s since the epoch).
+    record : dict or None
+        :func:`provenance` taken on exit, its ``wall_time_s`` from a monotonic clock; None
+        inside the block.
+
+    Examples
+    --------
+    >>> with Provenance() as run:
+    ...     result = simulate(scenario)
+    >>> result.meta["provenance"] = run.record
+    """
+
+    def __init__(self) -> None:
+        self.started_at = time.time()
+        self._t0 = time.perf_counter()
+        self.record: dict | None = None
+
+    def __enter__(self) -> Provenance:
+        self.started_at, self._t0 = time.time(), time.perf_counter()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        wall = time.perf_counter() - self._t0
+        self.record = provenance(started=self.started_at)
+        self.record["wall_time_s"] = round(wall, 3)
+
+
+def _text(value) -> str:
+    """One line of text for a value: None reads "none" (the record's JSON keeps null)."""
+    return "none" if value is None else " ".join(str(value).split())
+
+
+def provenance_markdown(p: dict) -> str:
+    """A two-column Markdown table of a provenance record, for REPORT.md.
+
+    Parameters
+    ----------
+    p : dict
+        A record from :func:`provenance` (any flat dict of str keys works).
+
+    Returns
+    -------
+    str
+        The table, one row per key in order, each value on one line; None reads "none".
+        Ends with a newline.
+    """
+    rows = ["| provenance | value |", "|---|---|"]
+    rows += [f"| {key} | {_text(value).replace('|', '∣')} |" for key, value in p.items()]
+    return "\n".join(rows) + "\n"
+
+
+def provenance_comment_lines(p: dict) -> list[str]:
+    """``# key: value`` lines of a provenance record, for the header of a CSV file.
+
+    Parameters
+    ----------
+    p : dict
+        A record from :func:`provenance` (any flat dict of str keys works).
+
+    Returns
+    -------
+    list of str
+        One line per key in order (no newline characters); None reads "none". Readers skip them
+        with e.g. ``numpy.genfromtxt(..., comments="#")`` or ``pandas.read_csv(..., comment="#")``.
+    """
+    return [f"# {key}: {_text(value)}" for key, value in p.items()]

@@ -6,6 +6,8 @@ from __future__ import annotations
 import functools
 import importlib.util
 import math
+import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -130,8 +132,14 @@ def _numba_kernels():
             from inertial_dr.inverses import _kernels as k
         except ImportError:
             raise ImportError(
-                "backend='numba' needs numba: pip install 'inertial_dr[fast]' (or use backend='numpy')"
+                "backend='numba' needs numba, a dependency of inertial_dr: pip install numba "
+                "(or use backend='numpy')"
             ) from None
+        # numba compiles on the first call and writes an index per kernel into its cache
+        # folder; with none there for this Python the build takes seconds, so say why.
+        cache = Path(k.jddag_3_E.stats.cache_path)
+        if not any(cache.glob(f"_kernels.*.py{sys.version_info[0]}{sys.version_info[1]}.nbi")):
+            print("inertial_dr: compiling J‡ kernels (first run only, ~10 s)", file=sys.stderr, flush=True)
         _KERNELS.update(single=k.jddag_3_E, batch=k.jddag_3_E_batch, law=k.jddag_law_step)
     return _KERNELS["single"], _KERNELS["batch"]
 

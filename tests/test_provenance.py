@@ -42,7 +42,7 @@ def test_versions_host_and_python_match_independent_sources():
 
 
 def test_a_missing_package_reads_none():
-    assert P._version("surely-not-an-installed-distribution") is None
+    assert P.package_version("surely-not-an-installed-distribution") is None
 
 
 def test_git_commit_is_the_checkouts_head():

@@ -276,6 +276,23 @@ def law_from_args(args, law_name: str | None = None):
     return law_by_name(name, **gains)
 
 
+def _cmd_completion(args) -> int:
+    import shtab
+
+    print(shtab.complete(build_parser(), shell=args.shell))
+    return 0
+
+
+def _version_text() -> str:
+    """The version, and whether J‡ runs compiled (numba) or falls back to numpy."""
+    from inertial_dr import __version__
+    from inertial_dr.core.provenance import package_version
+    from inertial_dr.inverses.fast import numba_available
+
+    kernels = f"yes (numba {package_version('numba')})" if numba_available() else "no (numba missing; J‡ runs in numpy)"
+    return f"inertial-dr {__version__}; compiled J‡ kernels: {kernels}"
+
+
 def add_scenario_arguments(p: argparse.ArgumentParser) -> None:
     """The options that pick a robot, a law and a Chapter 5 case (shared by `simulate` and `view`)."""
     from inertial_dr.studies.cirsse130.cases import chapter5_cases
@@ -291,16 +308,25 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="inertial-dr",
         description="Inertial-space disturbance rejection for a PUMA 560 on a platform cart (CIRSSE #130).",
+        epilog="Without a command, runs `reproduce`. `inertial-dr COMMAND --help` describes each command.",
     )
+    parser.add_argument("--version", action="version", version=_version_text())
     sub = parser.add_subparsers(dest="command")
 
-    p = sub.add_parser("summary", help="model summary and the Chapter 2 analysis at one configuration")
+    p = sub.add_parser("summary", help="model summary and the Chapter 2 analysis at one configuration",
+                       description="The model's joints and mass, and at one configuration: the end-effector pose, "
+                                   "det J, the singularity factors (Eq. 2.11-2.13) and the norms of J† and J‡.",
+                       epilog="example: inertial-dr summary --q-deg 0 0 0 0 -45 180 0 45 0")
     p.add_argument("--urdf", default=None, help="URDF file (default: the bundled cart + PUMA)")
     p.add_argument("--q-deg", nargs=9, default=None, metavar="Q",
                    help="configuration (q1 in m, others in deg; default: the nominal pose)")
     p.set_defaults(func=_cmd_summary)
 
-    p = sub.add_parser("reproduce", help="run the report's Chapter 5 experiments; write REPORT.md, metrics.csv, figures")
+    p = sub.add_parser("reproduce", help="run the report's Chapter 5 experiments; write REPORT.md, metrics.csv, figures",
+                       description="Run the Chapter 5 experiments of CIRSSE #130 with and without rejection, the "
+                                   "singularity sweeps, Table 2.2 timings and the stability analysis; write REPORT.md "
+                                   "(ours beside the report's numbers), metrics.csv and the figures.",
+                       epilog="example: inertial-dr reproduce --cases step_10deg sine_10deg_16s --out out/quick")
     p.add_argument("--out", default="out/reproduce", help="output folder (default: out/reproduce)")
     p.add_argument("--cases", nargs="+", default=None, help="only these Chapter 5 cases")
     p.add_argument("--plant", default="ideal", choices=["ideal"],
@@ -310,7 +336,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_reproduce)
 
-    p = sub.add_parser("simulate", help="run one closed-loop case and print its errors")
+    p = sub.add_parser("simulate", help="run one closed-loop case and print its errors",
+                       description="Run one Chapter 5 case in closed loop and print the largest end-effector errors "
+                                   "(cm, deg); optionally save the run for `view --load`.",
+                       epilog="example: inertial-dr simulate --case step_10deg --save out/step.npz")
     add_scenario_arguments(p)
     p.add_argument("--scenario", default=None, metavar="FILE.toml",
                    help="run this scenario file instead of --case/--robot/--law (--duration still applies)")
@@ -321,7 +350,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_simulate)
 
-    p = sub.add_parser("view", help="watch a case live, replay a saved run, or export it as one HTML file (meshcat)")
+    p = sub.add_parser("view", help="watch a case live, replay a saved run, or export it as one HTML file (meshcat)",
+                       description="Show a run in the browser with meshcat: live while it simulates, replayed from a "
+                                   "saved .npz, or exported as one self-contained HTML file.",
+                       epilog="example: inertial-dr view --load out/step.npz --open")
     add_scenario_arguments(p)
     p.add_argument("--load", default=None, metavar="FILE.npz", help="replay a run saved by `simulate --save`")
     p.add_argument("--html", default=None, metavar="FILE", help="write a self-contained animated HTML file and exit")
@@ -336,7 +368,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--exit", action="store_true", help="exit when the run has been shown")
     p.set_defaults(func=_cmd_view)
 
-    p = sub.add_parser("stability", help="stability maps of the kinematic and the full loop (Sections 3.2-3.4)")
+    p = sub.add_parser("stability", help="stability maps of the kinematic and the full loop (Sections 3.2-3.4)",
+                       description="Stability of the kinematic loop (Section 3.2) and of the full sampled-data loop "
+                                   "over the disturbance offset and k_c, checked by nonlinear simulation; writes CSVs, "
+                                   "a JSON summary and figures.",
+                       epilog="example: inertial-dr stability --quick --out out/stability")
     p.add_argument("--out", default="out/stability", help="output folder (default: out/stability)")
     p.add_argument("--quick", action="store_true", help="coarse grids and few simulations (about 10 s)")
     p.add_argument("--no-sim", action="store_true", help="skip the validation by nonlinear simulation")
@@ -346,13 +382,20 @@ def build_parser() -> argparse.ArgumentParser:
 
     from inertial_dr.bench import SECTIONS
 
-    p = sub.add_parser("bench", help="performance: ratios to the floor and to peers, measured side by side")
+    p = sub.add_parser("bench", help="performance: ratios to the floor and to peers, measured side by side",
+                       description="Time the inverses, the closed loop and the sweeps against their floors "
+                                   "(bare numpy/Pinocchio calls) and peers, interleaved, as ratios.",
+                       epilog="example: inertial-dr bench --quick --sections inverses --json out/bench.json")
     p.add_argument("--json", default=None, metavar="FILE", help="also write the results as JSON (atomic)")
     p.add_argument("--quick", action="store_true", help="smaller batches and shorter runs (about 1 min)")
     p.add_argument("--sections", nargs="+", choices=SECTIONS, default=None, help="only these sections")
     p.set_defaults(func=_cmd_bench)
 
-    p = sub.add_parser("sweep", help="many closed-loop runs in parallel (local processes or a Dask cluster)")
+    p = sub.add_parser("sweep", help="many closed-loop runs in parallel (local processes or a Dask cluster)",
+                       description="A grid of sine disturbances (gains x amplitudes x periods) or Monte Carlo seeds "
+                                   "of the random one, run in parallel; prints one row per run. Exit code 1 if any "
+                                   "run failed.",
+                       epilog="example: inertial-dr sweep --kc 0.5 1 --amplitude-deg 5 10 --duration 2")
     p.add_argument("--duration", type=float, default=4.0, help="run length (s, default 4)")
     p.add_argument("--kc", type=float, nargs="+", default=[1.0], help="scalar gains k_c (default 1)")
     p.add_argument("--amplitude-deg", type=float, nargs="+", default=[10.0], help="sine amplitudes (deg)")
@@ -367,10 +410,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_sweep)
 
-    p = sub.add_parser("urdf", help="regenerate urdf/cart_puma.urdf from Table 2.1 and the AKB data")
+    p = sub.add_parser("urdf", help="regenerate urdf/cart_puma.urdf from Table 2.1 and the AKB data",
+                       description="Write the cart + PUMA URDF generated from the report's Table 2.1 (modified DH) "
+                                   "and the Armstrong-Khatib-Burdick inertial data, or check the file is up to date.",
+                       epilog="example: inertial-dr urdf --check")
     p.add_argument("--out", default="urdf/cart_puma.urdf")
     p.add_argument("--check", action="store_true", help="only check that the file is up to date")
     p.set_defaults(func=_cmd_urdf)
+
+    p = sub.add_parser("completion", help="print a shell completion script (bash or zsh)",
+                       description="Print the completion script for bash or zsh (made by shtab) to standard output.",
+                       epilog="example: inertial-dr completion bash > ~/.local/share/bash-completion/completions/"
+                              "inertial-dr   (zsh: write it as _inertial-dr into a folder of $fpath)")
+    p.add_argument("shell", choices=["bash", "zsh"], help="the shell")
+    p.set_defaults(func=_cmd_completion)
     return parser
 
 

@@ -16,7 +16,7 @@ from pathlib import Path
 
 from inertial_dr.core.checks import check_number
 
-__all__ = ["PACKAGES", "Provenance", "provenance", "provenance_comment_lines", "provenance_markdown"]
+__all__ = ["PACKAGES", "Provenance", "package_version", "provenance", "provenance_comment_lines", "provenance_markdown"]
 
 #: Distributions whose versions are recorded (None when one is not installed).
 PACKAGES = ("inertial_dr", "pin", "numpy", "control", "numba", "scipy")
@@ -27,7 +27,19 @@ _GIT_TIMEOUT_S = 2.0
 _PACKAGE_DIR = Path(__file__).resolve().parents[1]
 
 
-def _version(name: str) -> str | None:
+def package_version(name: str) -> str | None:
+    """The installed version of a distribution.
+
+    Parameters
+    ----------
+    name : str
+        Distribution name as pip knows it (e.g. "pin", "numba").
+
+    Returns
+    -------
+    str or None
+        Its version, or None when it is not installed.
+    """
     try:
         return metadata.version(name)
     except metadata.PackageNotFoundError:
@@ -77,7 +89,7 @@ def provenance(started: float | None = None) -> dict:
     ConfigurationError
         ``started`` is not a finite number.
     """
-    record: dict = {name: _version(name) for name in PACKAGES}
+    record: dict = {name: package_version(name) for name in PACKAGES}
     record.update(
         python=platform.python_version(),
         git_commit=_git_commit(),

@@ -31,7 +31,27 @@ def _signal(t, x) -> tuple[np.ndarray, np.ndarray]:
 
 
 def max_overshoot(t, x, t0: float = 0.0) -> np.ndarray:
-    """Peak |x| for t ≥ t0 (per column)."""
+    """Peak |x| for t ≥ t0 (per column).
+
+    Parameters
+    ----------
+    t : array_like, shape (N,)
+        Sample times (s), increasing.
+    x : array_like, shape (N, ...)
+        The error signal, one row per sample (e.g. (N, 4): X, Y, Z in m and φ_e in rad).
+    t0 : float, optional
+        Disturbance onset (s); earlier samples are ignored (default 0).
+
+    Returns
+    -------
+    numpy.ndarray, shape x.shape[1:]
+        The peak absolute error per column, in the units of ``x``.
+
+    Raises
+    ------
+    ShapeError
+        ``t`` is not 1-D, ``x`` does not have one row per time, or the signal is empty.
+    """
     t, x = _signal(t, x)
     return np.abs(x[t >= t0]).max(axis=0)
 
@@ -39,8 +59,27 @@ def max_overshoot(t, x, t0: float = 0.0) -> np.ndarray:
 def settling_time(t, x, t0: float = 0.0, fraction: float = 0.04) -> np.ndarray:
     """Time after ``t0`` from which |x| stays within ``fraction`` × peak |x| (per column).
 
-    Returns inf for a column that has not settled by the end of the record, and 0 for one
-    that never leaves the band (e.g. an identically zero error).
+    Parameters
+    ----------
+    t : array_like, shape (N,)
+        Sample times (s), increasing.
+    x : array_like, shape (N, ...)
+        The error signal, one row per sample (e.g. (N, 4): X, Y, Z in m and φ_e in rad).
+    t0 : float, optional
+        Disturbance onset (s), from which the time is measured (default 0).
+    fraction : float, optional
+        Half-width of the band as a fraction of the peak |x| (default 0.04, the report's 4 %).
+
+    Returns
+    -------
+    numpy.ndarray, shape x.shape[1:]
+        Settling time per column (s): inf for a column that has not settled by the end of
+        the record, 0 for one that never leaves the band (e.g. an identically zero error).
+
+    Raises
+    ------
+    ShapeError
+        ``t`` is not 1-D, ``x`` does not have one row per time, or the signal is empty.
     """
     t, x = _signal(t, x)
     keep = t >= t0
@@ -60,14 +99,51 @@ def settling_time(t, x, t0: float = 0.0, fraction: float = 0.04) -> np.ndarray:
 
 
 def max_error(x) -> np.ndarray:
+    """Largest |x| over the run (per column).
+
+    Parameters
+    ----------
+    x : array_like, shape (N, ...)
+        The error signal, one row per sample.
+
+    Returns
+    -------
+    numpy.ndarray, shape x.shape[1:]
+        max |x| per column, in the units of ``x``.
+    """
     return np.abs(np.asarray(x, dtype=float)).max(axis=0)
 
 
 def mse(x) -> np.ndarray:
+    """Mean-square error over the run (per column).
+
+    Parameters
+    ----------
+    x : array_like, shape (N, ...)
+        The error signal, one row per sample.
+
+    Returns
+    -------
+    numpy.ndarray, shape x.shape[1:]
+        mean(x²) per column, in the square of the units of ``x``.
+    """
     x = np.asarray(x, dtype=float)
     return (x**2).mean(axis=0)
 
 
 def a_mse_db(mse_with, mse_without) -> np.ndarray:
-    """Eq. 5.2 as the report computes it: 20·log10(ε′_MS / ε_MS) dB."""
+    """Eq. 5.2 as the report computes it: 20·log10(ε′_MS / ε_MS) dB.
+
+    Parameters
+    ----------
+    mse_with : array_like
+        MSE with disturbance rejection, ε′_MS.
+    mse_without : array_like
+        MSE without it, ε_MS (same units and a broadcastable shape).
+
+    Returns
+    -------
+    numpy.ndarray
+        A_MSE in dB (negative when rejection reduces the error).
+    """
     return 20.0 * np.log10(np.asarray(mse_with, dtype=float) / np.asarray(mse_without, dtype=float))

@@ -24,7 +24,23 @@ _JOINT_NAMES = {"joint_1": 0, "joint_2": 1, "joint_3": 2}
 
 
 def platform_index(joint: str | int) -> int:
-    """0, 1 or 2 for ``"track"``/``"pan"``/``"tilt"``, ``"joint_1"``..``"joint_3"`` or an index."""
+    """0, 1 or 2 for ``"track"``/``"pan"``/``"tilt"``, ``"joint_1"``..``"joint_3"`` or an index.
+
+    Parameters
+    ----------
+    joint : str or int
+        Platform joint: ``"track"``, ``"pan"``, ``"tilt"``, ``"joint_1"``..``"joint_3"`` or 0..2.
+
+    Returns
+    -------
+    int
+        Index of the joint in the platform offsets δ = [track, pan, tilt].
+
+    Raises
+    ------
+    ConfigurationError
+        ``joint`` names no platform joint.
+    """
     if isinstance(joint, (int, np.integer)) and not isinstance(joint, bool) and 0 <= joint < 3:
         return int(joint)
     if isinstance(joint, str):
@@ -52,7 +68,12 @@ def _finite(value: float, name: str) -> float:
 
 
 class Disturbance:
-    """Base class: subclasses implement :meth:`_offsets` for an array of times."""
+    """Base class: subclasses implement :meth:`_offsets` for an array of times.
+
+    Calling a disturbance with a time ``t`` (s; scalar or array of N) returns the platform
+    offsets δ(t) = [track (m), pan (rad), tilt (rad)], shape (3,) or (N, 3). Two
+    disturbances add with ``+``.
+    """
 
     def __call__(self, t):
         t_arr = np.asarray(t, dtype=float)
@@ -68,7 +89,20 @@ class Disturbance:
         return Sum((self, other))
 
     def max_abs(self, duration_s: float, dt: float = 1e-3) -> np.ndarray:
-        """max |δ_i(t)| over [0, duration] on a grid (the report's δ̄ for this signal)."""
+        """max |δ_i(t)| over [0, duration] on a grid (the report's δ̄ for this signal).
+
+        Parameters
+        ----------
+        duration_s : float
+            End of the interval (s).
+        dt : float, optional
+            Grid step (s; default 1 ms).
+
+        Returns
+        -------
+        numpy.ndarray, shape (3,)
+            Largest |offset| per platform joint (m, rad, rad).
+        """
         t = np.arange(0.0, duration_s + dt, dt)
         return np.abs(self(t)).max(axis=0)
 
@@ -89,7 +123,22 @@ class Zero(Disturbance):
 
 @dataclass(frozen=True, eq=False)
 class Step(Disturbance):
-    """``amplitude`` (m or rad) on ``joint`` from time ``t0_s`` on."""
+    """``amplitude`` (m or rad) on ``joint`` from time ``t0_s`` on.
+
+    Parameters
+    ----------
+    joint : str or int
+        Platform joint: ``"track"``, ``"pan"``, ``"tilt"``, ``"joint_1"``..``"joint_3"`` or 0..2.
+    amplitude : float
+        Step height (m for the track, rad for pan and tilt).
+    t0_s : float, optional
+        Step time (s; default 0.5).
+
+    Raises
+    ------
+    ConfigurationError
+        Unknown joint, or a non-finite amplitude or time.
+    """
 
     joint: str | int
     amplitude: float
@@ -106,7 +155,26 @@ class Step(Disturbance):
 
 @dataclass(frozen=True, eq=False)
 class Sine(Disturbance):
-    """``amplitude · sin(2π (t − t0)/period + phase)`` on ``joint``, zero before ``t0_s``."""
+    """``amplitude · sin(2π (t − t0)/period + phase)`` on ``joint``, zero before ``t0_s``.
+
+    Parameters
+    ----------
+    joint : str or int
+        Platform joint: ``"track"``, ``"pan"``, ``"tilt"``, ``"joint_1"``..``"joint_3"`` or 0..2.
+    amplitude : float
+        Amplitude (m for the track, rad for pan and tilt).
+    period_s : float
+        Period (s, > 0).
+    phase_rad : float, optional
+        Phase at ``t0_s`` (rad; default 0).
+    t0_s : float, optional
+        Start time (s; default 0).
+
+    Raises
+    ------
+    ConfigurationError
+        Unknown joint, a non-finite value, or a period that is not positive.
+    """
 
     joint: str | int
     amplitude: float
@@ -133,6 +201,30 @@ class RandomSteps(Disturbance):
     With ``accumulate=True`` (our reading of the report's random runs, see README) each
     sample is an *increment* of the platform position, a random walk; with ``False`` each
     sample is the position itself.
+
+    Parameters
+    ----------
+    joint : str or int
+        Platform joint: ``"track"``, ``"pan"``, ``"tilt"``, ``"joint_1"``..``"joint_3"`` or 0..2.
+    distribution : {"uniform", "normal"}
+        Distribution of each sample.
+    scale : float
+        Half-width (uniform) or standard deviation (normal), in m or rad; > 0.
+    sample_period_s : float
+        Time between samples (s, > 0).
+    duration_s : float
+        Length of the drawn sequence (s, > 0); the last value holds afterwards.
+    seed : int, optional
+        Seed of ``numpy.random.default_rng`` (default 0).
+    accumulate : bool, optional
+        Samples are increments (a random walk; default) or positions.
+    t0_s : float, optional
+        Start time (s; default 0).
+
+    Raises
+    ------
+    ConfigurationError
+        Unknown joint or distribution, or a scale or period that is not positive.
     """
 
     joint: str | int
@@ -173,7 +265,19 @@ class RandomSteps(Disturbance):
 class Sampled(Disturbance):
     """A user-supplied sampled signal, linearly interpolated (held constant past the ends).
 
-    ``values`` is (N,) for one ``joint``, or (N, 3) for all platform joints (``joint=None``).
+    Parameters
+    ----------
+    t_s : array_like, shape (N,)
+        Sample times (s), strictly increasing, N ≥ 2.
+    values : array_like, shape (N,) or (N, 3)
+        Offsets (m or rad) of one ``joint``, or of all three platform joints with ``joint=None``.
+    joint : str or int, optional
+        The joint of a one-column signal (see :func:`platform_index`).
+
+    Raises
+    ------
+    ConfigurationError
+        Times not increasing, values of the wrong shape, or NaN/inf.
     """
 
     t_s: np.ndarray
@@ -203,7 +307,14 @@ class Sampled(Disturbance):
 
 @dataclass(frozen=True, eq=False)
 class FromCallable(Disturbance):
-    """Wrap ``fn(t) -> (3,)`` for a scalar time."""
+    """Wrap ``fn(t) -> (3,)`` for a scalar time.
+
+    Parameters
+    ----------
+    fn : callable
+        ``fn(t)`` for a time t (s) returns the three platform offsets (m, rad, rad). A
+        result of another shape or with NaN/inf raises ConfigurationError when evaluated.
+    """
 
     fn: Callable[[float], np.ndarray]
 
@@ -216,6 +327,14 @@ class FromCallable(Disturbance):
 
 @dataclass(frozen=True, eq=False)
 class Sum(Disturbance):
+    """The sum of disturbances (what ``a + b`` builds).
+
+    Parameters
+    ----------
+    terms : tuple of Disturbance
+        The summands.
+    """
+
     terms: tuple[Disturbance, ...]
 
     def _offsets(self, t):
@@ -228,7 +347,23 @@ class Sum(Disturbance):
 
 
 def as_disturbance(d) -> Disturbance:
-    """Accept a Disturbance, ``None`` (no disturbance) or a callable ``t -> (3,)``."""
+    """Accept a Disturbance, ``None`` (no disturbance) or a callable ``t -> (3,)``.
+
+    Parameters
+    ----------
+    d : Disturbance, callable or None
+        The disturbance, a function of time (s) returning 3 offsets, or None.
+
+    Returns
+    -------
+    Disturbance
+        ``d`` itself, :class:`Zero` for None, or :class:`FromCallable` around a callable.
+
+    Raises
+    ------
+    ConfigurationError
+        ``d`` is none of these.
+    """
     if d is None:
         return Zero()
     if isinstance(d, Disturbance):

@@ -12,7 +12,27 @@ from inertial_dr.core.errors import ConfigurationError, ShapeError
 
 
 def check_vector(x, n: int, name: str) -> np.ndarray:
-    """A finite real float vector of length ``n``, or :class:`ShapeError` naming what was expected."""
+    """A finite real float vector of length ``n``, or :class:`ShapeError` naming what was expected.
+
+    Parameters
+    ----------
+    x : array_like
+        The input.
+    n : int
+        Required length.
+    name : str
+        The input's name, for the error message.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+        ``x`` as float64.
+
+    Raises
+    ------
+    ShapeError
+        ``x`` is complex, not numeric, not of shape (n,), or has NaN/inf.
+    """
     if np.iscomplexobj(x):
         raise ShapeError(f"{name} must be real, got complex values")
     try:
@@ -28,7 +48,31 @@ def check_vector(x, n: int, name: str) -> np.ndarray:
 
 def check_number(value, name: str, *, minimum: float | None = None, positive: bool = False,
                  maximum: float | None = None) -> float:
-    """A finite real number (not a bool, not a string), optionally bounded, as a float."""
+    """A finite real number (not a bool, not a string), optionally bounded, as a float.
+
+    Parameters
+    ----------
+    value : object
+        The input.
+    name : str
+        The input's name, for the error message.
+    minimum : float, optional
+        Smallest value allowed.
+    positive : bool, optional
+        Require ``value > 0`` (default False).
+    maximum : float, optional
+        Largest value allowed.
+
+    Returns
+    -------
+    float
+        ``value`` as a float.
+
+    Raises
+    ------
+    ConfigurationError
+        ``value`` is not a real number, not finite, or out of bounds.
+    """
     if isinstance(value, bool) or not isinstance(value, (Real, np.floating, np.integer)):
         raise ConfigurationError(f"{name} must be a number, got {value!r}")
     v = float(value)
@@ -44,7 +88,29 @@ def check_number(value, name: str, *, minimum: float | None = None, positive: bo
 
 
 def check_int(value, name: str, *, minimum: int | None = None, maximum: int | None = None) -> int:
-    """An integer (not a bool, not a float), optionally bounded."""
+    """An integer (not a bool, not a float), optionally bounded.
+
+    Parameters
+    ----------
+    value : object
+        The input.
+    name : str
+        The input's name, for the error message.
+    minimum : int, optional
+        Smallest value allowed.
+    maximum : int, optional
+        Largest value allowed.
+
+    Returns
+    -------
+    int
+        ``value`` as a Python int.
+
+    Raises
+    ------
+    ConfigurationError
+        ``value`` is not an integer or is out of bounds.
+    """
     if isinstance(value, bool) or not isinstance(value, (Integral, np.integer)):
         raise ConfigurationError(f"{name} must be an integer, got {value!r}")
     v = int(value)
@@ -56,14 +122,52 @@ def check_int(value, name: str, *, minimum: int | None = None, maximum: int | No
 
 
 def check_bool(value, name: str) -> bool:
-    """A real bool: ``"no"`` or ``0`` are refused rather than read as truthy or falsy."""
+    """A real bool: ``"no"`` or ``0`` are refused rather than read as truthy or falsy.
+
+    Parameters
+    ----------
+    value : object
+        The input (``bool`` or ``numpy.bool_``).
+    name : str
+        The input's name, for the error message.
+
+    Returns
+    -------
+    bool
+        ``value`` as a Python bool.
+
+    Raises
+    ------
+    ConfigurationError
+        ``value`` is not a bool.
+    """
     if not isinstance(value, (bool, np.bool_)):
         raise ConfigurationError(f"{name} must be True or False, got {value!r}")
     return bool(value)
 
 
 def check_choice(value, choices, name: str):
-    """``value`` if it is one of ``choices``, else a clear error listing them."""
+    """``value`` if it is one of ``choices``, else a clear error listing them.
+
+    Parameters
+    ----------
+    value : object
+        The input (a str).
+    choices : collection of str
+        The allowed values.
+    name : str
+        The input's name, for the error message.
+
+    Returns
+    -------
+    str
+        ``value`` unchanged.
+
+    Raises
+    ------
+    ConfigurationError
+        ``value`` is not a str among ``choices``.
+    """
     if not isinstance(value, str) or value not in choices:
         raise ConfigurationError(f"{name} must be one of {', '.join(map(str, choices))}; got {value!r}")
     return value

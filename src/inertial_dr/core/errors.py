@@ -51,7 +51,17 @@ class ConfigurationError(InertialDRError, ValueError):
 
 
 class SimulationDivergedError(InertialDRError, RuntimeError):
-    """A closed-loop run diverged; ``partial`` holds the result up to the failure."""
+    """A closed-loop run diverged; ``partial`` holds the result up to the failure.
+
+    Parameters
+    ----------
+    message : str
+        What diverged, and when.
+    partial : inertial_dr.sim.loop.SimResult, optional
+        The run up to the last logged sample.
+    time_s : float, optional
+        Simulated time of the divergence (s).
+    """
 
     def __init__(self, message: str, partial=None, time_s: float | None = None):
         super().__init__(message)

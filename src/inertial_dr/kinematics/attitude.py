@@ -16,12 +16,46 @@ def _rotation(R, name: str) -> np.ndarray:
 
 
 def attitude_error_matrix(R_0_E_desired, R_0_E) -> np.ndarray:
-    """ΔR = ⁰_E R_d · ⁰_E R_kᵀ (Eq. 3.38): the rotation, in frame 0, from actual to desired."""
+    """ΔR = ⁰_E R_d · ⁰_E R_kᵀ (Eq. 3.38): the rotation, in frame 0, from actual to desired.
+
+    Parameters
+    ----------
+    R_0_E_desired : array_like, shape (3, 3)
+        Desired orientation of the end-effector E in frame 0.
+    R_0_E : array_like, shape (3, 3)
+        Actual orientation of E in frame 0.
+
+    Returns
+    -------
+    numpy.ndarray, shape (3, 3)
+        ΔR, with ΔR · R_0_E = R_0_E_desired.
+
+    Raises
+    ------
+    ShapeError
+        Either input is not a finite 3×3 matrix.
+    """
     return _rotation(R_0_E_desired, "R_0_E_desired") @ _rotation(R_0_E, "R_0_E").T
 
 
 def small_angle_vector(dR) -> np.ndarray:
-    """[ΔR(3,2), ΔR(1,3), ΔR(2,1)] (Eq. 3.40): the report's angular error, ≈ dφ for small angles."""
+    """[ΔR(3,2), ΔR(1,3), ΔR(2,1)] (Eq. 3.40): the report's angular error, ≈ dφ for small angles.
+
+    Parameters
+    ----------
+    dR : array_like, shape (3, 3)
+        An attitude error ΔR (see :func:`attitude_error_matrix`).
+
+    Returns
+    -------
+    numpy.ndarray, shape (3,)
+        The small-angle rotation vector (rad; sin φ times the axis for a rotation by φ).
+
+    Raises
+    ------
+    ShapeError
+        ``dR`` is not a finite 3×3 matrix.
+    """
     dR = _rotation(dR, "dR")
     return np.array([dR[2, 1], dR[0, 2], dR[1, 0]])
 
@@ -33,6 +67,23 @@ def equivalent_axis_angle(dR) -> tuple[np.ndarray, float]:
     rounding for every angle (acos((tr − 1)/2) loses half the digits near 0 and π, and the norm
     of Pinocchio's log3 is off by up to ~1e-10 rad around φ_e ≈ π − 0.01). The axis, including
     its sign near π, comes from log3. At φ_e = 0 the axis is undefined and returned as [0, 0, 1].
+
+    Parameters
+    ----------
+    dR : array_like, shape (3, 3)
+        A rotation matrix (an attitude error ΔR).
+
+    Returns
+    -------
+    axis : numpy.ndarray, shape (3,)
+        Unit rotation axis k.
+    angle : float
+        Equivalent angle φ_e in rad, 0 ≤ φ_e ≤ π.
+
+    Raises
+    ------
+    ShapeError
+        ``dR`` is not a finite 3×3 matrix.
     """
     R = _rotation(dR, "dR")
     sin_phi = 0.5 * float(np.linalg.norm([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]]))
@@ -48,6 +99,21 @@ def rotation_angles(dR) -> np.ndarray:
     """Equivalent angles φ_e of a batch of rotations (..., 3, 3), vectorised.
 
     φ = atan2(|vee(R − Rᵀ)|/2, (tr R − 1)/2) is accurate near 0 and near π alike.
+
+    Parameters
+    ----------
+    dR : array_like, shape (..., 3, 3)
+        Rotation matrices.
+
+    Returns
+    -------
+    numpy.ndarray, shape (...)
+        Their equivalent angles φ_e in rad, in [0, π].
+
+    Raises
+    ------
+    ShapeError
+        The last two axes are not (3, 3).
     """
     dR = np.asarray(dR, dtype=float)
     if dR.shape[-2:] != (3, 3):
@@ -58,7 +124,26 @@ def rotation_angles(dR) -> np.ndarray:
 
 
 def inertial_error(T_0_E_desired, T_0_E) -> np.ndarray:
-    """⁰u_d − ⁰u_k of Eq. 3.37 with the angular part from ΔR (Eq. 3.40): [p_d − p; dφ], shape (6,)."""
+    """⁰u_d − ⁰u_k of Eq. 3.37 with the angular part from ΔR (Eq. 3.40): [p_d − p; dφ].
+
+    Parameters
+    ----------
+    T_0_E_desired : array_like, shape (4, 4)
+        Desired pose of the end-effector E in frame 0 (homogeneous, metres).
+    T_0_E : array_like, shape (4, 4)
+        Actual (measured) pose of E in frame 0.
+
+    Returns
+    -------
+    numpy.ndarray, shape (6,)
+        Position error p_d − p (m, frame 0) followed by the small-angle vector of
+        ΔR = R_d Rᵀ (rad, see :func:`small_angle_vector`).
+
+    Raises
+    ------
+    ShapeError
+        Either pose is not 4×4.
+    """
     Td = np.asarray(T_0_E_desired, dtype=float)
     T = np.asarray(T_0_E, dtype=float)
     if Td.shape != (4, 4) or T.shape != (4, 4):

@@ -16,7 +16,25 @@ from inertial_dr.robots import Robot
 
 def joints_after(robot: Robot, frame) -> np.ndarray:
     """Velocity indices of the joints after ``frame``: those that move it relative to nothing
-    before it. These are the columns of ``J_i_j_in_k`` for reference frame i = ``frame``."""
+    before it. These are the columns of ``J_i_j_in_k`` for reference frame i = ``frame``.
+
+    Parameters
+    ----------
+    robot : inertial_dr.robots.Robot
+        The robot.
+    frame : str or int
+        Frame name (``"3"``, ``"E"``, a URDF link) or report frame number.
+
+    Returns
+    -------
+    numpy.ndarray of int, shape (m,)
+        Sorted indices into v of the joints downstream of ``frame`` (a copy; cached per robot).
+
+    Raises
+    ------
+    UnknownFrameError
+        ``frame`` is not a frame of the model.
+    """
     parent = robot.model.frames[robot.frame_id(frame)].parentJoint
     key = ("joints_after", parent)
     if key not in robot.cache:  # a Python loop over the tree: done once per reference frame
@@ -35,6 +53,32 @@ def jacobian(robot: Robot, q, i, j, k) -> np.ndarray:
     Built on Pinocchio's frame Jacobian at j in base-aligned axes: with the joints up to
     frame i held still, frame i is fixed, so base-frame velocities are velocities relative
     to frame i; rotating them by ``R_k_0`` changes the coordinate frame (Eq. 2.5).
+
+    Parameters
+    ----------
+    robot : inertial_dr.robots.Robot
+        The robot.
+    q : array_like, shape (nq,)
+        Configuration (rad, m for prismatic joints).
+    i : str or int
+        Reference frame: the Jacobian is of motion relative to it; its columns are the joints
+        after it (:func:`joints_after`).
+    j : str or int
+        The moving frame.
+    k : str or int
+        The frame whose coordinates the result is in.
+
+    Returns
+    -------
+    numpy.ndarray, shape (6, m)
+        ᵏJ_{i,j}: rows [dp; dφ] (m and rad per unit joint motion), one column per joint after i.
+
+    Raises
+    ------
+    ShapeError
+        ``q`` has the wrong length or contains NaN/inf.
+    UnknownFrameError
+        A frame is not in the model.
     """
     q = robot.check_q(q)
     fj, fk = robot.frame_id(j), robot.frame_id(k)
@@ -47,20 +91,68 @@ def jacobian(robot: Robot, q, i, j, k) -> np.ndarray:
 
 
 def skew(p) -> np.ndarray:
-    """Cross-product matrix p̃ with p̃ w = p × w."""
+    """Cross-product matrix p̃ with p̃ w = p × w.
+
+    Parameters
+    ----------
+    p : array_like, shape (3,)
+        The vector.
+
+    Returns
+    -------
+    numpy.ndarray, shape (3, 3)
+        The antisymmetric matrix p̃.
+
+    Raises
+    ------
+    ShapeError
+        ``p`` is not a finite 3-vector.
+    """
     x, y, z = check_vector(p, 3, "p")
     return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
 
 
 def velocity_frame_transform(p_j_l_in_k) -> np.ndarray:
-    """ᵏΦ_{j,l} of Eq. 2.4: maps ᵏJ_{i,j} to ᵏJ_{i,l}, given ᵏp_{j,l}."""
+    """ᵏΦ_{j,l} of Eq. 2.4: maps ᵏJ_{i,j} to ᵏJ_{i,l}, given ᵏp_{j,l}.
+
+    Parameters
+    ----------
+    p_j_l_in_k : array_like, shape (3,)
+        Position of frame l's origin relative to frame j's, in frame-k coordinates (m).
+
+    Returns
+    -------
+    numpy.ndarray, shape (6, 6)
+        [[I, −p̃], [0, I]], with ᵏJ_{i,l} = ᵏΦ_{j,l} ᵏJ_{i,j}.
+
+    Raises
+    ------
+    ShapeError
+        ``p_j_l_in_k`` is not a finite 3-vector.
+    """
     Phi = np.eye(6)
     Phi[:3, 3:] = -skew(p_j_l_in_k)
     return Phi
 
 
 def coordinate_frame_transform(R_m_k) -> np.ndarray:
-    """ₖᵐ**R** of Eq. 2.5: block-diag(R_m_k, R_m_k), maps ᵏJ to ᵐJ."""
+    """ₖᵐ**R** of Eq. 2.5: block-diag(R_m_k, R_m_k), maps ᵏJ to ᵐJ.
+
+    Parameters
+    ----------
+    R_m_k : array_like, shape (3, 3)
+        Rotation of frame k in frame m (maps k coordinates to m coordinates).
+
+    Returns
+    -------
+    numpy.ndarray, shape (6, 6)
+        The block-diagonal rotation, with ᵐJ = ₖᵐR ᵏJ.
+
+    Raises
+    ------
+    ShapeError
+        ``R_m_k`` is not 3×3.
+    """
     R = np.asarray(R_m_k, dtype=float)
     if R.shape != (3, 3):
         raise ShapeError(f"rotation must have shape (3, 3), got {R.shape}")

@@ -1,0 +1,67 @@
+site_name: inertial_dr
+site_description: Inertial-space disturbance rejection for robot arms on moving platforms
+docs_dir: docs
+strict: true
+
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - navigation.top
+    - content.code.copy
+
+hooks:
+  - docs/hooks/readme_sections.py
+
+exclude_docs: |
+  hooks/
+
+plugins:
+  - search
+  - mkdocstrings:
+      default_handler: python
+      handlers:
+        python:
+          paths: [src]
+          options:
+            docstring_style: numpy
+            docstring_section_style: table
+            show_root_heading: true
+            show_root_full_path: true
+            show_source: false
+            members_order: source
+            filters: ["!^_"]
+            show_signature_annotations: true
+            heading_level: 2
+
+markdown_extensions:
+  - admonition
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.highlight
+  - pymdownx.superfences
+
+nav:
+  - Home: index.md
+  - Guide:
+      - Notebooks, plots and provenance: notebooks.md
+      - Command line: cli.md
+      - Viewing a run: viewer.md
+      - Stability: stability.md
+      - Performance: performance.md
+      - Frames, names and the model: model.md
+      - Reproducing the report: reproduction.md
+      - Layout: layout.md
+  - API reference:
+      - core: api/core.md
+      - robots: api/robots.md
+      - kinematics: api/kinematics.md
+      - inverses: api/inverses.md
+      - bases: api/bases.md
+      - control: api/control.md
+      - sim: api/sim.md
+      - stability: api/stability.md
+      - studies.cirsse130: api/studies.md
+      - viz: api/viz.md
+      - metrics, sweep, bench, cli: api/tools.md

@@ -8,6 +8,7 @@ import sys
 from types import SimpleNamespace
 
 import numpy as np
+import matplotlib
 import matplotlib.pyplot as plt
 import pytest
 from matplotlib.figure import Figure
@@ -111,3 +112,18 @@ def test_write_figures_writes_each_stability_figure(tmp_path):
     paths = stability.write_figures(results, tmp_path)
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(p.name for p in paths)
     assert len(paths) == 5 and all(p.read_bytes()[:8] == PNG_SIGNATURE for p in paths)
+
+
+def test_a_returned_figure_renders_inline_in_ipython():
+    globalipapp = pytest.importorskip("IPython.testing.globalipapp")
+    ip = globalipapp.get_ipython()
+    previous = matplotlib.get_backend()
+    try:
+        ip.run_line_magic("matplotlib", "inline")
+        png = ip.display_formatter.formatters["image/png"]
+        enabled, png.enabled = png.enabled, True  # a Jupyter kernel's formatter (the test shell's is off)
+        data, _ = ip.display_formatter.format(chapter5.control_figure(_run(), "t"))
+        png.enabled = enabled
+    finally:
+        matplotlib.use(previous)
+    assert "image/png" in data and len(data["image/png"]) > 1000

@@ -7,13 +7,13 @@ import subprocess
 import sys
 from types import SimpleNamespace
 
-import numpy as np
 import matplotlib
 import matplotlib.pyplot as plt
+import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
-from inertial_dr.stability.analysis import StabilityMap, ValidationRuns
+from inertial_dr.stability import StabilityMap, ValidationRuns
 from inertial_dr.studies.cirsse130.cases import SingularitySweep
 from inertial_dr.studies.cirsse130.chapter2 import NormSweep
 from inertial_dr.viz.plots import chapter2, chapter5, save_figure, stability

@@ -57,7 +57,7 @@ class SimulationDivergedError(InertialDRError, RuntimeError):
     ----------
     message : str
         What diverged, and when.
-    partial : inertial_dr.sim.loop.SimResult, optional
+    partial : inertial_dr.sim.result.SimResult, optional
         The run up to the last logged sample.
     time_s : float, optional
         Simulated time of the divergence (s).

@@ -152,7 +152,20 @@ def inertial_error(T_0_E_desired, T_0_E) -> np.ndarray:
 
 
 def inertial_error_unchecked(T_0_E_desired: np.ndarray, T_0_E: np.ndarray) -> np.ndarray:
-    """:func:`inertial_error` for float 4×4 arrays known to be valid (the laws call it every period)."""
+    """:func:`inertial_error` for float 4×4 arrays known to be valid (the laws call it every period).
+
+    Parameters
+    ----------
+    T_0_E_desired : numpy.ndarray, shape (4, 4)
+        Desired pose of E in frame 0 (float64, not checked).
+    T_0_E : numpy.ndarray, shape (4, 4)
+        Actual pose of E in frame 0 (float64, not checked).
+
+    Returns
+    -------
+    numpy.ndarray, shape (6,)
+        [p_d − p (m); small-angle vector of ΔR (rad)], as :func:`inertial_error`.
+    """
     Td, T = T_0_E_desired, T_0_E
     dR = Td[:3, :3] @ T[:3, :3].T
     return np.array([Td[0, 3] - T[0, 3], Td[1, 3] - T[1, 3], Td[2, 3] - T[2, 3], dR[2, 1], dR[0, 2], dR[1, 0]])

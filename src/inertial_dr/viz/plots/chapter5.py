@@ -19,7 +19,7 @@ def error_figure(results: dict, title: str, path: str | Path | None = None) -> F
 
     Parameters
     ----------
-    results : dict of str to inertial_dr.sim.loop.SimResult
+    results : dict of str to inertial_dr.sim.result.SimResult
         Runs by label (e.g. "with rejection"); one colour per label, at most four.
     title : str
         Title of the upper axes.
@@ -53,7 +53,7 @@ def control_figure(result, title: str, path: str | Path | None = None) -> Figure
 
     Parameters
     ----------
-    result : inertial_dr.sim.loop.SimResult
+    result : inertial_dr.sim.result.SimResult
         One run; its ``delta_theta_d`` (N, 6) in rad is drawn in degrees.
     title : str
         Title of the upper axes.
@@ -85,7 +85,7 @@ def xy_figure(results: dict, title: str, path: str | Path | None = None) -> Figu
 
     Parameters
     ----------
-    results : dict of str to inertial_dr.sim.loop.SimResult
+    results : dict of str to inertial_dr.sim.result.SimResult
         Runs by label; line styles cycle solid, dashed, dotted.
     title : str
         Axes title.
@@ -156,7 +156,7 @@ def step_limit_figure(results: dict, title: str, path: str | Path | None = None)
 
     Parameters
     ----------
-    results : dict of str to inertial_dr.sim.loop.SimResult
+    results : dict of str to inertial_dr.sim.result.SimResult
         Runs by label (e.g. "50° step").
     title : str
         Axes title.

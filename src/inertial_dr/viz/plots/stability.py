@@ -82,7 +82,7 @@ def kinematic_maps(smap, boundary_deg: dict[str, float] | None = None, path: str
 
     Parameters
     ----------
-    smap : inertial_dr.stability.analysis.StabilityMap
+    smap : inertial_dr.stability.StabilityMap
         The kinematic loop's map (servo gain 1).
     boundary_deg : dict of str to float, optional
         Bisected boundary δ (deg) at k_c = 1 per axis, marked as points.
@@ -146,9 +146,9 @@ def dynamic_vs_kinematic(kin_map, dyn_map, servo_gain: float = 1.0, path: str | 
 
     Parameters
     ----------
-    kin_map : inertial_dr.stability.analysis.StabilityMap
+    kin_map : inertial_dr.stability.StabilityMap
         The kinematic loop's map (its boundary is drawn in closed form, 2 cos δ).
-    dyn_map : inertial_dr.stability.analysis.StabilityMap
+    dyn_map : inertial_dr.stability.StabilityMap
         The full sampled-data loop's map.
     servo_gain : float, optional
         Which servo gain scale of ``dyn_map`` to draw (default 1, the nominal gains).
@@ -185,7 +185,7 @@ def servo_gain_maps(dyn_map, deltas_deg, path: str | Path | None = None) -> Figu
 
     Parameters
     ----------
-    dyn_map : inertial_dr.stability.analysis.StabilityMap
+    dyn_map : inertial_dr.stability.StabilityMap
         The full loop's map, including its servo-gain grid.
     deltas_deg : sequence of float
         Platform offsets δ (deg) of the servo-gain grid, one column of axes each.
@@ -225,11 +225,11 @@ def validation(kin_map, dyn_map, runs, path: str | Path | None = None) -> Figure
 
     Parameters
     ----------
-    kin_map : inertial_dr.stability.analysis.StabilityMap
+    kin_map : inertial_dr.stability.StabilityMap
         The kinematic loop's map (its boundary is drawn in closed form, 2 cos δ).
-    dyn_map : inertial_dr.stability.analysis.StabilityMap
+    dyn_map : inertial_dr.stability.StabilityMap
         The full loop's map; its stable region at servo gain 1 is shaded.
-    runs : inertial_dr.stability.analysis.ValidationRuns
+    runs : inertial_dr.stability.ValidationRuns
         Nonlinear simulations at grid points and their outcomes.
     path : str, pathlib.Path or None, optional
         Also write the figure here (atomically; format from the suffix).
@@ -274,8 +274,8 @@ def write_figures(results, out_dir) -> list[Path]:
 
     Parameters
     ----------
-    results : inertial_dr.stability.analysis.StabilityResults
-        What :func:`inertial_dr.stability.analysis.analyse` returns.
+    results : inertial_dr.stability.StabilityResults
+        What :func:`inertial_dr.stability.analyse` returns.
     out_dir : str or pathlib.Path
         Output folder (created if missing).
 

@@ -64,4 +64,5 @@ nav:
       - stability: api/stability.md
       - studies.cirsse130: api/studies.md
       - viz: api/viz.md
-      - metrics, sweep, bench, cli: api/tools.md
+      - bench: api/bench.md
+      - metrics, sweep, cli: api/tools.md

@@ -34,7 +34,8 @@ def test_versions_host_and_python_match_independent_sources():
         assert p[name] == metadata.version(name)
     numba = pytest.importorskip("numba")
     assert p["numba"] == numba.__version__
-    assert p["inertial_dr"] == inertial_dr.__version__
+    tomllib = pytest.importorskip("tomllib")
+    assert p["inertial_dr"] == tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["version"]
     assert p["python"] == "{}.{}.{}".format(*sys.version_info[:3])
     assert p["cpu_count"] == os.cpu_count()
     assert platform.machine() in p["platform"]

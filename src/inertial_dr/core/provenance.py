@@ -76,13 +76,14 @@ def provenance(started: float | None = None) -> dict:
     Returns
     -------
     dict
-        ``inertial_dr``, ``pin``, ``numpy``, ``control``, ``numba``, ``scipy``: installed
-        versions (str, None when absent); ``python``: its version; ``git_commit``: the
-        40-hex HEAD when the package runs from its own git checkout, else None;
-        ``numba_kernels_in_use``: whether this process has loaded the compiled J‡ kernels
-        (False before any J‡ ran, or when numba is missing); ``cpu_count``: the host's
-        logical cores (``os.cpu_count()``); ``platform``: OS, release and machine;
-        with ``started``, ``started_at`` (ISO 8601, UTC) and ``wall_time_s`` (s).
+        ``inertial_dr``: the running package's version; ``pin``, ``numpy``, ``control``,
+        ``numba``, ``scipy``: installed versions (str, None when absent); ``python``: its
+        version; ``git_commit``: the 40-hex HEAD when the package runs from its own git
+        checkout, else None; ``numba_kernels_in_use``: whether this process has loaded the
+        compiled J‡ kernels (False before any J‡ ran, or when numba is missing);
+        ``cpu_count``: the host's logical cores (``os.cpu_count()``); ``platform``: OS,
+        release and machine; with ``started``, ``started_at`` (ISO 8601, UTC) and
+        ``wall_time_s`` (s).
 
     Raises
     ------
@@ -90,6 +91,8 @@ def provenance(started: float | None = None) -> dict:
         ``started`` is not a finite number.
     """
     record: dict = {name: package_version(name) for name in PACKAGES}
+    # the running code's own version (an editable install's metadata can lag behind it)
+    record["inertial_dr"] = getattr(sys.modules.get("inertial_dr"), "__version__", record["inertial_dr"])
     record.update(
         python=platform.python_version(),
         git_commit=_git_commit(),

@@ -40,7 +40,24 @@ def _value(v) -> str:
 
 
 def dumps(data: dict) -> str:
-    """``data`` as TOML text: scalars and lists at each level first, then one table per dict."""
+    """``data`` as TOML text: scalars and lists at each level first, then one table per dict.
+
+    Parameters
+    ----------
+    data : dict
+        Nested dicts with str keys of bools, ints, floats (nan and inf included), strs and
+        lists or tuples of these; None values are left out.
+
+    Returns
+    -------
+    str
+        The TOML document, ending with a newline; ``tomllib.loads`` reads it back exactly.
+
+    Raises
+    ------
+    ConfigurationError
+        A value of another type.
+    """
 
     def table(d: dict, path: list[str]) -> list[str]:
         lines = [f"{_key(k)} = {_value(v)}" for k, v in d.items() if v is not None and not isinstance(v, dict)]

@@ -135,13 +135,13 @@ def test_memory_child_runs_the_bench_scenario_and_reports_its_peak():
 
 def test_loop_counts_equal_a_tick_by_tick_count():
     sc = bench_scenario(1.0)
-    r = sc.rates
+    r = sc.schedule
     n = int(round(sc.duration_s / r.base_dt_s))
     ticks = np.arange(n)
     counts = loop_counts(sc)
     assert (counts.ticks, counts.aba) == (n, n)
     assert counts.sensor == np.count_nonzero(ticks % r.sensor_ticks == 0)
-    assert counts.jddag == np.count_nonzero(ticks % r.jddag_ticks == 0)
+    assert counts.jddag == np.count_nonzero(ticks % r.law_ticks == 0)
     assert counts.servo == np.count_nonzero(ticks % r.servo_ticks == 0)
-    assert loop_counts(sc.with_(rejection=False)).jddag == 0
+    assert loop_counts(sc.with_(law=None)).jddag == 0
     assert loop_counts(sc.with_(integrator="rk4")).aba == 4 * n

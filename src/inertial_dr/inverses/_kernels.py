@@ -11,8 +11,11 @@ import math
 import numpy as np
 from numba import njit
 
-# The tolerances come in as arguments (``params``), not globals: numba freezes globals into
-# its disk cache, which is not invalidated when inverses.py changes them.
+# The tolerances come in as arguments (``params``, built by ``fast._kernel_params``), not
+# globals: numba freezes globals into its disk cache, which is not invalidated when the
+# modules defining them (fast.py, core/linalg.py) change.
+# params = [σ_min², margin, eig_tol, vec_tol, wrist_tol, rank_eps]
+S2, MARGIN, EIG_TOL, VEC_TOL, WRIST_TOL, RANK_EPS = range(6)
 _jit = njit(cache=True, nogil=True)
 
 
@@ -175,9 +178,10 @@ def pinv3(J, r, s2, margin, eig_tol, vec_tol, out):
 
 
 @_jit
-def pinv3_svd(J, r, s2, out):
+def pinv3_svd(J, r, s2, rank_eps, out):
     """The same thresholded pseudoinverse from LAPACK's SVD, for the blocks the closed form
-    declines. False (reference path) if a singular value ties with the threshold or the
+    declines, with the keep rule of core.linalg.keep_singular_values (``rank_eps`` is its
+    RANK_EPS). False (reference path) if a singular value ties with the threshold or the
     machine-precision floor to within rounding, where two SVD builds could decide apart."""
     A = np.empty((3, 3))
     for i in range(3):
@@ -185,9 +189,8 @@ def pinv3_svd(J, r, s2, out):
             A[i, j] = J[r + i, r + j]
     U, S, Vt = np.linalg.svd(A)
     sigma_min = math.sqrt(s2)
-    eps = 2.220446049250313e-16
-    floor = eps * 3.0 * S[0]
-    tie = 64.0 * eps * max(S[0], sigma_min)
+    floor = rank_eps * 3.0 * S[0]
+    tie = 64.0 * rank_eps * max(S[0], sigma_min)
     out[:, :] = 0.0
     for k in range(3):
         if abs(S[k] - sigma_min) <= tie or (abs(S[k] - floor) <= tie and sigma_min <= S[k] + tie):
@@ -246,40 +249,180 @@ def compose_3_E(J, p, R, X, Z, out):
 
 
 @_jit
-def _jddag_3_E_into(J, p, R, s2, margin, eig_tol, vec_tol, wrist_tol, X, Z, out):
-    """ᵏJ‡_{3,E} into ``out``. Returns 0 (done in closed form), 1 (done, a block needed
-    LAPACK's SVD), 2 (undecidable here: use the reference) or 3 (invalid input: the
-    reference path raises its error). X, Z: 3×3 scratch."""
-    if not valid_wrist_jacobian(J, wrist_tol):
+def _all_finite(A):
+    for x in A.flat:
+        if not math.isfinite(x):
+            return False
+    return True
+
+
+@_jit
+def block_pinvs(J, params, X, Z):
+    """B† into X and E† into Z for a 6×6 ``J = [[B, 0], [D, E]]``. Returns 0 (closed form),
+    1 (a block needed LAPACK's SVD), 2 (undecidable here: use the reference) or 3 (invalid
+    input: the reference path raises its error)."""
+    if not valid_wrist_jacobian(J, params[WRIST_TOL]):
         return 3
+    s2, margin, eig_tol, vec_tol = params[S2], params[MARGIN], params[EIG_TOL], params[VEC_TOL]
     code = 0
     if not pinv3(J, 0, s2, margin, eig_tol, vec_tol, X):
-        if not pinv3_svd(J, 0, s2, X):
+        if not pinv3_svd(J, 0, s2, params[RANK_EPS], X):
             return 2
         code = 1
     if not pinv3(J, 3, s2, margin, eig_tol, vec_tol, Z):
-        if not pinv3_svd(J, 3, s2, Z):
+        if not pinv3_svd(J, 3, s2, params[RANK_EPS], Z):
             return 2
         code = 1
-    compose_3_E(J, p, R, X, Z, out)
+    return code
+
+
+@_jit
+def _jddag_3_E_into(J, p, R, params, X, Z, out):
+    """ᵏJ‡_{3,E} into ``out``; the code of :func:`block_pinvs` (3 also for non-finite p, R).
+    X, Z: 3×3 scratch."""
+    if not (_all_finite(p) and _all_finite(R)):
+        return 3
+    code = block_pinvs(J, params, X, Z)
+    if code < 2:
+        compose_3_E(J, p, R, X, Z, out)
     return code
 
 
 @_jit
 def jddag_3_E(J, p, R, params, out):
-    """One ᵏJ‡_{3,E}; ``params`` = [σ_min², margin, eig_tol, vec_tol, wrist_tol]."""
-    return _jddag_3_E_into(
-        J, p, R, params[0], params[1], params[2], params[3], params[4], np.empty((3, 3)), np.empty((3, 3)), out
-    )
+    """One ᵏJ‡_{3,E}; ``params`` as built by ``fast._kernel_params``."""
+    return _jddag_3_E_into(J, p, R, params, np.empty((3, 3)), np.empty((3, 3)), out)
 
 
 @_jit
 def jddag_3_E_batch(J, p, R, params, out, codes):
     X = np.empty((3, 3))
     Z = np.empty((3, 3))
-    s2, margin, eig_tol, vec_tol, wrist_tol = params[0], params[1], params[2], params[3], params[4]
     for n in range(J.shape[0]):
-        codes[n] = _jddag_3_E_into(J[n], p[n], R[n], s2, margin, eig_tol, vec_tol, wrist_tol, X, Z, out[n])
+        codes[n] = _jddag_3_E_into(J[n], p[n], R[n], params, X, Z, out[n])
+
+
+@_jit
+def _jddag_into(J, params, X, Z, out):
+    """J‡ = [[X, 0], [−Z D X, Z]] (Eq. 2.27) into ``out``; the code of :func:`block_pinvs`."""
+    code = block_pinvs(J, params, X, Z)
+    if code >= 2:
+        return code
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = X[i, j]
+            out[i, 3 + j] = 0.0
+            out[3 + i, 3 + j] = Z[i, j]
+    for i in range(3):  # (−E† D) B†, in the reference's order
+        zd0 = Z[i, 0] * J[3, 0] + Z[i, 1] * J[4, 0] + Z[i, 2] * J[5, 0]
+        zd1 = Z[i, 0] * J[3, 1] + Z[i, 1] * J[4, 1] + Z[i, 2] * J[5, 1]
+        zd2 = Z[i, 0] * J[3, 2] + Z[i, 1] * J[4, 2] + Z[i, 2] * J[5, 2]
+        for j in range(3):
+            out[3 + i, j] = -(zd0 * X[0, j] + zd1 * X[1, j] + zd2 * X[2, j])
+    return code
+
+
+@_jit
+def jddag(J, params, out):
+    """One J‡ of a 6×6 J into ``out``; the code of :func:`block_pinvs`."""
+    return _jddag_into(J, params, np.empty((3, 3)), np.empty((3, 3)), out)
+
+
+@_jit
+def jddag_batch(J, params, out, codes):
+    X = np.empty((3, 3))
+    Z = np.empty((3, 3))
+    for n in range(J.shape[0]):
+        codes[n] = _jddag_into(J[n], params, X, Z, out[n])
+
+
+@_jit
+def _certified_inverse_into(J, s2, margin, eig_tol, G, A, piv, out):
+    """J⁻¹ (n×n) into ``out`` if every singular value of J is certified above the threshold:
+    G − cI positive definite (Cholesky pivots of G = JᵀJ, backward stable) with
+    c = σ_min² (1 + margin) + eig_tol ‖J‖_F², so J† = J⁻¹ and cond(J) < eig_tol^−½.
+    Returns 0 (done) or 2 (not certified, or not finite: use the reference).
+    G, A: n×n scratch; piv: n integers."""
+    n = J.shape[0]
+    t = 0.0
+    for i in range(n):
+        for j in range(i, n):
+            acc = 0.0
+            for k in range(n):
+                acc += J[k, i] * J[k, j]
+            G[i, j] = acc
+        t += G[i, i]
+    if not (t > 0.0 and math.isfinite(t)):
+        return 2
+    c = s2 * (1.0 + margin) + eig_tol * t
+    for j in range(n):  # Cholesky of G − cI in the upper triangle: G = RᵀR
+        d = G[j, j] - c
+        for k in range(j):
+            d -= G[k, j] * G[k, j]
+        if not d > 0.0:
+            return 2
+        d = math.sqrt(d)
+        G[j, j] = d
+        for i in range(j + 1, n):
+            acc = G[j, i]
+            for k in range(j):
+                acc -= G[k, j] * G[k, i]
+            G[j, i] = acc / d
+    # LU with partial pivoting (as LAPACK's getrf), then J⁻¹ = U⁻¹ L⁻¹ P column by column
+    for i in range(n):
+        for j in range(n):
+            A[i, j] = J[i, j]
+    for k in range(n):
+        p = k
+        for i in range(k + 1, n):
+            if abs(A[i, k]) > abs(A[p, k]):
+                p = i
+        piv[k] = p
+        if p != k:
+            for j in range(n):
+                A[k, j], A[p, j] = A[p, j], A[k, j]
+        inv = 1.0 / A[k, k]
+        for i in range(k + 1, n):
+            A[i, k] *= inv
+            f = A[i, k]
+            for j in range(k + 1, n):
+                A[i, j] -= f * A[k, j]
+    for i in range(n):
+        for j in range(n):
+            out[i, j] = 1.0 if i == j else 0.0
+    for k in range(n):  # out = P I
+        p = piv[k]
+        if p != k:
+            for j in range(n):
+                out[k, j], out[p, j] = out[p, j], out[k, j]
+    for j in range(n):
+        for i in range(n):  # L y = b (unit lower)
+            acc = out[i, j]
+            for k in range(i):
+                acc -= A[i, k] * out[k, j]
+            out[i, j] = acc
+        for i in range(n - 1, -1, -1):  # U x = y
+            acc = out[i, j]
+            for k in range(i + 1, n):
+                acc -= A[i, k] * out[k, j]
+            out[i, j] = acc / A[i, i]
+    return 0
+
+
+@_jit
+def certified_inverse(J, params, out):
+    """One J⁻¹ = J† of a square J into ``out``; 0 or 2 as :func:`_certified_inverse_into`."""
+    n = J.shape[0]
+    return _certified_inverse_into(J, params[S2], params[MARGIN], params[EIG_TOL], np.empty((n, n)),
+                                   np.empty((n, n)), np.empty(n, dtype=np.int64), out)
+
+
+@_jit
+def certified_inverse_batch(J, params, out, codes):
+    n = J.shape[1]
+    G, A, piv = np.empty((n, n)), np.empty((n, n)), np.empty(n, dtype=np.int64)
+    for m in range(J.shape[0]):
+        codes[m] = _certified_inverse_into(J[m], params[S2], params[MARGIN], params[EIG_TOL], G, A, piv, out[m])
 
 
 @_jit
@@ -298,8 +441,7 @@ def jddag_law_step(J0, R_0_6, p_9, p_E, R_0_3, T_meas, T_des, A, params, J6, JD,
         for j in range(6):
             J6[i, j] = R_0_6[0, i] * J0[0, j] + R_0_6[1, i] * J0[1, j] + R_0_6[2, i] * J0[2, j]
             J6[3 + i, j] = R_0_6[0, i] * J0[3, j] + R_0_6[1, i] * J0[4, j] + R_0_6[2, i] * J0[5, j]
-    code = _jddag_3_E_into(J6, p, R, params[0], params[1], params[2], params[3], params[4],
-                           np.empty((3, 3)), np.empty((3, 3)), JD)
+    code = _jddag_3_E_into(J6, p, R, params, np.empty((3, 3)), np.empty((3, 3)), JD)
     if code >= 2:
         return code
     # e = [p_d − p; ΔR(3,2), ΔR(1,3), ΔR(2,1)] with ΔR = R_d Rᵀ (Eq. 3.37–3.40)

@@ -3,14 +3,22 @@ vectorised in numpy or compiled with numba (``_kernels``), and ᵏJ‡_{3,E} in 
 
 from __future__ import annotations
 
-import functools
-import importlib.util
 import math
 
 import numpy as np
 
-from inertial_dr.core.errors import ConfigurationError, ShapeError
-from inertial_dr.inverses.reference import WRIST_BLOCK_TOL, _check_sigma_min, approx_pseudo_inverse, wrist_blocks
+from inertial_dr.core.errors import ShapeError
+from inertial_dr.inverses._compiled import (
+    FAST_EIG_TOL,
+    FAST_MARGIN,
+    KERNELS,
+    PARAMS,
+    load_kernels,
+    numba_available,
+    resolve_backend,
+)
+from inertial_dr.inverses._compiled import kernel_params as _kernel_params
+from inertial_dr.inverses.reference import approx_pseudo_inverse, check_sigma_min, wrist_blocks
 
 # ------------------------------------------------------------------ fast J‡ (same values)
 #
@@ -18,19 +26,6 @@ from inertial_dr.inverses.reference import WRIST_BLOCK_TOL, _check_sigma_min, ap
 # and E† = E⁻¹ exactly, so J‡ is the block inverse, computed from adjugates. Every other
 # matrix (a block at, near or below σ_min, or ill-conditioned) takes the reference SVD path,
 # so the threshold decision is always the reference's.
-
-#: A block takes the closed form only if λ_min(BᵀB) > σ_min² (1 + FAST_MARGIN): far enough
-#: above the threshold that rounding cannot flip the reference's keep/drop decision.
-FAST_MARGIN = 1e-6
-#: ... and every eigenvalue of BᵀB farther than FAST_EIG_TOL ‖B‖_F² from σ_min²: this covers
-#: the closed-form eigenvalues' rounding error, and keeps the adjugate inverse's condition
-#: number below ~3e3, so it agrees with the SVD to ~1e-12 relative.
-FAST_EIG_TOL = 1e-7
-#: A dropped (or kept) singular direction is used in closed form only if its estimated
-#: error, eps ‖B‖_F³ / (λ (λ − λ_next)), is below FAST_VECTOR_TOL.
-FAST_VECTOR_TOL = 1e-12
-
-BACKENDS = ("auto", "numba", "numpy")
 
 
 def _certified_inv3(A: np.ndarray, s2: float) -> tuple[np.ndarray, np.ndarray]:
@@ -67,10 +62,24 @@ def _certified_inv3(A: np.ndarray, s2: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 def approx_pseudo_inverse_fast(J, sigma_min: float = 0.0) -> np.ndarray:
-    """:func:`approx_pseudo_inverse`, vectorised in closed form; same values (to ~1e-15 at
-    σ_min = 0.1) and the same errors. Matrices near the threshold use the reference."""
-    sigma_min = _check_sigma_min(sigma_min)
+    """The reference :func:`~inertial_dr.inverses.reference.approx_pseudo_inverse`, vectorised
+    in closed form in numpy: same values (to ~1e-15 at σ_min = 0.1) and the same errors.
+    Matrices near the threshold, and 6×n ones with n > 6, use the reference.
+
+    Parameters
+    ----------
+    J : array_like, shape (..., 6, n), n ≥ 6
+    sigma_min : float
+        Threshold σ_min ≥ 0.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., n, 6)
+    """
+    sigma_min = check_sigma_min(sigma_min)
     B, D, E = wrist_blocks(J)
+    if B.shape[-1] != 3:  # a 6×n J, n > 6: the closed form is for 3×3 blocks
+        return approx_pseudo_inverse(J, sigma_min)
     batch = B.shape[:-2]
     B, D, E = (x.reshape(-1, 3, 3) for x in (B, D, E))
     B_inv, B_ok = _certified_inv3(B, sigma_min**2)
@@ -90,12 +99,8 @@ def approx_pseudo_inverse_fast(J, sigma_min: float = 0.0) -> np.ndarray:
 def frame_map_9_E(p_9_E_in_6, R_6_k=None) -> np.ndarray:
     """(⁶Φ_{9,E})⁻¹ ⁶ₖR = [[R, p̃R], [0, R]] for stacks of p (..., 3) and R (..., 3, 3):
     right-multiplying ⁶J‡_{3,9} by it gives ᵏJ‡_{3,E} (Section 2.4.3)."""
-    p = np.asarray(p_9_E_in_6, dtype=float)
-    if p.shape[-1:] != (3,):
-        raise ShapeError(f"p_9_E_in_6 must have shape (..., 3), got {p.shape}")
-    R = np.broadcast_to(np.eye(3), p.shape[:-1] + (3, 3)) if R_6_k is None else np.asarray(R_6_k, dtype=float)
-    if R.shape[-2:] != (3, 3):
-        raise ShapeError(f"R_6_k must have shape (..., 3, 3), got {R.shape}")
+    p = _as_float_array(p_9_E_in_6, (3,), "p_9_E_in_6")
+    R = np.broadcast_to(np.eye(3), p.shape[:-1] + (3, 3)) if R_6_k is None else _as_float_array(R_6_k, (3, 3), "R_6_k")
     batch = np.broadcast_shapes(p.shape[:-1], R.shape[:-2])
     p = np.broadcast_to(p, batch + (3,))
     R = np.broadcast_to(R, batch + (3, 3))
@@ -110,66 +115,33 @@ def frame_map_9_E(p_9_E_in_6, R_6_k=None) -> np.ndarray:
     return out
 
 
-_KERNELS: dict = {}
-
-
-@functools.cache
-def numba_available() -> bool:
-    """True when the compiled J‡ kernels can be used (numba is an optional dependency)."""
-    try:
-        return importlib.util.find_spec("numba") is not None
-    except (ImportError, ValueError):  # e.g. a module entry blocked in sys.modules
-        return False
-
-
-def _numba_kernels():
-    """(single, batch) compiled kernels; imported (and compiled or loaded from numba's disk
-    cache) on first use, so ``import inertial_dr`` does not pay for numba."""
-    if not _KERNELS:
-        try:
-            from inertial_dr.inverses import _kernels as k
-        except ImportError:
-            raise ImportError(
-                "backend='numba' needs numba: pip install 'inertial_dr[fast]' (or use backend='numpy')"
-            ) from None
-        _KERNELS.update(single=k.jddag_3_E, batch=k.jddag_3_E_batch, law=k.jddag_law_step)
-    return _KERNELS["single"], _KERNELS["batch"]
-
-
 def jddag_law_kernel(sigma_min: float):
     """(compiled J‡-law step, its parameters) for ``control.JddagLaw``, or None without numba."""
     if not numba_available():
         return None
-    _numba_kernels()
-    return _KERNELS["law"], _kernel_params(_check_sigma_min(sigma_min))
+    return load_kernels()["law"], _kernel_params(check_sigma_min(sigma_min))
 
 
 def _as_float_array(x, shape_tail: tuple, name: str) -> np.ndarray:
+    """x as a C-contiguous finite float64 array of shape (..., *shape_tail), or ShapeError."""
     if type(x) is not np.ndarray or x.dtype != np.float64 or not x.flags.c_contiguous:
+        if np.iscomplexobj(x):
+            raise ShapeError(f"{name} must be real, got complex values")
         try:
             x = np.ascontiguousarray(x, dtype=float)
         except (TypeError, ValueError) as exc:
             raise ShapeError(f"{name} must be numeric: {exc}") from None
     if x.shape[x.ndim - len(shape_tail) :] != shape_tail:
         raise ShapeError(f"{name} must have shape (..., {', '.join(map(str, shape_tail))}), got {x.shape}")
+    if not np.isfinite(x).all():
+        raise ShapeError(f"{name} contains NaN or inf")
     return x
 
 
-_PARAMS: dict = {}  # σ_min → kernel parameter array, for validated σ_min only
 _F64 = np.dtype(np.float64)
 # R_6_k for k = 6. Only ever read, but left writable: numba compiles a second version of a
 # kernel for read-only arrays.
 _EYE3 = np.eye(3)
-
-
-def _kernel_params(sigma_min: float) -> np.ndarray:
-    params = _PARAMS.get(sigma_min)
-    if params is None:
-        if len(_PARAMS) > 256:
-            _PARAMS.clear()
-        params = _PARAMS[sigma_min] = np.array(
-            [sigma_min * sigma_min, FAST_MARGIN, FAST_EIG_TOL, FAST_VECTOR_TOL, WRIST_BLOCK_TOL])
-    return params
 
 
 def approx_pseudo_inverse_3_E(J_3_9_in_6, p_9_E_in_6, R_6_k=None, sigma_min: float = 0.0, backend: str = "auto"):
@@ -187,9 +159,9 @@ def approx_pseudo_inverse_3_E(J_3_9_in_6, p_9_E_in_6, R_6_k=None, sigma_min: flo
     """
     # One configuration as float64 arrays, kernels loaded: nothing else to check (the
     # kernel itself checks finiteness and the block structure).
-    if ((backend == "auto" or backend == "numba") and _KERNELS and type(sigma_min) is float and type(J_3_9_in_6) is np.ndarray
-            and type(p_9_E_in_6) is np.ndarray):
-        params = _PARAMS.get(sigma_min)
+    if ((backend == "auto" or backend == "numba") and KERNELS and type(sigma_min) is float
+            and type(J_3_9_in_6) is np.ndarray and type(p_9_E_in_6) is np.ndarray):
+        params = PARAMS.get(sigma_min)
         R = _EYE3 if R_6_k is None else R_6_k
         if (
             params is not None
@@ -198,32 +170,29 @@ def approx_pseudo_inverse_3_E(J_3_9_in_6, p_9_E_in_6, R_6_k=None, sigma_min: flo
             and type(R) is np.ndarray and R.shape == (3, 3) and R.dtype is _F64
         ):
             out = np.empty((6, 6))
-            if _KERNELS["single"](J_3_9_in_6, p_9_E_in_6, R, params, out) >= 2:
+            if KERNELS["jddag_3_E"](J_3_9_in_6, p_9_E_in_6, R, params, out) >= 2:
                 return approx_pseudo_inverse(J_3_9_in_6, sigma_min) @ frame_map_9_E(p_9_E_in_6, R)
             return out
     return _approx_pseudo_inverse_3_E(J_3_9_in_6, p_9_E_in_6, R_6_k, sigma_min, backend)
 
 
 def _approx_pseudo_inverse_3_E(J_3_9_in_6, p_9_E_in_6, R_6_k, sigma_min, backend):
-    if backend == "auto":
-        backend = "numba" if numba_available() else "numpy"
-    elif backend not in BACKENDS:
-        raise ConfigurationError(f"unknown backend {backend!r}; expected one of {BACKENDS}")
+    backend = resolve_backend(backend)
     J = _as_float_array(J_3_9_in_6, (6, 6), "J_3_9_in_6")
     p = _as_float_array(p_9_E_in_6, (3,), "p_9_E_in_6")
     R = _EYE3 if R_6_k is None else _as_float_array(R_6_k, (3, 3), "R_6_k")
     if type(sigma_min) is not float or not 0.0 <= sigma_min < math.inf:
-        sigma_min = _check_sigma_min(sigma_min)
+        sigma_min = check_sigma_min(sigma_min)
     if backend == "numpy":
         if J.ndim == 2 and p.ndim == 1 and R.ndim == 2:
             # One matrix: numpy's per-call overhead makes the reference SVDs the cheaper route.
             return approx_pseudo_inverse(J, sigma_min) @ frame_map_9_E(p, R)
         return approx_pseudo_inverse_fast(J, sigma_min) @ frame_map_9_E(p, R)
-    single, batch = _numba_kernels()
+    kernels = load_kernels()
     params = _kernel_params(sigma_min)
     if J.ndim == 2 and p.ndim == 1 and R.ndim == 2:
         out = np.empty((6, 6))
-        if single(J, p, R, params, out) >= 2:  # undecidable in the kernel, or invalid input
+        if kernels["jddag_3_E"](J, p, R, params, out) >= 2:  # undecidable in the kernel, or invalid input
             return approx_pseudo_inverse(J, sigma_min) @ frame_map_9_E(p, R)
         return out
     shape = np.broadcast_shapes(J.shape[:-2], p.shape[:-1], R.shape[:-2])
@@ -232,7 +201,7 @@ def _approx_pseudo_inverse_3_E(J_3_9_in_6, p_9_E_in_6, R_6_k, sigma_min, backend
     Rn = np.ascontiguousarray(np.broadcast_to(R, shape + (3, 3))).reshape(-1, 3, 3)
     out = np.empty(Jn.shape)
     codes = np.empty(Jn.shape[0], dtype=np.int64)
-    batch(Jn, pn, Rn, params, out, codes)
+    kernels["jddag_3_E_batch"](Jn, pn, Rn, params, out, codes)
     slow = codes >= 2
     if slow.any():
         out[slow] = approx_pseudo_inverse(Jn[slow], sigma_min) @ frame_map_9_E(pn[slow], Rn[slow])

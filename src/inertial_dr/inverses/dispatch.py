@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from inertial_dr.core.errors import ShapeError
+from inertial_dr.core.errors import ConfigurationError, ShapeError
 from inertial_dr.inverses import reference
 from inertial_dr.inverses._compiled import KERNELS, PARAMS, kernel_params, load_kernels, resolve_backend
 from inertial_dr.inverses.fast import approx_pseudo_inverse_fast
@@ -145,8 +145,11 @@ def pseudo_inverse(J, sigma_min: float = 0.0, backend: str = "auto") -> np.ndarr
     backend = resolve_backend(backend)
     stack = _as_6x6_stack(J)
     if stack is None or backend == "numpy":
-        return reference.pseudo_inverse(J, sigma_min)  # checks J, then σ_min
-    sigma_min = reference.check_sigma_min(sigma_min)
+        return reference.pseudo_inverse(J, sigma_min)
+    try:
+        sigma_min = reference.check_sigma_min(sigma_min)
+    except ConfigurationError:
+        return reference.pseudo_inverse(J, sigma_min)  # raises J's error first, as the reference does
     k = load_kernels()
     return _run(stack, k["inverse"], k["inverse_batch"], kernel_params(sigma_min),
                 lambda A: reference.pseudo_inverse(A, sigma_min), 1)

@@ -170,9 +170,9 @@ def approx_pseudo_inverse_3_E(J_3_9_in_6, p_9_E_in_6, R_6_k=None, sigma_min: flo
             and type(R) is np.ndarray and R.shape == (3, 3) and R.dtype is _F64
         ):
             out = np.empty((6, 6))
-            if KERNELS["jddag_3_E"](J_3_9_in_6, p_9_E_in_6, R, params, out) >= 2:
-                return approx_pseudo_inverse(J_3_9_in_6, sigma_min) @ frame_map_9_E(p_9_E_in_6, R)
-            return out
+            if KERNELS["jddag_3_E"](J_3_9_in_6, p_9_E_in_6, R, params, out) < 2:
+                return out
+            # invalid input (the checked path raises its error) or a tie (the reference decides)
     return _approx_pseudo_inverse_3_E(J_3_9_in_6, p_9_E_in_6, R_6_k, sigma_min, backend)
 
 

@@ -127,7 +127,7 @@ def test_synthetic_blocks_cover_every_branch(rng, backend, sB, sE):
     assert_close(approx_pseudo_inverse_fast(J, sigma_min), approx_pseudo_inverse(J, sigma_min))
 
 
-@pytest.mark.skipif(not fast.numba_available(), reason="numba not installed")
+@needs_numba
 def test_compiled_kernel_takes_the_closed_form_almost_everywhere(robot, rng):
     """The equality tests above would pass trivially if every matrix fell back to the
     reference: the kernel must decide in closed form for nearly all configurations,
@@ -147,7 +147,7 @@ def test_compiled_kernel_takes_the_closed_form_almost_everywhere(robot, rng):
     assert np.all(codes <= 1)  # the rest by LAPACK inside the kernel; none left to the reference
 
 
-@pytest.mark.skipif(not fast.numba_available(), reason="numba not installed")
+@needs_numba
 def test_compiled_kernel_leaves_only_threshold_ties_to_the_reference(robot, rng):
     from inertial_dr.inverses import _kernels as kern
 
@@ -209,13 +209,12 @@ def test_fast_raises_the_reference_errors(robot, q_nominal, backend):
         approx_pseudo_inverse_fast(bad, 0.1)
 
 
-@pytest.mark.skipif(not fast.numba_available(), reason="numba not installed")
+@needs_numba
 @pytest.mark.parametrize("sigma_min", [0.1, 0.0])
 def test_compiled_law_step_equals_the_numpy_law(robot, rng, sigma_min):
     """JddagLaw.delta_theta on the compiled step equals its numpy path (Eq. 3.6) at random,
     singular and near-singular configurations, for a non-trivial K_c."""
     from inertial_dr.control import JddagLaw
-    from inertial_dr.studies.cirsse130.closed_forms import SINGULAR_JOINT, SINGULARITIES, singular_configuration
     from inertial_dr.kinematics.poses import frame_pose
 
     q0 = np.r_[0.0, 0.0, 0.0, np.radians((4, -20, 160, 0, 40, 0))]
@@ -392,9 +391,33 @@ def test_compiled_maps_answer_in_the_kernel_almost_everywhere(robot, rng):
     assert np.all(codes[cond > np.sqrt(6 / FAST_EIG_TOL)] == 2)  # ‖J‖_F ≤ √6 ‖J‖₂
     kern.certified_inverse_batch(J_3_E, fast._kernel_params(0.1), out, codes)
     assert np.all(codes[s[:, -1] < 0.1] == 2)  # J† drops a value: never J⁻¹
+    kern.pseudo_inverse_batch(J_3_E, fast._kernel_params(0.1), out, codes)
+    assert np.all(codes[s[:, -1] < 0.1] == 1) and np.all(codes[s[:, -1] > 0.2] == 0)
+    assert np.mean(codes <= 1) > 0.9
     kern.jddag_batch(J_3_9, fast._kernel_params(0.1), out, codes)
     assert np.all(codes <= 1)
     assert np.mean(codes == 0) > 0.9
+
+
+@needs_numba
+@pytest.mark.parametrize("s,sigma_min,code", [
+    ([2.0, 1.5, 1.0, 0.7, 0.5, 0.3], 0.1, 0),  # all kept, well conditioned: LU
+    ([2.0, 1.5, 1.0, 0.7, 0.5, 0.05], 0.1, 1),  # one dropped, far from the kept: the kernel's SVD
+    ([2.0, 1.5, 1.0, 0.7, 0.5, 0.0], 0.1, 1),  # rank 5
+    ([2.0, 1.5, 1.0, 0.7, 0.5, 0.0], 0.0, 2),  # rank 5, σ_min = 0: rounding noise at the floor
+    ([2.0, 1.5, 1.0, 0.10005, 0.09995, 0.05], 0.1, 2),  # kept and dropped 1e-4 apart: the reference
+    ([1.0, 1.0, 1.0, 1.0, 1.0, 1e-5], 0.0, 2),  # a kept value at 1e-5 s_max: the reference
+    ([1.0, 1.0, 1.0, 1.0, 0.1, 1e-5], 0.1, 2),  # a value at σ_min: the reference
+])
+def test_compiled_pseudo_inverse_leaves_ill_posed_cases_to_the_reference(rng, s, sigma_min, code):
+    from inertial_dr.inverses import _kernels as kern
+
+    J = matrix_with_singular_values(rng, s)
+    if code == 2 and s[4] == 0.1:
+        J *= 0.1 / np.linalg.svd(J, compute_uv=False)[4]  # exactly at the threshold in double precision
+    out = np.empty((6, 6))
+    assert kern.pseudo_inverse(J, fast._kernel_params(sigma_min), out) == code
+    assert_same_outcome("pseudo_inverse", J, sigma_min, "numba")
 
 
 # --------------------------------------------------------- ᵏJ‡_{3,E}: NaN and inf are refused

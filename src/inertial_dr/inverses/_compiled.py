@@ -24,6 +24,11 @@ FAST_EIG_TOL = 1e-7
 #: error, eps ‖B‖_F³ / (λ (λ − λ_next)), is below FAST_VECTOR_TOL.
 FAST_VECTOR_TOL = 1e-12
 
+#: J† by the kernel's own SVD only if the smallest kept singular value, and its gap to the
+#: largest dropped one, are at least FAST_SVD_GAP · s_max: J† then agrees with the
+#: reference's SVD to ~1e-12 relative whichever LAPACK build computed either.
+FAST_SVD_GAP = 1e-3
+
 BACKENDS = ("auto", "numba", "numpy")
 
 #: name → compiled kernel, filled on first use (empty: not loaded yet).
@@ -60,6 +65,7 @@ def load_kernels() -> dict:
             jddag_3_E=k.jddag_3_E, jddag_3_E_batch=k.jddag_3_E_batch, law=k.jddag_law_step,
             jddag=k.jddag, jddag_batch=k.jddag_batch,
             inverse=k.certified_inverse, inverse_batch=k.certified_inverse_batch,
+            pinv=k.pseudo_inverse, pinv_batch=k.pseudo_inverse_batch,
         )
     return KERNELS
 
@@ -80,11 +86,11 @@ def resolve_backend(backend: str) -> str:
 
 def kernel_params(sigma_min: float) -> np.ndarray:
     """The kernels' ``params`` for a validated σ_min: [σ_min², margin, eig_tol, vec_tol,
-    wrist_tol, rank_eps] (indices named in ``_kernels``)."""
+    wrist_tol, rank_eps, svd_gap] (indices named in ``_kernels``)."""
     params = PARAMS.get(sigma_min)
     if params is None:
         if len(PARAMS) > 256:
             PARAMS.clear()
         params = PARAMS[sigma_min] = np.array(
-            [sigma_min * sigma_min, FAST_MARGIN, FAST_EIG_TOL, FAST_VECTOR_TOL, WRIST_BLOCK_TOL, RANK_EPS])
+            [sigma_min * sigma_min, FAST_MARGIN, FAST_EIG_TOL, FAST_VECTOR_TOL, WRIST_BLOCK_TOL, RANK_EPS, FAST_SVD_GAP])
     return params

@@ -14,8 +14,8 @@ from numba import njit
 # The tolerances come in as arguments (``params``, built by ``fast._kernel_params``), not
 # globals: numba freezes globals into its disk cache, which is not invalidated when the
 # modules defining them (fast.py, core/linalg.py) change.
-# params = [σ_min², margin, eig_tol, vec_tol, wrist_tol, rank_eps]
-S2, MARGIN, EIG_TOL, VEC_TOL, WRIST_TOL, RANK_EPS = range(6)
+# params = [σ_min², margin, eig_tol, vec_tol, wrist_tol, rank_eps, svd_gap]
+S2, MARGIN, EIG_TOL, VEC_TOL, WRIST_TOL, RANK_EPS, SVD_GAP = range(7)
 _jit = njit(cache=True, nogil=True)
 
 
@@ -423,6 +423,60 @@ def certified_inverse_batch(J, params, out, codes):
     G, A, piv = np.empty((n, n)), np.empty((n, n)), np.empty(n, dtype=np.int64)
     for m in range(J.shape[0]):
         codes[m] = _certified_inverse_into(J[m], params[S2], params[MARGIN], params[EIG_TOL], G, A, piv, out[m])
+
+
+@_jit
+def _svd_pinv_into(J, s2, rank_eps, gap_tol, out):
+    """J† from LAPACK's SVD, in the kernel, with the keep rule of core.linalg. False (use the
+    reference) at a threshold tie, or where the smallest kept singular value, or its gap to
+    the largest dropped one, is below gap_tol · s_max: there two SVD builds could differ."""
+    m, n = J.shape
+    U, S, Vt = np.linalg.svd(J)
+    sigma_min = math.sqrt(s2)
+    floor = rank_eps * max(m, n) * S[0]
+    tie = 64.0 * rank_eps * max(S[0], sigma_min)
+    r = 0  # kept: S[:r] (S is decreasing)
+    for k in range(S.size):
+        if abs(S[k] - sigma_min) <= tie or (abs(S[k] - floor) <= tie and sigma_min <= S[k] + tie):
+            return False
+        if S[k] >= sigma_min and S[k] > floor:
+            r = k + 1
+    gap = gap_tol * S[0]
+    if r > 0 and (S[r - 1] < gap or (r < S.size and S[r - 1] - S[r] < gap)):
+        return False
+    out[:, :] = 0.0
+    for k in range(r):
+        inv = 1.0 / S[k]
+        for i in range(n):
+            vi = Vt[k, i] * inv
+            for j in range(m):
+                out[i, j] += vi * U[j, k]
+    return True
+
+
+@_jit
+def _pinv_into(J, params, G, A, piv, out):
+    """J† of a square J: 0 (certified J⁻¹), 1 (SVD in the kernel) or 2 (use the reference)."""
+    if _certified_inverse_into(J, params[S2], params[MARGIN], params[EIG_TOL], G, A, piv, out) == 0:
+        return 0
+    if not _all_finite(J):
+        return 2
+    return 1 if _svd_pinv_into(J, params[S2], params[RANK_EPS], params[SVD_GAP], out) else 2
+
+
+@_jit
+def pseudo_inverse(J, params, out):
+    """One thresholded J† of a square J into ``out``; the code of :func:`_pinv_into`."""
+    n = J.shape[0]
+    return _pinv_into(J, params, np.empty((n, n)), np.empty((n, n)), np.empty(n, dtype=np.int64), out)
+
+
+@_jit
+def pseudo_inverse_batch(J, params, out, codes):
+    n = J.shape[1]
+    G, A, piv = np.empty((n, n)), np.empty((n, n)), np.empty(n, dtype=np.int64)
+    for m in range(J.shape[0]):
+        codes[m] = _pinv_into(J[m], params, G, A, piv, out[m])
 
 
 @_jit

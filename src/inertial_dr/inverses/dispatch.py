@@ -2,11 +2,13 @@
 (:mod:`inertial_dr.inverses.reference`), computed by compiled kernels (numba) or numpy's
 vectorised closed form where those can decide, and by the reference everywhere else.
 
-Agreement with the reference: at most 1e-12 · max(1, max|reference|) per entry. A kernel
-answers only where its certificate holds (every kept singular value of the block or matrix
-at least ~3e-4 of the largest and clear of σ_min, or a closed form whose error estimate is
-below 1e-12); a threshold tie, an ill-conditioned case and every invalid input go to the
-reference itself, which therefore also raises the errors.
+Agreement with the reference: at most 1e-12 · max(1, max|reference|) per entry (tested). A
+kernel answers only where it can vouch for that: J⁻¹ (= J†) by LU where every singular value
+is certified above σ_min and cond(J) < ~3e3; J† and J‡'s blocks by LAPACK's SVD inside the
+kernel where no singular value ties with σ_min and kept and dropped ones are well apart; J‡'s
+blocks in closed form where its error estimate is below 1e-12. Threshold ties,
+ill-conditioned cases and every invalid input go to the reference itself, which therefore
+also raises the errors.
 
 The fast path for one matrix is a C-contiguous float64 numpy array of shape (6, 6) with a
 Python float σ_min seen before; anything else (lists, other dtypes, batches, other shapes)
@@ -115,8 +117,10 @@ def pseudo_inverse(J, sigma_min: float = 0.0, backend: str = "auto") -> np.ndarr
 
     The values and errors of :func:`inertial_dr.inverses.reference.pseudo_inverse` (see the
     module docstring for the tolerance). With backend "numba", a 6×6 J whose singular values
-    are all certified above the threshold (so J† = J⁻¹) is inverted by a compiled LU; every
-    other J, and every J with backend "numpy", takes the reference SVD.
+    are all certified above the threshold (so J† = J⁻¹) is inverted by a compiled LU, and
+    any other 6×6 J takes LAPACK's SVD inside the kernel unless a singular value ties with
+    the threshold or kept and dropped values are closer than ``FAST_SVD_GAP`` · s_max; those,
+    other shapes, and every J with backend "numpy" take the reference SVD.
 
     Parameters
     ----------
@@ -141,7 +145,7 @@ def pseudo_inverse(J, sigma_min: float = 0.0, backend: str = "auto") -> np.ndarr
         params = _fast_single(J, sigma_min)
         if params is not None:
             out = np.empty((6, 6))
-            return out if KERNELS["inverse"](J, params, out) == 0 else reference.pseudo_inverse(J, sigma_min)
+            return out if KERNELS["pinv"](J, params, out) < 2 else reference.pseudo_inverse(J, sigma_min)
     backend = resolve_backend(backend)
     stack = _as_6x6_stack(J)
     if stack is None or backend == "numpy":
@@ -151,8 +155,8 @@ def pseudo_inverse(J, sigma_min: float = 0.0, backend: str = "auto") -> np.ndarr
     except ConfigurationError:
         return reference.pseudo_inverse(J, sigma_min)  # raises J's error first, as the reference does
     k = load_kernels()
-    return _run(stack, k["inverse"], k["inverse_batch"], kernel_params(sigma_min),
-                lambda A: reference.pseudo_inverse(A, sigma_min), 1)
+    return _run(stack, k["pinv"], k["pinv_batch"], kernel_params(sigma_min),
+                lambda A: reference.pseudo_inverse(A, sigma_min), 2)
 
 
 def inverse(J, backend: str = "auto") -> np.ndarray:

@@ -178,29 +178,47 @@ def pinv3(J, r, s2, margin, eig_tol, vec_tol, out):
 
 
 @_jit
+def kept_count(S, sigma_min, dim, rank_eps):
+    """How many of the decreasing singular values S of a matrix with max(m, n) = dim the keep
+    rule of core.linalg.keep_singular_values keeps (s ≥ σ_min and s > rank_eps·dim·s_max;
+    ``rank_eps`` is its RANK_EPS); −1 if one lies within rounding of σ_min or of that floor,
+    where two SVD builds could decide apart (then the reference decides)."""
+    floor = rank_eps * dim * S[0]
+    tie = 64.0 * rank_eps * max(S[0], sigma_min)
+    r = 0
+    for k in range(S.size):
+        if abs(S[k] - sigma_min) <= tie or (abs(S[k] - floor) <= tie and sigma_min <= S[k] + tie):
+            return -1
+        if S[k] >= sigma_min and S[k] > floor:
+            r = k + 1
+    return r
+
+
+@_jit
+def _svd_sum_into(U, S, Vt, r, out):
+    """out = Σ_{k<r} v_k u_kᵀ / s_k."""
+    out[:, :] = 0.0
+    for k in range(r):
+        inv = 1.0 / S[k]
+        for i in range(out.shape[0]):
+            vi = Vt[k, i] * inv
+            for j in range(out.shape[1]):
+                out[i, j] += vi * U[j, k]
+
+
+@_jit
 def pinv3_svd(J, r, s2, rank_eps, out):
     """The same thresholded pseudoinverse from LAPACK's SVD, for the blocks the closed form
-    declines, with the keep rule of core.linalg.keep_singular_values (``rank_eps`` is its
-    RANK_EPS). False (reference path) if a singular value ties with the threshold or the
-    machine-precision floor to within rounding, where two SVD builds could decide apart."""
+    declines; False (reference path) at a tie (see :func:`kept_count`)."""
     A = np.empty((3, 3))
     for i in range(3):
         for j in range(3):
             A[i, j] = J[r + i, r + j]
     U, S, Vt = np.linalg.svd(A)
-    sigma_min = math.sqrt(s2)
-    floor = rank_eps * 3.0 * S[0]
-    tie = 64.0 * rank_eps * max(S[0], sigma_min)
-    out[:, :] = 0.0
-    for k in range(3):
-        if abs(S[k] - sigma_min) <= tie or (abs(S[k] - floor) <= tie and sigma_min <= S[k] + tie):
-            return False
-        if S[k] >= sigma_min and S[k] > floor:
-            inv = 1.0 / S[k]
-            for i in range(3):
-                vi = Vt[k, i] * inv
-                for j in range(3):
-                    out[i, j] += vi * U[j, k]
+    n_kept = kept_count(S, math.sqrt(s2), 3, rank_eps)
+    if n_kept < 0:
+        return False
+    _svd_sum_into(U, S, Vt, n_kept, out)
     return True
 
 
@@ -427,30 +445,15 @@ def certified_inverse_batch(J, params, out, codes):
 
 @_jit
 def _svd_pinv_into(J, s2, rank_eps, gap_tol, out):
-    """J† from LAPACK's SVD, in the kernel, with the keep rule of core.linalg. False (use the
-    reference) at a threshold tie, or where the smallest kept singular value, or its gap to
-    the largest dropped one, is below gap_tol · s_max: there two SVD builds could differ."""
-    m, n = J.shape
+    """J† from LAPACK's SVD, in the kernel. False (use the reference) at a tie (see
+    :func:`kept_count`), or where the smallest kept singular value, or its gap to the largest
+    dropped one, is below gap_tol · s_max: there two SVD builds could give different J†."""
     U, S, Vt = np.linalg.svd(J)
-    sigma_min = math.sqrt(s2)
-    floor = rank_eps * max(m, n) * S[0]
-    tie = 64.0 * rank_eps * max(S[0], sigma_min)
-    r = 0  # kept: S[:r] (S is decreasing)
-    for k in range(S.size):
-        if abs(S[k] - sigma_min) <= tie or (abs(S[k] - floor) <= tie and sigma_min <= S[k] + tie):
-            return False
-        if S[k] >= sigma_min and S[k] > floor:
-            r = k + 1
+    r = kept_count(S, math.sqrt(s2), max(J.shape[0], J.shape[1]), rank_eps)
     gap = gap_tol * S[0]
-    if r > 0 and (S[r - 1] < gap or (r < S.size and S[r - 1] - S[r] < gap)):
+    if r < 0 or (r > 0 and (S[r - 1] < gap or (r < S.size and S[r - 1] - S[r] < gap))):
         return False
-    out[:, :] = 0.0
-    for k in range(r):
-        inv = 1.0 / S[k]
-        for i in range(n):
-            vi = Vt[k, i] * inv
-            for j in range(m):
-                out[i, j] += vi * U[j, k]
+    _svd_sum_into(U, S, Vt, r, out)
     return True
 
 

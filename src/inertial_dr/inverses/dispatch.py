@@ -95,7 +95,7 @@ def approx_pseudo_inverse(J, sigma_min: float = 0.0, backend: str = "auto") -> n
     ConfigurationError
         ``sigma_min`` is not a finite number ≥ 0, or ``backend`` is unknown.
     """
-    if backend == "auto" and KERNELS:
+    if KERNELS and (backend == "auto" or backend == "numba"):
         params = _fast_single(J, sigma_min)
         if params is not None:
             out = np.empty((6, 6))
@@ -141,7 +141,7 @@ def pseudo_inverse(J, sigma_min: float = 0.0, backend: str = "auto") -> np.ndarr
     ConfigurationError
         ``sigma_min`` is not a finite number ≥ 0, or ``backend`` is unknown.
     """
-    if backend == "auto" and KERNELS:
+    if KERNELS and (backend == "auto" or backend == "numba"):
         params = _fast_single(J, sigma_min)
         if params is not None:
             out = np.empty((6, 6))
@@ -187,7 +187,7 @@ def inverse(J, backend: str = "auto") -> np.ndarray:
     ConfigurationError
         ``backend`` is unknown.
     """
-    if backend == "auto" and KERNELS:
+    if KERNELS and (backend == "auto" or backend == "numba"):
         params = _fast_single(J, 0.0)
         if params is not None:
             out = np.empty((6, 6))

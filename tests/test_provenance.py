@@ -18,7 +18,7 @@ import pytest
 import inertial_dr
 from inertial_dr.core import provenance as P
 from inertial_dr.core.errors import ConfigurationError
-from inertial_dr.inverses import fast
+from inertial_dr.inverses import _compiled, fast
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -137,13 +137,13 @@ def test_approx_pseudo_inverse_3_E_runs_the_compiled_kernel_by_default(monkeypat
     J[:3, 3:] = 0.0
     p, R = np.array([0.0, 0.0, 0.239]), np.eye(3)
     fast.approx_pseudo_inverse_3_E(J, p, R, 0.1)  # loads the kernels
-    compiled, calls = fast._KERNELS["single"], []
+    compiled, calls = _compiled.KERNELS["jddag_3_E"], []
 
     def spy(*args):
         calls.append(args)
         return compiled(*args)
 
-    monkeypatch.setitem(fast._KERNELS, "single", spy)
+    monkeypatch.setitem(_compiled.KERNELS, "jddag_3_E", spy)
     out = fast.approx_pseudo_inverse_3_E(J, p, R, 0.1)
     assert len(calls) == 1
     np.testing.assert_allclose(out, fast.approx_pseudo_inverse_3_E(J, p, R, 0.1, backend="numpy"), rtol=1e-12,
@@ -151,14 +151,14 @@ def test_approx_pseudo_inverse_3_E_runs_the_compiled_kernel_by_default(monkeypat
 
 
 def test_a_cold_kernel_cache_says_so_once(tmp_path):
-    code = "from inertial_dr.inverses.fast import _numba_kernels\n_numba_kernels()\n_numba_kernels()\n"
+    code = "from inertial_dr.inverses._compiled import load_kernels\nload_kernels()\nload_kernels()\n"
     err = _run_python(code, NUMBA_CACHE_DIR=str(tmp_path)).stderr.splitlines()
-    assert [line for line in err if "compiling" in line] == ["inertial_dr: compiling J‡ kernels (first run only, ~10 s)"]
+    assert [line for line in err if "compiling" in line] == ["inertial_dr: compiling J‡ kernels (first run only, ~20 s)"]
 
 
 def test_a_warm_kernel_cache_is_silent(monkeypatch, capsys):
     fast.approx_pseudo_inverse_3_E(np.eye(6), np.zeros(3), None, 0.1, backend="numba")  # compiled or cached now
     capsys.readouterr()
-    monkeypatch.setattr(fast, "_KERNELS", {})
-    fast._numba_kernels()
+    monkeypatch.setattr(_compiled, "KERNELS", {})
+    _compiled.load_kernels()
     assert capsys.readouterr().err == ""

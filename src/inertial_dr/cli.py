@@ -17,7 +17,7 @@ from inertial_dr.core.errors import InertialDRError
 def _cmd_summary(args) -> int:
     from inertial_dr import kinematics as K
     from inertial_dr.studies.cirsse130 import closed_forms as CF
-    from inertial_dr.inverses.reference import approx_pseudo_inverse, pseudo_inverse
+    from inertial_dr.inverses import approx_pseudo_inverse, pseudo_inverse
     from inertial_dr.robots import load_robot
 
     robot = load_robot(args.urdf)

@@ -12,7 +12,7 @@ from typing import ClassVar
 import pinocchio as pin
 
 from inertial_dr.control.laws.base import BoundLaw, KinematicLaw
-from inertial_dr.inverses.reference import pseudo_inverse
+from inertial_dr.inverses import pseudo_inverse
 from inertial_dr.robots import Robot
 
 

@@ -19,7 +19,7 @@ import pinocchio as pin
 from inertial_dr.control.laws.base import BoundLaw, KinematicLaw
 from inertial_dr.core.errors import NotSphericalWristError
 from inertial_dr.inverses.fast import approx_pseudo_inverse_3_E, jddag_law_kernel
-from inertial_dr.inverses.reference import approx_pseudo_inverse
+from inertial_dr.inverses import approx_pseudo_inverse
 from inertial_dr.kinematics.jacobians import coordinate_frame_transform, velocity_frame_transform
 from inertial_dr.robots import Robot
 

@@ -16,7 +16,7 @@ import numpy as np
 
 from inertial_dr.control.laws import DEFAULT_SIGMA_MIN
 from inertial_dr.core.errors import ConfigurationError
-from inertial_dr.inverses.reference import approx_pseudo_inverse, pseudo_inverse, wrist_blocks
+from inertial_dr.inverses import approx_pseudo_inverse, pseudo_inverse, wrist_blocks
 from inertial_dr.studies.cirsse130.closed_forms import SINGULAR_JOINT, SINGULARITIES, arm_angles, singular_angle
 from inertial_dr.kinematics.jacobians import jacobian
 from inertial_dr.studies.cirsse130.cart_puma import NOMINAL_ETA0, NOMINAL_THETA_DEG

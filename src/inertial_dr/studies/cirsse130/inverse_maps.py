@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from inertial_dr.control.laws import DEFAULT_SIGMA_MIN
 from inertial_dr.core.errors import ConfigurationError
-from inertial_dr.inverses.reference import approx_pseudo_inverse, inverse, pseudo_inverse
+from inertial_dr.inverses import approx_pseudo_inverse, inverse, pseudo_inverse
 from inertial_dr.kinematics.jacobians import coordinate_frame_transform, jacobian, velocity_frame_transform
 from inertial_dr.kinematics.poses import relative_pose
 

@@ -1,34 +1,110 @@
 """Atomic file output: a save that is interrupted never leaves a half-written file
-under the final name (write to a temporary file in the same folder, fsync, rename)."""
+under the final name (write to a temporary file in the same folder, fsync, rename).
+
+Interrupted means an exception, Ctrl-C (SIGINT) or SIGTERM: while :func:`atomic_write` runs
+in the main thread it turns SIGTERM into ``SystemExit(143)`` (or calls the handler that was
+installed before), so the temporary file is removed on the way out. SIGKILL cannot be caught;
+it may leave a ``.NAME.*.tmp`` file, never a half file under ``NAME``.
+
+Errors name the target file, not the temporary one. :func:`check_writable` finds an
+unwritable target before the work that produces it. :func:`write_manifest` and
+:func:`manifest_matches` record and check which inputs a folder of results was computed from.
+"""
 
 from __future__ import annotations
 
+import contextlib
+import errno
+import hashlib
+import json
 import os
+import signal
 import tempfile
-from collections.abc import Callable
+import threading
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import BinaryIO
 
+MANIFEST_FORMAT = 1
+
 
 def atomic_write(path: str | Path, write: Callable[[BinaryIO], None]) -> Path:
-    """Call ``write(f)`` on a temporary file next to ``path``, then rename it into place."""
+    """Call ``write(f)`` on a temporary file next to ``path``, then rename it into place.
+
+    Parameters
+    ----------
+    path : str or Path
+        The target file; its folder is created if needed.
+    write : callable
+        Writes the content to the binary file object it is given.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    OSError
+        The folder or file cannot be written (a full disk, no permission); ``filename`` is
+        ``path``, never the temporary file.
+    """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; a saved file gets the usual mode
-        with os.fdopen(fd, "wb") as f:
-            write(f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+    with _naming(path):
+        _make_folder(path)
+        with _sigterm_raises():
+            fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+            try:
+                os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; a saved file gets the usual mode
+                with os.fdopen(fd, "wb") as f:
+                    write(f)
+                    f.flush()
+                    os.fsync(f.fileno())
+                os.replace(tmp, path)
+            except BaseException:
+                with contextlib.suppress(FileNotFoundError):
+                    os.unlink(tmp)
+                raise
     return path
+
+
+def _make_folder(path: Path) -> None:
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:  # with exist_ok, only when a folder on the way is a file
+        raise NotADirectoryError(errno.ENOTDIR, os.strerror(errno.ENOTDIR), str(path)) from None
+
+
+@contextlib.contextmanager
+def _naming(path: Path):
+    """Re-raise an OSError with ``path`` as its file name (the user's name for the output)."""
+    try:
+        yield
+    except OSError as exc:
+        if exc.errno is None or exc.filename == str(path):
+            raise
+        raise OSError(exc.errno, exc.strerror, str(path)) from None
+
+
+@contextlib.contextmanager
+def _sigterm_raises():
+    """For the duration of a write, SIGTERM unwinds the stack (so ``finally`` cleans up)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield  # handlers can only be installed from the main thread
+        return
+    previous = signal.getsignal(signal.SIGTERM)
+    if previous is not signal.SIG_DFL:
+        yield  # ignored, or a handler installed before already decides what SIGTERM does
+        return
+
+    def on_sigterm(signum, frame):
+        raise SystemExit(128 + signum)
+
+    signal.signal(signal.SIGTERM, on_sigterm)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def _umask() -> int:
@@ -38,8 +114,102 @@ def _umask() -> int:
 
 
 def atomic_write_text(path: str | Path, text: str) -> Path:
+    """:func:`atomic_write` of ``text`` encoded as UTF-8."""
     return atomic_write(path, lambda f: f.write(text.encode()))
 
 
 def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
+    """:func:`atomic_write` of ``data``."""
     return atomic_write(path, lambda f: f.write(data))
+
+
+def check_writable(path: str | Path) -> Path:
+    """Check, before the work, that :func:`atomic_write` will be able to write ``path``.
+
+    Creates the folder if needed (as the save would) and a temporary file in it, removed at
+    once; nothing is written under ``path`` itself.
+
+    Parameters
+    ----------
+    path : str or Path
+        The output file to be written later.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    IsADirectoryError
+        ``path`` is an existing folder.
+    OSError
+        The folder cannot be created or written; ``filename`` is ``path``.
+    """
+    path = Path(path)
+    with _naming(path):
+        if path.is_dir():
+            raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR), str(path))
+        _make_folder(path)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        os.close(fd)
+        os.unlink(tmp)
+    return path
+
+
+# ------------------------------------------------------------------ manifests
+
+
+def file_digest(path: str | Path) -> str:
+    """SHA-256 of a file's bytes, as hex."""
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def inputs_digest(inputs: dict) -> str:
+    """SHA-256 of a JSON-safe description of what a computation depends on (key order aside)."""
+    return hashlib.sha256(json.dumps(inputs, sort_keys=True, allow_nan=True).encode()).hexdigest()
+
+
+def write_manifest(path: str | Path, inputs: dict, outputs: Iterable[str | Path]) -> Path:
+    """Record (atomically; write it after the outputs) what the files in a folder were made from.
+
+    The manifest holds ``inputs`` (e.g. the package version and the options), their digest and
+    the SHA-256 of every output, named relative to the manifest's folder.
+
+    Parameters
+    ----------
+    path : str or Path
+        The manifest file, e.g. ``OUT/stability_manifest.json``.
+    inputs : dict
+        JSON-safe description of everything the outputs depend on.
+    outputs : iterable of str or Path
+        The files written, all inside the manifest's folder.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
+    path = Path(path)
+    files = {Path(p).resolve().relative_to(path.parent.resolve()).as_posix(): file_digest(p) for p in outputs}
+    doc = {"format": MANIFEST_FORMAT, "inputs": inputs, "inputs_sha256": inputs_digest(inputs), "outputs": files}
+    return atomic_write_text(path, json.dumps(doc, indent=1, sort_keys=True, allow_nan=True) + "\n")
+
+
+def manifest_matches(path: str | Path, inputs: dict) -> bool:
+    """True only if the manifest at ``path`` was written for these ``inputs`` and every output
+    it lists is still there with the same content. A missing, unreadable, truncated or
+    other-format manifest, other inputs, or a changed or missing output all give False."""
+    path = Path(path)
+    try:
+        doc = json.loads(path.read_text())
+        if doc.get("format") != MANIFEST_FORMAT or doc.get("inputs_sha256") != inputs_digest(inputs):
+            return False
+        files = doc["outputs"]
+        return bool(files) and all(file_digest(path.parent / name) == digest for name, digest in files.items())
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        return False

@@ -6,32 +6,51 @@ runs on that cluster through ``dask.distributed`` (optional: ``pip install
 'inertial_dr[cluster]'``). A run that fails (a diverged simulation, a bad parameter) becomes
 a row with its status, message and parameters; the other runs are not lost.
 
+Reliability: every sweep ends in bounded time. A run whose worker process dies is retried
+on a fresh worker (``max_retries``) and otherwise reported as ``lost``; when no run finishes
+for ``stall_timeout_s`` (default 600 s), or a Dask cluster has no worker for
+``connect_timeout_s`` (default 30 s), the unfinished runs are reported as ``lost``. Local
+workers die with the sweep's process (even on SIGKILL); SIGTERM and Ctrl-C stop them and
+raise :class:`SweepInterrupted` with the table so far. With ``journal=PATH`` each row is
+appended to PATH as it finishes (JSON lines, :func:`read_journal`).
+
 Build grids with :func:`grid` (a Cartesian product over Scenario fields) and
 :func:`sine_disturbances` / :func:`seeded` for the disturbance and random-seed axes.
 """
 
 from __future__ import annotations
 
+import collections
+import contextlib
 import itertools
 import json
 import math
+import multiprocessing
+import multiprocessing.connection
 import os
+import pickle
+import re
+import signal
+import sys
+import threading
 import time
 from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, BrokenExecutor, Executor
+from concurrent.futures import wait as futures_wait
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
 
 import numpy as np
 
 from inertial_dr.bases.disturbances import Disturbance, RandomSteps, Sine, platform_index
+from inertial_dr.core.checks import check_int, check_number
 from inertial_dr.core.errors import ConfigurationError, InertialDRError, SimulationDivergedError
 from inertial_dr.core.files import atomic_write_text
 from inertial_dr.metrics import max_error, mse
 from inertial_dr.sim.loop import Scenario, simulate
 
 AXES = ("X", "Y", "Z", "phi")
-STATUSES = ("ok", "diverged", "error")
+STATUSES = ("ok", "diverged", "error", "lost")
 
 
 # ---------------------------------------------------------------------------- grids
@@ -165,7 +184,7 @@ class SweepTable:
 
     name: tuple[str, ...]
     params: tuple[dict, ...]
-    status: np.ndarray  # "ok" | "diverged" | "error"
+    status: np.ndarray  # "ok" | "diverged" | "error" | "lost" (its worker died, or the sweep stopped)
     message: tuple[str, ...]
     max_error: np.ndarray  # (n, 4): X, Y, Z (m), φ_e (rad)
     mse: np.ndarray  # (n, 4): m², rad²
@@ -244,6 +263,22 @@ class SweepTable:
 # ---------------------------------------------------------------------------- sweep
 
 
+STALL_TIMEOUT_S = 600.0
+WORKER_TIMEOUT_S = 30.0
+MAX_RETRIES = 2
+_POLL_S = 0.5
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """SIGINT or SIGTERM stopped a sweep: ``table`` holds every row (runs that had not
+    finished are ``lost``), ``signum`` the signal."""
+
+    def __init__(self, table: "SweepTable", signum: int):
+        super().__init__(f"sweep interrupted by {signal.Signals(signum).name}")
+        self.table = table
+        self.signum = signum
+
+
 def sweep(
     scenarios: Sequence[Scenario],
     executor: Executor | object | str | None = None,
@@ -251,75 +286,391 @@ def sweep(
     workers: int | None = None,
     progress: bool = True,
     run: Callable[[Scenario], dict] = run_one,
-    connect_timeout_s: float = 30.0,
+    connect_timeout_s: float = WORKER_TIMEOUT_S,
+    stall_timeout_s: float = STALL_TIMEOUT_S,
+    max_retries: int = MAX_RETRIES,
+    journal: str | Path | None = None,
 ) -> SweepTable:
     """Run every scenario and gather one :class:`SweepTable` (rows in the input order).
 
-    ``executor``:
+    Parameters
+    ----------
+    scenarios : sequence of Scenario
+        The runs (e.g. from :func:`grid`).
+    executor : None, Executor, dask.distributed.Client or str
+        None: a local process pool of ``workers`` processes (default: the CPU count) that
+        die with the sweep's process; a ``concurrent.futures.Executor`` (yours; it is not
+        shut down); a ``dask.distributed.Client``, or a scheduler address such as
+        ``"tcp://HOST:8786"``, to run on that cluster.
+    workers : int, optional
+        Local worker processes (>= 1).
+    progress : bool
+        Show a progress bar.
+    run : callable
+        A picklable top-level function returning a row (default :func:`run_one`).
+    connect_timeout_s : float
+        Bounds the wait for a scheduler given by address, for its first worker, and how long
+        a Dask sweep goes on with no worker at all before its unfinished runs are ``lost``.
+    stall_timeout_s : float
+        No-progress deadline: when no run has finished for this long (s), the sweep stops
+        and reports its unfinished runs as ``lost``.
+    max_retries : int
+        A run whose local worker process dies is run again on a fresh worker up to this many
+        times, then reported as ``lost``. Runs on the other workers are not affected.
+    journal : str or Path, optional
+        Append every row here as it finishes (JSON lines, see :func:`read_journal`; the file
+        is started afresh), so an interrupted or killed sweep keeps its finished work.
 
-    * None: a local process pool of ``workers`` processes (default: the CPU count);
-    * a ``concurrent.futures.Executor`` (yours; it is not shut down);
-    * a ``dask.distributed.Client``, or a scheduler address such as ``"tcp://HOST:8786"``,
-      to run on that cluster.
+    Returns
+    -------
+    SweepTable
+        One row per scenario, failed and lost runs included.
 
-    ``run`` must be a picklable top-level function returning a row (default :func:`run_one`).
-    ``connect_timeout_s`` bounds the wait for a scheduler given by address.
+    Raises
+    ------
+    SweepInterrupted
+        SIGINT or SIGTERM arrived (the workers are stopped; the exception holds the table).
+    ConfigurationError
+        A bad option, or a Dask scheduler that cannot be reached.
     """
     scenarios = list(scenarios)
+    if workers is not None:
+        workers = check_int(workers, "workers", minimum=1)
+    connect_timeout_s = check_number(connect_timeout_s, "connect_timeout_s", positive=True)
+    stall_timeout_s = check_number(stall_timeout_s, "stall_timeout_s", positive=True)
+    max_retries = check_int(max_retries, "max_retries", minimum=0)
     if not scenarios:
         return SweepTable.from_rows([])
-    bar = _bar(len(scenarios), progress)
+    rows = _Rows(scenarios, journal, _bar(len(scenarios), progress), stall_timeout_s)
     try:
-        if executor is None:
-            n = workers or os.cpu_count() or 1
-            with ProcessPoolExecutor(max_workers=min(n, len(scenarios))) as pool:
-                rows = _gather_futures(pool, scenarios, run, bar)
-        elif isinstance(executor, Executor):
-            rows = _gather_futures(executor, scenarios, run, bar)
-        else:
-            rows = _gather_dask(executor, scenarios, run, bar, connect_timeout_s)
+        with _signals_interrupt() as caught:
+            try:
+                if executor is None:
+                    n = min(workers or os.cpu_count() or 1, len(scenarios))
+                    _run_local(rows, run, n, max_retries)
+                elif isinstance(executor, Executor):
+                    _run_executor(rows, executor, run)
+                else:
+                    _run_dask(rows, executor, run, connect_timeout_s)
+            except KeyboardInterrupt:
+                signum = caught[0] if caught else signal.SIGINT
+                rows.lose_pending(f"not finished: the sweep was interrupted by {signal.Signals(signum).name}")
+                raise SweepInterrupted(rows.table(), signum) from None
     finally:
-        if bar is not None:
-            bar.close()
-    return SweepTable.from_rows(rows)
+        rows.close()
+    return rows.table()
 
 
-def _gather_futures(pool: Executor, scenarios, run, bar) -> list[dict]:
-    futures = {pool.submit(run, sc): i for i, sc in enumerate(scenarios)}
-    rows: list[dict | None] = [None] * len(scenarios)
-    for fut in as_completed(futures):
-        i = futures[fut]
-        rows[i] = _row_or_failure(fut, scenarios[i])
-        if bar is not None:
-            bar.update(1)
+class _Rows:
+    """The rows as they finish: journal, progress bar and the no-progress clock."""
+
+    def __init__(self, scenarios, journal, bar, stall_timeout_s: float):
+        self.scenarios = scenarios
+        self.rows: list[dict | None] = [None] * len(scenarios)
+        self.bar = bar
+        self.stall_timeout_s = stall_timeout_s
+        self.last_progress = time.monotonic()
+        self.journal = None
+        if journal is not None:
+            path = Path(journal)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            self.journal = open(path, "w", encoding="utf-8")
+
+    def done(self, i: int, row: dict) -> None:
+        if self.rows[i] is not None:
+            return
+        self.rows[i] = row
+        self.last_progress = time.monotonic()
+        if self.journal is not None:
+            self.journal.write(json.dumps({"index": i, **row}, allow_nan=True) + "\n")
+            self.journal.flush()  # one row per line, on disk as soon as it is known
+        if self.bar is not None:
+            self.bar.update(1)
+
+    def fail(self, i: int, status: str, message: str) -> None:
+        self.done(i, _failure_row(self.scenarios[i], status, message))
+
+    def pending(self) -> list[int]:
+        return [i for i, r in enumerate(self.rows) if r is None]
+
+    def lose_pending(self, message: str) -> None:
+        for i in self.pending():
+            self.fail(i, "lost", message)
+
+    def stalled(self) -> bool:
+        return time.monotonic() - self.last_progress > self.stall_timeout_s
+
+    def stall_message(self) -> str:
+        return f"not finished: no run finished for {self.stall_timeout_s:g} s (stall_timeout_s), the sweep stopped"
+
+    def table(self) -> SweepTable:
+        return SweepTable.from_rows(self.rows)
+
+    def close(self) -> None:
+        if self.journal is not None:
+            self.journal.close()
+        if self.bar is not None:
+            self.bar.close()
+
+
+def read_journal(path: str | Path) -> list[dict]:
+    """The rows a sweep appended to its journal, each with its ``index`` in the input order.
+
+    The journal has one JSON object per line: a row (``name``, ``status``, ``message``,
+    ``max_error``, ``mse``, ``samples``, ``wall_s``, ``params``) plus ``index``; NaN is
+    written as ``NaN``. A last line cut short by a kill is skipped.
+    """
+    rows = []
+    for line in Path(path).read_text(encoding="utf-8").splitlines():
+        try:
+            rows.append(json.loads(line))
+        except ValueError:
+            continue
     return rows
 
 
+def _failure_row(scenario, status: str, message: str) -> dict:
+    return {
+        "status": status, "message": message, "max_error": [math.nan] * 4, "mse": [math.nan] * 4,
+        "samples": 0, "wall_s": math.nan, "params": _safe_params(scenario),
+        "name": getattr(scenario, "name", repr(scenario)),
+    }
+
+
+@contextlib.contextmanager
+def _signals_interrupt():
+    """SIGTERM raises KeyboardInterrupt (as SIGINT does) while a sweep runs in the main thread;
+    the list yielded receives the signal number."""
+    caught: list[int] = []
+    if threading.current_thread() is not threading.main_thread():
+        yield caught
+        return
+
+    def handler(signum, frame):
+        caught.append(signum)
+        raise KeyboardInterrupt
+
+    previous = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)
+                if signal.getsignal(s) in (signal.SIG_DFL, signal.default_int_handler)}
+    try:
+        yield caught
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
+
+
+# ---------------------------------------------------------------- the local pool
+
+
+def _run_local(rows: _Rows, run, n_workers: int, max_retries: int) -> None:
+    """One run at a time per worker process, so a dead worker costs only its own run: that
+    run goes back to the queue for a fresh worker (``max_retries`` times, then ``lost``)."""
+    ctx = multiprocessing.get_context("spawn")  # no fork of a threaded parent; workers start clean
+    queue = collections.deque(range(len(rows.scenarios)))
+    attempts = [0] * len(rows.scenarios)
+    pool = [_LocalWorker(ctx, run) for _ in range(n_workers)]
+    deaths_since_progress = 0
+    try:
+        while queue or any(w.index is not None for w in pool):
+            for k, w in enumerate(pool):
+                while w.index is None and queue:
+                    if not w.process.is_alive():  # died idle: nothing of ours was lost
+                        w.stop()
+                        pool[k] = w = _LocalWorker(ctx, run)
+                    i = queue.popleft()
+                    problem = w.assign(i, rows.scenarios[i])
+                    if problem:
+                        rows.fail(i, "error", problem)
+            busy = [w for w in pool if w.index is not None]
+            ready = multiprocessing.connection.wait([w.conn for w in busy] + [w.process.sentinel for w in busy],
+                                                    timeout=_POLL_S) if busy else []
+            for k, w in enumerate(pool):
+                if w.index is None or (w.conn not in ready and w.process.sentinel not in ready):
+                    continue
+                result = w.receive()
+                if result is not None:
+                    rows.done(*result)
+                    deaths_since_progress = 0
+                    continue
+                i = w.index
+                w.stop()
+                attempts[i] += 1
+                deaths_since_progress += 1
+                if attempts[i] > max_retries:
+                    rows.fail(i, "lost", f"its worker process died (exit code {w.process.exitcode}) on each of "
+                                         f"{attempts[i]} attempts")
+                else:
+                    queue.appendleft(i)
+                pool[k] = _LocalWorker(ctx, run)
+            if deaths_since_progress > 3 * n_workers + max_retries:
+                rows.lose_pending(f"not finished: {deaths_since_progress} worker processes died in a row "
+                                  "without finishing a run")
+                return
+            if rows.stalled():
+                rows.lose_pending(rows.stall_message())
+                return
+    finally:
+        for w in pool:
+            w.stop()
+
+
+class _LocalWorker:
+    """A worker process, the parent's end of its pipe and the run it holds (``index``)."""
+
+    def __init__(self, ctx, run):
+        self.conn, child = ctx.Pipe()
+        self.process = ctx.Process(target=_worker_main, args=(child, run, os.getpid()), daemon=True,
+                                   name="inertial_dr sweep worker")
+        self.process.start()
+        child.close()
+        self.index: int | None = None
+
+    def assign(self, i: int, scenario) -> str:
+        """Send a run; returns why it cannot be sent ("" when sent). A worker that died
+        meanwhile shows up as dead in :meth:`receive`, and the run goes back to the queue."""
+        try:
+            data = pickle.dumps((i, scenario), protocol=pickle.HIGHEST_PROTOCOL)
+        except (pickle.PicklingError, TypeError, AttributeError) as exc:
+            return f"cannot send the scenario to a worker process: {type(exc).__name__}: {exc}"
+        with contextlib.suppress(OSError):
+            self.conn.send_bytes(data)
+        self.index = i
+        return ""
+
+    def receive(self):
+        """``(index, row)``, or None if the worker died without sending its row."""
+        try:
+            if self.conn.poll():
+                i, row = pickle.loads(self.conn.recv_bytes())
+                self.index = None
+                return i, row
+        except (EOFError, OSError):
+            pass
+        return None
+
+    def stop(self) -> None:
+        if self.process.is_alive():
+            self.process.kill()
+        self.process.join(5.0)
+        self.conn.close()
+        self.index = None
+
+
+def _worker_main(conn, run, parent_pid: int) -> None:
+    """A local worker: take (index, scenario) from the pipe, send back (index, row), until the
+    pipe closes. It dies with the parent; Ctrl-C is the parent's to handle."""
+    _die_with_parent(parent_pid)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    while True:
+        try:
+            i, scenario = pickle.loads(conn.recv_bytes())
+        except (EOFError, OSError):
+            return
+        try:
+            row = run(scenario)
+        except Exception as exc:  # a user's run function that raises still gives a row
+            row = _failure_row(scenario, "error", f"{type(exc).__name__}: {exc}")
+        try:
+            data = pickle.dumps((i, row), protocol=pickle.HIGHEST_PROTOCOL)
+        except (pickle.PicklingError, TypeError, AttributeError) as exc:
+            data = pickle.dumps((i, _failure_row(scenario, "error", f"the row cannot be sent back: {exc}")))
+        try:
+            conn.send_bytes(data)
+        except OSError:
+            return
+
+
+def _die_with_parent(parent_pid: int, poll_s: float = 1.0) -> None:
+    """Exit when the sweep's process goes, even by SIGKILL: the kernel's parent-death signal
+    on Linux (prctl PR_SET_PDEATHSIG), and everywhere a thread that watches the parent pid."""
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        PR_SET_PDEATHSIG = 1
+        with contextlib.suppress(OSError, AttributeError):
+            ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+    if os.getppid() != parent_pid:  # the parent died before the signal was armed
+        os._exit(1)
+
+    def watch():
+        while os.getppid() == parent_pid:
+            time.sleep(poll_s)
+        os._exit(1)
+
+    threading.Thread(target=watch, daemon=True, name="parent watchdog").start()
+
+
+# ------------------------------------------------------------- your executor, Dask
+
+
+def _run_executor(rows: _Rows, pool: Executor, run) -> None:
+    futures = {pool.submit(run, sc): i for i, sc in enumerate(rows.scenarios)}
+    pending = set(futures)
+    while pending:
+        done, pending = futures_wait(pending, timeout=_POLL_S, return_when=FIRST_COMPLETED)
+        for fut in done:
+            i = futures[fut]
+            rows.done(i, _row_or_failure(fut, rows.scenarios[i]))
+        if pending and rows.stalled():
+            for fut in pending:
+                fut.cancel()
+            rows.lose_pending(rows.stall_message())
+            return
+
+
 def _row_or_failure(fut, scenario) -> dict:
-    """The run's row, or an error row if the worker itself failed (e.g. a scenario that
-    cannot be pickled, or a crashed process)."""
+    """The run's row, or a failure row if the transport failed (a scenario that cannot be
+    pickled: ``error``; a worker that died: ``lost``)."""
     try:
         return fut.result()
     except Exception as exc:  # the run's own errors are already rows; this is transport
-        return {
-            "status": "error", "message": f"{type(exc).__name__}: {exc}", "max_error": [math.nan] * 4,
-            "mse": [math.nan] * 4, "samples": 0, "wall_s": math.nan,
-            "params": _safe_params(scenario), "name": getattr(scenario, "name", repr(scenario)),
-        }
+        lost = isinstance(exc, BrokenExecutor) or type(exc).__name__ == "KilledWorker"
+        return _failure_row(scenario, "lost" if lost else "error", f"{type(exc).__name__}: {exc}")
 
 
-def _gather_dask(executor, scenarios, run, bar, timeout_s: float) -> list[dict]:
+_ADDRESS = re.compile(r"^([a-z][a-z0-9+.-]*://)?(\[[0-9a-fA-F:.]+\]|[^\s:/\[\]]+):([0-9]{1,5})$")
+
+
+def check_scheduler_address(address, name: str = "scheduler address") -> str:
+    """``address`` if it reads as a Dask scheduler address ``[PROTOCOL://]HOST:PORT``.
+
+    Parameters
+    ----------
+    address : str
+        e.g. ``"tcp://10.0.0.5:8786"`` or ``"tcp://[::1]:8786"``.
+    name : str
+        What to call it in the error.
+
+    Returns
+    -------
+    str
+        ``address``.
+
+    Raises
+    ------
+    ConfigurationError
+        Not a string of that form, or a port outside 1–65535.
+    """
+    m = _ADDRESS.match(address) if isinstance(address, str) else None
+    if m is None or not 1 <= int(m.group(3)) <= 65535:
+        raise ConfigurationError(f"{name} must look like tcp://HOST:PORT, got {address!r}")
+    return address
+
+
+def _run_dask(rows: _Rows, executor, run, timeout_s: float) -> None:
     try:
-        from dask.distributed import Client, as_completed as dask_as_completed
+        from dask.distributed import Client
+        from dask.distributed import wait as dask_wait
     except ImportError:
         raise ConfigurationError(
             "running on a Dask cluster needs dask.distributed: pip install 'inertial_dr[cluster]'"
         ) from None
     own = isinstance(executor, str)
     if own:
+        check_scheduler_address(executor)
         try:
             client = Client(executor, timeout=timeout_s)
-        except OSError as exc:
+        except (OSError, TimeoutError, ValueError) as exc:
             raise ConfigurationError(f"cannot reach the Dask scheduler at {executor!r}: {exc}") from None
     elif isinstance(executor, Client):
         client = executor
@@ -328,17 +679,43 @@ def _gather_dask(executor, scenarios, run, bar, timeout_s: float) -> list[dict]:
             f"executor must be None, a concurrent.futures.Executor, a dask.distributed.Client or a "
             f"scheduler address, got {type(executor).__name__}"
         )
+    futures = []
     try:
-        futures = client.map(run, scenarios, pure=False)
+        try:
+            client.wait_for_workers(1, timeout=timeout_s)
+        except TimeoutError:
+            rows.lose_pending(f"not run: no Dask worker joined the scheduler {client.scheduler.address} "
+                              f"within {timeout_s:g} s")
+            return
+        futures = client.map(run, rows.scenarios, pure=False)
         index = {f.key: i for i, f in enumerate(futures)}
-        rows: list[dict | None] = [None] * len(scenarios)
-        for fut in dask_as_completed(futures):
-            i = index[fut.key]
-            rows[i] = _row_or_failure(fut, scenarios[i])
-            if bar is not None:
-                bar.update(1)
-        return rows
+        pending = set(futures)
+        no_workers_since = None
+        while pending:
+            try:
+                done, pending = dask_wait(list(pending), timeout=_POLL_S, return_when="FIRST_COMPLETED")
+            except TimeoutError:
+                done = ()
+            for fut in done:
+                i = index[fut.key]
+                rows.done(i, _row_or_failure(fut, rows.scenarios[i]))
+            if not pending:
+                break
+            if client.nthreads():
+                no_workers_since = None
+            elif no_workers_since is None:
+                no_workers_since = time.monotonic()
+            elif time.monotonic() - no_workers_since > timeout_s:
+                rows.lose_pending(f"not finished: the Dask cluster had no worker for {timeout_s:g} s "
+                                  "(every worker lost)")
+                return
+            if rows.stalled():
+                rows.lose_pending(rows.stall_message())
+                return
     finally:
+        if futures:
+            with contextlib.suppress(Exception):  # best effort: the scheduler may be gone too
+                client.cancel(futures)
         if own:
             client.close()
 

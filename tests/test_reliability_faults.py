@@ -1,0 +1,206 @@
+"""Fault tests, each bounded in time: killed parents, killed workers, lost Dask clusters,
+SIGTERM during a save. Every wait polls with a deadline; nothing here times the code."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from inertial_dr.sweep import SweepTable, read_journal, run_one, sine_grid, sweep
+
+psutil = pytest.importorskip("psutil")  # comes with dask.distributed (the test extra)
+
+SRC = Path(__file__).resolve().parents[1] / "src"
+ENV = {**os.environ, "PYTHONPATH": f"{SRC}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"}
+
+
+def _until(condition, timeout_s: float, what: str, poll_s: float = 0.05):
+    """Poll ``condition()`` until it is truthy; fail the test after ``timeout_s``."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        value = condition()
+        if value:
+            return value
+        time.sleep(poll_s)
+    pytest.fail(f"timed out after {timeout_s} s waiting for {what}")
+
+
+def _alive(pid: int) -> bool:
+    try:
+        return psutil.Process(pid).status() != psutil.STATUS_ZOMBIE
+    except psutil.NoSuchProcess:
+        return False
+
+
+def _workers(pid: int) -> list[int]:
+    """Live sweep worker processes under ``pid`` (spawned multiprocessing children)."""
+    out = []
+    for child in psutil.Process(pid).children(recursive=True):
+        try:
+            if "spawn_main" in " ".join(child.cmdline()) and child.status() != psutil.STATUS_ZOMBIE:
+                out.append(child.pid)
+        except psutil.NoSuchProcess:
+            pass
+    return out
+
+
+def _cli(*args: str, cwd: Path) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "inertial_dr.cli", *args], cwd=cwd, env=ENV,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+# ------------------------------------------------------------------ local pool
+
+
+def test_sigkill_of_the_sweep_leaves_no_worker_behind(tmp_path):
+    # runs of 600 s simulated take far longer than this test may
+    proc = _cli("sweep", "--workers", "2", "--duration", "600", "--kc", "0.5", "1", "--quiet", cwd=tmp_path)
+    try:
+        workers = _until(lambda: len(_workers(proc.pid)) >= 2 and _workers(proc.pid), 20, "two workers")
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(5)
+        _until(lambda: not any(_alive(p) for p in workers), 10, "the orphaned workers to exit")
+    finally:
+        proc.kill()
+        proc.communicate()
+
+
+def test_sigterm_stops_the_pool_and_keeps_the_finished_rows(tmp_path):
+    out = tmp_path / "sweep.json"
+    journal = tmp_path / "sweep.json.partial.jsonl"
+    proc = _cli("sweep", "--workers", "2", "--duration", "8", "--seeds", "40", "--quiet", "--out", str(out),
+                cwd=tmp_path)
+    try:
+        _until(lambda: journal.is_file() and len(read_journal(journal)) >= 2, 25, "two finished rows")
+        workers = _workers(proc.pid)
+        proc.send_signal(signal.SIGTERM)
+        stdout, stderr = proc.communicate(timeout=15)
+    finally:
+        proc.kill()
+    assert proc.returncode == 128 + signal.SIGTERM
+    assert "interrupted by SIGTERM" in stderr and "Traceback" not in stderr
+    assert not any(_alive(p) for p in workers)
+    rows = json.loads(out.read_text())["rows"]
+    statuses = [r["status"] for r in rows]
+    assert len(rows) == 40 and set(statuses) <= {"ok", "lost"}
+    assert 2 <= statuses.count("ok") < 40
+    assert all("interrupted by SIGTERM" in r["message"] for r in rows if r["status"] == "lost")
+    assert not journal.exists()  # the final table holds everything
+
+
+def _run_or_die(scenario):
+    """A run that kills its own worker process when the scenario is named "die"."""
+    if scenario.name == "die":
+        os.kill(os.getpid(), signal.SIGKILL)
+    return run_one(scenario)
+
+
+def test_a_run_that_kills_its_worker_is_retried_then_lost_and_the_others_complete(tmp_path):
+    good = sine_grid(0.05, kc=[0.5, 1.0, 2.0])
+    scenarios = good[:1] + [good[1].with_(name="die")] + good[1:]
+    table = sweep(scenarios, workers=2, progress=False, run=_run_or_die, max_retries=1,
+                  journal=tmp_path / "j.jsonl")
+    assert list(table.status) == ["ok", "lost", "ok", "ok"]
+    assert "died (exit code -9) on each of 2 attempts" in table.message[1]
+    reference = SweepTable.from_rows([run_one(s) for s in good])
+    assert SweepTable.from_rows([table.rows()[i] for i in (0, 2, 3)]).same_results(reference)
+    assert sorted(r["index"] for r in read_journal(tmp_path / "j.jsonl")) == [0, 1, 2, 3]
+
+
+def test_a_worker_killed_from_outside_costs_no_row(tmp_path):
+    scenarios = sine_grid(4.0, kc=[0.5, 0.75, 1.0, 1.25, 1.5, 2.0])
+    journal = tmp_path / "j.jsonl"
+    killed = []
+
+    def kill_one():  # as soon as the first row is in, while both workers are busy
+        _until(lambda: journal.is_file() and read_journal(journal), 25, "a finished row")
+        pid = _workers(os.getpid())[0]
+        os.kill(pid, signal.SIGKILL)
+        killed.append(pid)
+
+    killer = threading.Thread(target=kill_one, daemon=True)
+    killer.start()
+    table = sweep(scenarios, workers=2, progress=False, journal=journal)
+    killer.join(5)
+    assert killed and not _alive(killed[0])
+    assert table.same_results(SweepTable.from_rows([run_one(s) for s in scenarios]))
+
+
+# ------------------------------------------------------------------------ Dask
+
+
+def test_losing_every_dask_worker_ends_the_sweep_and_keeps_its_finished_rows(tmp_path):
+    distributed = pytest.importorskip("dask.distributed")
+    short = sine_grid(0.05, kc=[0.5, 1.0])
+    long = sine_grid(900.0, kc=[0.5, 1.0])  # minutes each: they can only end as lost
+    journal = tmp_path / "dask.jsonl"
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                  dashboard_address=None) as cluster:
+
+        def kill_all():
+            _until(lambda: journal.is_file() and len(read_journal(journal)) >= 2, 25, "the short runs")
+            for nanny in list(cluster.workers.values()):
+                nanny.close_gracefully()  # a dead machine: no nanny brings its worker back
+                os.kill(nanny.pid, signal.SIGKILL)
+
+        killer = threading.Thread(target=kill_all, daemon=True)
+        killer.start()
+        table = sweep(short + long, executor=cluster.scheduler_address, progress=False, connect_timeout_s=2.0,
+                      journal=journal)
+        killer.join(5)
+    assert list(table.status) == ["ok", "ok", "lost", "lost"]
+    assert all("no worker for 2 s" in m for m in table.message[2:])
+    assert SweepTable.from_rows(table.rows()[:2]).same_results(SweepTable.from_rows([run_one(s) for s in short]))
+    assert sorted(r["index"] for r in read_journal(journal)) == [0, 1, 2, 3]
+
+
+def test_a_scheduler_without_workers_gives_lost_rows_not_a_hang():
+    distributed = pytest.importorskip("dask.distributed")
+    with distributed.LocalCluster(n_workers=0, processes=False, host="127.0.0.1", protocol="tcp://",
+                                  dashboard_address=None) as cluster:
+        table = sweep(sine_grid(0.05), executor=cluster.scheduler_address, progress=False, connect_timeout_s=1.0)
+    assert list(table.status) == ["lost"]
+    assert "no Dask worker joined the scheduler" in table.message[0]
+
+
+# ---------------------------------------------------------------------- saves
+
+_SLOW_SAVE = """
+import sys, time
+from pathlib import Path
+from inertial_dr.core.files import atomic_write
+
+def write(f):
+    f.write(b"new" * 1000)
+    f.flush()
+    Path(sys.argv[2]).write_text("writing")
+    time.sleep(30)
+
+atomic_write(sys.argv[1], write)
+"""
+
+
+def test_sigterm_during_a_save_leaves_neither_a_temporary_nor_a_half_file(tmp_path):
+    target, ready = tmp_path / "ST" / "run.npz", tmp_path / "ready"
+    target.parent.mkdir()
+    target.write_bytes(b"old")
+    proc = subprocess.Popen([sys.executable, "-c", _SLOW_SAVE, str(target), str(ready)], env=ENV,
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        _until(ready.is_file, 20, "the save to start")
+        assert len(list(target.parent.iterdir())) == 2  # the target and its temporary file
+        proc.send_signal(signal.SIGTERM)
+        _, stderr = proc.communicate(timeout=10)
+    finally:
+        proc.kill()
+    assert proc.returncode == 128 + signal.SIGTERM and "Traceback" not in stderr
+    assert [p.name for p in target.parent.iterdir()] == ["run.npz"]
+    assert target.read_bytes() == b"old"

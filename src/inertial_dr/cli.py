@@ -15,6 +15,7 @@ from inertial_dr.core.errors import InertialDRError
 
 def _cmd_summary(args) -> int:
     from inertial_dr import kinematics as K
+    from inertial_dr.core.errors import ConfigurationError
     from inertial_dr.studies.cirsse130 import closed_forms as CF
     from inertial_dr.inverses.reference import approx_pseudo_inverse, pseudo_inverse
     from inertial_dr.robots import load_robot
@@ -34,6 +35,13 @@ def _cmd_summary(args) -> int:
         q = np.asarray(args.q_deg, dtype=float)
         q = np.r_[q[:1], np.radians(q[1:])]  # q1 is the track, in m
     q = robot.check_q(q, "--q-deg")
+    outside = np.flatnonzero((q < robot.lower_limits) | (q > robot.upper_limits))
+    if outside.size:  # huge angles would give numbers, but meaningless ones
+        j = outside[0]
+        unit, scale = ("m", 1.0) if j == 0 else ("deg", 180.0 / math.pi)
+        raise ConfigurationError(
+            f"--q-deg: q{j + 1} = {q[j] * scale:.6g} {unit} is outside its joint limits "
+            f"[{robot.lower_limits[j] * scale:.6g}, {robot.upper_limits[j] * scale:.6g}] {unit}")
     T = K.frame_pose(robot, q, "E")
     J = K.jacobian(robot, q, "3", "9", "6")
     print(f"configuration q (deg, track in m for q1): {np.round(np.r_[q[0], np.degrees(q[1:])], 3)}")
@@ -106,22 +114,43 @@ def _cmd_simulate(args) -> int:
     return 0
 
 
-def _stability_outputs(out_dir, quick: bool = False, validate: bool = True, progress=None):
-    """Run the stability analysis and write its CSVs, summary and figures into ``out_dir``."""
+def _stability_outputs(out_dir, quick: bool = False, validate: bool = True, progress=None, reuse: bool = False):
+    """Run the stability analysis and write its CSVs, summary, figures and, last,
+    ``stability_manifest.json`` into ``out_dir``.
+
+    With ``reuse``, results already in ``out_dir`` are kept (and ``None`` returned) only if
+    their manifest proves they came from the same package version, options, robot model and
+    scenario, and that no file changed since; anything else is recomputed.
+    """
+    import inertial_dr
+    from inertial_dr.core.files import file_digest, manifest_matches, write_manifest
+    from inertial_dr.robots import load_robot
+    from inertial_dr.sim.loop import Scenario
     from inertial_dr.stability import analysis as stability
     from inertial_dr.viz.plots.stability import write_figures
 
+    robot, scenario = load_robot(), Scenario(duration_s=1.0)  # the analysis' defaults
+    inputs = {"package": "inertial_dr", "version": inertial_dr.__version__, "analysis": "stability",
+              "options": {"quick": bool(quick), "validate": bool(validate)},
+              "robot_sha256": file_digest(robot.source) if robot.source else repr(robot.model),
+              "scenario": scenario.describe()}
+    manifest = Path(out_dir) / "stability_manifest.json"
+    if reuse and manifest_matches(manifest, inputs):
+        return None
     Path(out_dir).mkdir(parents=True, exist_ok=True)  # fail before a minute of analysis, not after
-    results = stability.analyse(quick=quick, validate=validate, progress=progress)
-    return results, stability.save_results(results, out_dir) + write_figures(results, out_dir)
+    manifest.unlink(missing_ok=True)  # the old results stop counting from now on
+    results = stability.analyse(robot, scenario, quick=quick, validate=validate, progress=progress)
+    paths = stability.save_results(results, out_dir) + write_figures(results, out_dir)
+    write_manifest(manifest, inputs, paths)
+    return results, paths + [manifest]
 
 
 def stability_report_section(out_dir, progress=None) -> str:
-    """REPORT.md section for ``reproduce``: computes (and draws) the analysis if ``out_dir`` lacks it."""
+    """REPORT.md section for ``reproduce``: reuses the analysis in ``out_dir`` only if its
+    manifest matches this run's inputs, and computes (and draws) it otherwise."""
     from inertial_dr.stability.analysis import report_section
 
-    if not (Path(out_dir) / "stability_summary.json").is_file():
-        _stability_outputs(out_dir, progress=progress)
+    _stability_outputs(out_dir, progress=progress, reuse=True)
     return report_section(out_dir)
 
 
@@ -213,18 +242,37 @@ def _cmd_bench(args) -> int:
 
 
 def _cmd_sweep(args) -> int:
-    from inertial_dr.sweep import monte_carlo, sine_grid, sweep
+    from inertial_dr.core.checks import check_int
+    from inertial_dr.core.files import check_writable
+    from inertial_dr.sweep import SweepInterrupted, check_scheduler_address, monte_carlo, sine_grid, sweep
 
+    if args.workers is not None:
+        check_int(args.workers, "--workers", minimum=1)
+    check_int(args.seeds, "--seeds", minimum=0)
+    if args.scheduler is not None:
+        check_scheduler_address(args.scheduler, "--scheduler")
+    journal = None
+    if args.out:  # before the runs, not after them
+        check_writable(args.out)
+        journal = Path(f"{args.out}.partial.jsonl")  # rows as they finish; removed once the table is written
     if args.seeds:
         scenarios = monte_carlo(args.duration, range(args.seeds), kc=args.kc, joint=args.joint)
     else:
         scenarios = sine_grid(args.duration, kc=args.kc, amplitudes_deg=args.amplitude_deg,
                               periods_s=args.period, joint=args.joint)
-    table = sweep(scenarios, executor=args.scheduler, workers=args.workers, progress=not args.quiet)
+    try:
+        table = sweep(scenarios, executor=args.scheduler, workers=args.workers, progress=not args.quiet,
+                      journal=journal, stall_timeout_s=args.stall_timeout)
+        code = 0 if table.ok.all() else 1
+    except SweepInterrupted as exc:
+        table, code = exc.table, 128 + exc.signum
+        print(f"inertial-dr: {exc}: {int((table.status != 'lost').sum())} of {len(table)} runs finished",
+              file=sys.stderr)
     print(table.text())
     if args.out:
         print(f"wrote {table.save_json(args.out)}")
-    return 0 if table.ok.all() else 1
+        journal.unlink(missing_ok=True)
+    return code
 
 
 def add_scenario_arguments(p: argparse.ArgumentParser) -> None:
@@ -247,7 +295,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("summary", help="model summary and the Chapter 2 analysis at one configuration")
     p.add_argument("--urdf", default=None, help="URDF file (default: the bundled cart + PUMA)")
-    p.add_argument("--q-deg", nargs=9, default=None, metavar="Q",
+    p.add_argument("--q-deg", nargs=9, type=float, default=None, metavar="Q",
                    help="configuration (q1 in m, others in deg; default: the nominal pose)")
     p.set_defaults(func=_cmd_summary)
 
@@ -295,17 +343,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_bench)
 
     p = sub.add_parser("sweep", help="many closed-loop runs in parallel (local processes or a Dask cluster)")
-    p.add_argument("--duration", type=float, default=4.0, help="run length (s, default 4)")
+    p.add_argument("--duration", type=_positive_float, default=4.0, help="run length (s, default 4)")
     p.add_argument("--kc", type=float, nargs="+", default=[1.0], help="scalar gains k_c (default 1)")
     p.add_argument("--amplitude-deg", type=float, nargs="+", default=[10.0], help="sine amplitudes (deg)")
-    p.add_argument("--period", type=float, nargs="+", default=[16.0], help="sine periods (s)")
+    p.add_argument("--period", type=_positive_float, nargs="+", default=[16.0], help="sine periods (s)")
     p.add_argument("--seeds", type=int, default=0,
                    help="instead of sines: this many seeds of the random disturbance (Monte Carlo)")
     p.add_argument("--joint", default="pan", choices=["track", "pan", "tilt"], help="disturbed platform joint")
     p.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count)")
     p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
                    help="run on this Dask distributed scheduler instead of local processes")
-    p.add_argument("--out", default=None, metavar="FILE.json", help="write the table as JSON (atomic)")
+    p.add_argument("--out", default=None, metavar="FILE.json",
+                   help="write the table as JSON (atomic); rows are appended to FILE.json.partial.jsonl as they finish")
+    p.add_argument("--stall-timeout", type=_positive_float, default=600.0, metavar="S",
+                   help="stop when no run has finished for S seconds; unfinished runs are reported lost (default 600)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_sweep)
 

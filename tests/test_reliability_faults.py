@@ -107,7 +107,7 @@ def test_a_run_that_kills_its_worker_is_retried_then_lost_and_the_others_complet
     good = sine_grid(0.05, kc=[0.5, 1.0, 2.0])
     scenarios = good[:1] + [good[1].with_(name="die")] + good[1:]
     table = sweep(scenarios, workers=2, progress=False, run=_run_or_die, max_retries=1,
-                  journal=tmp_path / "j.jsonl")
+                  journal=tmp_path / "j.jsonl", stall_timeout_s=20)
     assert list(table.status) == ["ok", "lost", "ok", "ok"]
     assert "died (exit code -9) on each of 2 attempts" in table.message[1]
     reference = SweepTable.from_rows([run_one(s) for s in good])
@@ -128,10 +128,21 @@ def test_a_worker_killed_from_outside_costs_no_row(tmp_path):
 
     killer = threading.Thread(target=kill_one, daemon=True)
     killer.start()
-    table = sweep(scenarios, workers=2, progress=False, journal=journal)
+    table = sweep(scenarios, workers=2, progress=False, journal=journal, stall_timeout_s=20)
     killer.join(5)
     assert killed and not _alive(killed[0])
     assert table.same_results(SweepTable.from_rows([run_one(s) for s in scenarios]))
+
+
+def test_workers_that_cannot_start_end_the_sweep_with_lost_rows(monkeypatch):
+    import types
+
+    ghost = types.ModuleType("ghost_module_only_in_this_process")  # the workers cannot import it
+    exec("from inertial_dr.sweep import run_one\ndef run(scenario):\n    return run_one(scenario)\n", ghost.__dict__)
+    monkeypatch.setitem(sys.modules, ghost.__name__, ghost)
+    table = sweep(sine_grid(0.05, kc=[0.5, 1.0]), workers=2, progress=False, run=ghost.run, stall_timeout_s=20)
+    assert list(table.status) == ["lost", "lost"]
+    assert "worker processes in a row exited while starting (last exit code 1)" in table.message[0]
 
 
 # ------------------------------------------------------------------------ Dask
@@ -154,7 +165,7 @@ def test_losing_every_dask_worker_ends_the_sweep_and_keeps_its_finished_rows(tmp
         killer = threading.Thread(target=kill_all, daemon=True)
         killer.start()
         table = sweep(short + long, executor=cluster.scheduler_address, progress=False, connect_timeout_s=2.0,
-                      journal=journal)
+                      journal=journal, stall_timeout_s=20)
         killer.join(5)
     assert list(table.status) == ["ok", "ok", "lost", "lost"]
     assert all("no worker for 2 s" in m for m in table.message[2:])

@@ -464,47 +464,50 @@ def _signals_interrupt():
 
 def _run_local(rows: _Rows, run, n_workers: int, max_retries: int) -> None:
     """One run at a time per worker process, so a dead worker costs only its own run: that
-    run goes back to the queue for a fresh worker (``max_retries`` times, then ``lost``)."""
+    run goes back to the queue for a fresh worker (``max_retries`` times, then ``lost``). A
+    worker gets a run only once it is ready (started and warmed up), so a death during
+    start-up costs no run."""
     ctx = multiprocessing.get_context("spawn")  # no fork of a threaded parent; workers start clean
     queue = collections.deque(range(len(rows.scenarios)))
     attempts = [0] * len(rows.scenarios)
     pool = [_LocalWorker(ctx, run) for _ in range(n_workers)]
-    deaths_since_progress = 0
+    startup_deaths = 0  # in a row, on their own (not killed): a broken environment fails fast
     try:
         while queue or any(w.index is not None for w in pool):
-            for k, w in enumerate(pool):
-                while w.index is None and queue:
-                    if not w.process.is_alive():  # died idle: nothing of ours was lost
-                        w.stop()
-                        pool[k] = w = _LocalWorker(ctx, run)
+            for w in pool:
+                while w.ready and w.index is None and queue:
                     i = queue.popleft()
                     problem = w.assign(i, rows.scenarios[i])
                     if problem:
                         rows.fail(i, "error", problem)
-            busy = [w for w in pool if w.index is not None]
-            ready = multiprocessing.connection.wait([w.conn for w in busy] + [w.process.sentinel for w in busy],
-                                                    timeout=_POLL_S) if busy else []
+            ready = multiprocessing.connection.wait([w.conn for w in pool] + [w.process.sentinel for w in pool],
+                                                    timeout=_POLL_S)
             for k, w in enumerate(pool):
-                if w.index is None or (w.conn not in ready and w.process.sentinel not in ready):
+                if w.conn not in ready and w.process.sentinel not in ready:
                     continue
-                result = w.receive()
-                if result is not None:
-                    rows.done(*result)
-                    deaths_since_progress = 0
-                    continue
-                i = w.index
-                w.stop()
-                attempts[i] += 1
-                deaths_since_progress += 1
-                if attempts[i] > max_retries:
-                    rows.fail(i, "lost", f"its worker process died (exit code {w.process.exitcode}) on each of "
-                                         f"{attempts[i]} attempts")
+                message = w.receive()
+                if message == _READY:
+                    w.ready, startup_deaths = True, 0
+                elif message is not None:
+                    rows.done(*message)
+                elif w.index is None:  # died idle or starting: nothing of ours was on it
+                    w.stop(grace_s=1.0)  # its pipe is closed; let it exit with its own code
+                    if not w.ready and w.process.exitcode not in _KILLED:
+                        startup_deaths, startup_exit = startup_deaths + 1, w.process.exitcode
+                    pool[k] = _LocalWorker(ctx, run)
                 else:
-                    queue.appendleft(i)
-                pool[k] = _LocalWorker(ctx, run)
-            if deaths_since_progress > 3 * n_workers + max_retries:
-                rows.lose_pending(f"not finished: {deaths_since_progress} worker processes died in a row "
-                                  "without finishing a run")
+                    i = w.index
+                    w.stop(grace_s=1.0)
+                    attempts[i] += 1
+                    if attempts[i] > max_retries:
+                        rows.fail(i, "lost", f"its worker process died (exit code {w.process.exitcode}) on each of "
+                                             f"{attempts[i]} attempts")
+                    else:
+                        queue.appendleft(i)
+                    pool[k] = _LocalWorker(ctx, run)
+            if startup_deaths > 3 * n_workers:
+                rows.lose_pending(f"not run: {startup_deaths} worker processes in a row exited while starting "
+                                  f"(last exit code {startup_exit})")
                 return
             if rows.stalled():
                 rows.lose_pending(rows.stall_message())
@@ -514,8 +517,13 @@ def _run_local(rows: _Rows, run, n_workers: int, max_retries: int) -> None:
             w.stop()
 
 
+_READY = "ready"
+_KILLED = (-signal.SIGKILL, -signal.SIGTERM)  # exit codes of a process killed from outside
+
+
 class _LocalWorker:
-    """A worker process, the parent's end of its pipe and the run it holds (``index``)."""
+    """A worker process, the parent's end of its pipe, whether it has started (``ready``) and
+    the run it holds (``index``)."""
 
     def __init__(self, ctx, run):
         self.conn, child = ctx.Pipe()
@@ -523,6 +531,7 @@ class _LocalWorker:
                                    name="inertial_dr sweep worker")
         self.process.start()
         child.close()
+        self.ready = False
         self.index: int | None = None
 
     def assign(self, i: int, scenario) -> str:
@@ -538,17 +547,20 @@ class _LocalWorker:
         return ""
 
     def receive(self):
-        """``(index, row)``, or None if the worker died without sending its row."""
+        """``_READY``, ``(index, row)``, or None if the worker died."""
         try:
             if self.conn.poll():
-                i, row = pickle.loads(self.conn.recv_bytes())
-                self.index = None
-                return i, row
+                message = pickle.loads(self.conn.recv_bytes())
+                if message != _READY:
+                    self.index = None
+                return message
         except (EOFError, OSError):
             pass
         return None
 
-    def stop(self) -> None:
+    def stop(self, grace_s: float = 0.0) -> None:
+        """Kill the process if it has not exited within ``grace_s``."""
+        self.process.join(grace_s)
         if self.process.is_alive():
             self.process.kill()
         self.process.join(5.0)
@@ -561,6 +573,9 @@ def _worker_main(conn, run, parent_pid: int) -> None:
     pipe closes. It dies with the parent; Ctrl-C is the parent's to handle."""
     _die_with_parent(parent_pid)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if run is run_one:
+        _warm_up()
+    conn.send_bytes(pickle.dumps(_READY))
     while True:
         try:
             i, scenario = pickle.loads(conn.recv_bytes())
@@ -578,6 +593,13 @@ def _worker_main(conn, run, parent_pid: int) -> None:
             conn.send_bytes(data)
         except OSError:
             return
+
+
+def _warm_up() -> None:
+    """Load what a first run loads (the robot, the compiled kernels) before taking real runs:
+    a tenth of a second per run otherwise spent, with a run on board, in the first one."""
+    with contextlib.suppress(InertialDRError):
+        run_one(sine_grid(0.01)[0])
 
 
 def _die_with_parent(parent_pid: int, poll_s: float = 1.0) -> None:

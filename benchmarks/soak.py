@@ -45,10 +45,9 @@ def worker_pids(parent: int) -> list[int]:
 def scenarios(n: int, rng: np.random.Generator) -> list:
     """``n`` short sine runs: 0.05-0.2 s simulated each, random gain, amplitude and period."""
     out = []
-    for i in range(n):
-        (sc,) = sine_grid(float(rng.uniform(0.05, 0.2)), kc=[float(rng.uniform(0.3, 1.8))],
-                          amplitudes_deg=[float(rng.uniform(1.0, 20.0))], periods_s=[float(rng.uniform(0.5, 16.0))])
-        out.append(sc.with_(name=f"soak {i}"))
+    for _ in range(n):
+        out += sine_grid(float(rng.uniform(0.05, 0.2)), kc=[float(rng.uniform(0.3, 1.8))],
+                         amplitudes_deg=[float(rng.uniform(1.0, 20.0))], periods_s=[float(rng.uniform(0.5, 16.0))])
     return out
 
 

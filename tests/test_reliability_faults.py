@@ -97,15 +97,15 @@ def test_sigterm_stops_the_pool_and_keeps_the_finished_rows(tmp_path):
 
 
 def _run_or_die(scenario):
-    """A run that kills its own worker process when the scenario is named "die"."""
-    if scenario.name == "die":
+    """A run that kills its own worker process when the scenario's gain is 1.5."""
+    if "Kc=1.5," in scenario.name:
         os.kill(os.getpid(), signal.SIGKILL)
     return run_one(scenario)
 
 
 def test_a_run_that_kills_its_worker_is_retried_then_lost_and_the_others_complete(tmp_path):
-    good = sine_grid(0.05, kc=[0.5, 1.0, 2.0])
-    scenarios = good[:1] + [good[1].with_(name="die")] + good[1:]
+    scenarios = sine_grid(0.05, kc=[0.5, 1.5, 1.0, 2.0])
+    good = scenarios[:1] + scenarios[2:]
     table = sweep(scenarios, workers=2, progress=False, run=_run_or_die, max_retries=1,
                   journal=tmp_path / "j.jsonl", stall_timeout_s=20)
     assert list(table.status) == ["ok", "lost", "ok", "ok"]

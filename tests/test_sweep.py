@@ -36,7 +36,7 @@ def test_grid_is_the_cartesian_product_named_by_point():
     sc = grid(base, Kc=[0.5, 1.0, 2.0], sigma_min=[0.05, 0.1])
     assert len(sc) == 6
     assert [s.name for s in sc[:2]] == ["b[Kc=0.5,sigma_min=0.05]", "b[Kc=0.5,sigma_min=0.1]"]
-    assert np.allclose(sc[5].Kc, 2.0 * np.eye(6)) and sc[5].sigma_min == 0.1
+    assert np.allclose(sc[5].law.Kc, 2.0 * np.eye(6)) and sc[5].law.sigma_min == 0.1
     with pytest.raises(ConfigurationError, match="unknown Scenario fields"):
         grid(base, gain=[1.0])
     with pytest.raises(ConfigurationError, match="sequence"):

@@ -188,7 +188,18 @@ def check_writable(path: str | Path) -> Path:
 
 
 def file_digest(path: str | Path) -> str:
-    """SHA-256 of a file's bytes, as hex."""
+    """SHA-256 of a file's bytes.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The file.
+
+    Returns
+    -------
+    str
+        The digest, as hex.
+    """
     h = hashlib.sha256()
     with open(path, "rb") as f:
         for block in iter(lambda: f.read(1 << 20), b""):
@@ -197,7 +208,18 @@ def file_digest(path: str | Path) -> str:
 
 
 def inputs_digest(inputs: dict) -> str:
-    """SHA-256 of a JSON-safe description of what a computation depends on (key order aside)."""
+    """SHA-256 of a JSON-safe description of what a computation depends on (key order aside).
+
+    Parameters
+    ----------
+    inputs : dict
+        JSON-safe description.
+
+    Returns
+    -------
+    str
+        The digest, as hex.
+    """
     return hashlib.sha256(json.dumps(inputs, sort_keys=True, allow_nan=True).encode()).hexdigest()
 
 
@@ -228,9 +250,22 @@ def write_manifest(path: str | Path, inputs: dict, outputs: Iterable[str | Path]
 
 
 def manifest_matches(path: str | Path, inputs: dict) -> bool:
-    """True only if the manifest at ``path`` was written for these ``inputs`` and every output
-    it lists is still there with the same content. A missing, unreadable, truncated or
-    other-format manifest, other inputs, or a changed or missing output all give False."""
+    """Whether the manifest at ``path`` proves its folder's outputs came from ``inputs``.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The manifest (see :func:`write_manifest`).
+    inputs : dict
+        What this run's outputs would depend on.
+
+    Returns
+    -------
+    bool
+        True only if the manifest was written for these ``inputs`` and every output it lists
+        is still there with the same content. A missing, unreadable, truncated or other-format
+        manifest, other inputs, or a changed or missing output all give False.
+    """
     path = Path(path)
     try:
         doc = json.loads(path.read_text())

@@ -112,10 +112,21 @@ def test_ur5_offset_is_half_the_distance_between_its_axis_crossings(arms):
     assert arms["ur5"].wrist.axes_offset_m == pytest.approx(d5 / 2, abs=1e-9)
 
 
-def test_kinova_wrist_is_spherical_and_its_centre_is_a_link_frame(arms):
+def test_kinova_wrist_is_spherical_and_every_arm_joint_moves_its_centre_frame(arms):
+    """The centre's frame is carried by the last wrist link: its Jacobian has a column for each
+    arm joint, and the wrist's columns have no linear part (the block structure J‡ needs). The
+    earlier link j2s6s200_link_5 has its origin there too, but the last joint does not move it."""
+    from inertial_dr.kinematics import jacobian
+
     robot = arms["kinova"]
     assert robot.wrist.miss_distance_m < 1e-9 and robot.wrist.axes_offset_m < 1e-9
-    assert robot.roles.wrist_centre == "j2s6s200_link_5"
+    assert robot.roles.wrist_centre != "j2s6s200_link_5"
+    rng = np.random.default_rng(4)
+    for _ in range(5):
+        q = robot.random_configuration(rng)
+        J = jacobian(robot, q, robot.roles.mount, robot.roles.wrist_centre, robot.roles.world)
+        assert np.abs(J[:3, 3:]).max() < 1e-12
+        assert np.linalg.norm(J, axis=0).min() > 0.5  # no joint left out
 
 
 @pytest.mark.parametrize("name", ["panda", "xarm7"])

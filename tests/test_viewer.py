@@ -664,7 +664,7 @@ def _pixels(png: bytes) -> np.ndarray:
 
 
 #: Robots the exported page is rendered for (by ``load_robot`` name).
-ARMS = ["cart_puma"]
+ARMS = ["cart_puma", "ur5", "panda", "kinova", "xarm7"]
 
 
 @pytest.mark.parametrize("robot_name", ARMS)

@@ -81,21 +81,25 @@ def fit_wrist_centre(model: pin.Model, wrist_joints, rng_seed: int = 0):
 
 def wrist_centre_frame(model: pin.Model, forearm_id: int, centre: np.ndarray, frames: dict[str, int],
                        wrist_joints) -> str:
-    """The name of a frame at the wrist centre: an existing one whose origin stays on it (the one
-    nearest the tool), or a new operational frame ``wrist_centre`` on the forearm."""
+    """The name of a frame at the wrist centre that every arm joint moves (so its Jacobian has a
+    column for each, the wrist's with zero linear part): an existing frame of the last wrist link
+    whose origin stays on the centre (e.g. the report's frame 9), or a new operational frame
+    ``wrist_centre`` on that link. A frame of an earlier wrist link would do for the point but
+    not for the Jacobian: the last wrist joint does not move it."""
     data = model.createData()
-    wrist_ids = {model.getJointId(n) for n in wrist_joints} | {forearm_id}
+    last = model.getJointId(wrist_joints[-1])
     rng = np.random.default_rng(1)
     configs = [pin.neutral(model)] + [sample_configuration(model, rng) for _ in range(3)]
-    names = [n for n, f in frames.items() if model.frames[f].parentJoint in wrist_ids]
-    ok = set(names)
+    ok = {n for n, f in frames.items() if model.frames[f].parentJoint == last}
     for q in configs:
         pin.framesForwardKinematics(model, data, q)
         c = data.oMi[forearm_id].act(centre)
         ok = {n for n in ok if np.linalg.norm(data.oMf[frames[n]].translation - c) < SAME_POINT_TOL_M}
-    if ok:  # the deepest such frame, e.g. the report's frame 9
-        return max(ok, key=lambda n: (model.frames[frames[n]].parentJoint, frames[n]))
+    if ok:
+        return max(ok, key=lambda n: frames[n])
+    pin.forwardKinematics(model, data, pin.neutral(model))
+    in_last = data.oMi[last].actInv(data.oMi[forearm_id].act(centre))  # fixed there only if the axes meet
     name = "wrist_centre"
-    fid = model.addFrame(pin.Frame(name, forearm_id, pin.SE3(np.eye(3), centre), pin.FrameType.OP_FRAME))
+    fid = model.addFrame(pin.Frame(name, last, pin.SE3(np.eye(3), in_last), pin.FrameType.OP_FRAME))
     frames[name] = fid
     return name

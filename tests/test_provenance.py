@@ -59,7 +59,11 @@ def test_git_commit_is_none_outside_a_checkout_or_without_git(tmp_path, monkeypa
     assert P.provenance()["git_commit"] is None
     monkeypatch.undo()
     monkeypatch.setenv("PATH", str(tmp_path))  # no git on PATH
-    assert P.provenance()["git_commit"] is None
+    P._git_commit_of.cache_clear()  # asked once per process: ask again without git
+    try:
+        assert P.provenance()["git_commit"] is None
+    finally:
+        P._git_commit_of.cache_clear()
 
 
 def test_a_project_repository_around_an_installed_copy_is_not_its_commit(tmp_path, monkeypatch):
@@ -162,3 +166,18 @@ def test_a_warm_kernel_cache_is_silent(monkeypatch, capsys):
     monkeypatch.setattr(_compiled, "KERNELS", {})
     _compiled.load_kernels()
     assert capsys.readouterr().err == ""
+
+
+def test_a_saved_run_and_its_csv_record_the_versions_and_the_seeds(tmp_path):
+    from inertial_dr.sim import SimResult, simulate
+    from inertial_dr.studies.cirsse130 import cases as X
+
+    result = simulate(X.scenario("random_uniform_0.5deg", duration_s=0.1))
+    back = SimResult.load(result.save(tmp_path / "run.npz"))
+    record = back.meta["provenance"]
+    assert record["numpy"] == metadata.version("numpy") and record["pin"] == metadata.version("pin")
+    assert record["inertial_dr"] == inertial_dr.__version__ and record["wall_time_s"] >= 0
+    assert back.meta["scenario"]["disturbance"]["seed"] == X.RANDOM_SEED
+    assert back.meta["scenario"]["sensor"]["seed"] == 0
+    header = [line for line in result.to_csv(tmp_path / "run.csv").read_text().splitlines() if line.startswith("#")]
+    assert f"# numpy: {metadata.version('numpy')}" in header

@@ -20,9 +20,12 @@ def reproduction(tmp_path_factory, robot):
 def test_metrics_csv_has_the_reference_columns_and_joins_row_by_row(reproduction):
     path = reproduction.out_dir / "metrics.csv"
     with open(path) as f:
-        reader = csv.DictReader(f)
-        assert tuple(reader.fieldnames) == COLUMNS
-        rows = list(reader)
+        lines = f.read().splitlines()
+    header = [line for line in lines if line.startswith("#")]
+    assert any(line.startswith("# inertial_dr: ") for line in header) and any("# numpy: " in h for h in header)
+    reader = csv.DictReader(line for line in lines if not line.startswith("#"))
+    assert tuple(reader.fieldnames) == COLUMNS
+    rows = list(reader)
     ref = {tuple(r[c] for c in COLUMNS[:5]): r["unit"] for r in reference_rows()}
     assert rows and all(tuple(r[c] for c in COLUMNS[:5]) in ref for r in rows)
     assert all(ref[tuple(r[c] for c in COLUMNS[:5])] == r["unit"] for r in rows)
@@ -33,6 +36,7 @@ def test_report_states_the_conclusions_and_links_existing_figures(reproduction):
     assert "Relative stability falls as the step amplitude grows" in text and "Holds." in text
     assert "weak near singularities" in text
     assert "### Table 5.1" in text and "### Table 5.6" in text and "### Table 5.7" in text
+    assert "## How this report was made" in text and "seeded with 130" in text and "numba" in text
     for path in reproduction.figures.values():
         assert path.is_file() and path.stat().st_size > 1000
         assert path.relative_to(reproduction.out_dir).as_posix() in text

@@ -64,20 +64,23 @@ def _cmd_summary(args) -> int:
 
 
 def _cmd_urdf(args) -> int:
-    from inertial_dr.studies.cirsse130.cart_puma import generate_urdf
-
-    text = generate_urdf()
-    if args.check:
-        on_disk = Path(args.out).read_text() if Path(args.out).is_file() else ""
-        if on_disk != text:
-            print(f"{args.out} differs from the generator's output", file=sys.stderr)
-            return 1
-        print(f"{args.out} is up to date")
-        return 0
     from inertial_dr.core.files import atomic_write_text
+    from inertial_dr.studies.cirsse130.cart_puma import generate_cart_urdf, generate_srdf, generate_urdf
 
-    atomic_write_text(Path(args.out), text)
-    print(f"wrote {args.out}")
+    folder = Path(args.out).parent
+    files = {Path(args.out): generate_urdf(), Path(args.out).with_suffix(".srdf"): generate_srdf(),
+             folder / "cart.urdf": generate_cart_urdf()}
+    if args.check:
+        stale = [p for p, text in files.items() if not p.is_file() or p.read_text() != text]
+        for p in stale:
+            print(f"{p} {'differs from' if p.is_file() else 'is missing; expected'} the generator's output",
+                  file=sys.stderr)
+        if not stale:
+            print(f"{', '.join(map(str, files))} are up to date")
+        return 1 if stale else 0
+    for p, text in files.items():
+        atomic_write_text(p, text)
+        print(f"wrote {p}")
     return 0
 
 
@@ -112,6 +115,11 @@ def _cmd_simulate(args) -> int:
     from inertial_dr.sim import simulate
     from inertial_dr.sim.scenario_file import load_scenario, save_scenario, with_seed
 
+    from inertial_dr.core.files import check_writable
+
+    for path in (args.save, args.csv, args.save_scenario):
+        if path:
+            check_writable(path)  # before the run, not after it
     scenario = load_scenario(args.scenario) if args.scenario else scenario_from_args(args)
     if args.scenario and args.duration is not None:
         scenario = scenario.with_(duration_s=args.duration)
@@ -258,7 +266,10 @@ def _cmd_view(args) -> int:
 
 def _cmd_bench(args) -> int:
     from inertial_dr.bench import run
+    from inertial_dr.core.files import check_writable
 
+    if args.json:
+        check_writable(args.json)  # before minutes of timing, not after
     run(quick=args.quick, json_path=args.json, sections=args.sections)
     return 0
 
@@ -464,7 +475,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_sweep)
 
-    p = sub.add_parser("urdf", help="regenerate urdf/cart_puma.urdf from Table 2.1 and the AKB data",
+    p = sub.add_parser("urdf", help="regenerate urdf/cart_puma.urdf (+ .srdf, cart.urdf) from Table 2.1 and the AKB data",
                        description="Write the cart + PUMA URDF generated from the report's Table 2.1 (modified DH) "
                                    "and the Armstrong-Khatib-Burdick inertial data, or check the file is up to date.",
                        epilog="example: inertial-dr urdf --check")

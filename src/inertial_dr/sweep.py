@@ -45,6 +45,7 @@ import numpy as np
 from inertial_dr.bases.disturbances import Disturbance, RandomSteps, Sine, platform_index
 from inertial_dr.core.checks import check_int, check_number
 from inertial_dr.core.errors import ConfigurationError, InertialDRError, SimulationDivergedError
+from inertial_dr.core.provenance import provenance
 from inertial_dr.core.files import atomic_write_text
 from inertial_dr.metrics import max_error, mse
 from inertial_dr.control.laws import JddagLaw, KinematicLaw
@@ -238,7 +239,8 @@ class SweepTable:
         return "\n".join(lines)
 
     def save_json(self, path: str | Path) -> Path:
-        return atomic_write_text(path, json.dumps({"rows": self.rows()}, indent=1, allow_nan=True) + "\n")
+        return atomic_write_text(path, json.dumps({"provenance": provenance(), "rows": self.rows()}, indent=1,
+                                                  allow_nan=True) + "\n")
 
     @classmethod
     def from_rows(cls, rows: Sequence[dict]) -> "SweepTable":

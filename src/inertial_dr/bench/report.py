@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from inertial_dr.core.provenance import provenance
+
 import math
 import os
 import platform
@@ -76,6 +78,7 @@ class Report:
         out["status"] = {r.key: r.status for r in self.rows if r.key in TARGETS}
         out["table"] = [asdict(r) | {"status": r.status} for r in self.rows]
         out["details"] = self.details
+        out["provenance"] = provenance()
         out["meta"] = {
             "quick": self.quick,
             "started_unix_s": self.started,

@@ -6,6 +6,7 @@ CSV/JSON headers and REPORT.md (:func:`provenance_markdown`, :func:`provenance_c
 from __future__ import annotations
 
 import datetime as _dt
+import functools
 import os
 import platform
 import subprocess
@@ -48,14 +49,21 @@ def package_version(name: str) -> str | None:
 
 def _git_commit() -> str | None:
     """HEAD of the checkout this package runs from, or None (installed copy, no git, a timeout)."""
+    return _git_commit_of(str(_PACKAGE_DIR))
+
+
+@functools.lru_cache(maxsize=4)
+def _git_commit_of(package_dir: str) -> str | None:
+    """``_git_commit`` for one package folder, asked once per process (runs record it often)."""
+    _PACKAGE = Path(package_dir)
     try:
-        out = subprocess.run(["git", "-C", str(_PACKAGE_DIR), "rev-parse", "--show-toplevel", "HEAD"],
+        out = subprocess.run(["git", "-C", package_dir, "rev-parse", "--show-toplevel", "HEAD"],
                              capture_output=True, text=True, timeout=_GIT_TIMEOUT_S, check=False)
     except (OSError, subprocess.SubprocessError):
         return None
     lines = out.stdout.split()
     # the package's own repository (src layout), not a project whose folder holds a venv
-    if out.returncode != 0 or len(lines) != 2 or Path(lines[0]).resolve() / "src" / "inertial_dr" != _PACKAGE_DIR:
+    if out.returncode != 0 or len(lines) != 2 or Path(lines[0]).resolve() / "src" / "inertial_dr" != _PACKAGE:
         return None
     return lines[1]
 

@@ -11,6 +11,7 @@ stays flat however long the run.
 from __future__ import annotations
 
 import functools
+import time
 from collections.abc import Callable
 
 import numpy as np
@@ -21,6 +22,7 @@ from inertial_dr.control.joint_servo import JointServo, arm_inertia, check_servo
 from inertial_dr.control.servo import servo_loop_poles
 from inertial_dr.core.arrays import as_slice
 from inertial_dr.core.errors import ConfigurationError, SimulationDivergedError
+from inertial_dr.core.provenance import provenance
 from inertial_dr.robots import Robot, load_robot
 from inertial_dr.sim.plant import Plant, RigidBodyPlant
 from inertial_dr.sim.result import Log, SimResult
@@ -125,6 +127,7 @@ def simulate(
     if not isinstance(scenario, Scenario):
         raise ConfigurationError(f"simulate() needs a Scenario, got {type(scenario).__name__}")
     robot = robot_for(scenario) if robot is None else robot
+    started = time.time()
     run = SingleRun(robot, scenario, plant, on_log)
     bar = _progress_bar(scenario, progress)
     run.bar = bar
@@ -139,6 +142,7 @@ def simulate(
             bar.update(max(0.0, scenario.duration_s - bar.n))
             bar.close()
     run.end_block(scenario.n_ticks)
+    run.log.meta["provenance"] = provenance(started)
     return run.log.result()
 
 

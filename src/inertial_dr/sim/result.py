@@ -11,6 +11,7 @@ import numpy as np
 
 from inertial_dr.core.errors import ConfigurationError, MissingDependencyError, ResultFileNotFoundError
 from inertial_dr.core.files import atomic_write
+from inertial_dr.core.provenance import provenance_comment_lines
 from inertial_dr.kinematics.attitude import rotation_angles
 
 _ARRAYS = ("t", "q", "v", "tau", "q_setpoint", "T_0_E", "T_0_E_desired", "error", "delta_theta_d")
@@ -67,9 +68,11 @@ class SimResult:
         return pd.DataFrame(self.columns())
 
     def to_csv(self, path: str | Path) -> Path:
-        """Write :meth:`columns` as CSV (atomically), with the scenario as '#' comment lines above."""
+        """Write :meth:`columns` as CSV (atomically), with the provenance and the scenario as '#'
+        comment lines above (``pandas.read_csv(path, comment="#")`` reads it)."""
         cols = self.columns()
-        header = "".join(f"# {line}\n" for line in json.dumps(self.meta.get("scenario", {})).splitlines())
+        header = "".join(f"{line}\n" for line in provenance_comment_lines(self.meta.get("provenance", {})))
+        header += "".join(f"# scenario: {line}\n" for line in json.dumps(self.meta.get("scenario", {})).splitlines())
         data = np.column_stack(list(cols.values()))
 
         def write(f):

@@ -15,6 +15,7 @@ import numpy as np
 from inertial_dr.bases.cart import CART_ROTATION_AXES
 from inertial_dr.control.servo import PIDGains
 from inertial_dr.core.files import atomic_write_text
+from inertial_dr.core.provenance import provenance
 from inertial_dr.robots import Robot
 from inertial_dr.control.joint_servo import default_arm_gains
 from inertial_dr.core.errors import ConfigurationError
@@ -172,5 +173,6 @@ def save_results(results: StabilityResults, out_dir) -> list:
              results.single_rate.save_csv(out / "stability_single_rate.csv")]
     if results.validation is not None:
         paths.append(atomic_write_text(out / "stability_validation.csv", results.validation.csv_text()))
-    paths.append(atomic_write_text(out / "stability_summary.json", json.dumps(results.summary, indent=2) + "\n"))
+    summary = {**results.summary, "provenance": provenance()}
+    paths.append(atomic_write_text(out / "stability_summary.json", json.dumps(summary, indent=2) + "\n"))
     return paths

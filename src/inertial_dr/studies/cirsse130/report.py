@@ -9,6 +9,7 @@ from __future__ import annotations
 import csv
 import io
 import math
+import time
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -19,6 +20,7 @@ from inertial_dr.studies.cirsse130 import cases as X
 from inertial_dr.studies.cirsse130.chapter2 import FIGURES as CHAPTER2_FIGURES
 from inertial_dr.studies.cirsse130.chapter2 import REPORT_HALF_WIDTH_DEG, chapter2_sweeps
 from inertial_dr.control.laws import DEFAULT_SIGMA_MIN
+from inertial_dr.core.provenance import provenance, provenance_comment_lines, provenance_markdown
 from inertial_dr.core.errors import ConfigurationError, SimulationDivergedError
 from inertial_dr.core.files import atomic_write_text
 from inertial_dr.studies.cirsse130.closed_forms import SINGULARITIES
@@ -46,8 +48,11 @@ def _key(row) -> tuple:
     return tuple(row[c] for c in COLUMNS[:5])
 
 
-def rows_to_csv(rows: list[dict]) -> str:
+def rows_to_csv(rows: list[dict], record: dict | None = None) -> str:
+    """The rows as CSV, with the provenance ``record`` as '#' comment lines above the header."""
     buf = io.StringIO()
+    for line in provenance_comment_lines(record or {}):
+        buf.write(line + "\n")
     w = csv.DictWriter(buf, fieldnames=COLUMNS, lineterminator="\n")
     w.writeheader()
     for r in rows:
@@ -103,6 +108,7 @@ class Reproduction:
     stability_limit_deg: tuple[float, float] | None = None  # (last converged, first diverged)
     half_widths_deg: dict[str, float] = field(default_factory=dict)
     extra_sections: list[str] = field(default_factory=list)
+    provenance: dict = field(default_factory=dict)
 
 
 PROBE_DURATION_S = 8.0
@@ -124,6 +130,7 @@ def reproduce(out_dir: str | Path, robot: Robot | None = None, cases: list[str] 
               timings: bool = True, extra_sections=()) -> Reproduction:
     """Run the experiments and write everything into ``out_dir``. ``cases`` limits the run to some
     Chapter 5 cases (default: all); ``extra_sections`` are callables ``(out_dir) -> markdown``."""
+    started = time.time()
     robot = load_robot() if robot is None else robot
     all_cases = X.chapter5_cases()
     names = list(all_cases) if cases is None else list(cases)
@@ -170,7 +177,8 @@ def reproduce(out_dir: str | Path, robot: Robot | None = None, cases: list[str] 
     for section in extra_sections:
         rep.extra_sections.append(section(out))
 
-    atomic_write_text(out / "metrics.csv", rows_to_csv(rep.rows))
+    rep.provenance = provenance(started)
+    atomic_write_text(out / "metrics.csv", rows_to_csv(rep.rows, rep.provenance))
     atomic_write_text(out / "REPORT.md", render_markdown(rep))
     return rep
 
@@ -298,6 +306,11 @@ def render_markdown(rep: Reproduction) -> str:
         "  without-rejection magnitudes are meant to compare.",
         "",
     ]
+    if rep.provenance:
+        lines += ["## How this report was made", "",
+                  f"Plant: ideal (rigid bodies, exact end-point sensor). Random disturbances seeded with "
+                  f"{X.RANDOM_SEED}; the sensor is noise-free. Table 2.2's times depend on this machine and on "
+                  f"whether the compiled kernels were used (below).", "", provenance_markdown(rep.provenance), ""]
     return "\n".join(lines)
 
 

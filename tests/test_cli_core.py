@@ -103,7 +103,7 @@ def test_summary_of_another_robot(capsys):
 
 def test_urdf_check_passes_on_the_repository_file(capsys):
     assert cli.main(["urdf", "--check", "--out", str(REPO / "urdf" / "cart_puma.urdf")]) == 0
-    assert "is up to date" in capsys.readouterr().out
+    assert "are up to date" in capsys.readouterr().out
 
 
 def test_urdf_check_fails_on_a_stale_file_and_regenerates_it(tmp_path, capsys):

@@ -112,3 +112,21 @@ def test_an_unreachable_scheduler_is_a_clear_error():
     pytest.importorskip("dask.distributed")
     with pytest.raises(ConfigurationError, match="cannot reach the Dask scheduler"):
         sweep([Scenario(duration_s=0.1)], executor="tcp://127.0.0.1:9", progress=False, connect_timeout_s=1.0)
+
+
+def test_sweep_table_to_csv_and_dataframe_carry_every_run(tmp_path):
+    from inertial_dr.sweep import SweepTable
+
+    rows = [run_one(s) for s in sine_grid(0.05, kc=[0.5, 1.0])]
+    table = SweepTable.from_rows(rows)
+    text = table.to_csv(tmp_path / "t.csv").read_text().splitlines()
+    import csv
+
+    body = list(csv.reader(line for line in text if not line.startswith("#")))
+    assert any(line.startswith("# numpy: ") for line in text)
+    assert body[0][:4] == ["name", "status", "message", "max_error_X_m"] and len(body) == 3
+    assert [row[0] for row in body[1:]] == list(table.name)
+    np.testing.assert_allclose([float(row[3]) for row in body[1:]], table.max_error[:, 0], rtol=1e-15)
+    pd = pytest.importorskip("pandas", reason="pandas is the optional 'data' extra")
+    frame = table.to_dataframe()
+    assert list(frame["status"]) == ["ok", "ok"] and np.array_equal(frame["mse_phi_rad2"], table.mse[:, 3])

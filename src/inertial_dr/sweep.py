@@ -22,6 +22,8 @@ from __future__ import annotations
 
 import collections
 import contextlib
+import csv
+import io
 import itertools
 import json
 import math
@@ -44,8 +46,8 @@ import numpy as np
 
 from inertial_dr.bases.disturbances import Disturbance, RandomSteps, Sine, platform_index
 from inertial_dr.core.checks import check_int, check_number
-from inertial_dr.core.errors import ConfigurationError, InertialDRError, SimulationDivergedError
-from inertial_dr.core.provenance import provenance
+from inertial_dr.core.errors import ConfigurationError, InertialDRError, MissingDependencyError, SimulationDivergedError
+from inertial_dr.core.provenance import provenance, provenance_comment_lines
 from inertial_dr.core.files import atomic_write_text
 from inertial_dr.metrics import max_error, mse
 from inertial_dr.control.laws import JddagLaw, KinematicLaw
@@ -237,6 +239,44 @@ class SweepTable:
         for f in self.failures():
             lines.append(f"  {f['status']}: {f['name']}: {f['message']}")
         return "\n".join(lines)
+
+    def columns(self) -> dict[str, list]:
+        """One column per field, one entry per run: name, status, message, the max error and
+        the MSE per axis (SI units in the names), samples and wall time."""
+        cols: dict[str, list] = {"name": list(self.name), "status": [str(s) for s in self.status],
+                                 "message": list(self.message)}
+        for what, arr, units in (("max_error", self.max_error, ("m", "m", "m", "rad")),
+                                 ("mse", self.mse, ("m2", "m2", "m2", "rad2"))):
+            for i, (axis, unit) in enumerate(zip(AXES, units)):
+                cols[f"{what}_{axis}_{unit}"] = arr[:, i].tolist()
+        cols["samples"] = self.samples.tolist()
+        cols["wall_s"] = self.wall_s.tolist()
+        return cols
+
+    def to_dataframe(self):
+        """The table as a pandas DataFrame (:meth:`columns`).
+
+        Raises
+        ------
+        MissingDependencyError
+            pandas is not installed (``pip install "inertial_dr[data]"``).
+        """
+        try:
+            import pandas as pd
+        except ImportError:
+            raise MissingDependencyError('to_dataframe needs pandas: pip install "inertial_dr[data]"') from None
+        return pd.DataFrame(self.columns())
+
+    def to_csv(self, path: str | Path) -> Path:
+        """Write :meth:`columns` as CSV (atomically), the provenance as '#' lines above the header."""
+        cols = self.columns()
+        buf = io.StringIO()
+        for line in provenance_comment_lines(provenance()):
+            buf.write(line + "\n")
+        writer = csv.writer(buf, lineterminator="\n")
+        writer.writerow(cols)
+        writer.writerows(zip(*cols.values()))
+        return atomic_write_text(path, buf.getvalue())
 
     def save_json(self, path: str | Path) -> Path:
         return atomic_write_text(path, json.dumps({"provenance": provenance(), "rows": self.rows()}, indent=1,

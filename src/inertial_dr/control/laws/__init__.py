@@ -1,12 +1,24 @@
 """Kinematic laws behind one interface (:class:`KinematicLaw`), selectable by name."""
 
 from inertial_dr.control.laws.base import DEFAULT_SIGMA_MIN, BoundLaw, KinematicLaw, check_gain_matrix
+from inertial_dr.control.laws.clamped import ClampedLaw
+from inertial_dr.control.laws.dls import DlsLaw
+from inertial_dr.control.laws.dls_variable import VariableDlsLaw
+from inertial_dr.control.laws.feedforward import FeedforwardLaw
+from inertial_dr.control.laws.ik import IkLaw
 from inertial_dr.control.laws.jdagger import JdaggerLaw
 from inertial_dr.control.laws.jddag import JddagLaw
+from inertial_dr.control.laws.qp import QpLaw
+from inertial_dr.control.laws.sdls import SdlsLaw
+from inertial_dr.control.laws.transpose import TransposeLaw
 from inertial_dr.core.errors import ConfigurationError
 
 #: Laws by the name the command line and scenario files use.
-LAWS: dict[str, type[KinematicLaw]] = {cls.name: cls for cls in (JddagLaw, JdaggerLaw)}
+LAWS: dict[str, type[KinematicLaw]] = {
+    cls.name: cls
+    for cls in (JddagLaw, JdaggerLaw, DlsLaw, VariableDlsLaw, SdlsLaw, TransposeLaw, IkLaw, QpLaw, ClampedLaw,
+                FeedforwardLaw)
+}
 
 
 def law_by_name(name: str, **gains) -> KinematicLaw | None:
@@ -24,5 +36,6 @@ def default_law(robot, **gains) -> KinematicLaw:
     return (JddagLaw if spherical else JdaggerLaw)(**gains)
 
 
-__all__ = ["DEFAULT_SIGMA_MIN", "LAWS", "BoundLaw", "JdaggerLaw", "JddagLaw", "KinematicLaw", "check_gain_matrix",
-           "default_law", "law_by_name"]
+__all__ = ["DEFAULT_SIGMA_MIN", "LAWS", "BoundLaw", "ClampedLaw", "DlsLaw", "FeedforwardLaw", "IkLaw",
+           "JdaggerLaw", "JddagLaw", "KinematicLaw", "QpLaw", "SdlsLaw", "TransposeLaw", "VariableDlsLaw",
+           "check_gain_matrix", "default_law", "law_by_name"]

@@ -1,0 +1,103 @@
+"""Feedforward of the measured base motion, added to any feedback law.
+
+The base's encoders measure its joint rates η̇ (the servo's velocity estimate of the base
+joints). The tool twist they cause, ⁰V_b = ⁰J_{0,tool}^base(η0, θ) η̇, is cancelled by the arm
+motion θ̇_ff = −ᵐJ⁻ ᵐ₀R ⁰V_b, where ᵐJ⁻ ᵐ₀R is the feedback law's own linearisation G(θ) (so
+J‡'s feedforward uses J‡, DLS's uses DLS). Over the law's horizon T (its period: the setpoint
+ramps to the new target over one period) the step is
+
+    Δθ_d = Δθ_feedback(θ, T_0_E) − T · G(θ) · ⁰J^base(η0, θ) · η̇.
+
+The Jacobians are evaluated at the nominal base, as everything the law computes; the law
+never sees the base's position. The loop passes the base rate as ``base_velocity``; without it
+(None) the law is its feedback law alone. The feedforward term does not depend on the tool-pose
+error, so the law's linearisation in e is the feedback law's; the path through η̇ is a
+separate input to the loop.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+import pinocchio as pin
+
+from inertial_dr.control.laws.base import BoundLaw, KinematicLaw
+from inertial_dr.control.laws.limits import REPORT_LAW_PERIOD_S
+from inertial_dr.core.arrays import as_slice
+from inertial_dr.core.checks import check_number, check_vector
+from inertial_dr.core.errors import ConfigurationError
+from inertial_dr.robots import Robot
+
+
+@dataclass(frozen=True, eq=False)
+class FeedforwardLaw(KinematicLaw):
+    """A feedback law plus the arm motion that cancels the measured base motion.
+
+    Parameters
+    ----------
+    Kc, sigma_min
+        Gains of the default feedback law (used only when ``feedback`` is None).
+    feedback : KinematicLaw, optional
+        The feedback law; None: the robot's default (J‡ on a spherical wrist, else J†).
+    horizon_s : float
+        T, the time the feedforward rate is applied over (the law period), s.
+    """
+
+    feedback: KinematicLaw | None = None
+    horizon_s: float = REPORT_LAW_PERIOD_S
+    name: ClassVar[str] = "feedforward"
+    #: the loop passes the base joint rates to ``delta_theta`` as ``base_velocity``
+    uses_base_velocity: ClassVar[bool] = True
+
+    def __post_init__(self):
+        super().__post_init__()
+        if self.feedback is not None and (not isinstance(self.feedback, KinematicLaw)
+                                          or isinstance(self.feedback, FeedforwardLaw)):
+            raise ConfigurationError(f"feedback must be a feedback KinematicLaw, got {self.feedback!r}")
+        object.__setattr__(self, "horizon_s", check_number(self.horizon_s, "horizon_s", positive=True))
+
+    def feedback_law(self, robot: Robot) -> KinematicLaw:
+        """The feedback law this one adds to, on ``robot``."""
+        if self.feedback is not None:
+            return self.feedback
+        from inertial_dr.control.laws import default_law  # the package registers this module
+
+        return default_law(robot, Kc=self.Kc, sigma_min=self.sigma_min)
+
+    def bind(self, robot: Robot, q_nominal, T_0_E_desired) -> "BoundFeedforward":
+        return BoundFeedforward(self, robot, q_nominal, T_0_E_desired)
+
+    def describe(self) -> dict:
+        fb = None if self.feedback is None else self.feedback.describe()
+        return {**super().describe(), "feedback": fb, "horizon_s": self.horizon_s}
+
+
+class BoundFeedforward(BoundLaw):
+    def __init__(self, law, robot, q_nominal, T_0_E_desired):
+        super().__init__(law, robot, q_nominal, T_0_E_desired)
+        self.feedback = law.feedback_law(robot).bind(robot, q_nominal, T_0_E_desired)
+        self._base_v = as_slice(robot.base_v)
+        self._n_base = robot.base_v.size
+
+    def jacobian_inverse(self, theta):
+        """The feedback law's inverse ᵐJ⁻(θ), shape (n_arm, 6)."""
+        return self.feedback.jacobian_inverse(theta)
+
+    def base_twist_gain(self, theta: np.ndarray) -> np.ndarray:
+        """⁰J^base_{0,tool}(η0, θ), shape (6, n_base): the tool twist (world frame) per base joint rate."""
+        m, d = self.robot.model, self._kinematics_at(theta)
+        return pin.getFrameJacobian(m, d, self._f_tool, pin.LOCAL_WORLD_ALIGNED)[:, self._base_v]
+
+    def feedforward(self, theta: np.ndarray, base_velocity) -> np.ndarray:
+        """−T G(θ) ⁰J^base η̇, shape (n_arm,), for base joint rates ``base_velocity`` (n_base,)."""
+        eta_dot = check_vector(base_velocity, self._n_base, "base_velocity")
+        twist = self.base_twist_gain(theta) @ eta_dot
+        return -self.law.horizon_s * (self.feedback.linearization(theta) @ twist)
+
+    def delta_theta(self, theta, T_0_E, base_velocity=None):
+        dtheta = self.feedback.delta_theta(theta, T_0_E)
+        if base_velocity is None:
+            return dtheta
+        return dtheta + self.feedforward(theta, base_velocity)

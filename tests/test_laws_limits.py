@@ -26,6 +26,12 @@ def _mount_jacobian(robot, q):
     return np.vstack([R @ J[:3, robot.arm_v], R @ J[3:, robot.arm_v]])
 
 
+@pytest.fixture
+def qp():
+    """Skip without the `laws` extra (qpsolvers + proxsuite)."""
+    pytest.importorskip("qpsolvers")
+
+
 def _cases(robot, q_nominal, rng, n):
     """(θ, T_meas, T_des): joints near and past their limits, tool errors up to 5 cm / 6°."""
     lo, hi = robot.lower_limits[robot.arm_q], robot.upper_limits[robot.arm_q]
@@ -42,6 +48,8 @@ def _cases(robot, q_nominal, rng, n):
 
 @pytest.mark.parametrize("cls", [QpLaw, ClampedLaw])
 def test_joint_limit_laws_respect_every_position_and_speed_bound(robot, q_nominal, rng, cls):
+    if cls is QpLaw:
+        pytest.importorskip("qpsolvers")
     law = cls(margin_rad=0.03, period_s=0.0051)
     lo, hi = robot.lower_limits[robot.arm_q] + 0.03, robot.upper_limits[robot.arm_q] - 0.03
     vmax = robot.model.velocityLimit[robot.arm_v] * 0.0051
@@ -60,7 +68,7 @@ def test_joint_limit_laws_respect_every_position_and_speed_bound(robot, q_nomina
     assert active >= 10  # the bounds were the binding constraint in many cases
 
 
-def test_qp_law_away_from_the_bounds_is_the_damped_least_squares_step(robot, q_nominal):
+def test_qp_law_away_from_the_bounds_is_the_damped_least_squares_step(robot, q_nominal, qp):
     T = _tool(robot, q_nominal)
     T_des = T.copy()
     T_des[:3, 3] += [1e-3, -2e-3, 1e-3]  # small: no speed bound active
@@ -71,7 +79,7 @@ def test_qp_law_away_from_the_bounds_is_the_damped_least_squares_step(robot, q_n
     np.testing.assert_allclose(step, np.linalg.solve(J.T @ J + 0.02**2 * np.eye(6), J.T @ e), atol=1e-12)
 
 
-def test_qp_law_on_a_bound_is_optimal_among_feasible_steps(robot, q_nominal, rng):
+def test_qp_law_on_a_bound_is_optimal_among_feasible_steps(robot, q_nominal, rng, qp):
     """KKT by sampling: no feasible step near the QP's has a lower cost."""
     law = QpLaw(damping=0.02)
     for q, T, T_des in _cases(robot, q_nominal, rng, 5):

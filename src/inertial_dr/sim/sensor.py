@@ -1,9 +1,23 @@
 """The end-point sensor: the measured tool pose ``T_0_E`` at its own rate.
 
-The report's stand-in (Section 4.3.2) is forward kinematics; here of the true state, with
-optional seeded white noise (position, m; rotation vector, rad; per axis) and a transport
-delay. A reading taken at sensor tick n is seen by the law from tick n + delay on, so the law
-sees the reading ``delay_samples`` sensor samples back.
+Three kinds (the report's future-research item 1, "implement direct inertial end-point sensing"):
+
+* ``"standin"`` (default) — the report's stand-in (Section 4.3.2): forward kinematics of the true
+  state, with optional seeded white noise (position, m; rotation vector, rad; per axis) and a
+  transport delay. A reading taken at sensor tick n is seen by the law from tick n + delay on,
+  so the law sees the reading ``delay_samples`` sensor samples back.
+* ``"direct"`` — an inertial end-point sensor that measures the tool itself and does not know the
+  base (a laser tracker, a camera): its own sample rate ``rate_hz`` (each sensor tick sees the
+  newest sample taken by then; a sample is taken at the first sensor tick at or after its time),
+  its latency ``delay_s`` and its white noise. Presets :meth:`SensorModel.laser_tracker` and
+  :meth:`SensorModel.camera`.
+* ``"base_imu"`` — an IMU on the base plus the arm encoders: T̂_0_E = T̂_0_m · T_m_E, where the arm
+  part T_m_E is exact (encoders) and the base's pose T̂_0_m carries the IMU's strapdown errors,
+  growing from zero at the start: attitude δφ = b_g t + ∫ white gyro noise (bias drift and angle
+  random walk), position δp = ½ b_a t² + ∬ white accelerometer noise (bias and velocity random
+  walk). Biases are drawn once per run (seeded), N(0, bias²) per axis. Preset
+  :meth:`SensorModel.base_imu_tactical`. It needs the mount pose at each reading (``read``'s
+  ``T_0_m``).
 """
 
 from __future__ import annotations
@@ -13,36 +27,94 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from inertial_dr.core.checks import check_int, check_number
+from inertial_dr.core.checks import check_choice, check_int, check_number
+from inertial_dr.core.errors import ConfigurationError
+
+#: The sensor kinds (see the module note).
+SENSOR_KINDS = ("standin", "direct", "base_imu")
+_IMU_FIELDS = ("gyro_bias_rad_s", "gyro_noise_rad_sqrt_s", "accel_bias_m_s2", "accel_noise_m_s_sqrt_s")
 
 
 @dataclass(frozen=True)
 class SensorModel:
-    """The sensor's noise and latency.
+    """The sensor's kind, noise and latency.
 
     Parameters
     ----------
     noise_position_m, noise_angle_rad : float
         Standard deviation of the white noise per axis (m; rad, as a rotation vector).
     delay_s : float
-        Transport delay, s.
+        Transport delay (latency), s.
     seed : int
         Seed of the noise generator (>= 0).
+    kind : str
+        ``"standin"``, ``"direct"`` or ``"base_imu"`` (module note).
+    rate_hz : float, optional
+        ``"direct"`` only: the sensor's own sample rate, Hz (None: a sample every sensor tick).
+    gyro_bias_rad_s, gyro_noise_rad_sqrt_s : float
+        ``"base_imu"``: gyro bias (1σ per axis, rad/s) and angle random walk (rad/√s).
+    accel_bias_m_s2, accel_noise_m_s_sqrt_s : float
+        ``"base_imu"``: accelerometer bias (1σ per axis, m/s², after gravity compensation) and
+        velocity random walk (m/s/√s).
     """
 
     noise_position_m: float = 0.0
     noise_angle_rad: float = 0.0
     delay_s: float = 0.0
     seed: int = 0
+    kind: str = "standin"
+    rate_hz: float | None = None
+    gyro_bias_rad_s: float = 0.0
+    gyro_noise_rad_sqrt_s: float = 0.0
+    accel_bias_m_s2: float = 0.0
+    accel_noise_m_s_sqrt_s: float = 0.0
 
     def __post_init__(self):
-        for name in ("noise_position_m", "noise_angle_rad", "delay_s"):
+        for name in ("noise_position_m", "noise_angle_rad", "delay_s") + _IMU_FIELDS:
             check_number(getattr(self, name), f"sensor {name}", minimum=0.0)
         check_int(self.seed, "sensor seed", minimum=0)
+        check_choice(self.kind, SENSOR_KINDS, "sensor kind")
+        if self.rate_hz is not None:
+            if self.kind != "direct":
+                raise ConfigurationError(f"rate_hz applies to the 'direct' sensor kind, not {self.kind!r}")
+            check_number(self.rate_hz, "sensor rate_hz", positive=True)
+        if self.kind != "base_imu" and any(getattr(self, f) for f in _IMU_FIELDS):
+            raise ConfigurationError(f"IMU parameters apply to the 'base_imu' sensor kind, not {self.kind!r}")
+
+    @classmethod
+    def laser_tracker(cls, seed: int = 0) -> "SensorModel":
+        """A 6-DoF laser tracker on the tool (typical published figures for the class, e.g. a
+        Leica AT960 with a T-Mac probe: up to 1 kHz, ±15 µm + 6 µm/m, ±0.01°): 1 kHz, 2 ms
+        latency, 20 µm and 5·10⁻⁵ rad (0.003°) white noise per axis (1σ)."""
+        return cls(kind="direct", rate_hz=1000.0, delay_s=0.002, noise_position_m=20e-6, noise_angle_rad=5e-5,
+                   seed=seed)
+
+    @classmethod
+    def camera(cls, seed: int = 0) -> "SensorModel":
+        """An optical motion-capture system tracking the tool (typical of the class, e.g. Vicon /
+        OptiTrack: 100–250 Hz, sub-millimetre): 120 Hz, 10 ms latency, 0.2 mm and 10⁻³ rad
+        (0.06°) white noise per axis (1σ)."""
+        return cls(kind="direct", rate_hz=120.0, delay_s=0.010, noise_position_m=2e-4, noise_angle_rad=1e-3,
+                   seed=seed)
+
+    @classmethod
+    def base_imu_tactical(cls, seed: int = 0) -> "SensorModel":
+        """A tactical-grade MEMS IMU on the base with the arm encoders (figures of the class, e.g.
+        an ADIS16495: gyro bias instability 0.8°/h, angle random walk 0.1°/√h, accelerometer
+        bias 3.2 µg, velocity random walk 0.008 m/s/√h; here the bias left after calibration is
+        taken as 1°/h and 30 µg): b_g = 4.8·10⁻⁶ rad/s, ARW 2.9·10⁻⁵ rad/√s, b_a = 3·10⁻⁴ m/s²,
+        VRW 1.3·10⁻⁴ m/s/√s."""
+        return cls(kind="base_imu", gyro_bias_rad_s=4.8e-6, gyro_noise_rad_sqrt_s=2.9e-5, accel_bias_m_s2=3e-4,
+                   accel_noise_m_s_sqrt_s=1.3e-4, seed=seed)
 
     @property
     def noisy(self) -> bool:
         return self.noise_position_m > 0 or self.noise_angle_rad > 0
+
+    @property
+    def needs_mount_pose(self) -> bool:
+        """Whether ``EndPointSensor.read`` needs the mount pose ``T_0_m`` (the base-IMU kind)."""
+        return self.kind == "base_imu"
 
     def delay_samples(self, base_dt_s: float, sensor_ticks: int) -> int:
         """How many sensor samples back the law's reading is: ⌈delay / sensor period⌉."""
@@ -50,12 +122,28 @@ class SensorModel:
         return -(-delay_ticks // sensor_ticks)
 
     def describe(self) -> dict:
-        return {"noise_position_m": self.noise_position_m, "noise_angle_rad": self.noise_angle_rad,
-                "delay_s": self.delay_s, "seed": self.seed}
+        out = {"noise_position_m": self.noise_position_m, "noise_angle_rad": self.noise_angle_rad,
+               "delay_s": self.delay_s, "seed": self.seed}
+        if self.kind != "standin":
+            out["kind"] = self.kind
+            out.update({"rate_hz": self.rate_hz} if self.kind == "direct" else
+                       {f: getattr(self, f) for f in _IMU_FIELDS})
+        return out
 
 
 class EndPointSensor:
-    """A running sensor: ``read(T_true)`` at each sensor tick returns what the law sees."""
+    """A running sensor: ``read(T_true)`` at each sensor tick returns what the law sees.
+
+    Parameters
+    ----------
+    model : SensorModel
+    T_initial : ndarray, shape (4, 4)
+        What the law sees until the first (delayed) reading arrives.
+    base_dt_s : float
+        The schedule's base tick, s.
+    sensor_ticks : int
+        The sensor task's period in base ticks (``read`` is called once per period).
+    """
 
     def __init__(self, model: SensorModel, T_initial: np.ndarray, base_dt_s: float, sensor_ticks: int):
         self.model = model
@@ -63,13 +151,65 @@ class EndPointSensor:
         m = model.delay_samples(base_dt_s, sensor_ticks)
         # readings in flight, oldest first; until the first reading arrives the law sees T_initial
         self._line = [T_initial.copy() for _ in range(m)]
+        self._period_s = base_dt_s * sensor_ticks
+        self._k = 0  # readings so far
+        self._last_sample = -1  # "direct": index of the sensor's own newest sample so far
+        self._held = T_initial.copy()
+        if model.kind == "base_imu":
+            self._imu = _StrapdownError(model, self._rng, self._period_s)
 
-    def read(self, T_true: np.ndarray) -> np.ndarray:
-        reading = self._noisy(T_true) if self.model.noisy else T_true
+    def read(self, T_true: np.ndarray, T_0_m: np.ndarray | None = None) -> np.ndarray:
+        """What the law sees at this sensor tick.
+
+        Parameters
+        ----------
+        T_true : ndarray, shape (4, 4)
+            The true tool pose now.
+        T_0_m : ndarray, shape (4, 4), optional
+            The true mount pose now (needed by the ``"base_imu"`` kind only).
+
+        Returns
+        -------
+        ndarray, shape (4, 4)
+
+        Raises
+        ------
+        ConfigurationError
+            A base-IMU sensor read without the mount pose.
+        """
+        kind = self.model.kind
+        if kind == "standin":
+            reading = self._noisy(T_true) if self.model.noisy else T_true
+        elif kind == "direct":
+            reading = self._direct(T_true)
+        else:
+            reading = self._base_imu(T_true, T_0_m)
+        self._k += 1
         if not self._line:
             return reading
         self._line.append(reading.copy())
         return self._line.pop(0)
+
+    def _direct(self, T_true: np.ndarray) -> np.ndarray:
+        rate = self.model.rate_hz
+        # the newest of the sensor's own samples (taken at j / rate) by this tick's time
+        j = self._k if rate is None else int(np.floor(self._k * self._period_s * rate + 1e-9))
+        if j != self._last_sample:
+            self._held = self._noisy(T_true) if self.model.noisy else T_true.copy()
+            self._last_sample = j
+        return self._held
+
+    def _base_imu(self, T_true: np.ndarray, T_0_m: np.ndarray | None) -> np.ndarray:
+        if T_0_m is None:
+            raise ConfigurationError("the base_imu sensor needs the mount pose T_0_m at each reading; "
+                                     "this loop passes only the tool pose")
+        dphi, dp = self._imu.step(self._k * self._period_s)
+        dR = pin.exp3(dphi)
+        out = np.array(T_true, dtype=float)
+        p_m = T_0_m[:3, 3]
+        out[:3, :3] = dR @ T_true[:3, :3]
+        out[:3, 3] = p_m + dp + dR @ (T_true[:3, 3] - p_m)  # the mount's pose error carried to the tool
+        return out
 
     def _noisy(self, T: np.ndarray) -> np.ndarray:
         out = T.copy()
@@ -79,3 +219,23 @@ class EndPointSensor:
         return out
 
 
+class _StrapdownError:
+    """The base pose error of an unaided strapdown IMU at the sensor's sample times: attitude
+    δφ(t) = b_g t + Σ w_g √Δt, position δp(t) = ½ b_a t² + Σ v Δt with v = Σ w_a √Δt."""
+
+    def __init__(self, model: SensorModel, rng: np.random.Generator, period_s: float):
+        self._m, self._rng, self._dt = model, rng, period_s
+        self.bias_gyro = rng.normal(0.0, 1.0, 3) * model.gyro_bias_rad_s
+        self.bias_accel = rng.normal(0.0, 1.0, 3) * model.accel_bias_m_s2
+        self._walk_angle = np.zeros(3)
+        self._walk_velocity = np.zeros(3)
+        self._walk_position = np.zeros(3)
+
+    def step(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """(δφ, δp) at time t (called once per sensor tick, in order; zero at t = 0)."""
+        if t > 0:
+            root = np.sqrt(self._dt)
+            self._walk_angle += self._rng.normal(0.0, 1.0, 3) * (self._m.gyro_noise_rad_sqrt_s * root)
+            self._walk_position += self._walk_velocity * self._dt
+            self._walk_velocity += self._rng.normal(0.0, 1.0, 3) * (self._m.accel_noise_m_s_sqrt_s * root)
+        return self.bias_gyro * t + self._walk_angle, 0.5 * self.bias_accel * t * t + self._walk_position

@@ -9,6 +9,11 @@ diagonal scaling decouples the joints only where M is nearly diagonal: each mode
 its gain multiplied by an eigenvalue of M⁻¹ diag M, and with equal gains on every joint the default
 servo is unstable past ≈ 14 (a Panda at a tool-down pose reaches 17–57, see ``robots.nominal``).
 
+The velocity estimate is the report's filtered backward difference, run inside
+:func:`~inertial_dr.control.servo.pid_step`, unless a :class:`~inertial_dr.control.velocity.VelocityEstimator`
+is given: then the estimator's output is the velocity pid_step uses (its own filter bypassed:
+memory 0, raw gain 1), and the rest of Eq. 4.1 is unchanged.
+
 Errors and velocities are tangent vectors (``pin.difference``), so joints whose configuration is
 not a plain angle (a continuous joint's cos/sin pair) are handled; on vector-space robots the
 difference is a subtraction, done in place.
@@ -16,10 +21,13 @@ difference is a subtraction, done in place.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pinocchio as pin
 
 from inertial_dr.control.servo import PIDGains, PIDServo, servo_loop_poles
+from inertial_dr.control.velocity import VelocityEstimator
 from inertial_dr.core.arrays import as_slice
 from inertial_dr.core.checks import check_choice
 from inertial_dr.core.errors import ConfigurationError
@@ -78,11 +86,14 @@ class JointServo:
         Clip the torques to ``robot.effort_limits``.
     inertia : str
         ``"diagonal"`` (Eq. 4.1) or ``"full"`` (see the module note).
+    velocity_estimator : VelocityEstimator, optional
+        How joint velocities are estimated (None: the report's filtered backward difference,
+        inside ``pid_step``). One estimator runs over every joint, arm and base.
     """
 
     def __init__(self, robot: Robot, model: pin.Model, arm_gains: PIDGains, base_gains: PIDGains | None,
                  period_s: float, q0: np.ndarray, base_integral0=None, torque_limits: bool = True,
-                 inertia: str = "diagonal"):
+                 inertia: str = "diagonal", velocity_estimator: VelocityEstimator | None = None):
         self.robot = robot
         self._model = model
         self._data = model.createData()
@@ -98,6 +109,18 @@ class JointServo:
         else:
             self.pid = PIDServo.stacked(groups, period_s, np.zeros(model.nv), integral0)
             self._prev = np.array(q0, dtype=float)
+        self._estimator = None
+        self.velocity_estimator = velocity_estimator
+        if velocity_estimator is not None:
+            if not isinstance(velocity_estimator, VelocityEstimator):
+                raise ConfigurationError(f"velocity_estimator must be a VelocityEstimator, got {velocity_estimator!r}")
+            c = self.pid.coefficients
+            filter_hz = -np.log(c.keep) / (2 * np.pi * c.T)  # each joint's filter corner, for the estimator
+            self._estimator = velocity_estimator.start(period_s, filter_hz)
+            self._needs_v = velocity_estimator.needs_true_velocity
+            # pid_step's filter then passes the estimate through unchanged: v = 0·v + 1·estimate
+            self.pid.coefficients = replace(c, keep=np.zeros_like(c.keep), gain_raw=np.ones_like(c.gain_raw))
+            self._prev = np.array(q0, dtype=float)
         self.q_nominal = np.array(q0, dtype=float)  # arm part refreshed from the encoders each tick
         self._full = check_choice(inertia, SERVO_INERTIA, "servo inertia") == "full"
         self._scale = np.ones(model.nv)  # diag M on the arm, 1 on the base (M = I)
@@ -106,9 +129,18 @@ class JointServo:
         self._effort = effort
         self._neg_effort = None if effort is None else -effort
 
-    def torque(self, q: np.ndarray, setpoint: np.ndarray, out: np.ndarray) -> None:
-        """One servo period: τ (nv,) into ``out`` for the measured ``q`` and the ``setpoint`` (nq,)."""
-        if self._vector:
+    def torque(self, q: np.ndarray, setpoint: np.ndarray, out: np.ndarray, v: np.ndarray | None = None) -> None:
+        """One servo period: τ (nv,) into ``out`` for the measured ``q`` and the ``setpoint`` (nq,);
+        ``v`` (nv,) the true joint rates, read by a tachometer estimator only.
+
+        Raises
+        ------
+        ConfigurationError
+            A tachometer estimator and no ``v``.
+        """
+        if self._estimator is not None:
+            u = self._update_with_estimator(q, setpoint, v)
+        elif self._vector:
             u = self.pid.update(q, setpoint)
         else:
             m = self._model
@@ -126,4 +158,16 @@ class JointServo:
         out += self._gcomp
         if self._effort is not None:
             np.minimum(np.maximum(out, self._neg_effort, out=out), self._effort, out=out)
+
+    def _update_with_estimator(self, q, setpoint, v):
+        if self._needs_v and v is None:
+            raise ConfigurationError(f"the {self.velocity_estimator.name} estimator needs the true joint "
+                                     "velocities: pass v to JointServo.torque")
+        m = self._model
+        if self._vector:
+            dq, e = q - self._prev, setpoint - q
+        else:
+            dq, e = pin.difference(m, self._prev, q), pin.difference(m, q, setpoint)
+        self._prev[:] = q
+        return self.pid.update_tangent(self._estimator.update(dq, v), e)
 

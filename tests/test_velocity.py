@@ -79,13 +79,7 @@ def test_kinematic_model_noise_is_the_integral_of_the_continuous_one():
         integrand = E @ G @ G.T @ np.swapaxes(E, 1, 2)
         want = np.trapezoid(integrand, s, axis=0)
         np.testing.assert_allclose(kinematic_model(T, n, 1.0)[1], want, rtol=1e-6)
-        np.testing.assert_allclose(kinematic_model(T, n, 1.0)[0], _expm(A * T), atol=1e-15)
-
-
-def _expm(M):
-    import scipy.linalg
-
-    return scipy.linalg.expm(M)
+        np.testing.assert_allclose(kinematic_model(T, n, 1.0)[0], E[-1], atol=1e-15)
 
 
 @pytest.mark.parametrize("model", ["constant_velocity", "constant_acceleration"])

@@ -298,6 +298,18 @@ def _cmd_sweep(args) -> int:
     return code
 
 
+def _cmd_compare(args) -> int:
+    from inertial_dr.studies.compare import answers, compare, write
+
+    say = None if args.quiet else (lambda msg: print(f"  {msg}", flush=True))
+    comparison = compare(args.robot, laws=args.laws, cases=args.cases, quick=args.quick, progress=say)
+    md, table = write(comparison, args.out)
+    for line in answers(comparison):
+        print(line)
+    print(f"wrote {md} and {table}")
+    return 0
+
+
 def add_robot_law_arguments(p: argparse.ArgumentParser, with_none: bool = True, with_kc: bool = True) -> None:
     """The options that pick a robot and a law with its gains (simulate, view, stability, sweep)."""
     from inertial_dr.control.laws import LAWS
@@ -463,6 +475,24 @@ def build_parser() -> argparse.ArgumentParser:
                    help="stop when no run has finished for S seconds; unfinished runs are reported lost (default 600)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_sweep)
+
+    from inertial_dr.control.laws import LAWS
+    from inertial_dr.studies.compare import DEFAULT_LAWS
+    from inertial_dr.studies.compare_cases import compare_cases
+
+    p = sub.add_parser("compare", help="every kinematic law, servo and sensor variant on the same cases; COMPARE.md + compare.csv",
+                       description="Run every kinematic law (and the servo and sensor variants on the default law) "
+                                   "on the report's Chapter 5 cases, the singular sweeps, a joint-limit case and "
+                                   "pan steps of 40-60 deg; write DIR/COMPARE.md and DIR/compare.csv.",
+                       epilog="example: inertial-dr compare --laws jddag dls qp --quick --out compare")
+    p.add_argument("--robot", default="cart_puma", metavar="NAME_OR_URDF", help="robot (default cart_puma)")
+    p.add_argument("--laws", nargs="+", choices=list(LAWS), default=None,
+                   help=f"laws to compare (default: {' '.join(DEFAULT_LAWS)})")
+    p.add_argument("--cases", nargs="+", choices=list(compare_cases()), default=None, help="only these cases")
+    p.add_argument("--out", default="compare", metavar="DIR", help="output folder (default ./compare)")
+    p.add_argument("--quick", action="store_true", help="1.5 s runs and coarse sweeps (numbers are not the report's cases)")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.set_defaults(func=_cmd_compare)
 
     p = sub.add_parser("urdf", help="regenerate urdf/cart_puma.urdf from Table 2.1 and the AKB data",
                        description="Write the cart + PUMA URDF generated from the report's Table 2.1 (modified DH) "

@@ -13,8 +13,8 @@ with the tables and the answers they give. Metrics:
 * ``limit_violations`` — logged samples with an arm joint past its position limit;
 * ``us_per_call`` — median wall time of one law call, µs, measured in this run on the run's own
   logged states (a benchmark figure of this machine: timings are noisy);
-* ``converged`` — 1 if the run ended without diverging and the tool held its pose over the
-  last second within ``HOLD_POSITION_M`` and ``HOLD_ANGLE_RAD``, else 0.
+* ``converged`` — 1 if the run ended without diverging and, for a step disturbance, the tool
+  held its pose over the last second within ``HOLD_POSITION_M`` and ``HOLD_ANGLE_RAD``; else 0.
 
 The velocity estimators are also measured on their own (``noise_and_lag``: noise RMS and lag at
 5 Hz on quantised encoder readings), as rows with case ``encoder_5hz``.
@@ -37,6 +37,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from inertial_dr.bases.disturbances import Step
 from inertial_dr.control.laws import LAWS, default_law, law_by_name
 from inertial_dr.control.velocity import BackwardDifference, KalmanVelocity, Tachometer, noise_and_lag
 from inertial_dr.core.errors import ConfigurationError, InertialDRError, SimulationDivergedError
@@ -179,7 +180,8 @@ def closed_loop_rows(case: CompareCase, v: Variant, robot: Robot, robot_name: st
     rows.append(_row(v, case.name, "limit_violations", "all", int(np.any((arm < lo) | (arm > hi), axis=1).sum()),
                      "samples"))
     rows.append(_row(v, case.name, "us_per_call", "all", _time_law(v.law, robot, result), "us"))
-    rows.append(_row(v, case.name, "converged", "all", float(completed and _held(result)), "bool"))
+    settles = isinstance(case.disturbance, Step)  # a sine or random disturbance never lets the error settle
+    rows.append(_row(v, case.name, "converged", "all", float(completed and (not settles or _held(result))), "bool"))
     return rows
 
 
@@ -191,14 +193,16 @@ def _held(result: SimResult) -> bool:
 
 def sweep_error_pose() -> np.ndarray:
     """The measured pose whose inertial error from the identity (Eq. 3.37–3.40) is exactly the
-    sweeps' fixed error ``OPEN_LOOP_ERROR``: the angular part is the skew part sin|w| ŵ of
-    R_d Rᵀ = exp(w), so |w| = asin(|e_R|)."""
-    e_p, e_R = OPEN_LOOP_ERROR[:3], OPEN_LOOP_ERROR[3:]
-    s = np.linalg.norm(e_R)
-    w = e_R * (math.asin(s) / s)
+    sweeps' fixed error ``OPEN_LOOP_ERROR``: p = −e_p, and R = exp(w)ᵀ with w solved so that
+    [ΔR₃₂, ΔR₁₃, ΔR₂₁] of ΔR = Rᵀ = exp(w) is e_R (fixed-point iterations; the map is I + O(|w|²))."""
+    e_R = OPEN_LOOP_ERROR[3:]
+    w = e_R.copy()
+    for _ in range(50):
+        R = pin.exp3(w)
+        w = w + (e_R - np.array([R[2, 1], R[0, 2], R[1, 0]]))
     T = np.eye(4)
-    T[:3, 3] = -e_p
-    T[:3, :3] = pin.exp3(-w)
+    T[:3, 3] = -OPEN_LOOP_ERROR[:3]
+    T[:3, :3] = pin.exp3(w).T
     return T
 
 
@@ -403,7 +407,8 @@ def write_markdown(comparison: Comparison, path) -> Path:
         parts.append(_table(c, labels, att, "efficiency_pct", "X", "Efficiency 1 − RMS_with/RMS_without, axis X, %", 4))
     closed = _cases_with(c, "converged")
     if closed:
-        parts.append(_table(c, labels, closed, "converged", "all", "Converged (1: held the pose over the last second)"))
+        parts.append(_table(c, labels, closed, "converged", "all",
+                            "Converged (1: no divergence, and after a step the pose held over the last second)"))
         parts.append(_table(c, labels, closed, "limit_violations", "all", "Samples past a joint limit"))
         parts.append(_table(c, labels, closed, "peak_dtheta", "all", "Peak |Δθ_d|, rad"))
     sweeps = _cases_with(c, "dtheta_jump")

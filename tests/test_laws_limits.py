@@ -58,7 +58,7 @@ def test_joint_limit_laws_respect_every_position_and_speed_bound(robot, q_nomina
         theta = q[3:]
         step = law.bind(robot, q_nominal, T_des).delta_theta(theta, T)
         tol = 1e-9
-        assert np.all(np.abs(step) <= vmax + tol)
+        assert np.all(np.abs(step) <= vmax + tol)  # first call: the previous target is θ
         inside = (theta >= lo) & (theta <= hi)  # a joint already outside must not move further out
         assert np.all(theta[inside] + step[inside] >= lo[inside] - tol)
         assert np.all(theta[inside] + step[inside] <= hi[inside] + tol)
@@ -66,6 +66,26 @@ def test_joint_limit_laws_respect_every_position_and_speed_bound(robot, q_nomina
         active += np.any(np.abs(step) >= vmax - 1e-9) or np.any(np.isclose(theta + step, lo)) \
             or np.any(np.isclose(theta + step, hi))
     assert active >= 10  # the bounds were the binding constraint in many cases
+
+
+@pytest.mark.parametrize("cls", [QpLaw, ClampedLaw])
+def test_joint_limit_laws_move_their_target_no_faster_than_the_speed_limit(robot, q_nominal, cls):
+    if cls is QpLaw:
+        pytest.importorskip("qpsolvers")
+    T = _tool(robot, q_nominal)
+    T_des = T.copy()
+    T_des[:3, 3] += [0.05, -0.05, 0.03]  # far: every call is speed-bound
+    bound = cls(period_s=0.0051).bind(robot, q_nominal, T_des)
+    vmax = robot.model.velocityLimit[robot.arm_v] * 0.0051
+    theta = q_nominal[3:].copy()
+    target = theta
+    for k in range(4):
+        theta = theta + 0.3 * (target - theta)  # a servo lagging its setpoint
+        step = bound.delta_theta(theta, _tool(robot, np.r_[q_nominal[:3], theta]))
+        new_target = theta + step
+        assert np.all(np.abs(new_target - target) <= vmax + 1e-9)
+        target = new_target
+    assert np.abs(step).max() > vmax.min()  # Δθ itself may exceed one period's motion (the servo's lag)
 
 
 def test_qp_law_away_from_the_bounds_is_the_damped_least_squares_step(robot, q_nominal, qp):

@@ -1,7 +1,7 @@
 """Eq. 3.6 with J† and joint clamping: the simpler joint-limit variant (no QP).
 
 The J† step is computed; every joint it would carry past its bound (position limits shrunk by a
-margin, speed limit over the law period, as :class:`~.limits.StepBounds`) is clamped onto that
+margin, the target's speed limit over the law period, as :class:`~.limits.StepBounds`) is clamped onto that
 bound and its column removed; the remaining error e − J_c Δθ_c is re-solved with J† of the
 remaining columns, until no free joint leaves its bounds (at most n_arm rounds). This is the
 clamping loop of Baerlocher & Boulic's task-priority IK; with a square arm Jacobian a weighted
@@ -98,4 +98,6 @@ class BoundClamped(MountJacobianLaw):
 
     def delta_theta(self, theta, T_0_E):
         lb, ub = self.bounds(theta)
-        return clamped_step(self.mount_jacobian(theta), self.mount_error(T_0_E), lb, ub, self.sigma_min)
+        step = clamped_step(self.mount_jacobian(theta), self.mount_error(T_0_E), lb, ub, self.sigma_min)
+        self.bounds.commit(theta + step)
+        return step

@@ -1,9 +1,13 @@
 """Joint bounds for one law period, shared by the joint-limit-aware laws.
 
-A law's step Δθ must keep θ + Δθ inside the position limits shrunk by a margin (the servo
-overshoots its setpoint a little) and move no joint faster than its velocity limit over the
-law period. Where θ is already outside the shrunk range, the bound moves it back as fast as the
-velocity limit allows, so the bounds never cross (lower ≤ upper always).
+A law's step Δθ sets the servo's next target θ + Δθ (reached by the setpoint ramp over one law
+period). The target must stay inside the position limits shrunk by a margin (the servo
+overshoots its setpoint a little), and must move no faster than the joint's speed limit: at
+most v·T from the previous target. (Bounding Δθ itself by v·T would be wrong: Δθ also holds
+the servo's tracking lag, the gap between encoder and setpoint, and is larger than one period's
+motion.) Where the previous target and the position range are more than v·T apart (a joint
+pushed outside its range), the target moves toward the range at the speed limit, so the bounds
+never cross (lower ≤ upper always).
 """
 
 from __future__ import annotations
@@ -41,10 +45,19 @@ class StepBounds:
         v = np.asarray(velocity, dtype=float)
         self.max_step = np.where(v > 0, v * period_s, np.inf)
 
+        self.previous_target: np.ndarray | None = None
+
     def __call__(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(lower, upper) on Δθ at ``theta`` (n_arm,), each (n_arm,), lower ≤ upper."""
+        """(lower, upper) on Δθ at ``theta`` (n_arm,), each (n_arm,), lower ≤ upper. The first
+        call takes ``theta`` as the previous target; call :meth:`commit` with each target chosen."""
+        prev = theta if self.previous_target is None else self.previous_target
         s = self.max_step
-        return np.clip(self.lower - theta, -s, s), np.clip(self.upper - theta, -s, s)
+        lo, hi = np.clip(self.lower, prev - s, prev + s), np.clip(self.upper, prev - s, prev + s)
+        return lo - theta, hi - theta
+
+    def commit(self, target: np.ndarray) -> None:
+        """Remember the target θ + Δθ the law sent (the next call's speed bound starts from it)."""
+        self.previous_target = np.array(target, dtype=float)
 
     @classmethod
     def of_robot(cls, robot, margin: float, period_s: float, velocity_scale: float = 1.0) -> "StepBounds":

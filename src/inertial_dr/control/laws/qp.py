@@ -2,10 +2,11 @@
 future-research item 2: "augmenting the kinematic control law with joint limit constraints").
 
     min_Δθ  ½‖J Δθ − e‖² + ½ λ²‖Δθ‖²
-    s.t.    max(θ_lo + m − θ, −v T) ≤ Δθ ≤ min(θ_hi − m − θ, v T)      (per joint)
+    s.t.    θ_lo + m ≤ θ + Δθ ≤ θ_hi − m,   |θ + Δθ − θ_target,prev| ≤ v T      (per joint)
 
 with J = ᵐJ_{m,tool}(η0, θ), e = ᵐ₀R K_c (⁰u_d − ⁰u_k), m the margin kept from each limit,
-v the joint speed limits and T the law period (:class:`~.limits.StepBounds`). λ regularises
+v the joint speed limits and T the law period, applied to the target's motion from the previous
+target (:class:`~.limits.StepBounds`). λ regularises
 the Hessian JᵀJ + λ²I so that it stays positive definite at singularities. Solved by a
 maintained QP solver through qpsolvers (default ProxQP, from proxsuite; install the ``laws``
 extra). Away from the bounds the solution is the damped least-squares step (JᵀJ + λ²I)⁻¹Jᵀ e,
@@ -120,4 +121,6 @@ class BoundQp(MountJacobianLaw):
         x = self._solve_qp(H, g, lb=lb, ub=ub, solver=self.law.solver, eps_abs=QP_TOLERANCE, eps_rel=0.0)
         if x is None:  # the bounds are always feasible (lb ≤ ub): the solver itself failed
             raise ConfigurationError(f"QP solver {self.law.solver!r} found no step at θ = {np.round(theta, 4)}")
-        return polish(H, g, x, lb, ub)
+        step = polish(H, g, x, lb, ub)
+        self.bounds.commit(theta + step)
+        return step

@@ -10,15 +10,14 @@ import numpy as np
 import pytest
 
 from inertial_dr.cli import main
-from inertial_dr.control.laws import DlsLaw, JddagLaw
-from inertial_dr.metrics import mse
-from inertial_dr.sim import Scenario, simulate
-from inertial_dr.studies.cirsse130.cases import singularity_sweep
-from inertial_dr.studies.compare import COLUMNS, compare, sweep_error_pose
-from inertial_dr.studies.compare_cases import QUICK_DURATION_S, QUICK_SWEEP_POINTS, compare_cases
+from inertial_dr.control.laws import DlsLaw
 from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.kinematics.attitude import inertial_error
-from inertial_dr.studies.cirsse130.cases import OPEN_LOOP_ERROR
+from inertial_dr.metrics import mse
+from inertial_dr.sim import Scenario, simulate
+from inertial_dr.studies.cirsse130.cases import OPEN_LOOP_ERROR, singularity_sweep
+from inertial_dr.studies.compare import COLUMNS, compare, sweep_error_pose
+from inertial_dr.studies.compare_cases import QUICK_DURATION_S, QUICK_SWEEP_POINTS, compare_cases
 
 
 @pytest.fixture(scope="module")

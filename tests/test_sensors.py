@@ -1,4 +1,4 @@
-"""Sensor kinds: the stand-in keeps its behaviour; the direct sensor samples at its own rate with
+"""Sensor sources: the stand-in keeps its behaviour; the direct sensor samples at its own rate with
 its latency; the base IMU's error is a rigid motion about the mount growing as its drift laws say."""
 
 from __future__ import annotations
@@ -43,7 +43,7 @@ def test_standin_describe_is_unchanged():
 
 @pytest.mark.parametrize("rate_hz", [120.0, 250.0, 1000.0])
 def test_direct_sensor_holds_its_newest_own_sample(rate_hz):
-    sensor = EndPointSensor(SensorModel(kind="direct", rate_hz=rate_hz), np.eye(4), DT, TICKS)
+    sensor = EndPointSensor(SensorModel(source="direct", rate_hz=rate_hz), np.eye(4), DT, TICKS)
     period = Fraction(3, 10000) * TICKS
     rate = Fraction(rate_hz).limit_denominator()
     first_tick_of = {}
@@ -57,7 +57,7 @@ def test_direct_sensor_holds_its_newest_own_sample(rate_hz):
 
 
 def test_direct_sensor_latency_delays_by_whole_sensor_samples():
-    sensor = EndPointSensor(SensorModel(kind="direct", delay_s=0.010), _pose(-1), DT, TICKS)
+    sensor = EndPointSensor(SensorModel(source="direct", delay_s=0.010), _pose(-1), DT, TICKS)
     seen = [sensor.read(_pose(k))[0, 3] for k in range(10)]
     # ⌈10 ms / 3.6 ms⌉ = 3 samples back; before that the initial pose
     np.testing.assert_allclose(seen, [-1e-3] * 3 + [1e-3 * k for k in range(7)], atol=1e-15)
@@ -65,9 +65,9 @@ def test_direct_sensor_latency_delays_by_whole_sensor_samples():
 
 def test_presets_have_the_documented_figures():
     lt, cam, imu = SensorModel.laser_tracker(), SensorModel.camera(), SensorModel.base_imu_tactical()
-    assert (lt.kind, lt.rate_hz, lt.delay_s, lt.noise_position_m) == ("direct", 1000.0, 0.002, 20e-6)
-    assert (cam.kind, cam.rate_hz, cam.delay_s, cam.noise_position_m) == ("direct", 120.0, 0.010, 2e-4)
-    assert imu.kind == "base_imu" and imu.gyro_bias_rad_s == pytest.approx(math.radians(1.0) / 3600, rel=0.01)
+    assert (lt.source, lt.rate_hz, lt.delay_s, lt.noise_position_m) == ("direct", 1000.0, 0.002, 20e-6)
+    assert (cam.source, cam.rate_hz, cam.delay_s, cam.noise_position_m) == ("direct", 120.0, 0.010, 2e-4)
+    assert imu.source == "base_imu" and imu.gyro_bias_rad_s == pytest.approx(math.radians(1.0) / 3600, rel=0.01)
 
 
 def _mount():
@@ -78,7 +78,7 @@ def _mount():
 
 
 def test_base_imu_error_is_a_rigid_motion_about_the_mount_growing_linearly_with_gyro_bias():
-    model = SensorModel(kind="base_imu", gyro_bias_rad_s=1e-3, seed=4)
+    model = SensorModel(source="base_imu", gyro_bias_rad_s=1e-3, seed=4)
     T_m = _mount()
     tools = [_pose(3), _pose(40)]
     sensors = [EndPointSensor(model, np.eye(4), DT, TICKS) for _ in tools]
@@ -96,7 +96,7 @@ def test_base_imu_error_is_a_rigid_motion_about_the_mount_growing_linearly_with_
 
 
 def test_base_imu_accelerometer_bias_gives_a_quadratic_position_drift():
-    model = SensorModel(kind="base_imu", accel_bias_m_s2=1e-2, seed=2)
+    model = SensorModel(source="base_imu", accel_bias_m_s2=1e-2, seed=2)
     sensor = EndPointSensor(model, np.eye(4), DT, TICKS)
     T = _pose(5)
     drift = [np.linalg.norm(sensor.read(T, _mount())[:3, 3] - T[:3, 3]) for _ in range(41)]
@@ -113,10 +113,10 @@ def test_base_imu_without_the_mount_pose_is_refused():
 
 @pytest.mark.parametrize("kwargs, message", [
     (dict(rate_hz=100.0), "rate_hz applies to the 'direct'"),
-    (dict(kind="direct", rate_hz=0.0), "rate_hz must be > 0"),
-    (dict(kind="laser"), "sensor kind must be one of"),
+    (dict(source="direct", rate_hz=0.0), "rate_hz must be > 0"),
+    (dict(source="laser"), "sensor source must be one of"),
     (dict(gyro_bias_rad_s=1e-5), "IMU parameters apply"),
-    (dict(kind="base_imu", accel_bias_m_s2=-1.0), "accel_bias_m_s2 must be >= 0"),
+    (dict(source="base_imu", accel_bias_m_s2=-1.0), "accel_bias_m_s2 must be >= 0"),
 ])
 def test_bad_sensor_settings_are_refused(kwargs, message):
     with pytest.raises(ConfigurationError, match=message):

@@ -1,6 +1,6 @@
 """The end-point sensor: the measured tool pose ``T_0_E`` at its own rate.
 
-Three kinds (the report's future-research item 1, "implement direct inertial end-point sensing"):
+Three sources (the report's future-research item 1, "implement direct inertial end-point sensing"):
 
 * ``"standin"`` (default) — the report's stand-in (Section 4.3.2): forward kinematics of the true
   state, with optional seeded white noise (position, m; rotation vector, rad; per axis) and a
@@ -30,14 +30,14 @@ import pinocchio as pin
 from inertial_dr.core.checks import check_choice, check_int, check_number
 from inertial_dr.core.errors import ConfigurationError
 
-#: The sensor kinds (see the module note).
-SENSOR_KINDS = ("standin", "direct", "base_imu")
+#: The sensor sources (see the module note).
+SENSOR_SOURCES = ("standin", "direct", "base_imu")
 _IMU_FIELDS = ("gyro_bias_rad_s", "gyro_noise_rad_sqrt_s", "accel_bias_m_s2", "accel_noise_m_s_sqrt_s")
 
 
 @dataclass(frozen=True)
 class SensorModel:
-    """The sensor's kind, noise and latency.
+    """The sensor's source, noise and latency.
 
     Parameters
     ----------
@@ -47,46 +47,52 @@ class SensorModel:
         Transport delay (latency), s.
     seed : int
         Seed of the noise generator (>= 0).
-    kind : str
-        ``"standin"``, ``"direct"`` or ``"base_imu"`` (module note).
+    source : str, optional
+        Where the reading comes from: ``"standin"`` (None means it too), ``"direct"`` or
+        ``"base_imu"`` (module note). Options that do not apply to a source stay None, so a
+        stand-in's description (and scenario file) is what it always was.
     rate_hz : float, optional
         ``"direct"`` only: the sensor's own sample rate, Hz (None: a sample every sensor tick).
-    gyro_bias_rad_s, gyro_noise_rad_sqrt_s : float
-        ``"base_imu"``: gyro bias (1σ per axis, rad/s) and angle random walk (rad/√s).
-    accel_bias_m_s2, accel_noise_m_s_sqrt_s : float
+    gyro_bias_rad_s, gyro_noise_rad_sqrt_s : float, optional
+        ``"base_imu"``: gyro bias (1σ per axis, rad/s) and angle random walk (rad/√s); None: 0.
+    accel_bias_m_s2, accel_noise_m_s_sqrt_s : float, optional
         ``"base_imu"``: accelerometer bias (1σ per axis, m/s², after gravity compensation) and
-        velocity random walk (m/s/√s).
+        velocity random walk (m/s/√s); None: 0.
     """
 
     noise_position_m: float = 0.0
     noise_angle_rad: float = 0.0
     delay_s: float = 0.0
     seed: int = 0
-    kind: str = "standin"
+    source: str | None = None
     rate_hz: float | None = None
-    gyro_bias_rad_s: float = 0.0
-    gyro_noise_rad_sqrt_s: float = 0.0
-    accel_bias_m_s2: float = 0.0
-    accel_noise_m_s_sqrt_s: float = 0.0
+    gyro_bias_rad_s: float | None = None
+    gyro_noise_rad_sqrt_s: float | None = None
+    accel_bias_m_s2: float | None = None
+    accel_noise_m_s_sqrt_s: float | None = None
 
     def __post_init__(self):
-        for name in ("noise_position_m", "noise_angle_rad", "delay_s") + _IMU_FIELDS:
+        for name in ("noise_position_m", "noise_angle_rad", "delay_s"):
             check_number(getattr(self, name), f"sensor {name}", minimum=0.0)
+        for name in _IMU_FIELDS:
+            if getattr(self, name) is not None:
+                check_number(getattr(self, name), f"sensor {name}", minimum=0.0)
         check_int(self.seed, "sensor seed", minimum=0)
-        check_choice(self.kind, SENSOR_KINDS, "sensor kind")
+        if self.source is not None:
+            check_choice(self.source, SENSOR_SOURCES, "sensor source")
         if self.rate_hz is not None:
             if self.kind != "direct":
-                raise ConfigurationError(f"rate_hz applies to the 'direct' sensor kind, not {self.kind!r}")
+                raise ConfigurationError(f"rate_hz applies to the 'direct' sensor source, not {self.kind!r}")
             check_number(self.rate_hz, "sensor rate_hz", positive=True)
-        if self.kind != "base_imu" and any(getattr(self, f) for f in _IMU_FIELDS):
-            raise ConfigurationError(f"IMU parameters apply to the 'base_imu' sensor kind, not {self.kind!r}")
+        if self.kind != "base_imu" and any(getattr(self, f) is not None for f in _IMU_FIELDS):
+            raise ConfigurationError(f"IMU parameters apply to the 'base_imu' sensor source, not {self.kind!r}")
 
     @classmethod
     def laser_tracker(cls, seed: int = 0) -> "SensorModel":
         """A 6-DoF laser tracker on the tool (typical published figures for the class, e.g. a
         Leica AT960 with a T-Mac probe: up to 1 kHz, ±15 µm + 6 µm/m, ±0.01°): 1 kHz, 2 ms
         latency, 20 µm and 5·10⁻⁵ rad (0.003°) white noise per axis (1σ)."""
-        return cls(kind="direct", rate_hz=1000.0, delay_s=0.002, noise_position_m=20e-6, noise_angle_rad=5e-5,
+        return cls(source="direct", rate_hz=1000.0, delay_s=0.002, noise_position_m=20e-6, noise_angle_rad=5e-5,
                    seed=seed)
 
     @classmethod
@@ -94,7 +100,7 @@ class SensorModel:
         """An optical motion-capture system tracking the tool (typical of the class, e.g. Vicon /
         OptiTrack: 100–250 Hz, sub-millimetre): 120 Hz, 10 ms latency, 0.2 mm and 10⁻³ rad
         (0.06°) white noise per axis (1σ)."""
-        return cls(kind="direct", rate_hz=120.0, delay_s=0.010, noise_position_m=2e-4, noise_angle_rad=1e-3,
+        return cls(source="direct", rate_hz=120.0, delay_s=0.010, noise_position_m=2e-4, noise_angle_rad=1e-3,
                    seed=seed)
 
     @classmethod
@@ -104,8 +110,18 @@ class SensorModel:
         bias 3.2 µg, velocity random walk 0.008 m/s/√h; here the bias left after calibration is
         taken as 1°/h and 30 µg): b_g = 4.8·10⁻⁶ rad/s, ARW 2.9·10⁻⁵ rad/√s, b_a = 3·10⁻⁴ m/s²,
         VRW 1.3·10⁻⁴ m/s/√s."""
-        return cls(kind="base_imu", gyro_bias_rad_s=4.8e-6, gyro_noise_rad_sqrt_s=2.9e-5, accel_bias_m_s2=3e-4,
+        return cls(source="base_imu", gyro_bias_rad_s=4.8e-6, gyro_noise_rad_sqrt_s=2.9e-5, accel_bias_m_s2=3e-4,
                    accel_noise_m_s_sqrt_s=1.3e-4, seed=seed)
+
+    @property
+    def kind(self) -> str:
+        """The source's name: ``source``, or ``"standin"`` when it is None."""
+        return "standin" if self.source is None else self.source
+
+    def imu(self, name: str) -> float:
+        """An IMU option's value (0 when None)."""
+        value = getattr(self, name)
+        return 0.0 if value is None else float(value)
 
     @property
     def noisy(self) -> bool:
@@ -113,7 +129,7 @@ class SensorModel:
 
     @property
     def needs_mount_pose(self) -> bool:
-        """Whether ``EndPointSensor.read`` needs the mount pose ``T_0_m`` (the base-IMU kind)."""
+        """Whether ``EndPointSensor.read`` needs the mount pose ``T_0_m`` (the base-IMU source)."""
         return self.kind == "base_imu"
 
     def delay_samples(self, base_dt_s: float, sensor_ticks: int) -> int:
@@ -125,9 +141,9 @@ class SensorModel:
         out = {"noise_position_m": self.noise_position_m, "noise_angle_rad": self.noise_angle_rad,
                "delay_s": self.delay_s, "seed": self.seed}
         if self.kind != "standin":
-            out["kind"] = self.kind
+            out["source"] = self.kind
             out.update({"rate_hz": self.rate_hz} if self.kind == "direct" else
-                       {f: getattr(self, f) for f in _IMU_FIELDS})
+                       {f: self.imu(f) for f in _IMU_FIELDS})
         return out
 
 
@@ -166,7 +182,7 @@ class EndPointSensor:
         T_true : ndarray, shape (4, 4)
             The true tool pose now.
         T_0_m : ndarray, shape (4, 4), optional
-            The true mount pose now (needed by the ``"base_imu"`` kind only).
+            The true mount pose now (needed by the ``"base_imu"`` source only).
 
         Returns
         -------
@@ -177,10 +193,10 @@ class EndPointSensor:
         ConfigurationError
             A base-IMU sensor read without the mount pose.
         """
-        kind = self.model.kind
-        if kind == "standin":
+        source = self.model.kind
+        if source == "standin":
             reading = self._noisy(T_true) if self.model.noisy else T_true
-        elif kind == "direct":
+        elif source == "direct":
             reading = self._direct(T_true)
         else:
             reading = self._base_imu(T_true, T_0_m)
@@ -225,8 +241,8 @@ class _StrapdownError:
 
     def __init__(self, model: SensorModel, rng: np.random.Generator, period_s: float):
         self._m, self._rng, self._dt = model, rng, period_s
-        self.bias_gyro = rng.normal(0.0, 1.0, 3) * model.gyro_bias_rad_s
-        self.bias_accel = rng.normal(0.0, 1.0, 3) * model.accel_bias_m_s2
+        self.bias_gyro = rng.normal(0.0, 1.0, 3) * model.imu("gyro_bias_rad_s")
+        self.bias_accel = rng.normal(0.0, 1.0, 3) * model.imu("accel_bias_m_s2")
         self._walk_angle = np.zeros(3)
         self._walk_velocity = np.zeros(3)
         self._walk_position = np.zeros(3)
@@ -235,7 +251,7 @@ class _StrapdownError:
         """(δφ, δp) at time t (called once per sensor tick, in order; zero at t = 0)."""
         if t > 0:
             root = np.sqrt(self._dt)
-            self._walk_angle += self._rng.normal(0.0, 1.0, 3) * (self._m.gyro_noise_rad_sqrt_s * root)
+            self._walk_angle += self._rng.normal(0.0, 1.0, 3) * (self._m.imu("gyro_noise_rad_sqrt_s") * root)
             self._walk_position += self._walk_velocity * self._dt
-            self._walk_velocity += self._rng.normal(0.0, 1.0, 3) * (self._m.accel_noise_m_s_sqrt_s * root)
+            self._walk_velocity += self._rng.normal(0.0, 1.0, 3) * (self._m.imu("accel_noise_m_s_sqrt_s") * root)
         return self.bias_gyro * t + self._walk_angle, 0.5 * self.bias_accel * t * t + self._walk_position

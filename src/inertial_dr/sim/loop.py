@@ -87,7 +87,7 @@ def build_servo(robot: Robot, scenario: Scenario, model: pin.Model, q0: np.ndarr
     g0 = pin.computeGeneralizedGravity(model, data, q0)[robot.base_v]
     integral0 = np.divide(g0, base_gains.ki, out=np.zeros(g0.size), where=base_gains.ki > 0)
     return JointServo(robot, model, arm_gains, base_gains, period, q0, integral0, scenario.torque_limits,
-                      scenario.servo_inertia)
+                      scenario.servo_inertia, scenario.velocity_estimator)
 
 
 def simulate(
@@ -164,6 +164,9 @@ class SingleRun:
         self.model, self.data = model, model.createData()
         self.aq, self.bq = as_slice(robot.arm_q), as_slice(robot.base_q)
         self.f_tool = robot.frame_id(robot.roles.tool)
+        self.f_mount = robot.frame_id(robot.roles.mount)
+        self._mount_pose = sc.sensor.needs_mount_pose  # the base-IMU sensor integrates the mount's motion
+        self._base_velocity = getattr(sc.law, "uses_base_velocity", False)  # feedforward of the base's rate
 
         self.q = q = initial_configuration(robot, sc)
         self.v = np.zeros(robot.nv)
@@ -214,11 +217,19 @@ class SingleRun:
             if self.bar is not None and k % 250 == 0:
                 self.bar.update(t - self.bar.n)
         self.sensor_k += 1
-        self.T_meas = self.end_point.read(T_true)
+        if self._mount_pose:
+            T_0_m = pin.updateFramePlacement(self.model, self.data, self.f_mount).homogeneous
+            self.T_meas = self.end_point.read(T_true, T_0_m)
+        else:
+            self.T_meas = self.end_point.read(T_true)
 
     def law(self, n: int) -> None:
         theta, space = self.theta_enc, self.space
-        self.dtheta = dtheta = self.bound_law.delta_theta(theta, self.T_meas)
+        if self._base_velocity:  # the base encoders' filtered rate, as the servo estimates it
+            base_rate = self.joint_servo.pid.velocity[self.robot.base_v]
+            self.dtheta = dtheta = self.bound_law.delta_theta(theta, self.T_meas, base_velocity=base_rate)
+        else:
+            self.dtheta = dtheta = self.bound_law.delta_theta(theta, self.T_meas)
         self.interp.set_target(n * self.h, theta + dtheta if space is None else space.integrate(theta, dtheta))
 
     def servo(self, n: int, k: int) -> None:
@@ -226,7 +237,7 @@ class SingleRun:
         self.theta_enc = q[aq].copy()
         self.setpoint[aq] = self.interp.value(n * self.h) if self.bound_law is not None else self.theta0
         self.setpoint[self.bq] = self.base_sp[k]
-        self.joint_servo.torque(q, self.setpoint, self.tau)
+        self.joint_servo.torque(q, self.setpoint, self.tau, self.v)
 
     def end_block(self, n: int) -> None:
         # Divergence is checked once per hyperperiod; the error then names the first logged

@@ -14,6 +14,7 @@ from inertial_dr.bases.disturbances import Disturbance, Zero, as_disturbance
 from inertial_dr.control.laws import JddagLaw, KinematicLaw
 from inertial_dr.control.joint_servo import SERVO_INERTIA
 from inertial_dr.control.servo import PIDGains
+from inertial_dr.control.velocity import VelocityEstimator
 from inertial_dr.core.checks import check_bool, check_choice, check_int, check_number
 from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.sim.plant import INTEGRATORS
@@ -48,6 +49,8 @@ class Scenario:
     servo_inertia : str
         The arm servo scales its command by ``"diagonal"`` M (the report's Eq. 4.1) or the
         ``"full"`` arm inertia (computed torque).
+    velocity_estimator : VelocityEstimator, optional
+        The servo's velocity estimate (default: the report's filtered backward difference).
     schedule : Schedule
         Base tick and task periods.
     sensor : SensorModel
@@ -70,6 +73,7 @@ class Scenario:
     theta0: np.ndarray | None = None
     arm_gains: PIDGains | None = None
     servo_inertia: str = "diagonal"
+    velocity_estimator: VelocityEstimator | None = None
     schedule: Schedule = field(default_factory=Schedule)
     sensor: SensorModel = field(default_factory=SensorModel)
     integrator: str = "semi_implicit_euler"
@@ -102,6 +106,8 @@ class Scenario:
             raise ConfigurationError(f"arm_gains must be PIDGains, got {type(self.arm_gains).__name__}")
         check_choice(self.integrator, INTEGRATORS, "integrator")
         check_choice(self.servo_inertia, SERVO_INERTIA, "servo_inertia")
+        if self.velocity_estimator is not None and not isinstance(self.velocity_estimator, VelocityEstimator):
+            raise ConfigurationError(f"velocity_estimator must be a VelocityEstimator, got {self.velocity_estimator!r}")
         check_bool(self.gravity, "gravity")
         check_bool(self.torque_limits, "torque_limits")
         check_int(self.log_every, "log_every", minimum=1)

@@ -19,6 +19,7 @@ from inertial_dr.bases import disturbances as D
 from inertial_dr.bases.cart import CartBase
 from inertial_dr.control.laws import LAWS
 from inertial_dr.control.servo import PIDGains
+from inertial_dr.control.velocity import BackwardDifference, KalmanVelocity, Tachometer
 from inertial_dr.core.errors import ConfigurationError, ResultFileNotFoundError
 from inertial_dr.core.files import atomic_write_text
 from inertial_dr.core.toml_writer import dumps
@@ -35,6 +36,7 @@ else:  # pragma: no cover - Python 3.10
 KINDS: dict[str, type] = {
     **{cls.__name__: cls for cls in (D.Zero, D.Step, D.Sine, D.RandomSteps, D.Sampled, D.Sum)},
     **{cls.__name__: cls for cls in LAWS.values()},
+    **{cls.__name__: cls for cls in (BackwardDifference, KalmanVelocity, Tachometer)},
     "CartBase": CartBase, "PIDGains": PIDGains, "Schedule": Schedule, "SensorModel": SensorModel,
 }
 

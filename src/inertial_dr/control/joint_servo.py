@@ -19,9 +19,9 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from inertial_dr.control.servo import PIDGains, PIDServo, servo_loop_poles
+from inertial_dr.control.servo import PIDCoefficients, PIDGains, PIDServo, pid_step, servo_loop_poles
 from inertial_dr.core.arrays import as_slice
-from inertial_dr.core.checks import check_choice
+from inertial_dr.core.checks import check_choice, check_int
 from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.robots import Robot
 
@@ -127,3 +127,73 @@ class JointServo:
         if self._effort is not None:
             np.minimum(np.maximum(out, self._neg_effort, out=out), self._effort, out=out)
 
+
+
+class BatchJointServo:
+    """The :class:`JointServo` of each of N runs of one vector-space robot, advanced together:
+    the PID bracket on (N, nv) stacks in one :func:`~inertial_dr.control.servo.pid_step`, the
+    gravity compensation of all members in one ``pin.rneaInParallel`` call, diag M (or M) per
+    member. Each member keeps its own gains, nominal base, inertia scaling and torque limits;
+    the values are those its own servo would give.
+
+    Parameters
+    ----------
+    servos : list of JointServo
+        Freshly built servos of one robot on one model (one servo period), e.g. the members'
+        of a batch; their state is copied.
+    threads : int
+        Threads of the batched gravity evaluation.
+
+    Raises
+    ------
+    ConfigurationError
+        A robot whose configuration is not a plain vector, or servos of different periods.
+    """
+
+    def __init__(self, servos: list[JointServo], threads: int = 1):
+        first = servos[0]
+        if not first._vector:
+            raise ConfigurationError(f"BatchJointServo needs a vector-space robot; {first.robot.name} is not one")
+        self.robot, self._model, self._data = first.robot, first._model, first._model.createData()
+        self._av, self._aq = first._av, first._aq
+        self.coefficients = PIDCoefficients.stacked([s.pid.coefficients for s in servos])
+        self.prev = np.stack([s.pid._prev for s in servos])
+        self.velocity = np.stack([s.pid.velocity for s in servos])
+        self.integral = np.stack([s.pid.integral for s in servos])
+        self.q_nominal = np.stack([s.q_nominal for s in servos])
+        self.full = np.array([s._full for s in servos])
+        self.effort = np.stack([np.full(self._model.nv, np.inf) if s._effort is None else s._effort for s in servos])
+        self._pool = pin.ModelPool(self._model, check_int(threads, "threads", minimum=1))
+        self._threads = threads
+        self._zero = np.zeros((0, self._model.nv))
+
+    def __len__(self) -> int:
+        return self.prev.shape[0]
+
+    def keep(self, rows: np.ndarray) -> None:
+        """Keep only the members ``rows`` (indices into the current stack), in that order."""
+        for name in ("prev", "velocity", "integral", "q_nominal", "full", "effort"):
+            setattr(self, name, getattr(self, name)[rows])
+        c = self.coefficients
+        self.coefficients = PIDCoefficients(**{k: getattr(c, k)[rows] for k in
+                                       ("kp", "ki", "kd", "keep", "gain_raw", "has_integral")}, T=c.T)
+
+    def torque(self, Q: np.ndarray, setpoint: np.ndarray, out: np.ndarray) -> None:
+        """One servo period of every member: τ (N, nv) into ``out`` for measured ``Q`` and
+        ``setpoint`` (N, nq)."""
+        dq = Q - self.prev
+        self.prev[:] = Q
+        u = pid_step(self.coefficients, self.velocity, self.integral, dq, setpoint - Q)
+        qn, av, m, d = self.q_nominal, self._av, self._model, self._data
+        qn[:, self._aq] = Q[:, self._aq]
+        np.copyto(out, u)
+        for i in range(qn.shape[0]):
+            if self.full[i]:
+                out[i, av] = arm_inertia(self.robot, m, d, qn[i], "full") @ u[i, av]
+            else:
+                out[i, av] *= pin.crba(m, d, qn[i]).diagonal()[av]
+        if self._zero.shape != out.shape:
+            self._zero = np.zeros(out.shape)
+        g = pin.rneaInParallel(self._threads, self._pool, qn.T, self._zero.T, self._zero.T)
+        out[:, av] += g.T[:, av]
+        np.minimum(np.maximum(out, -self.effort, out=out), self.effort, out=out)

@@ -124,6 +124,16 @@ class PIDCoefficients:
         return cls(np.asarray(kp, dtype=float), ki, np.asarray(kd, dtype=float), 1.0 - a, a / T,
                    (ki > 0).astype(float), T)
 
+    @classmethod
+    def stacked(cls, members: "list[PIDCoefficients]") -> "PIDCoefficients":
+        """The coefficients of several servos of one period as rows, shape (N, n): one
+        :func:`pid_step` then advances N independent servos (a batch of runs)."""
+        if len({c.T for c in members}) != 1:
+            raise ConfigurationError(f"stacked servos need one period, got {sorted({c.T for c in members})} s")
+        c = {k: np.stack([getattr(m, k) for m in members]) for k in
+             ("kp", "ki", "kd", "keep", "gain_raw", "has_integral")}
+        return cls(**c, T=members[0].T)
+
     def column(self) -> "PIDCoefficients":
         """The same coefficients shaped (n, 1), to act on a stack of state columns."""
         c = {k: getattr(self, k)[:, None] for k in ("kp", "ki", "kd", "keep", "gain_raw", "has_integral")}

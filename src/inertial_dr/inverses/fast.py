@@ -206,3 +206,45 @@ def _approx_pseudo_inverse_3_E(J_3_9_in_6, p_9_E_in_6, R_6_k, sigma_min, backend
     if slow.any():
         out[slow] = approx_pseudo_inverse(Jn[slow], sigma_min) @ frame_map_9_E(pn[slow], Rn[slow])
     return out.reshape(shape + (6, 6))
+
+
+def jddag_law_batch(J0, R_0_6, p_9, p_E, R_0_3, T_meas, T_des, A, sigma_min: float):
+    """Δθ_d of the J‡ law (Eq. 3.6) for N configurations at once: the batched form of the
+    compiled law step behind ``control.JddagLaw`` (numba), from Pinocchio's outputs at (η0, θ).
+
+    Parameters
+    ----------
+    J0 : ndarray, shape (N, 6, 6)
+        Arm columns of the base-aligned Jacobian of the wrist centre (frame 9).
+    R_0_6, R_0_3 : ndarray, shape (N, 3, 3)
+        Rotations of the forearm (6) and mount (3) frames in frame 0.
+    p_9, p_E : ndarray, shape (N, 3)
+        Origins of the wrist centre and the tool in frame 0, m.
+    T_meas, T_des : ndarray, shape (N, 4, 4)
+        Measured and desired tool poses.
+    A : ndarray, shape (N, 6, 6)
+        ³₀R(η0) K_c of each member.
+    sigma_min : float
+        The threshold σ_min (validated).
+
+    Returns
+    -------
+    out : ndarray, shape (N, 6)
+        Δθ_d, valid where ``codes < 2``.
+    codes : ndarray of int, shape (N,)
+        The kernel's code per member (≥ 2: that member must take the reference path).
+    """
+    R_6_0 = np.swapaxes(R_0_6, -1, -2)
+    J6 = np.empty(J0.shape)
+    J6[:, :3] = R_6_0 @ J0[:, :3]
+    J6[:, 3:] = R_6_0 @ J0[:, 3:]
+    p = (R_6_0 @ (p_E - p_9)[..., None])[..., 0]
+    R = np.ascontiguousarray(R_6_0 @ R_0_3)
+    JD = np.empty(J0.shape)
+    codes = np.empty(J0.shape[0], dtype=np.int64)
+    load_kernels()["jddag_3_E_batch"](J6, np.ascontiguousarray(p), R, _kernel_params(check_sigma_min(sigma_min)),
+                                      JD, codes)
+    # e = [p_d − p; ΔR(3,2), ΔR(1,3), ΔR(2,1)] with ΔR = R_d Rᵀ (Eq. 3.37–3.40)
+    dR = T_des[:, :3, :3] @ np.swapaxes(T_meas[:, :3, :3], -1, -2)
+    e = np.concatenate([T_des[:, :3, 3] - T_meas[:, :3, 3], dR[:, [2, 0, 1], [1, 2, 0]]], axis=1)
+    return (JD @ (A @ e[..., None]))[..., 0], codes

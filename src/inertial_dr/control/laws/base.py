@@ -146,6 +146,27 @@ class BoundLaw(ABC):
         tool pose ``T_0_E`` (4×4)."""
         return self.jacobian_inverse(theta) @ (self.R_m_0_Kc @ inertial_error_unchecked(self.T_0_E_desired, T_0_E))
 
+    @classmethod
+    def delta_theta_batch(cls, laws: "list[BoundLaw]", theta: np.ndarray, T_0_E: np.ndarray) -> np.ndarray:
+        """Δθ_d of N bound laws of this class at once (a batch of runs); each row is what that
+        law's :meth:`delta_theta` gives. This default evaluates them in turn; laws with a
+        vectorised form override it.
+
+        Parameters
+        ----------
+        laws : list of BoundLaw
+            N laws of this class (their gains, thresholds and nominal bases may differ).
+        theta : ndarray, shape (N, n_arm)
+            Arm angles per member.
+        T_0_E : ndarray, shape (N, 4, 4)
+            Measured tool pose per member.
+
+        Returns
+        -------
+        ndarray, shape (N, n_arm)
+        """
+        return np.array([law.delta_theta(t, T) for law, t, T in zip(laws, theta, T_0_E)]).reshape(len(laws), -1)
+
     def linearization(self, theta: np.ndarray) -> np.ndarray:
         """G(θ) = ᵐJ⁻(θ) ᵐ₀R(η0), shape (n_arm, 6): dΔθ_d = G K_c de about an equilibrium."""
         return self.jacobian_inverse(theta) @ self.R_m_0

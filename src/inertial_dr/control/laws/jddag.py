@@ -18,7 +18,7 @@ import pinocchio as pin
 
 from inertial_dr.control.laws.base import BoundLaw, KinematicLaw
 from inertial_dr.core.errors import NotSphericalWristError
-from inertial_dr.inverses.fast import approx_pseudo_inverse_3_E, jddag_law_kernel
+from inertial_dr.inverses.fast import approx_pseudo_inverse_3_E, jddag_law_batch, jddag_law_kernel
 from inertial_dr.inverses import approx_pseudo_inverse
 from inertial_dr.kinematics.jacobians import coordinate_frame_transform, velocity_frame_transform
 from inertial_dr.robots import Robot
@@ -64,15 +64,44 @@ class BoundJddag(BoundLaw):
         return (approx_pseudo_inverse(J_m_w_in_f, self.sigma_min) @ velocity_frame_transform(-p_w_E_in_f)
                 @ coordinate_frame_transform(R_f_m))
 
+    def _kernel_inputs(self, theta):
+        """What the compiled law step reads at (η0, θ): the arm columns of the base-aligned
+        wrist-centre Jacobian, R_0_6, the origins of frames 9 and E, and R_0_3."""
+        m, d = self.robot.model, self._kinematics_at(theta)
+        oMf = d.oMf
+        J = pin.getFrameJacobian(m, d, self._f_wrist, pin.LOCAL_WORLD_ALIGNED)[:, self._arm_v]
+        return (J, oMf[self._f_forearm].rotation, oMf[self._f_wrist].translation, oMf[self._f_tool].translation,
+                oMf[self._f_mount].rotation)
+
     def delta_theta(self, theta, T_0_E):
         if self._kernel is not None:  # the same law in one compiled call (numba installed)
-            m, d = self.robot.model, self._kinematics_at(theta)
-            oMf = d.oMf
-            J = pin.getFrameJacobian(m, d, self._f_wrist, pin.LOCAL_WORLD_ALIGNED)[:, self._arm_v]
             out = np.empty(6)
-            code = self._kernel(J, oMf[self._f_forearm].rotation, oMf[self._f_wrist].translation,
-                                oMf[self._f_tool].translation, oMf[self._f_mount].rotation, T_0_E,
-                                self.T_0_E_desired, self.R_m_0_Kc, self._params, self._J6, self._JD, out)
+            code = self._kernel(*self._kernel_inputs(theta), T_0_E, self.T_0_E_desired, self.R_m_0_Kc, self._params,
+                                self._J6, self._JD, out)
             if code < 2:
                 return out
         return super().delta_theta(theta, T_0_E)
+
+    @classmethod
+    def delta_theta_batch(cls, laws, theta, T_0_E):
+        """As :meth:`BoundLaw.delta_theta_batch`, the law's algebra vectorised over the members
+        (:func:`~inertial_dr.inverses.fast.jddag_law_batch`) when all run the compiled kernel;
+        a member the kernel declines takes its own :meth:`delta_theta`."""
+        if any(law._kernel is None for law in laws):
+            return super().delta_theta_batch(laws, theta, T_0_E)
+        n = len(laws)
+        J0, R_0_6, R_0_3 = np.empty((n, 6, 6)), np.empty((n, 3, 3)), np.empty((n, 3, 3))
+        p_9, p_E = np.empty((n, 3)), np.empty((n, 3))
+        for j, (law, t) in enumerate(zip(laws, theta)):
+            J0[j], R_0_6[j], p_9[j], p_E[j], R_0_3[j] = law._kernel_inputs(t)
+        T_des = np.stack([law.T_0_E_desired for law in laws])
+        A = np.stack([law.R_m_0_Kc for law in laws])
+        out = np.empty((n, 6))
+        sigma = np.array([law.sigma_min for law in laws])
+        for s in np.unique(sigma):  # one kernel call per threshold (usually one)
+            rows = np.flatnonzero(sigma == s)
+            out[rows], codes = jddag_law_batch(J0[rows], R_0_6[rows], p_9[rows], p_E[rows], R_0_3[rows],
+                                               T_0_E[rows], T_des[rows], A[rows], float(s))
+            for i in rows[codes >= 2]:
+                out[i] = laws[i].delta_theta(theta[i], T_0_E[i])
+        return out

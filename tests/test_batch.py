@@ -1,0 +1,133 @@
+"""simulate_batch: N scenarios of one robot in lockstep, each member equal to its own
+simulate() (the oracle: the single run, with Pinocchio's LOCAL-convention ABA and the scalar
+compiled law), a diverging member frozen and reported, mismatched members refused."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from inertial_dr.bases.disturbances import RandomSteps, Sine, Step
+from inertial_dr.control.joint_servo import default_arm_gains
+from inertial_dr.control.laws import JdaggerLaw, JddagLaw
+from inertial_dr.core.errors import ConfigurationError, SimulationDivergedError
+from inertial_dr.robots import load_robot
+from inertial_dr.sim import Scenario, Schedule, SensorModel, simulate
+from inertial_dr.sim.batch import simulate_batch
+from inertial_dr.sim.batch_plant import BatchPlant
+from inertial_dr.sim.plant import RigidBodyPlant
+
+DURATION = 0.8
+FIELDS = ("t", "q", "v", "tau", "q_setpoint", "T_0_E", "error", "delta_theta_d")
+
+
+def _close(a, b, tol=1e-10):
+    assert len(a) == len(b)
+    for name in FIELDS:
+        np.testing.assert_allclose(getattr(a, name), getattr(b, name), rtol=0, atol=tol, err_msg=name)
+
+
+@pytest.fixture(scope="module")
+def mixed():
+    """Different disturbances, gains, servo gains, sensor noise/delay/seeds, and a 70° pan step
+    that diverges (beyond the loop's stability limit)."""
+    base = Scenario(duration_s=DURATION, disturbance=Sine("pan", math.radians(5.0), 2.0))
+    return [
+        base,
+        base.with_(disturbance=Sine("tilt", math.radians(3.0), 1.0), law=JddagLaw(Kc=2.0)),
+        base.with_(sensor=SensorModel(noise_position_m=1e-4, noise_angle_rad=2e-4, delay_s=0.004, seed=3)),
+        base.with_(disturbance=Step("pan", math.radians(70.0), 0.0), name="unstable"),
+        base.with_(sensor=SensorModel(noise_position_m=1e-4, seed=11), law=JddagLaw(Kc=0.5, sigma_min=0.05),
+                   disturbance=RandomSteps("pan", "uniform", 0.01, 0.1, DURATION, seed=2)),
+        base.with_(arm_gains=default_arm_gains(6).scaled(0.6), torque_limits=False),
+    ]
+
+
+@pytest.fixture(scope="module")
+def mixed_results(mixed):
+    return simulate_batch(mixed)
+
+
+def test_each_member_equals_its_own_simulate(mixed, mixed_results):
+    for i, (sc, got) in enumerate(zip(mixed, mixed_results)):
+        if sc.name == "unstable":
+            continue
+        assert not isinstance(got, Exception), i
+        _close(got, simulate(sc))
+
+
+def test_a_diverging_member_is_reported_and_frozen_the_others_run_to_the_end(mixed, mixed_results):
+    i = [sc.name for sc in mixed].index("unstable")
+    err = mixed_results[i]
+    assert isinstance(err, SimulationDivergedError)
+    with pytest.raises(SimulationDivergedError) as ref:
+        simulate(mixed[i])
+    assert str(err) == str(ref.value) and err.time_s == ref.value.time_s
+    _close(err.partial, ref.value.partial)
+    full = len(simulate(mixed[0]))
+    assert all(len(r) == full for j, r in enumerate(mixed_results) if j != i)
+
+
+def test_without_a_law_and_with_rk4_and_the_jdagger_law_members_still_equal_simulate():
+    for base in (Scenario(duration_s=0.2, law=None, disturbance=Sine("pan", 0.05, 1.0)),
+                 Scenario(duration_s=0.1, integrator="rk4", disturbance=Sine("tilt", 0.05, 1.0)),
+                 Scenario(duration_s=0.2, law=JdaggerLaw(), disturbance=Sine("pan", 0.05, 1.0))):
+        members = [base, base.with_(disturbance=Sine("track", 0.05, 0.7))]
+        for sc, got in zip(members, simulate_batch(members)):
+            _close(got, simulate(sc))
+
+
+@pytest.mark.parametrize("change, field", [
+    ({"duration_s": 0.3}, "duration_s"), ({"schedule": Schedule(servo_ticks=10)}, "schedule"),
+    ({"robot": "ur5"}, "robot"), ({"law": JdaggerLaw()}, "law class"), ({"law": None}, "law class"),
+    ({"log_every": 2}, "log_every"),
+])
+def test_members_that_do_not_share_the_batch_fields_are_refused(change, field):
+    base = Scenario(duration_s=0.2)
+    with pytest.raises(ConfigurationError, match=f"must share {field}: member 0 has .*member 1 has"):
+        simulate_batch([base, base.with_(**change)])
+
+
+def test_no_scenarios_or_a_non_scenario_is_refused():
+    with pytest.raises(ConfigurationError, match="at least one scenario"):
+        simulate_batch([])
+    with pytest.raises(ConfigurationError, match="member 1 is a dict"):
+        simulate_batch([Scenario(duration_s=0.1), {}])
+    with pytest.raises(ConfigurationError, match="threads"):
+        simulate_batch([Scenario(duration_s=0.1)], threads=0)
+
+
+@pytest.mark.parametrize("integrator", ["semi_implicit_euler", "rk4"])
+def test_the_batched_plant_steps_each_member_as_the_single_plant(integrator):
+    robot = load_robot()
+    rng = np.random.default_rng(4)
+    Q = robot.nominal_q + 0.2 * rng.standard_normal((5, robot.nq))
+    V = rng.standard_normal((5, robot.nv))
+    TAU = 20.0 * rng.standard_normal((5, robot.nv))
+    Qb, Vb = Q.copy(), V.copy()
+    BatchPlant(robot, integrator, threads=2).step(Qb, Vb, TAU, 3e-4, 7)
+    single = RigidBodyPlant(robot, integrator)
+    for k in range(5):
+        q, v = Q[k].copy(), V[k].copy()
+        single.step(q, v, TAU[k], 3e-4, 7)
+        np.testing.assert_allclose(Qb[k], q, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(Vb[k], v, rtol=0, atol=1e-10)
+
+
+def test_the_batched_jddag_law_equals_the_scalar_compiled_law():
+    robot = load_robot()
+    rng = np.random.default_rng(9)
+    q0 = robot.nominal_q.copy()
+    pin.framesForwardKinematics(robot.model, robot.data, q0)
+    T_des = robot.data.oMf[robot.frame_id(robot.roles.tool)].homogeneous.copy()
+    laws = [JddagLaw(Kc=k, sigma_min=s).bind(robot, q0, T_des) for k, s in ((1.0, 0.1), (2.0, 0.1), (0.5, 0.05))] * 3
+    theta = q0[robot.arm_q] + 0.3 * rng.standard_normal((len(laws), robot.n_arm))
+    theta[-1, 4] = 0.0  # a wrist singularity: the threshold drops a direction
+    T = np.stack([T_des] * len(laws))
+    T[:, :3, 3] += 0.01 * rng.standard_normal((len(laws), 3))
+    got = type(laws[0]).delta_theta_batch(laws, theta, T)
+    for j, law in enumerate(laws):
+        np.testing.assert_allclose(got[j], law.delta_theta(theta[j], T[j]), rtol=0, atol=1e-12)

@@ -19,6 +19,7 @@ from inertial_dr.sim import Scenario, Schedule, SensorModel, simulate
 from inertial_dr.sim.batch import simulate_batch
 from inertial_dr.sim.batch_plant import BatchPlant
 from inertial_dr.sim.plant import RigidBodyPlant
+from inertial_dr.sweep import SweepTable, grid, jobs, run_batch, run_one, sweep
 
 DURATION = 0.8
 FIELDS = ("t", "q", "v", "tau", "q_setpoint", "T_0_E", "error", "delta_theta_d")
@@ -131,3 +132,56 @@ def test_the_batched_jddag_law_equals_the_scalar_compiled_law():
     got = type(laws[0]).delta_theta_batch(laws, theta, T)
     for j, law in enumerate(laws):
         np.testing.assert_allclose(got[j], law.delta_theta(theta[j], T[j]), rtol=0, atol=1e-12)
+
+
+# ------------------------------------------------------------------- sweeps send batches
+
+
+def test_jobs_batch_scenarios_that_share_a_key_and_send_the_rest_alone():
+    a = [Scenario(duration_s=0.1, disturbance=Sine("pan", 0.01 * k, 1.0)) for k in range(40)]
+    b = [Scenario(duration_s=0.2)] * 3  # too few to batch
+    invalid = grid(Scenario(duration_s=0.1), Kc=[-1.0])
+    units = jobs(a + b + invalid, n_workers=1, batch_size=16)
+    assert sorted(i for u in units for i in u) == list(range(44))
+    assert [len(u) for u in units if u[0] < 40] == [10, 10, 10, 10]  # four per worker, <= 16
+    assert [u for u in units if u[0] >= 40] == [(40,), (41,), (42,), (43,)]
+    assert all(len(u) == 1 for u in jobs(a, n_workers=1, batch_size=1))
+
+
+@pytest.fixture(scope="module")
+def batched_sweep_scenarios(mixed):
+    """32 runs that share a batch key, one of them diverging: one worker takes 4 batches of 8."""
+    return [mixed[k % len(mixed)].with_(name=f"m{k}") for k in range(32)]
+
+
+def _assert_rows_match(table, reference):
+    assert list(table.status) == list(reference.status) and table.name == reference.name
+    np.testing.assert_allclose(table.max_error, reference.max_error, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(table.mse, reference.mse, rtol=1e-9, atol=1e-15)
+    assert np.array_equal(table.samples, reference.samples)
+
+
+def test_a_sweep_in_batches_gives_the_rows_of_single_runs(batched_sweep_scenarios):
+    scenarios = batched_sweep_scenarios
+    assert {len(u) for u in jobs(scenarios, 1)} == {8}
+    table = sweep(scenarios, workers=1, progress=False)
+    reference = SweepTable.from_rows([run_one(s) for s in scenarios])
+    _assert_rows_match(table, reference)
+    assert "diverged" in table.status and "simulation diverged" in table.failures()[0]["message"]
+
+
+def test_dask_runs_the_same_batches(batched_sweep_scenarios):
+    distributed = pytest.importorskip("dask.distributed")
+    scenarios = batched_sweep_scenarios
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, host="127.0.0.1",
+                                  protocol="tcp://", dashboard_address=None) as cluster:
+        table = sweep(scenarios, executor=cluster.scheduler_address, progress=False)
+    _assert_rows_match(table, SweepTable.from_rows([run_one(s) for s in scenarios]))
+
+
+def test_a_batch_whose_member_the_robot_refuses_gives_each_member_its_own_row():
+    good = Scenario(duration_s=0.1)
+    bad = good.with_(theta0=np.zeros(4))  # the arm has 6 joints
+    rows = run_batch([good, bad])
+    assert [r["status"] for r in rows] == ["ok", "error"]
+    assert rows[0]["max_error"] == run_one(good)["max_error"]

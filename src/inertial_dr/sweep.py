@@ -49,6 +49,7 @@ from inertial_dr.core.files import atomic_write_text
 from inertial_dr.metrics import max_error, mse
 from inertial_dr.control.laws import JddagLaw, KinematicLaw
 from inertial_dr.sim import Scenario, robot_for, simulate
+from inertial_dr.sim.batch import batch_key, simulate_batch
 
 AXES = ("X", "Y", "Z", "phi")
 STATUSES = ("ok", "diverged", "error", "lost")
@@ -149,10 +150,7 @@ def run_one(scenario: Scenario) -> dict:
         return row
     try:
         row["params"] = scenario.describe()
-        result = simulate(scenario, robot=robot_for(scenario))
-        row["max_error"] = max_error(result.error).tolist()
-        row["mse"] = mse(result.error).tolist()
-        row["samples"] = len(result)
+        _fill_metrics(row, simulate(scenario, robot=robot_for(scenario)))
     except SimulationDivergedError as exc:
         row.update(status="diverged", message=str(exc))
     except (InertialDRError, ValueError, TypeError, ArithmeticError, AttributeError) as exc:
@@ -161,6 +159,87 @@ def run_one(scenario: Scenario) -> dict:
     row["name"] = getattr(scenario, "name", repr(scenario))
     row["wall_s"] = time.perf_counter() - t0
     return row
+
+
+def _fill_metrics(row: dict, result) -> None:
+    """A finished run's metrics into its row."""
+    row["max_error"] = max_error(result.error).tolist()
+    row["mse"] = mse(result.error).tolist()
+    row["samples"] = len(result)
+
+
+def run_batch(scenarios: Sequence[Scenario]) -> list[dict]:
+    """Run scenarios that share a :func:`~inertial_dr.sim.batch.batch_key` in one
+    :func:`~inertial_dr.sim.batch.simulate_batch`; never raises for a failed run: one row per
+    scenario, as :func:`run_one` gives it (a diverged member is a ``diverged`` row; the wall
+    time is the batch's shared out). A batch that cannot be set up (a member the robot refuses)
+    runs its members one by one, so each gets its own row and error.
+    """
+    t0 = time.perf_counter()
+    try:
+        results = simulate_batch(scenarios, robot=robot_for(scenarios[0]))
+    except (InertialDRError, ValueError, TypeError, ArithmeticError, AttributeError):
+        return [run_one(sc) for sc in scenarios]
+    wall = (time.perf_counter() - t0) / len(scenarios)
+    rows = []
+    for sc, result in zip(scenarios, results):
+        row = {"status": "ok", "message": "", "max_error": [math.nan] * 4, "mse": [math.nan] * 4, "samples": 0,
+               "params": sc.describe()}
+        if isinstance(result, SimulationDivergedError):
+            row.update(status="diverged", message=str(result))
+        else:
+            _fill_metrics(row, result)
+        row["name"], row["wall_s"] = sc.name, wall
+        rows.append(row)
+    return rows
+
+
+def run_job(scenarios: Sequence[Scenario], run: Callable[[Scenario], dict] = run_one) -> list[dict]:
+    """The rows of one unit of a sweep's work: a batch (:func:`run_batch`) or one run."""
+    return run_batch(scenarios) if len(scenarios) > 1 else [run(scenarios[0])]
+
+
+#: The most scenarios a sweep sends to a worker as one batch.
+BATCH_SIZE = 64
+#: Smaller batches go as single runs: below this a batch's setup and per-event work do not pay,
+#: and a lost worker should cost few rows.
+MIN_BATCH = 8
+
+
+def jobs(scenarios: Sequence, n_workers: int, batch_size: int = BATCH_SIZE) -> list[tuple[int, ...]]:
+    """How a sweep splits its scenarios into units of work (indices into ``scenarios``).
+
+    Scenarios with one batch key are cut into batches of up to ``batch_size``, at least four per
+    worker so the workers stay busy to the end and a lost worker costs a small share; batches
+    that would be smaller than :data:`MIN_BATCH`, and invalid grid points, go one by one.
+
+    Parameters
+    ----------
+    scenarios : sequence of Scenario or InvalidScenario
+    n_workers : int
+        Workers that will take the units.
+    batch_size : int
+        The most scenarios per batch (1: every run on its own).
+
+    Returns
+    -------
+    list of tuple of int
+        Units of work, in the order of their first scenario.
+    """
+    groups: dict[tuple, list[int]] = {}
+    out = []
+    for i, sc in enumerate(scenarios):
+        if isinstance(sc, Scenario):
+            groups.setdefault(batch_key(sc), []).append(i)
+        else:
+            out.append((i,))
+    for members in groups.values():
+        size = min(batch_size, math.ceil(len(members) / (4 * n_workers)))
+        if size < MIN_BATCH:
+            out += [(i,) for i in members]
+        else:
+            out += [tuple(members[k:k + size]) for k in range(0, len(members), size)]
+    return sorted(out)
 
 
 def _safe_params(scenario) -> dict:
@@ -285,6 +364,7 @@ def sweep(
     stall_timeout_s: float = STALL_TIMEOUT_S,
     max_retries: int = MAX_RETRIES,
     journal: str | Path | None = None,
+    batch_size: int = BATCH_SIZE,
 ) -> SweepTable:
     """Run every scenario and gather one :class:`SweepTable` (rows in the input order).
 
@@ -312,9 +392,15 @@ def sweep(
     max_retries : int
         A run whose local worker process dies is run again on a fresh worker up to this many
         times, then reported as ``lost``. Runs on the other workers are not affected.
+        A batch (see ``batch_size``) is retried, or lost, as a whole.
     journal : str or Path, optional
         Append every row here as it finishes (JSON lines, see :func:`read_journal`; the file
         is started afresh), so an interrupted or killed sweep keeps its finished work.
+    batch_size : int
+        The local pool and Dask send scenarios that share a robot, schedule and duration
+        (:func:`~inertial_dr.sim.batch.batch_key`) as batches of up to this many, each run by
+        :func:`~inertial_dr.sim.batch.simulate_batch` (rows as :func:`run_one`'s, metrics
+        equal to rounding); see :func:`jobs`. 1, or a ``run`` of your own, sends single runs.
 
     Returns
     -------
@@ -334,6 +420,7 @@ def sweep(
     connect_timeout_s = check_number(connect_timeout_s, "connect_timeout_s", positive=True)
     stall_timeout_s = check_number(stall_timeout_s, "stall_timeout_s", positive=True)
     max_retries = check_int(max_retries, "max_retries", minimum=0)
+    batch_size = check_int(batch_size, "batch_size", minimum=1) if run is run_one else 1
     if not scenarios:
         return SweepTable.from_rows([])
     rows = _Rows(scenarios, journal, _bar(len(scenarios), progress), stall_timeout_s)
@@ -342,11 +429,11 @@ def sweep(
             try:
                 if executor is None:
                     n = min(workers or os.cpu_count() or 1, len(scenarios))
-                    _run_local(rows, run, n, max_retries)
+                    _run_local(rows, run, n, max_retries, jobs(scenarios, n, batch_size))
                 elif isinstance(executor, Executor):
                     _run_executor(rows, executor, run)
                 else:
-                    _run_dask(rows, executor, run, connect_timeout_s)
+                    _run_dask(rows, executor, run, connect_timeout_s, batch_size)
             except KeyboardInterrupt:
                 signum = caught[0] if caught else signal.SIGINT
                 rows.lose_pending(f"not finished: the sweep was interrupted by {signal.Signals(signum).name}")
@@ -457,24 +544,27 @@ def _signals_interrupt():
 # ---------------------------------------------------------------- the local pool
 
 
-def _run_local(rows: _Rows, run, n_workers: int, max_retries: int) -> None:
-    """One run at a time per worker process, so a dead worker costs only its own run: that
-    run goes back to the queue for a fresh worker (``max_retries`` times, then ``lost``). A
-    worker gets a run only once it is ready (started and warmed up), so a death during
-    start-up costs no run."""
+def _run_local(rows: _Rows, run, n_workers: int, max_retries: int, units: list[tuple[int, ...]]) -> None:
+    """One unit of work (a run, or a batch of runs: ``units``) at a time per worker process, so
+    a dead worker costs only its own unit: that unit goes back to the queue for a fresh worker
+    (``max_retries`` times, then its runs are ``lost``). A worker gets work only once it is
+    ready (started and warmed up), so a death during start-up costs no run."""
     ctx = multiprocessing.get_context("spawn")  # no fork of a threaded parent; workers start clean
-    queue = collections.deque(range(len(rows.scenarios)))
-    attempts = [0] * len(rows.scenarios)
+    queue = collections.deque(units)
+    attempts = {u: 0 for u in units}
     pool = [_LocalWorker(ctx, run) for _ in range(n_workers)]
     startup_deaths = 0  # in a row, on their own (not killed): a broken environment fails fast
     try:
         while queue or any(w.index is not None for w in pool):
             for w in pool:
                 while w.ready and w.index is None and queue:
-                    i = queue.popleft()
-                    problem = w.assign(i, rows.scenarios[i])
-                    if problem:
-                        rows.fail(i, "error", problem)
+                    u = queue.popleft()
+                    problem = w.assign(u, [rows.scenarios[i] for i in u])
+                    if problem and len(u) > 1:  # a member that cannot be shipped: send them one by one
+                        queue.extendleft((i,) for i in reversed(u))
+                        attempts.update({(i,): 0 for i in u})
+                    elif problem:
+                        rows.fail(u[0], "error", problem)
             ready = multiprocessing.connection.wait([w.conn for w in pool] + [w.process.sentinel for w in pool],
                                                     timeout=_POLL_S)
             for k, w in enumerate(pool):
@@ -484,21 +574,24 @@ def _run_local(rows: _Rows, run, n_workers: int, max_retries: int) -> None:
                 if message == _READY:
                     w.ready, startup_deaths = True, 0
                 elif message is not None:
-                    rows.done(*message)
+                    u, unit_rows = message
+                    for i, row in zip(u, unit_rows):
+                        rows.done(i, row)
                 elif w.index is None:  # died idle or starting: nothing of ours was on it
                     w.stop(grace_s=1.0)  # its pipe is closed; let it exit with its own code
                     if not w.ready and w.process.exitcode not in _KILLED:
                         startup_deaths, startup_exit = startup_deaths + 1, w.process.exitcode
                     pool[k] = _LocalWorker(ctx, run)
                 else:
-                    i = w.index
+                    u = w.index
                     w.stop(grace_s=1.0)
-                    attempts[i] += 1
-                    if attempts[i] > max_retries:
-                        rows.fail(i, "lost", f"its worker process died (exit code {w.process.exitcode}) on each of "
-                                             f"{attempts[i]} attempts")
+                    attempts[u] += 1
+                    if attempts[u] > max_retries:
+                        for i in u:
+                            rows.fail(i, "lost", f"its worker process died (exit code {w.process.exitcode}) on each "
+                                                 f"of {attempts[u]} attempts")
                     else:
-                        queue.appendleft(i)
+                        queue.appendleft(u)
                     pool[k] = _LocalWorker(ctx, run)
             if startup_deaths > 3 * n_workers:
                 rows.lose_pending(f"not run: {startup_deaths} worker processes in a row exited while starting "
@@ -518,7 +611,7 @@ _KILLED = (-signal.SIGKILL, -signal.SIGTERM)  # exit codes of a process killed f
 
 class _LocalWorker:
     """A worker process, the parent's end of its pipe, whether it has started (``ready``) and
-    the run it holds (``index``)."""
+    the unit of work it holds (``index``: a tuple of scenario indices)."""
 
     def __init__(self, ctx, run):
         self.conn, child = ctx.Pipe()
@@ -527,22 +620,22 @@ class _LocalWorker:
         self.process.start()
         child.close()
         self.ready = False
-        self.index: int | None = None
+        self.index: tuple[int, ...] | None = None
 
-    def assign(self, i: int, scenario) -> str:
-        """Send a run; returns why it cannot be sent ("" when sent). A worker that died
-        meanwhile shows up as dead in :meth:`receive`, and the run goes back to the queue."""
+    def assign(self, unit: tuple[int, ...], scenarios: list) -> str:
+        """Send a unit of work; returns why it cannot be sent ("" when sent). A worker that died
+        meanwhile shows up as dead in :meth:`receive`, and the unit goes back to the queue."""
         try:
-            data = pickle.dumps((i, scenario), protocol=pickle.HIGHEST_PROTOCOL)
+            data = pickle.dumps((unit, scenarios), protocol=pickle.HIGHEST_PROTOCOL)
         except (pickle.PicklingError, TypeError, AttributeError) as exc:
             return f"cannot send the scenario to a worker process: {type(exc).__name__}: {exc}"
         with contextlib.suppress(OSError):
             self.conn.send_bytes(data)
-        self.index = i
+        self.index = unit
         return ""
 
     def receive(self):
-        """``_READY``, ``(index, row)``, or None if the worker died."""
+        """``_READY``, ``(unit, rows)``, or None if the worker died."""
         try:
             if self.conn.poll():
                 message = pickle.loads(self.conn.recv_bytes())
@@ -564,7 +657,7 @@ class _LocalWorker:
 
 
 def _worker_main(conn, run, parent_pid: int) -> None:
-    """A local worker: take (index, scenario) from the pipe, send back (index, row), until the
+    """A local worker: take (unit, scenarios) from the pipe, send back (unit, rows), until the
     pipe closes. It dies with the parent; Ctrl-C is the parent's to handle."""
     _die_with_parent(parent_pid)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -573,17 +666,18 @@ def _worker_main(conn, run, parent_pid: int) -> None:
     conn.send_bytes(pickle.dumps(_READY))
     while True:
         try:
-            i, scenario = pickle.loads(conn.recv_bytes())
+            unit, scenarios = pickle.loads(conn.recv_bytes())
         except (EOFError, OSError):
             return
         try:
-            row = run(scenario)
+            rows = run_job(scenarios, run)
         except Exception as exc:  # a user's run function that raises still gives a row
-            row = _failure_row(scenario, "error", f"{type(exc).__name__}: {exc}")
+            rows = [_failure_row(sc, "error", f"{type(exc).__name__}: {exc}") for sc in scenarios]
         try:
-            data = pickle.dumps((i, row), protocol=pickle.HIGHEST_PROTOCOL)
+            data = pickle.dumps((unit, rows), protocol=pickle.HIGHEST_PROTOCOL)
         except (pickle.PicklingError, TypeError, AttributeError) as exc:
-            data = pickle.dumps((i, _failure_row(scenario, "error", f"the row cannot be sent back: {exc}")))
+            data = pickle.dumps((unit, [_failure_row(sc, "error", f"the row cannot be sent back: {exc}")
+                                        for sc in scenarios]))
         try:
             conn.send_bytes(data)
         except OSError:
@@ -591,10 +685,11 @@ def _worker_main(conn, run, parent_pid: int) -> None:
 
 
 def _warm_up() -> None:
-    """Load what a first run loads (the robot, the compiled kernels) before taking real runs:
-    a tenth of a second per run otherwise spent, with a run on board, in the first one."""
+    """Load what a first run loads (the robot, the compiled kernels, the batch's too) before
+    taking real runs: a tenth of a second per run otherwise spent, with a run on board, in the
+    first one."""
     with contextlib.suppress(InertialDRError):
-        run_one(sine_grid(0.01)[0])
+        run_batch(sine_grid(0.01, kc=[1.0, 2.0]))
 
 
 def _die_with_parent(parent_pid: int, poll_s: float = 1.0) -> None:
@@ -627,7 +722,7 @@ def _run_executor(rows: _Rows, pool: Executor, run) -> None:
         done, pending = futures_wait(pending, timeout=_POLL_S, return_when=FIRST_COMPLETED)
         for fut in done:
             i = futures[fut]
-            rows.done(i, _row_or_failure(fut, rows.scenarios[i]))
+            rows.done(i, _rows_or_failure(fut, [rows.scenarios[i]], unit=False)[0])
         if pending and rows.stalled():
             for fut in pending:
                 fut.cancel()
@@ -635,14 +730,16 @@ def _run_executor(rows: _Rows, pool: Executor, run) -> None:
             return
 
 
-def _row_or_failure(fut, scenario) -> dict:
-    """The run's row, or a failure row if the transport failed (a scenario that cannot be
-    pickled: ``error``; a worker that died: ``lost``)."""
+def _rows_or_failure(fut, scenarios: list, unit: bool = True) -> list[dict]:
+    """The rows of a finished future (a unit of work's list of rows, or with ``unit=False`` one
+    run's row), or a failure row per scenario if the transport failed (a scenario that cannot
+    be pickled: ``error``; a worker that died: ``lost``)."""
     try:
-        return fut.result()
+        result = fut.result()
+        return result if unit else [result]
     except Exception as exc:  # the run's own errors are already rows; this is transport
         lost = isinstance(exc, BrokenExecutor) or type(exc).__name__ == "KilledWorker"
-        return _failure_row(scenario, "lost" if lost else "error", f"{type(exc).__name__}: {exc}")
+        return [_failure_row(sc, "lost" if lost else "error", f"{type(exc).__name__}: {exc}") for sc in scenarios]
 
 
 _ADDRESS = re.compile(r"^([a-z][a-z0-9+.-]*://)?(\[[0-9a-fA-F:.]+\]|[^\s:/\[\]]+):([0-9]{1,5})$")
@@ -674,7 +771,7 @@ def check_scheduler_address(address, name: str = "scheduler address") -> str:
     return address
 
 
-def _run_dask(rows: _Rows, executor, run, timeout_s: float) -> None:
+def _run_dask(rows: _Rows, executor, run, timeout_s: float, batch_size: int) -> None:
     try:
         from dask.distributed import Client
         from dask.distributed import wait as dask_wait
@@ -704,8 +801,9 @@ def _run_dask(rows: _Rows, executor, run, timeout_s: float) -> None:
             rows.lose_pending(f"not run: no Dask worker joined the scheduler {client.scheduler.address} "
                               f"within {timeout_s:g} s")
             return
-        futures = client.map(run, rows.scenarios, pure=False)
-        index = {f.key: i for i, f in enumerate(futures)}
+        units = jobs(rows.scenarios, max(1, sum(client.nthreads().values())), batch_size)
+        futures = client.map(run_job, [[rows.scenarios[i] for i in u] for u in units], run=run, pure=False)
+        index = {f.key: u for u, f in zip(units, futures)}
         pending = set(futures)
         no_workers_since = None
         while pending:
@@ -714,8 +812,9 @@ def _run_dask(rows: _Rows, executor, run, timeout_s: float) -> None:
             except TimeoutError:
                 done = ()
             for fut in done:
-                i = index[fut.key]
-                rows.done(i, _row_or_failure(fut, rows.scenarios[i]))
+                u = index[fut.key]
+                for i, row in zip(u, _rows_or_failure(fut, [rows.scenarios[i] for i in u])):
+                    rows.done(i, row)
             if not pending:
                 break
             if client.nthreads():

@@ -10,7 +10,10 @@ Sections (JSON keys in brackets):
 1. :mod:`.inverses`: Table 2.2 on this machine, one ᵏJ⁻¹_{3,E}, ᵏJ†_{3,E}, ᵏJ‡_{3,E} in frames 6
    and 0, and a batch of configurations [jpinv_over_jddag_*, jddag_over_jinv_*].
 2. :mod:`.closed_loop`: one simulated second against the bare Pinocchio calls that second
-   makes [tick_over_floor, realtime_factor].
+   makes [tick_over_floor, realtime_factor]; :mod:`.batch`, simulate_batch of 256 runs against
+   the per-run loop, the batched plant, two threads and ``mujoco.rollout``
+   [batch_over_single_throughput, batch_over_floor, batch_threads_2_over_1,
+   ours_batch_over_mujoco_rollout].
 3. Peers (optional ``bench`` extra): :mod:`.rtb`, Robotics Toolbox for Python [rtb_over_ours_*];
    :mod:`.mujoco`, the same closed loop on MuJoCo's plant [mujoco_over_ours_closed_loop].
 4. Sweeps: :mod:`.stability` [stability_vectorised_over_loop], :mod:`.sweep_scaling`
@@ -28,7 +31,7 @@ from pathlib import Path
 from inertial_dr.bench.report import TARGETS, Report, format_row, load_text
 from inertial_dr.core.files import atomic_write_text
 
-SECTIONS = ("inverses", "closed_loop", "rtb", "mujoco", "stability", "sweep", "memory")
+SECTIONS = ("inverses", "closed_loop", "batch", "rtb", "mujoco", "stability", "sweep", "memory")
 
 
 def _section(name: str, rep: Report, robot) -> None:
@@ -39,6 +42,9 @@ def _section(name: str, rep: Report, robot) -> None:
     elif name == "closed_loop":
         from inertial_dr.bench.closed_loop import bench_closed_loop
         bench_closed_loop(rep, robot)
+    elif name == "batch":
+        from inertial_dr.bench.batch import bench_batch
+        bench_batch(rep, robot)
     elif name == "rtb":
         from inertial_dr.bench.rtb import bench_rtb
         bench_rtb(rep, robot)

@@ -16,12 +16,13 @@ import numpy as np
 import pinocchio as pin
 
 from inertial_dr.bench.report import Report
+from inertial_dr.control.laws import DEFAULT_SIGMA_MIN
 from inertial_dr.bench.timing import cycling, fastest, interleaved, median_ratio
 from inertial_dr.inverses.fast import _as_float_array, approx_pseudo_inverse_3_E, frame_map_9_E, numba_available
 from inertial_dr.inverses.reference import WRIST_BLOCK_TOL, approx_pseudo_inverse, pseudo_inverse
 from inertial_dr.robots import Robot, load_robot
 
-SIGMA_MIN = 0.1  # the report's threshold (Section 2.4)
+SIGMA_MIN = DEFAULT_SIGMA_MIN  # the report's threshold (Section 2.4)
 #: The report's Table 2.2 (MVME 147, C), ms per call: frame → (J⁻¹, J†, J‡).
 REPORT_TABLE_2_2_MS = {"0": (1.31, 25.31, 6.38), "6": (0.88, 24.98, 5.98)}
 SINGLE_CONFIGS = 100  # single calls cycle through this many configurations
@@ -272,3 +273,31 @@ def bench_inverses(rep: Report, robot: Robot) -> None:
     rep.add(sec, "for scale: the configuration-cycling wrapper (in every single call)",
             float(np.median(times["cycle"])) * 1e6, "µs/call")
     rep.add(sec, "for scale: np.empty((6, 6))", float(np.median(times["np.empty"])) * 1e6, "µs/call")
+    _bench_public(rep, inp, single_number, rounds)
+
+
+def _bench_public(rep: Report, inp, number: int, rounds: int) -> None:
+    """What a user calls: ``inertial_dr.approx_pseudo_inverse`` (one ⁶J_{3,9} or a batch) against
+    numpy's ``pinv`` and ``inv`` on the same matrices, side by side."""
+    import inertial_dr as idr
+
+    sec = "Public functions: inertial_dr.approx_pseudo_inverse against numpy"
+    print(f"\n{sec}")
+    J = np.ascontiguousarray(inp.J_3_9_in_6)
+    items = [(np.ascontiguousarray(J[i]),) for i in range(min(SINGLE_CONFIGS, len(J)))]
+    single = interleaved({"np.linalg.pinv": cycling(lambda j: np.linalg.pinv(j), items),
+                          "np.linalg.inv": cycling(lambda j: np.linalg.inv(j), items),
+                          "approx_pseudo_inverse": cycling(lambda j: idr.approx_pseudo_inverse(j, SIGMA_MIN), items)},
+                         number, rounds)
+    batch = interleaved({"np.linalg.pinv": lambda: np.linalg.pinv(J),
+                         "approx_pseudo_inverse": lambda: idr.approx_pseudo_inverse(J, SIGMA_MIN)}, 1, max(3, rounds // 2))
+    for name, t in single.items():
+        rep.add(sec, f"single: {name}", float(np.median(t)) * 1e6, "µs/call")
+    for name, t in batch.items():
+        rep.add(sec, f"batch of {len(J)}: {name}", float(np.median(t)) / len(J) * 1e6, "µs/matrix")
+    rep.add(sec, "single: pinv / approx_pseudo_inverse", median_ratio(single, "np.linalg.pinv", "approx_pseudo_inverse"),
+            "×", key="public_jpinv_over_jddag_single")
+    rep.add(sec, "batch: pinv / approx_pseudo_inverse", median_ratio(batch, "np.linalg.pinv", "approx_pseudo_inverse"),
+            "×", key="public_jpinv_over_jddag_batch")
+    rep.add(sec, "single: approx_pseudo_inverse / inv", median_ratio(single, "approx_pseudo_inverse", "np.linalg.inv"),
+            "×", key="public_jddag_over_jinv_single")

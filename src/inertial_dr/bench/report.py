@@ -24,6 +24,13 @@ TARGETS = {
     "mujoco_over_ours_closed_loop": ("<=", 1.0),
     "sweep_scaling_2_over_1": (">=", 1.7),
     "peak_rss_mb_1h": ("<=", 500.0),
+    "public_jpinv_over_jddag_single": (">=", 4.0),
+    "public_jpinv_over_jddag_batch": (">=", 4.0),
+    "public_jddag_over_jinv_single": ("<=", 2.0),
+    "batch_over_single_throughput": (">=", 2.2),
+    "batch_over_floor": ("<=", 1.3),
+    "batch_threads_2_over_1": (">=", 1.7),
+    "ours_batch_over_mujoco_rollout": (">=", 1.0),
 }
 
 

@@ -90,9 +90,17 @@ def _cmd_reproduce(args) -> int:
     # --plant: "ideal" is the rigid-body model with a perfect end-point sensor (the only plant so far)
 
     sections = []
+    if not args.quiet:  # the first screen: what runs, where it writes, about how long
+        n_cases = f"{len(args.cases)} of the 8" if args.cases else "the 8"
+        print(f"inertial-dr reproduce: CIRSSE #130 on the bundled cart + PUMA 560, plant {args.plant}\n"
+              f"  {n_cases} Chapter 5 cases with and without rejection (about 20 s)"
+              + ("" if args.no_limit else ", the step-limit probes (about 20 s)")
+              + ", the Chapter 2 sweeps and Table 2.2 timings (about 20 s)"
+              + ("" if args.no_stability else ",\n  the stability maps and 70 validation runs (2-4 min on 2 cores)")
+              + f"\n  writing {Path(args.out) / 'REPORT.md'}, metrics.csv, figures/ and the stability files", flush=True)
     if not args.no_stability:
         say = None if args.quiet else (lambda msg: print(f"  stability: {msg}", flush=True))
-        # runs `stability` into the same folder if needed (about a minute)
+        # runs `stability` into the same folder unless a manifest proves its results are this run's
         sections.append(lambda out: stability_report_section(out, progress=say))
     rep = reproduce(args.out, cases=args.cases, progress=not args.quiet, probe_limit=not args.no_limit,
                     extra_sections=sections)
@@ -401,7 +409,10 @@ def build_parser() -> argparse.ArgumentParser:
                                    "(ours beside the report's numbers), metrics.csv and the figures.",
                        epilog="example: inertial-dr reproduce --cases step_10deg sine_10deg_16s --out out/quick")
     p.add_argument("--out", default="out/reproduce", help="output folder (default: out/reproduce)")
-    p.add_argument("--cases", nargs="+", default=None, help="only these Chapter 5 cases")
+    from inertial_dr.studies.cirsse130.cases import chapter5_cases
+
+    p.add_argument("--cases", nargs="+", default=None, choices=list(chapter5_cases()), metavar="CASE",
+                   help="only these Chapter 5 cases: " + ", ".join(chapter5_cases()))
     p.add_argument("--plant", default="ideal", choices=["ideal"],
                    help="the plant model: ideal (rigid bodies, exact sensor; the default)")
     p.add_argument("--no-limit", action="store_true", help="skip the step probes of the stability limit")

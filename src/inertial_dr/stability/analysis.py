@@ -60,7 +60,7 @@ def analyse(robot: Robot | None = None, scenario=None, *, quick: bool = False, v
     kinematic = kinematic_map(robot, theta, eta0, kin_kc, kin_d, law=law)
     kin_boundary = {a: math.degrees(kinematic_boundary(robot, theta, eta0, a, 1.0, law=law))
                     for a in CART_ROTATION_AXES}
-    say(f"kinematic boundary at K_c = I: {kin_boundary}")
+    say("kinematic boundary at K_c = I: " + ", ".join(f"{a} {v:.3f}°" for a, v in kin_boundary.items()))
 
     # the full loop
     dyn_kc = np.round(np.geomspace(0.02, 20.0, 25 if quick else 61), 6)
@@ -80,7 +80,7 @@ def analyse(robot: Robot | None = None, scenario=None, *, quick: bool = False, v
             d = dynamic_boundary(robot, scenario, a, 1.0, sign=sign, step_deg=step)
             dyn_boundary[f"{a}{tag}"] = math.degrees(d)
             dyn_cause[f"{a}{tag}"] = boundary_cause(robot, scenario, axis_offset(a, sign * (d + math.radians(0.5))))
-    say(f"dynamic boundary at K_c = I: {dyn_boundary} ({dyn_cause})")
+    say("full-loop boundary at K_c = I: " + ", ".join(f"{k} {v:.2f}° ({dyn_cause[k]})" for k, v in dyn_boundary.items()))
     by_gain_boundary, pd_boundary = {"1": dyn_boundary["pan+"]}, None
     if not quick:
         for g in (0.5, 2.0, 4.0, 8.0):
@@ -91,7 +91,8 @@ def analyse(robot: Robot | None = None, scenario=None, *, quick: bool = False, v
         pd = scenario.with_(arm_gains=PIDGains(ga.kp, 0.0 * ga.ki, ga.kd, ga.velocity_filter_hz))
         pd_boundary = math.degrees(dynamic_boundary(robot, pd, "pan", 1.0, step_deg=step))
         by_gain_boundary = dict(sorted(by_gain_boundary.items(), key=lambda kv: float(kv[0])))
-        say(f"pan boundary at K_c = I by servo gain scale: {by_gain_boundary}; without integral action {pd_boundary:.2f}")
+        say("pan boundary at K_c = I by servo gain scale: " + ", ".join(f"×{g} {v:.1f}°" for g, v in by_gain_boundary.items())
+            + f"; without integral action {pd_boundary:.1f}°")
 
     lr, sr = dynamic.spectral_radius, single.spectral_radius  # same grid, same row order
     ok = np.isfinite(lr) & np.isfinite(sr)
@@ -113,7 +114,17 @@ def analyse(robot: Robot | None = None, scenario=None, *, quick: bool = False, v
         kcs = (0.05, 1.0, 3.0, 14.0) if quick else (0.05, 0.3, 1.0, 1.8, 3.0, 6.0, 14.0)
         points = [(a, math.radians(d), k) for a in CART_ROTATION_AXES for d in deltas for k in kcs]
         say(f"validation: {len(points)} nonlinear runs")
-        validation = validate_by_simulation(robot, scenario, points)
+        bar = None
+        if progress is not None:  # a bar where the caller asked for progress
+            from tqdm import tqdm
+
+            bar = tqdm(total=len(points), unit="run", desc="  stability validation", leave=False)
+        try:
+            validation = validate_by_simulation(robot, scenario, points,
+                                                progress=None if bar is None else lambda i, n: bar.update(1))
+        finally:
+            if bar is not None:
+                bar.close()
 
     summary = {
         "nominal_theta_deg": np.degrees(theta).round(6).tolist(),

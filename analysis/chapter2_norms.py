@@ -27,7 +27,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"singular wells at sigma_min = {args.sigma_min:g} (full widths; Section 5.4 quotes half-widths):")
     print(f"  {'singularity':20s} {'joint':>5s} {'at (deg)':>9s} {'J‡ well':>9s} {'J† well':>9s} {'report':>9s}")
     for kind, s in sweeps.items():
-        path = save(norm_sweep_figure(s), out / f"figure_{FIGURES[kind].replace('.', '_')}_{kind}.png")
+        path = save(norm_sweep_figure(s, FIGURES[kind]), out / f"figure_{FIGURES[kind].replace('.', '_')}_{kind}.png")
         report = f"±{REPORT_HALF_WIDTH_DEG[kind]:g}°"
         print(
             f"  {kind:20s} {'q' + str(s.joint):>5s} {s.singular_angle_deg:9.3f} {s.well_width_deg:8.2f}° "

@@ -14,7 +14,7 @@ from inertial_dr.bench.closed_loop import loop_counts
 from inertial_dr.bench.inverses import inverse_inputs, pinv_numpy
 from inertial_dr.bench.report import TARGETS, Report, Row, format_row
 from inertial_dr.bench.scenario import bench_scenario
-from inertial_dr.bench.timing import cycling, fastest, interleaved, median_ratio
+from inertial_dr.core.timing import cycling, fastest, interleaved, median_ratio
 from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.inverses.fast import numba_available
 from inertial_dr.inverses.reference import pseudo_inverse

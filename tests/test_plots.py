@@ -62,7 +62,7 @@ def _validation():
 
 
 FIGURES = {
-    "norm_sweep": lambda path: chapter2.norm_sweep_figure(_norm_sweep(), path),
+    "norm_sweep": lambda path: chapter2.norm_sweep_figure(_norm_sweep(), "2.2", path),
     "error": lambda path: chapter5.error_figure({"a": _run(), "b": _run(seed=1)}, "t", path),
     "control": lambda path: chapter5.control_figure(_run(), "t", path),
     "xy": lambda path: chapter5.xy_figure({"a": _run()}, "t", path),

@@ -5,7 +5,7 @@ ours_batch_over_mujoco_rollout].
 
 Throughput is robot-ticks per wall second (one robot-tick: one member advanced one base tick,
 with its share of the sensor, law and servo events). Every ratio is timed in the same
-interleaved rounds (:func:`~inertial_dr.bench.timing.interleaved`); set-up (building each
+interleaved rounds (:func:`~inertial_dr.core.timing.interleaved`); set-up (building each
 member's servo, law and sensor) is inside the timed calls, for the batch and the single runs
 alike.
 """
@@ -20,7 +20,7 @@ import pinocchio as pin
 
 from inertial_dr.bench.report import Report
 from inertial_dr.bench.scenario import bench_scenario
-from inertial_dr.bench.timing import interleaved, median_ratio
+from inertial_dr.core.timing import interleaved, median_ratio
 from inertial_dr.robots import Robot
 from inertial_dr.sim.loop import initial_configuration
 

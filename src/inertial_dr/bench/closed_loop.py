@@ -14,7 +14,7 @@ import pinocchio as pin
 
 from inertial_dr.bench.report import TARGETS, Report
 from inertial_dr.bench.scenario import bench_scenario
-from inertial_dr.bench.timing import interleaved
+from inertial_dr.core.timing import interleaved
 from inertial_dr.robots import Robot
 from inertial_dr.sim.loop import initial_configuration
 

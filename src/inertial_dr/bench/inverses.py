@@ -17,9 +17,10 @@ import pinocchio as pin
 
 from inertial_dr.bench.report import Report
 from inertial_dr.control.laws import DEFAULT_SIGMA_MIN
-from inertial_dr.bench.timing import cycling, fastest, interleaved, median_ratio
+from inertial_dr.core.timing import cycling, fastest, interleaved, median_ratio
 from inertial_dr.inverses.fast import _as_float_array, approx_pseudo_inverse_3_E, frame_map_9_E, numba_available
 from inertial_dr.inverses.reference import WRIST_BLOCK_TOL, approx_pseudo_inverse, pseudo_inverse
+from inertial_dr.inverses.reference import pseudo_inverse_unchecked as pinv_numpy
 from inertial_dr.robots import Robot, load_robot
 
 SIGMA_MIN = DEFAULT_SIGMA_MIN  # the report's threshold (Section 2.4)
@@ -80,30 +81,6 @@ def inverse_inputs(robot: Robot, n: int, seed: int = 22) -> InverseInputs:
     JE6 = rot(R60, JE0)
     J96[:, :3, 3:] = 0.0  # exactly zero in exact arithmetic (spherical wrist); rounding leaves ~1e-17
     return InverseInputs(qs, {"0": JE0, "6": JE6}, J96, p, {"0": R60, "6": np.broadcast_to(np.eye(3), (n, 3, 3)).copy()})
-
-
-def pinv_numpy(J, sigma_min: float) -> np.ndarray:
-    """The leanest thresholded SVD pseudoinverse in numpy, single (m, n) or batch (..., m, n).
-
-    A deliberately lean competitor: it keeps ``inertial_dr.inverses.reference.pseudo_inverse``'s
-    rule (σ ≥ σ_min and σ above the machine-precision floor) but skips its input validation,
-    whose cost is not the algorithm's.
-
-    Parameters
-    ----------
-    J : ndarray, shape (..., m, n)
-    sigma_min : float
-        Singular values below it count as zero.
-
-    Returns
-    -------
-    ndarray, shape (..., n, m)
-    """
-    U, s, Vt = np.linalg.svd(J)
-    floor = np.finfo(float).eps * max(J.shape[-2:]) * s[..., :1]
-    keep = (s >= sigma_min) & (s > floor)
-    s_inv = np.where(keep, 1.0 / np.where(keep, s, 1.0), 0.0)
-    return np.swapaxes(Vt, -1, -2) @ (s_inv[..., :, None] * np.swapaxes(U, -1, -2))
 
 
 def _jddag_reference(J96, p, R, sigma_min: float):

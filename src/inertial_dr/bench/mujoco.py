@@ -15,7 +15,7 @@ import numpy as np
 
 from inertial_dr.bench.report import Report
 from inertial_dr.bench.scenario import bench_scenario
-from inertial_dr.bench.timing import interleaved, median_ratio
+from inertial_dr.core.timing import interleaved, median_ratio
 from inertial_dr.robots import Robot
 from inertial_dr.sim.loop import initial_configuration
 

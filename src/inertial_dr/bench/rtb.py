@@ -9,7 +9,7 @@ import numpy as np
 import pinocchio as pin
 
 from inertial_dr.bench.report import Report
-from inertial_dr.bench.timing import interleaved, median_ratio
+from inertial_dr.core.timing import interleaved, median_ratio
 from inertial_dr.robots import Robot
 
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from inertial_dr.bench.report import Report
-from inertial_dr.bench.timing import interleaved
+from inertial_dr.core.timing import interleaved
 from inertial_dr.robots import Robot
 
 

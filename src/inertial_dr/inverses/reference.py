@@ -225,3 +225,24 @@ def approximation_error_bound(J, sigma_min: float = 0.0) -> np.ndarray:
     E_ok = keep_singular_values(sE, sigma_min, 3, 3).all(axis=-1)
     normJ = np.linalg.norm(np.asarray(J, dtype=float), ord=2, axis=(-2, -1))
     return np.where(B_ok & E_ok, 0.0, np.where(B_ok, sE[..., 0], np.where(E_ok, sB[..., 0], normJ)))
+
+
+def pseudo_inverse_unchecked(J: np.ndarray, sigma_min: float) -> np.ndarray:
+    """:func:`pseudo_inverse` without its input checks, for valid float input: the lean form
+    that Table 2.2 and the benchmark time (the checks' cost is not the algorithm's).
+
+    Parameters
+    ----------
+    J : numpy.ndarray, shape (..., m, n)
+        Finite float matrices.
+    sigma_min : float
+        Threshold σ_min ≥ 0, already validated.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., n, m)
+    """
+    U, s, Vt = np.linalg.svd(J, full_matrices=False)
+    keep = keep_singular_values(s, sigma_min, *J.shape[-2:])
+    s_inv = np.where(keep, 1.0 / np.where(keep, s, 1.0), 0.0)
+    return np.swapaxes(Vt, -1, -2) @ (s_inv[..., :, None] * np.swapaxes(U, -1, -2))

@@ -70,8 +70,8 @@ def table_2_2_rows(robot: Robot, sigma_min: float = DEFAULT_SIGMA_MIN, number: i
     benchmark, each map is its lean form without input validation: LAPACK's inverse, the
     thresholded SVD pseudoinverse, the fast J‡. The rows keep the reference table's keys
     (condition ``mc68030``) so they join it row by row; the values are ours."""
-    from inertial_dr.bench.inverses import pinv_numpy as pseudo_inverse
-    from inertial_dr.bench.timing import interleaved
+    from inertial_dr.core.timing import interleaved
+    from inertial_dr.inverses.reference import pseudo_inverse_unchecked as pseudo_inverse
     from inertial_dr.inverses.fast import approx_pseudo_inverse_3_E
     from inertial_dr.kinematics.jacobians import jacobian
     from inertial_dr.kinematics.poses import relative_pose
@@ -160,7 +160,7 @@ def reproduce(out_dir: str | Path, robot: Robot | None = None, cases: list[str] 
     if singularities:
         for kind, sweep in chapter2_sweeps(robot).items():
             fig = CHAPTER2_FIGURES[kind]
-            rep.figures[fig] = save_figure(norm_sweep_figure(sweep), fig_dir / f"fig_{fig.replace('.', '_')}_{kind}.png")
+            rep.figures[fig] = save_figure(norm_sweep_figure(sweep, fig), fig_dir / f"fig_{fig.replace('.', '_')}_{kind}.png")
         for kind in SINGULARITIES:
             bar.set_description(kind)
             sweep = X.singularity_sweep(robot, kind)

@@ -7,7 +7,6 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from inertial_dr.studies.cirsse130.chapter2 import FIGURES, NormSweep
 from inertial_dr.viz.plots import finish
 
 __all__ = ["norm_sweep_figure"]
@@ -19,13 +18,15 @@ TITLES = {
 }
 
 
-def norm_sweep_figure(sweep: NormSweep, path: str | Path | None = None) -> Figure:
+def norm_sweep_figure(sweep, figure: str, path: str | Path | None = None) -> Figure:
     """One of Figures 2.2–2.4 (log-scale y), with the J‡ and J† wells shaded.
 
     Parameters
     ----------
     sweep : inertial_dr.studies.cirsse130.chapter2.NormSweep
         Norms of J†, J‡ and J⁻¹ along a sweep of one joint through a singularity.
+    figure : str
+        The report's figure number, for the title (e.g. "2.2").
     path : str, pathlib.Path or None, optional
         Also write the figure here (atomically; format from the suffix).
 
@@ -52,7 +53,7 @@ def norm_sweep_figure(sweep: NormSweep, path: str | Path | None = None) -> Figur
     ax.set_xlabel(f"$q_{sweep.joint}$ (deg)")
     ax.set_ylabel("2-norm")
     ax.set_title(
-        f"Figure {FIGURES[sweep.kind]}: near the {TITLES[sweep.kind]} singularity "
+        f"Figure {figure}: near the {TITLES[sweep.kind]} singularity "
         f"($\\sigma_{{min}}$ = {sweep.sigma_min:g}); J‡ well {sweep.well_width_deg:.1f}°"
     )
     ax.legend(loc="upper right", fontsize=8)

@@ -11,7 +11,8 @@ import numpy as np
 from inertial_dr.bases.disturbances import Sampled
 from inertial_dr.core.errors import ConfigurationError, SimulationDivergedError
 from inertial_dr.robots import Robot
-from inertial_dr.sim.loop import initial_configuration, simulate
+from inertial_dr.sim.batch import simulate_batch
+from inertial_dr.sim.loop import initial_configuration
 from inertial_dr.stability.kinematic import axis_offset, kinematic_radius
 from inertial_dr.stability.linear_loop import linearize_loop
 from inertial_dr.stability.maps import STABLE_BELOW
@@ -82,16 +83,21 @@ class ValidationRuns:
         return "\n".join(lines) + "\n"
 
 
+#: Runs simulated together in one lockstep batch.
+BATCH = 10
+
+
 def validate_by_simulation(robot: Robot, scenario, points, *, duration_s: float = VALIDATION_DURATION_S,
                            ramp_s: float = VALIDATION_RAMP_S, progress=None) -> ValidationRuns:
-    """Run simulate.simulate at each (axis, δ rad, k_c) of ``points`` and classify it.
+    """Simulate each (axis, δ rad, k_c) of ``points`` (in lockstep batches, ``simulate_batch``)
+    and classify it.
 
     The platform offset is ramped in smoothly over ``ramp_s`` (a raised cosine) and then held,
     so the run tests the stability of the equilibrium at η0 + δ rather than the response to
     an impulsive step. Both predictions are evaluated at the same points.
     """
-    rows = []
-    for i, (axis, d, kc) in enumerate(points):
+    predictions, runs = [], []
+    for axis, d, kc in points:
         try:
             loop = linearize_loop(robot, scenario, axis_offset(axis, d))
             dyn, theta_eq = float(loop.radius([kc])[0]), loop.q_eq[robot.arm_q]
@@ -99,16 +105,17 @@ def validate_by_simulation(robot: Robot, scenario, points, *, duration_s: float 
             dyn, theta_eq = math.nan, initial_configuration(robot, scenario)[robot.arm_q]
         # the kinematic prediction at the pose the arm holds when disturbed (M_k at θ_k = θ*)
         kin = float(kinematic_radius(robot, theta_eq, scenario.base.eta0, axis, [kc], [d], law=scenario.law)[0, 0])
-        sc = scenario.with_(duration_s=duration_s, disturbance=ramped_offset(axis, d, ramp_s),
-                            law=scenario.law.with_(Kc=kc), name=f"stability {axis} {math.degrees(d):g} deg kc={kc:g}")
-        try:
-            converged, why = classify_run(simulate(sc, robot))
-        except SimulationDivergedError as exc:
-            converged, why = classify_run(error=exc)
-        rows.append((axis, kc, math.degrees(d), 1.0, kin < STABLE_BELOW, bool(np.isfinite(dyn) and dyn < STABLE_BELOW), dyn,
-                     converged, why))
+        predictions.append((kin, dyn))
+        runs.append(scenario.with_(duration_s=duration_s, disturbance=ramped_offset(axis, d, ramp_s),
+                                   law=scenario.law.with_(Kc=kc), name=f"stability {axis} {math.degrees(d):g} deg kc={kc:g}"))
+    outcomes = []
+    for start in range(0, len(runs), BATCH):  # in lockstep, a batch at a time (progress between)
+        for out in simulate_batch(runs[start:start + BATCH], robot):
+            outcomes.append(classify_run(error=out) if isinstance(out, SimulationDivergedError) else classify_run(out))
         if progress is not None:
-            progress(i + 1, len(points))
+            progress(len(outcomes), len(points))
+    rows = [(axis, kc, math.degrees(d), 1.0, kin < STABLE_BELOW, bool(np.isfinite(dyn) and dyn < STABLE_BELOW), dyn,
+             converged, why) for (axis, d, kc), (kin, dyn), (converged, why) in zip(points, predictions, outcomes)]
     cols = list(zip(*rows))
     return ValidationRuns(
         axis=np.array(cols[0], dtype=object), kc=np.array(cols[1], float), delta_deg=np.array(cols[2], float),

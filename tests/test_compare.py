@@ -69,3 +69,24 @@ def test_unknown_laws_and_cases_are_refused():
         compare(laws=["jdd"], cases=["sweep_wrist"], quick=True)
     with pytest.raises(ConfigurationError, match="unknown compare case"):
         compare(laws=["dls"], cases=["sine_3s"], quick=True)
+
+
+def test_latency_sweep_starts_at_the_stand_in_and_degrades_with_latency(monkeypatch):
+    """With no delay the direct sensor sees what the stand-in sees, so its A_MSE is the stand-in's
+    (computed here from two plain runs); each added 5-10 ms of latency costs rejection."""
+    from inertial_dr import metrics
+    from inertial_dr.sim import Scenario, robot_for, simulate
+    from inertial_dr.studies import compare as C
+
+    monkeypatch.setattr(C, "LATENCY_CASES", ("sine_10deg_4s",))
+    monkeypatch.setattr(C, "LATENCIES_S", (0.0, 0.01, 0.03))
+    robot = robot_for(Scenario(duration_s=1.0))
+    rows = C.latency_rows(robot, "cart_puma", quick=True)
+    y = {r["sensor"]: r["value"] for r in rows if r["axis"] == "Y"}
+    (case,) = C.select_cases(["sine_10deg_4s"])
+    v = C.Variant("jddag")
+    with_law = simulate(C._scenario(case, v, robot, "cart_puma", True, True), robot)
+    without = simulate(C._scenario(case, v, robot, "cart_puma", True, False), robot)
+    expected = metrics.a_mse_db(metrics.mse(with_law.error), metrics.mse(without.error))[1]
+    assert y["direct_0ms"] == pytest.approx(expected, abs=1e-9)
+    assert y["direct_0ms"] < y["direct_10ms"] < y["direct_30ms"] < 0

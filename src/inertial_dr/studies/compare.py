@@ -228,6 +228,33 @@ def sweep_rows(case: CompareCase, v: Variant, robot: Robot, quick: bool, law_per
             _row(v, case.name, "us_per_call", "all", np.median(times) * 1e6, "us")]
 
 
+#: The direct sensor's latencies swept (s), and the cases they are swept on.
+LATENCIES_S = (0.0, 0.005, 0.01, 0.02, 0.03, 0.04, 0.05)
+LATENCY_CASES = ("sine_10deg_16s", "sine_10deg_4s")
+
+
+def latency_rows(robot: Robot, robot_name: str, quick: bool) -> list[dict]:
+    """A_MSE against the latency of a direct (base-blind, noise-free) end-point sensor, on the
+    16 s and 4 s sines, with the robot's default law; the stand-in (forward kinematics, no delay)
+    is the reference row. Sensor labels ``direct_<ms>ms``."""
+    rows = []
+    law = default_law(robot).name
+    for case in select_cases([c for c in LATENCY_CASES]):
+        base = Variant(law)
+        baseline = _run(_scenario(case, base, robot, robot_name, quick, False), robot)[0]
+        for delay in LATENCIES_S:
+            v = Variant(law, sensor=f"direct_{delay * 1e3:g}ms")
+            sc = _scenario(case, base, robot, robot_name, quick, True).with_(
+                sensor=SensorModel(source="direct", delay_s=delay))
+            result, completed = _run(sc, robot)
+            if not completed:
+                continue
+            ms_with, ms_without = mse(result.error), mse(baseline.error)
+            att = a_mse_db(ms_with, ms_without)
+            rows += [_row(v, case.name, "a_mse_db", axis, att[i], "dB") for i, axis in enumerate(AXES)]
+    return rows
+
+
 def estimator_rows() -> list[dict]:
     """Noise RMS and 5 Hz lag of each servo velocity estimator on quantised encoders."""
     rows = []
@@ -301,6 +328,10 @@ def compare(robot: str = "cart_puma", laws=None, cases=None, *, quick: bool = Fa
                 out.skipped[f"{v.label} on {case.name}"] = str(exc).split("\n")[0]
         if progress is not None:
             progress(f"{case.name} done")
+    if with_variants:
+        out.rows += latency_rows(rob, robot, quick)
+        if progress is not None:
+            progress("latency sweep done")
     out.rows += estimator_rows()
     return out
 
@@ -418,6 +449,17 @@ def write_markdown(comparison: Comparison, path) -> Path:
     timed = _cases_with(c, "us_per_call")
     if timed:
         parts.append(_table(c, labels, timed, "us_per_call", "all", "Median law call, µs"))
+    lat = [r for r in c.rows if r["sensor"].startswith("direct_") and r["metric"] == "a_mse_db"]
+    if lat:
+        parts += ["### A_MSE against the direct sensor's latency (20·log10, dB; base-blind, noise-free)", "",
+                  "| case | axis | " + " | ".join(f"{d * 1e3:g} ms" for d in LATENCIES_S) + " |",
+                  "|---|---|" + "---|" * len(LATENCIES_S)]
+        for case in dict.fromkeys(r["case"] for r in lat):
+            for axis in AXES:
+                vals = {r["sensor"]: r["value"] for r in lat if r["case"] == case and r["axis"] == axis}
+                parts.append(f"| {case} | {axis} | " + " | ".join(
+                    _fmt(vals.get(f"direct_{d * 1e3:g}ms"), 4) for d in LATENCIES_S) + " |")
+        parts.append("")
     est = [r for r in c.rows if r["case"] == "encoder_5hz"]
     if est:
         parts += ["### Servo velocity estimators (1e-4 rad encoders, 4.5 ms servo, 5 Hz 0.05 rad test motion)", "",

@@ -185,3 +185,22 @@ def test_a_batch_whose_member_the_robot_refuses_gives_each_member_its_own_row():
     rows = run_batch([good, bad])
     assert [r["status"] for r in rows] == ["ok", "error"]
     assert rows[0]["max_error"] == run_one(good)["max_error"]
+
+
+def test_a_batch_down_to_one_live_member_goes_on_as_its_single_run(robot):
+    """Members freeze as they diverge; the last one left runs to the end exactly as alone."""
+    import math
+
+    from inertial_dr.core.errors import SimulationDivergedError
+    from inertial_dr.sim import simulate
+    from inertial_dr.sim.batch import simulate_batch
+    from inertial_dr.studies.cirsse130 import cases as X
+
+    steady = X.step_scenario(10.0, duration_s=3.0)
+    diverging = [X.step_scenario(a, duration_s=3.0) for a in (70.0, 80.0)]
+    out = simulate_batch([diverging[0], steady, diverging[1]], robot)
+    assert isinstance(out[0], SimulationDivergedError) and isinstance(out[2], SimulationDivergedError)
+    np.testing.assert_allclose(out[1].q, simulate(steady, robot).q, rtol=0, atol=1e-10)
+    (alone,) = simulate_batch([steady], robot)
+    np.testing.assert_allclose(alone.error, simulate(steady, robot).error, rtol=0, atol=1e-10)
+    assert math.isfinite(alone.error[-1, 0])

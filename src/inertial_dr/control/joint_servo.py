@@ -242,5 +242,5 @@ class BatchJointServo:
         if self._zero.shape != out.shape:
             self._zero = np.zeros(out.shape)
         g = pin.rneaInParallel(self._threads, self._pool, qn.T, self._zero.T, self._zero.T)
-        out[:, av] += g.T[:, av]
+        out[:, av] += np.reshape(g, (m.nv, -1)).T[:, av]  # (nv,) for a batch of one, (nv, N) otherwise
         np.minimum(np.maximum(out, -self.effort, out=out), self.effort, out=out)

@@ -204,3 +204,18 @@ def test_a_batch_down_to_one_live_member_goes_on_as_its_single_run(robot):
     (alone,) = simulate_batch([steady], robot)
     np.testing.assert_allclose(alone.error, simulate(steady, robot).error, rtol=0, atol=1e-10)
     assert math.isfinite(alone.error[-1, 0])
+
+
+def test_a_batch_whose_every_member_diverges_reports_each_one(robot):
+    from inertial_dr.core.errors import SimulationDivergedError
+    from inertial_dr.sim import simulate
+    from inertial_dr.sim.batch import simulate_batch
+    from inertial_dr.studies.cirsse130 import cases as X
+
+    runs = [X.step_scenario(a, duration_s=3.0) for a in (70.0, 80.0)]
+    out = simulate_batch(runs, robot)
+    assert all(isinstance(o, SimulationDivergedError) for o in out)
+    for o, sc in zip(out, runs):
+        with pytest.raises(SimulationDivergedError) as alone:
+            simulate(sc, robot)
+        assert o.time_s == pytest.approx(alone.value.time_s) and len(o.partial) == len(alone.value.partial)

@@ -110,10 +110,16 @@ def simulate_batch(scenarios: Sequence[Scenario], robot: Robot | None = None, *,
     saved_err = np.seterr(over="ignore", invalid="ignore")  # as simulate(): divergence is reported
     try:
         sc.schedule.walk(sc.n_ticks, batch, law=sc.law is not None)
+        batch.end_block(sc.n_ticks)
+    except _AllDiverged:
+        pass  # every member is reported; nothing is left to run
     finally:
         np.seterr(**saved_err)
-    batch.end_block(sc.n_ticks)
     return batch.results()
+
+
+class _AllDiverged(Exception):
+    """Every member of the batch has diverged: the walk stops early."""
 
 
 class BatchRun:
@@ -254,6 +260,8 @@ class BatchRun:
             m.log.k = self.log.k
             self.errors[i] = _diverged(self.robot, Q[j].copy(), n * self.h, m.log, self.lo, self.hi)
         self._keep(np.flatnonzero(ok))
+        if not self.live.size:
+            raise _AllDiverged
 
     # ---------------------------------------------------------------- the batch
 

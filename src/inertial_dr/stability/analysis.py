@@ -121,7 +121,7 @@ def analyse(robot: Robot | None = None, scenario=None, *, quick: bool = False, v
             bar = tqdm(total=len(points), unit="run", desc="  stability validation", leave=False)
         try:
             validation = validate_by_simulation(robot, scenario, points,
-                                                progress=None if bar is None else lambda i, n: bar.update(1))
+                                                progress=None if bar is None else lambda i, n: bar.update(i - bar.n))
         finally:
             if bar is not None:
                 bar.close()

@@ -113,7 +113,7 @@ def scenario_from_args(args):
     from inertial_dr.studies.cirsse130 import cases as X
 
     law = law_from_args(args, "none" if args.no_rejection else None)
-    overrides = {"robot": args.robot}
+    overrides = {"robot": args.robot, "servo_inertia": args.servo_inertia}
     if args.duration is not None:
         overrides["duration_s"] = args.duration
     return X.scenario(args.case, rejection=law is not None, law=law, **overrides)
@@ -382,6 +382,8 @@ def add_scenario_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--case", default="sine_10deg_16s", choices=list(chapter5_cases()),
                    help="a Chapter 5 experiment (default: sine_10deg_16s)")
     p.add_argument("--no-rejection", action="store_true", help="the same as --law none")
+    p.add_argument("--servo-inertia", default="diagonal", choices=["diagonal", "full"],
+                   help="the arm servo scales by diag M (Eq. 4.1, default) or the full arm inertia")
     p.add_argument("--duration", type=float, default=None, help="override the run length (s)")
 
 

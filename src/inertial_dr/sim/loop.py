@@ -63,7 +63,7 @@ def check_servo_decoupled(robot: Robot, model: pin.Model, data: pin.Data, gains,
     for value in (lam.min(), lam.max()):
         radius = np.abs(servo_loop_poles(gains, period_s, np.full(gains.n, 1.0 / value))).max()
         if radius >= 1.0:
-            hint = " (servo_inertia=\"full\" scales by the whole M)" if inertia == "diagonal" else ""
+            hint = " (servo_inertia=\"full\", --servo-inertia full, scales by the whole M)" if inertia == "diagonal" else ""
             raise ConfigurationError(
                 f"the arm servo is unstable on {robot.name} at its start pose: a mode of M⁻¹·{inertia} M has "
                 f"gain {value:.3g}, and the sampled loop's spectral radius is {radius:.4f} >= 1{hint}")

@@ -23,7 +23,7 @@ def bench_stability(rep: Report, robot: Robot) -> None:
     """
     sec = "Sweeps: stability map"
     print(f"\n{sec}")
-    from inertial_dr.stability.analysis import axis_offset, closed_loop_matrix, closed_loop_system, kinematic_map
+    from inertial_dr.stability import axis_offset, closed_loop_matrix, closed_loop_system, kinematic_map
     from inertial_dr.studies.cirsse130.cart_puma import NOMINAL_ETA0, NOMINAL_THETA_DEG
 
     theta = np.radians(NOMINAL_THETA_DEG)

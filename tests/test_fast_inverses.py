@@ -215,7 +215,7 @@ def test_compiled_law_step_equals_the_numpy_law(robot, rng, sigma_min):
     """JddagLaw.delta_theta on the compiled step equals its numpy path (Eq. 3.6) at random,
     singular and near-singular configurations, for a non-trivial K_c."""
     from inertial_dr.control import BoundLaw, JddagLaw
-    from inertial_dr.studies.cirsse130.closed_forms import SINGULAR_JOINT, SINGULARITIES, singular_configuration
+    from inertial_dr.studies.cirsse130.closed_forms import SINGULARITIES, singular_configuration
     from inertial_dr.kinematics.poses import frame_pose
 
     q0 = np.r_[0.0, 0.0, 0.0, np.radians((4, -20, 160, 0, 40, 0))]

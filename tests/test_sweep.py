@@ -127,6 +127,6 @@ def test_sweep_table_to_csv_and_dataframe_carry_every_run(tmp_path):
     assert body[0][:4] == ["name", "status", "message", "max_error_X_m"] and len(body) == 3
     assert [row[0] for row in body[1:]] == list(table.name)
     np.testing.assert_allclose([float(row[3]) for row in body[1:]], table.max_error[:, 0], rtol=1e-15)
-    pd = pytest.importorskip("pandas", reason="pandas is the optional 'data' extra")
+    pytest.importorskip("pandas", reason="pandas is the optional 'data' extra")
     frame = table.to_dataframe()
     assert list(frame["status"]) == ["ok", "ok"] and np.array_equal(frame["mse_phi_rad2"], table.mse[:, 3])

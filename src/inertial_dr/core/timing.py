@@ -43,17 +43,56 @@ def interleaved(funcs: dict[str, Callable[[], object]], number: int, rounds: int
 
 
 def median_ratio(times: dict[str, np.ndarray], a: str, b: str) -> float:
-    """Median over rounds of ``t_a / t_b`` (both timed in the same rounds by :func:`interleaved`)."""
+    """Median over rounds of ``t_a / t_b`` (both timed in the same rounds by :func:`interleaved`).
+
+    Parameters
+    ----------
+    times : dict
+        Name → per-round times (s), from :func:`interleaved`.
+    a, b : str
+        The numerator's and the denominator's names.
+
+    Returns
+    -------
+    float
+        The median ratio.
+    """
     return float(np.median(times[a] / times[b]))
 
 
 def fastest(times: dict[str, np.ndarray], names: Sequence[str]) -> str:
-    """The name among ``names`` with the smallest median time."""
+    """The name among ``names`` with the smallest median time.
+
+    Parameters
+    ----------
+    times : dict
+        Name → per-round times (s), from :func:`interleaved`.
+    names : sequence of str
+        The candidates.
+
+    Returns
+    -------
+    str
+        The fastest candidate.
+    """
     return min(names, key=lambda n: float(np.median(times[n])))
 
 
 def cycling(f: Callable, items: Sequence[tuple]) -> Callable[[], object]:
-    """A no-argument callable that applies ``f`` to the next of ``items`` on each call (cyclically)."""
+    """A no-argument callable that applies ``f`` to the next of ``items`` on each call (cyclically).
+
+    Parameters
+    ----------
+    f : callable
+        Called as ``f(*item)``.
+    items : sequence of tuple
+        The argument tuples, used in turn.
+
+    Returns
+    -------
+    callable
+        The no-argument wrapper (for :func:`interleaved`).
+    """
     state = [0]
     n = len(items)
 

@@ -20,7 +20,6 @@ A member that diverges is frozen (dropped from the stacks) and reported; the oth
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
 import numpy as np

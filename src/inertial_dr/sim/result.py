@@ -9,7 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
-from inertial_dr.core.errors import ConfigurationError, MissingDependencyError, ResultFileNotFoundError
+from inertial_dr.core.errors import ConfigurationError, ResultFileNotFoundError
+from inertial_dr.core.tables import dataframe
 from inertial_dr.core.files import atomic_write
 from inertial_dr.core.provenance import provenance_comment_lines
 from inertial_dr.kinematics.attitude import rotation_angles
@@ -61,11 +62,7 @@ class SimResult:
         MissingDependencyError
             pandas is not installed (``pip install "inertial_dr[data]"``).
         """
-        try:
-            import pandas as pd
-        except ImportError:
-            raise MissingDependencyError('to_dataframe needs pandas: pip install "inertial_dr[data]"') from None
-        return pd.DataFrame(self.columns())
+        return dataframe(self.columns())
 
     def to_csv(self, path: str | Path) -> Path:
         """Write :meth:`columns` as CSV (atomically), with the provenance and the scenario as '#'

@@ -207,7 +207,6 @@ class LinearLoop:
         arm, base = self.robot.arm_v, self.robot.base_v
         c = cache.setdefault("servo", self._servo_coefficients())
         G = kc[:, None, None] * self.G1  # (n_kc, n_arm, 6)
-        Qi = np.arange(L["Q"].start, L["Q"].stop)
         X = slice(L["Q"].start, L["V"].stop)
         for kind, arg in events:
             if kind == "plant":

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from inertial_dr.core.errors import MissingDependencyError
+from inertial_dr.core.tables import dataframe
 from inertial_dr.core.files import atomic_write_text
 from inertial_dr.core.provenance import provenance, provenance_comment_lines
 
@@ -106,11 +106,7 @@ class SweepTable:
         MissingDependencyError
             pandas is not installed (``pip install "inertial_dr[data]"``).
         """
-        try:
-            import pandas as pd
-        except ImportError:
-            raise MissingDependencyError('to_dataframe needs pandas: pip install "inertial_dr[data]"') from None
-        return pd.DataFrame(self.columns())
+        return dataframe(self.columns())
 
     def to_csv(self, path: str | Path) -> Path:
         """Write :meth:`columns` as CSV (atomically), the provenance as '#' lines above the header."""

@@ -21,7 +21,8 @@ griffe = pytest.importorskip("griffe")
 CHECKED = [
     "inertial_dr.core",
     "inertial_dr.kinematics",
-    "inertial_dr.bases.disturbances",
+    "inertial_dr.inverses",
+    "inertial_dr.bases",
     "inertial_dr.metrics",
     "inertial_dr.viz.plots",
 ]

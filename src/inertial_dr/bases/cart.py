@@ -49,13 +49,37 @@ class CartBase:
             raise ConfigurationError("the cart's gains must be PIDGains for 3 joints")
 
     def check_robot(self, robot: Robot) -> None:
-        """Refuse a robot that has no three base joints to servo."""
+        """Refuse a robot that has no three base joints to servo.
+
+        Parameters
+        ----------
+        robot : Robot
+            The arm on its base.
+
+        Raises
+        ------
+        ConfigurationError
+            ``robot`` does not have exactly 3 base joints.
+        """
         if robot.base_v.size != 3:
             raise ConfigurationError(f"a cart base needs 3 base joints; {robot.name} has {list(robot.base_joints)}")
 
     def servo_gains(self, robot: Robot, q0: np.ndarray) -> PIDGains:
         """``gains``, or the default: ω = 8 rad/s, ζ = 0.8 on each joint's inertia at ``q0``, as one
-        would tune the cart drives."""
+        would tune the cart drives.
+
+        Parameters
+        ----------
+        robot : Robot
+            The arm on its base.
+        q0 : numpy.ndarray, shape (robot.model.nq,)
+            Full configuration (base and arm) whose joint-space inertia diagonal scales the default.
+
+        Returns
+        -------
+        PIDGains
+            Gains for the 3 cart joints.
+        """
         if self.gains is not None:
             return self.gains
         M = pin.crba(robot.model, robot.model.createData(), q0)
@@ -64,6 +88,13 @@ class CartBase:
                                        velocity_filter_hz=20.0)
 
     def describe(self) -> dict:
+        """The base as plain data (kind, η0, and the gains if set), for scenario files and provenance.
+
+        Returns
+        -------
+        dict
+            JSON-serialisable description.
+        """
         out = {"kind": self.kind, "eta0": self.eta0.tolist()}
         if self.gains is not None:
             out["gains"] = self.gains.describe()

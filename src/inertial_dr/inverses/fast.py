@@ -97,8 +97,26 @@ def approx_pseudo_inverse_fast(J, sigma_min: float = 0.0) -> np.ndarray:
 
 
 def frame_map_9_E(p_9_E_in_6, R_6_k=None) -> np.ndarray:
-    """(⁶Φ_{9,E})⁻¹ ⁶ₖR = [[R, p̃R], [0, R]] for stacks of p (..., 3) and R (..., 3, 3):
-    right-multiplying ⁶J‡_{3,9} by it gives ᵏJ‡_{3,E} (Section 2.4.3)."""
+    """(⁶Φ_{9,E})⁻¹ ⁶ₖR = [[R, p̃R], [0, R]]: right-multiplying ⁶J‡_{3,9} by it gives ᵏJ‡_{3,E}
+    (Section 2.4.3).
+
+    Parameters
+    ----------
+    p_9_E_in_6 : array_like, shape (..., 3)
+        Tool origin E relative to the wrist centre 9, in frame-6 coordinates (m).
+    R_6_k : array_like, shape (..., 3, 3), optional
+        Rotation of frame k in frame 6; None for k = 6 (identity).
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 6, 6)
+        The broadcast stack of maps.
+
+    Raises
+    ------
+    ShapeError
+        An input is not a finite real array of the stated shape.
+    """
     p = _as_float_array(p_9_E_in_6, (3,), "p_9_E_in_6")
     R = np.broadcast_to(np.eye(3), p.shape[:-1] + (3, 3)) if R_6_k is None else _as_float_array(R_6_k, (3, 3), "R_6_k")
     batch = np.broadcast_shapes(p.shape[:-1], R.shape[:-2])
@@ -116,7 +134,23 @@ def frame_map_9_E(p_9_E_in_6, R_6_k=None) -> np.ndarray:
 
 
 def jddag_law_kernel(sigma_min: float):
-    """(compiled J‡-law step, its parameters) for ``control.JddagLaw``, or None without numba."""
+    """The compiled J‡-law step and its parameters, for ``control.JddagLaw``.
+
+    Parameters
+    ----------
+    sigma_min : float
+        Threshold σ_min ≥ 0.
+
+    Returns
+    -------
+    tuple or None
+        (compiled step, its parameter array), or None when numba is not installed.
+
+    Raises
+    ------
+    ConfigurationError
+        ``sigma_min`` is not a finite number ≥ 0.
+    """
     if not numba_available():
         return None
     return load_kernels()["law"], _kernel_params(check_sigma_min(sigma_min))
@@ -146,16 +180,42 @@ _EYE3 = np.eye(3)
 
 def approx_pseudo_inverse_3_E(J_3_9_in_6, p_9_E_in_6, R_6_k=None, sigma_min: float = 0.0, backend: str = "auto"):
     """ᵏJ‡_{3,E} = ⁶J‡_{3,9} (⁶Φ_{9,E})⁻¹ ⁶ₖR (Section 2.4.3), fast, for one configuration
-    or a batch: ``J_3_9_in_6`` (..., 6, 6), ``p_9_E_in_6`` (..., 3), ``R_6_k`` (..., 3, 3) or
-    None for k = 6.
+    or a batch.
 
     Same values as ``approx_pseudo_inverse(J) @ velocity_frame_transform(-p) @
-    coordinate_frame_transform(R)`` (to ~1e-13 relative) and the same errors. ``backend``:
-    "numba" (compiled closed form, including the singular region; one call costs about one
-    ``np.linalg.inv``; blocks the closed form declines use LAPACK's SVD inside the kernel),
-    "numpy" (vectorised closed form where both blocks are above the threshold, SVD
-    elsewhere) or "auto" (numba if installed). A singular value tied with σ_min to within
-    rounding is left to the reference path, so the keep/drop decision is always its own.
+    coordinate_frame_transform(R)`` (to ~1e-13 relative) and the same errors. A singular value
+    tied with σ_min to within rounding is left to the reference path, so the keep/drop decision
+    is always its own.
+
+    Parameters
+    ----------
+    J_3_9_in_6 : array_like, shape (..., 6, 6)
+        Jacobian of the wrist centre 9 relative to the mount 3, in frame-6 coordinates.
+    p_9_E_in_6 : array_like, shape (..., 3)
+        Tool origin E relative to 9, in frame-6 coordinates (m).
+    R_6_k : array_like, shape (..., 3, 3), optional
+        Rotation of frame k in frame 6; None for k = 6.
+    sigma_min : float
+        Threshold σ_min ≥ 0.
+    backend : {"auto", "numba", "numpy"}
+        "numba": compiled closed form, including the singular region (one call costs about one
+        ``np.linalg.inv``; blocks the closed form declines use LAPACK's SVD inside the kernel).
+        "numpy": vectorised closed form where both blocks are above the threshold, SVD
+        elsewhere. "auto": numba if installed.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 6, 6)
+        ᵏJ‡_{3,E}, broadcast over the inputs' batch shapes.
+
+    Raises
+    ------
+    ShapeError
+        An array is not finite, real, or of the stated shape.
+    ConfigurationError
+        ``sigma_min`` is not a finite number ≥ 0, or ``backend`` is unknown.
+    ImportError
+        ``backend="numba"`` without numba installed.
     """
     # One configuration as float64 arrays, kernels loaded: nothing else to check (the
     # kernel itself checks finiteness and the block structure).

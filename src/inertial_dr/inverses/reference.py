@@ -35,7 +35,22 @@ def _as_matrices(J, name: str = "J") -> np.ndarray:
 
 
 def check_sigma_min(sigma_min) -> float:
-    """σ_min as a float, or :class:`ConfigurationError` (a number ≥ 0, finite, not a string)."""
+    """σ_min as a float.
+
+    Parameters
+    ----------
+    sigma_min : float
+        The threshold: a finite number ≥ 0, not a string.
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ConfigurationError
+        ``sigma_min`` is not a finite number ≥ 0.
+    """
     return check_number(sigma_min, "sigma_min", minimum=0.0)
 
 

@@ -121,6 +121,19 @@ class BatchRun:
 
     ``self.live`` lists the members still running (indices into the scenarios); row j of every
     stack (``Q``, ``V``, ``TAU``, ...) is member ``live[j]``.
+
+    Parameters
+    ----------
+    robot : Robot
+    scenarios : list of Scenario
+        Members with one :func:`batch_key` (not checked here: :func:`simulate_batch` does).
+    threads : int
+        Threads for Pinocchio's batched ABA and gravity.
+
+    Raises
+    ------
+    ConfigurationError
+        A member does not fit the robot, or the logs would exceed ``MAX_LOG_BYTES``.
     """
 
     def __init__(self, robot: Robot, scenarios: list[Scenario], threads: int):
@@ -178,16 +191,36 @@ class BatchRun:
 
     def block(self, start: int, stop: int) -> None:
         # each live member's base setpoints at this hyperperiod's servo ticks, (L, k, n_base)
+        """Evaluate each live member's base setpoints at the block's servo ticks.
+
+        Parameters
+        ----------
+        start, stop : int
+            The block's base ticks, [start, stop).
+        """
         t = np.arange(start, stop, self._servo_ticks) * self.h
         self.base_sp = np.stack([self.members[i].scenario.base.eta0 + self.members[i].scenario.disturbance(t)
                                  for i in self.live])
 
     def advance(self, ticks: int) -> None:
+        """Integrate the live members' stacks ``ticks`` base ticks, torques held.
+
+        Parameters
+        ----------
+        ticks : int
+        """
         if not self.live.size:  # every member diverged: nothing left to run
             return
         self.plant.step(self.Q, self.V, self.TAU, self.h, ticks)
 
     def sensor(self, n: int) -> None:
+        """Forward kinematics per live member, the logged sample, and each member's sensor model.
+
+        Parameters
+        ----------
+        n : int
+            Base tick.
+        """
         model, data, f, T_true = self.model, self.data, self.f_tool, self.T_true[: self.live.size]
         for j, q in enumerate(self.Q):
             pin.forwardKinematics(model, data, q)
@@ -208,6 +241,13 @@ class BatchRun:
             self.T_meas[j] = self.members[self.live[j]].end_point.read(T_true[j])
 
     def law(self, n: int) -> None:
+        """The law for all live members in one batched call, and the setpoint ramps on the stacks.
+
+        Parameters
+        ----------
+        n : int
+            Base tick.
+        """
         if not self.live.size:
             return
         t, theta = n * self.h, self.theta_enc
@@ -224,6 +264,15 @@ class BatchRun:
         self.ramp_t0 = t
 
     def servo(self, n: int, k: int) -> None:
+        """Sample the encoders, set the setpoints and compute the servo torques for the live members.
+
+        Parameters
+        ----------
+        n : int
+            Base tick.
+        k : int
+            Index of this servo tick within the block.
+        """
         if not self.live.size:
             return
         Q, aq = self.Q, self.aq
@@ -244,6 +293,13 @@ class BatchRun:
                 self.members[i].joint_servo.torque(Q[j], self.SP[j], self.TAU[j])
 
     def end_block(self, n: int) -> None:
+        """Freeze the live members past the joint limits' margin, recording each one's divergence.
+
+        Parameters
+        ----------
+        n : int
+            The last tick run.
+        """
         Q = self.Q
         ok = ((Q >= self.lo) & (Q <= self.hi)).all(axis=1)  # NaN fails both comparisons
         if ok.all():
@@ -258,7 +314,12 @@ class BatchRun:
     # ---------------------------------------------------------------- the batch
 
     def results(self) -> list[SimResult | SimulationDivergedError]:
-        """Each member's result (or its divergence), in the scenarios' order."""
+        """Each member's result (or its divergence), in the scenarios' order.
+
+        Returns
+        -------
+        list of SimResult or SimulationDivergedError
+        """
         out = []
         for i, m in enumerate(self.members):
             if i in self.errors:

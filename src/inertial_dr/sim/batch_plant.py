@@ -22,7 +22,23 @@ from inertial_dr.sim.plant import INTEGRATORS
 
 
 def model_pool(model: pin.Model, threads: int) -> pin.ModelPool:
-    """A pool of ``model`` with one Data per thread, for Pinocchio's ``*InParallel`` routines."""
+    """A pool of ``model`` with one Data per thread, for Pinocchio's ``*InParallel`` routines.
+
+    Parameters
+    ----------
+    model : pinocchio.Model
+    threads : int
+        Threads (≥ 1).
+
+    Returns
+    -------
+    pinocchio.ModelPool
+
+    Raises
+    ------
+    ConfigurationError
+        ``threads`` is not an integer ≥ 1.
+    """
     return pin.ModelPool(model, check_int(threads, "threads", minimum=1))
 
 
@@ -38,6 +54,11 @@ class BatchPlant:
         False: the model with zero gravity.
     threads : int
         Threads of the batched ABA (>= 1).
+
+    Raises
+    ------
+    ConfigurationError
+        An unknown ``integrator`` or ``threads`` < 1.
     """
 
     def __init__(self, robot: Robot, integrator: str = "semi_implicit_euler", gravity: bool = True,
@@ -68,7 +89,22 @@ class BatchPlant:
         return np.array([pin.integrate(self.model, q, dq) for q, dq in zip(Q, dQ)]).reshape(Q.shape)
 
     def _euler(self, Q: np.ndarray, V: np.ndarray, TAU: np.ndarray, h: float, count: int) -> None:
-        """``v += h·a; q ← q ⊕ h·v`` per tick, in place on the stacks."""
+        """Advance the stacks in place by ``count`` ticks of ``h`` s, τ held (``step``; this is the
+        semi-implicit Euler one, ``v += h·a; q ← q ⊕ h·v``; ``rk4`` has the same signature).
+
+        Parameters
+        ----------
+        Q : numpy.ndarray, shape (N, nq)
+            Configurations, C-contiguous, updated in place.
+        V : numpy.ndarray, shape (N, nv)
+            Velocities, C-contiguous, updated in place.
+        TAU : numpy.ndarray, shape (N, nv)
+            Joint torques/forces (N·m, N), held.
+        h : float
+            Tick length, s.
+        count : int
+            Number of ticks.
+        """
         for _ in range(count):
             a = self._aba(Q, V, TAU)
             a *= h

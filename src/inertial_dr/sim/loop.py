@@ -41,12 +41,39 @@ def _cached_robot(spec: str) -> Robot:
 
 
 def robot_for(scenario: Scenario) -> Robot:
-    """The robot ``scenario.robot`` names, loaded once per process."""
+    """The robot ``scenario.robot`` names, loaded once per process (up to 8 cached).
+
+    Parameters
+    ----------
+    scenario : Scenario
+
+    Returns
+    -------
+    Robot
+    """
     return _cached_robot(scenario.robot)
 
 
 def initial_configuration(robot: Robot, scenario: Scenario) -> np.ndarray:
-    """The run's start, at rest: the base at η0 and the arm at θ0 (default: the robot's nominal)."""
+    """The run's start, at rest: the base at η0 and the arm at θ0 (default: the robot's nominal).
+
+    Parameters
+    ----------
+    robot : Robot
+    scenario : Scenario
+
+    Returns
+    -------
+    numpy.ndarray, shape (robot.nq,)
+        The full configuration q.
+
+    Raises
+    ------
+    ConfigurationError
+        The scenario's base does not fit the robot.
+    ShapeError
+        θ0 is not the size of the robot's arm configuration.
+    """
     scenario.base.check_robot(robot)
     theta0 = robot.nominal_q[robot.arm_q] if scenario.theta0 is None else scenario.theta0
     return robot.configuration(base=scenario.base.eta0, arm=theta0)
@@ -56,7 +83,29 @@ def check_servo_decoupled(robot: Robot, model: pin.Model, data: pin.Data, gains,
                           inertia: str) -> None:
     """Refuse an arm servo whose coupled loop is unstable at the start: each mode of the arm sees the
     servo's gain times an eigenvalue λ of M⁻¹ S (S the servo's scaling, diag M or M), so the
-    sampled single-joint loop must be stable on inertia 1/λ for every λ."""
+    sampled single-joint loop must be stable on inertia 1/λ for every λ.
+
+    Parameters
+    ----------
+    robot : Robot
+    model : pinocchio.Model
+        The model the servo evaluates (gravity as the scenario has it).
+    data : pinocchio.Data
+        Workspace for ``model``.
+    gains : PIDGains
+        The arm servo's gains.
+    period_s : float
+        Servo period, s.
+    q0 : numpy.ndarray, shape (robot.nq,)
+        The start configuration.
+    inertia : {"diagonal", "full"}
+        The servo's inertia scaling S.
+
+    Raises
+    ------
+    ConfigurationError
+        The sampled loop's spectral radius is ≥ 1 for the smallest or largest λ.
+    """
     qn = q0.copy()
     M = arm_inertia(robot, model, data, qn, "full")
     lam = np.linalg.eigvals(np.linalg.solve(M, arm_inertia(robot, model, data, qn, inertia))).real
@@ -71,7 +120,26 @@ def check_servo_decoupled(robot: Robot, model: pin.Model, data: pin.Data, gains,
 
 def build_servo(robot: Robot, scenario: Scenario, model: pin.Model, q0: np.ndarray) -> JointServo:
     """The joint servo of ``scenario`` on ``robot`` at rest at ``q0``, its base integrator already
-    holding gravity (the base law has g = 0)."""
+    holding gravity (the base law has g = 0).
+
+    Parameters
+    ----------
+    robot : Robot
+    scenario : Scenario
+    model : pinocchio.Model
+        The model the servo evaluates (gravity as the scenario has it).
+    q0 : numpy.ndarray, shape (robot.nq,)
+        The start configuration, at rest.
+
+    Returns
+    -------
+    JointServo
+
+    Raises
+    ------
+    ConfigurationError
+        Arm gains for the wrong number of joints, or an arm or base servo loop that is unstable.
+    """
     period = scenario.schedule.servo_period_s
     arm_gains = scenario.arm_gains or default_arm_gains(robot.n_arm)
     if arm_gains.n != robot.n_arm:
@@ -147,7 +215,23 @@ def simulate(
 
 
 class SingleRun:
-    """One run's parts and state, driven by :meth:`~inertial_dr.sim.schedule.Schedule.walk`."""
+    """One run's parts and state, driven by :meth:`~inertial_dr.sim.schedule.Schedule.walk`
+    (the :class:`~inertial_dr.sim.schedule.Tasks` of :func:`simulate`).
+
+    Parameters
+    ----------
+    robot : Robot
+    scenario : Scenario
+    plant : Plant or None
+        None: a :class:`~inertial_dr.sim.plant.RigidBodyPlant` with the scenario's integrator.
+    on_log : callable, optional
+        ``on_log(t, q, T_0_E)`` at each logged sample.
+
+    Raises
+    ------
+    ConfigurationError
+        The scenario does not fit the robot, or its log would exceed ``MAX_LOG_BYTES``.
+    """
 
     def __init__(self, robot: Robot, scenario: Scenario, plant: Plant | None, on_log=None):
         sc, sched = scenario, scenario.schedule
@@ -192,13 +276,33 @@ class SingleRun:
 
     def block(self, start: int, stop: int) -> None:
         # the base's setpoints at this hyperperiod's servo ticks, at once
+        """Evaluate the base's setpoints at the block's servo ticks, at once.
+
+        Parameters
+        ----------
+        start, stop : int
+            The block's base ticks, [start, stop).
+        """
         servo_n = np.arange(start, stop, self._servo_ticks)
         self.base_sp = self.scenario.base.eta0 + self.scenario.disturbance(servo_n * self.h)
 
     def advance(self, ticks: int) -> None:
+        """Integrate the plant ``ticks`` base ticks with the torques held.
+
+        Parameters
+        ----------
+        ticks : int
+        """
         self.plant.step(self.q, self.v, self.tau, self.h, ticks)
 
     def sensor(self, n: int) -> None:
+        """Read the end-point sensor at tick ``n``, logging every ``log_every``-th sample.
+
+        Parameters
+        ----------
+        n : int
+            Base tick.
+        """
         q, log = self.q, self.log
         pin.forwardKinematics(self.model, self.data, q)
         T_true = pin.updateFramePlacement(self.model, self.data, self.f_tool).homogeneous
@@ -224,6 +328,14 @@ class SingleRun:
             self.T_meas = self.end_point.read(T_true)
 
     def law(self, n: int) -> None:
+        """Run the bound law on the encoder reading and the measured pose; ramp the arm setpoint to
+        θ + Δθ_d over one law period.
+
+        Parameters
+        ----------
+        n : int
+            Base tick.
+        """
         theta, space = self.theta_enc, self.space
         if self._base_velocity:  # the base encoders' filtered rate, as the servo estimates it
             base_rate = self.joint_servo.pid.velocity[self.robot.base_v]
@@ -233,6 +345,15 @@ class SingleRun:
         self.interp.set_target(n * self.h, theta + dtheta if space is None else space.integrate(theta, dtheta))
 
     def servo(self, n: int, k: int) -> None:
+        """Sample the encoders, set the arm and base setpoints, and compute the servo torques.
+
+        Parameters
+        ----------
+        n : int
+            Base tick.
+        k : int
+            Index of this servo tick within the block (into the base setpoints).
+        """
         q, aq = self.q, self.aq
         self.theta_enc = q[aq].copy()
         self.setpoint[aq] = self.interp.value(n * self.h) if self.bound_law is not None else self.theta0
@@ -242,6 +363,19 @@ class SingleRun:
     def end_block(self, n: int) -> None:
         # Divergence is checked once per hyperperiod; the error then names the first logged
         # sample past the margin, so "when" keeps the sensor's resolution.
+        """Check the state against the joint limits widened by ``DIVERGENCE_MARGIN``.
+
+        Parameters
+        ----------
+        n : int
+            The last tick run.
+
+        Raises
+        ------
+        SimulationDivergedError
+            The state is non-finite or past the margin; the error names the first logged sample
+            outside.
+        """
         q = self.q
         if not ((q >= self.lo).all() and (q <= self.hi).all()):  # NaN fails both comparisons
             raise _diverged(self.robot, q, n * self.h, self.log, self.lo, self.hi)

@@ -214,10 +214,23 @@ class MujocoPlant(Plant):
         self.data = mujoco.MjData(m)
 
     def step(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, h: float, count: int) -> None:
-        """Advance ``q`` (nq,) and ``v`` (nv,) in place by ``count`` MuJoCo steps of ``h`` s, τ (nv,) held.
+        """Advance ``q`` and ``v`` in place by ``count`` MuJoCo steps of ``h`` s, τ held.
 
         A step MuJoCo flags as unstable (NaN, inf or huge acceleration) leaves ``q`` and ``v`` NaN
         (MuJoCo also logs it to ``MUJOCO_LOG.TXT`` in the working directory).
+
+        Parameters
+        ----------
+        q : numpy.ndarray, shape (nq,)
+            Configuration in Pinocchio's order, updated in place.
+        v : numpy.ndarray, shape (nv,)
+            Velocity, updated in place.
+        tau : numpy.ndarray, shape (nv,)
+            Joint torques/forces (N·m, N), held.
+        h : float
+            Step length, s.
+        count : int
+            Number of steps (≤ 0: nothing).
         """
         if count <= 0:
             return

@@ -25,15 +25,39 @@ class Plant(ABC):
 
     @abstractmethod
     def step(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, h: float, count: int) -> None:
-        """Advance ``q`` (nq,) and ``v`` (nv,) in place by ``count`` ticks of ``h`` s, τ held."""
+        """Advance ``q`` and ``v`` in place by ``count`` ticks of ``h`` s, τ held.
+
+        Parameters
+        ----------
+        q : numpy.ndarray, shape (nq,)
+            Configuration, updated in place.
+        v : numpy.ndarray, shape (nv,)
+            Velocity, updated in place.
+        tau : numpy.ndarray, shape (nv,)
+            Joint torques/forces (N·m, N), held over the ticks.
+        h : float
+            Tick length, s.
+        count : int
+            Number of ticks (≥ 0).
+        """
 
 
 class RigidBodyPlant(Plant):
     """Pinocchio's forward dynamics (ABA) of ``robot``, integrated per tick.
 
-    ``integrator``: ``"semi_implicit_euler"`` (symplectic: ``v += h·a; q ← q ⊕ h·v``, one ABA
-    call a tick, bounded energy error) or ``"rk4"`` (classical, four calls, for convergence
-    checks). ``gravity=False`` integrates the model with zero gravity.
+    Parameters
+    ----------
+    robot : Robot
+    integrator : {"semi_implicit_euler", "rk4"}
+        ``"semi_implicit_euler"`` (symplectic: ``v += h·a; q ← q ⊕ h·v``, one ABA call a tick,
+        bounded energy error) or ``"rk4"`` (classical, four calls, for convergence checks).
+    gravity : bool
+        False: integrate the model with zero gravity.
+
+    Raises
+    ------
+    ConfigurationError
+        An unknown ``integrator``.
     """
 
     def __init__(self, robot: Robot, integrator: str = "semi_implicit_euler", gravity: bool = True):
@@ -51,6 +75,22 @@ class RigidBodyPlant(Plant):
         return q + dq if self.vector_space else pin.integrate(self.model, q, dq)
 
     def _euler(self, q, v, tau, h, count):
+        """Advance ``q`` and ``v`` in place by ``count`` ticks of ``h`` s, τ held (``step``; this is
+        the semi-implicit Euler one, ``rk4`` has the same signature).
+
+        Parameters
+        ----------
+        q : numpy.ndarray, shape (nq,)
+            Configuration, updated in place.
+        v : numpy.ndarray, shape (nv,)
+            Velocity, updated in place.
+        tau : numpy.ndarray, shape (nv,)
+            Joint torques/forces (N·m, N), held.
+        h : float
+            Tick length, s.
+        count : int
+            Number of ticks.
+        """
         model, data, aba = self.model, self.data, pin.aba
         if self.vector_space:
             for _ in range(count):

@@ -19,10 +19,29 @@ _ARRAYS = ("t", "q", "v", "tau", "q_setpoint", "T_0_E", "T_0_E_desired", "error"
 
 @dataclass(frozen=True, eq=False)
 class SimResult:
-    """A run as arrays, one row per logged sensor sample.
+    """A run as arrays, one row per logged sensor sample (N rows).
 
-    ``error`` is (N, 4): X, Y, Z of the actual minus the desired end-effector position (m,
-    frame 0) and the equivalent angle φ_e ≥ 0 of ΔR (rad, Eq. 5.1).
+    Parameters
+    ----------
+    t : numpy.ndarray, shape (N,)
+        Sample times, s.
+    q, v : numpy.ndarray, shape (N, nq), (N, nv)
+        Configuration and velocity (base and arm).
+    tau : numpy.ndarray, shape (N, nv)
+        Joint torques/forces held at the sample (N·m, N).
+    q_setpoint : numpy.ndarray, shape (N, nq)
+        The servo setpoints.
+    T_0_E : numpy.ndarray, shape (N, 4, 4)
+        True tool poses in frame 0.
+    T_0_E_desired : numpy.ndarray, shape (4, 4)
+        The desired tool pose (the start pose).
+    error : numpy.ndarray, shape (N, 4)
+        X, Y, Z of the actual minus the desired end-effector position (m, frame 0) and the
+        equivalent angle φ_e ≥ 0 of ΔR (rad, Eq. 5.1).
+    delta_theta_d : numpy.ndarray, shape (N, n_arm)
+        The law's latest Δθ_d (rad, or m for a prismatic joint).
+    meta : dict
+        JSON-serialisable: the scenario, robot, column names and provenance.
     """
 
     t: np.ndarray
@@ -41,7 +60,12 @@ class SimResult:
 
     def columns(self) -> dict[str, np.ndarray]:
         """The run as named columns of equal length (SI units in the names): time, the four errors,
-        the tool position, and per coordinate q, v, τ, the setpoint and Δθ_d."""
+        the tool position, and per coordinate q, v, τ, the setpoint and Δθ_d.
+
+        Returns
+        -------
+        dict of str to numpy.ndarray, each shape (N,)
+        """
         q_names = self.meta.get("q_names") or [f"{i}" for i in range(self.q.shape[1])]
         v_names = self.meta.get("v_names") or [f"{i}" for i in range(self.v.shape[1])]
         arm_names = self.meta.get("arm_v_names") or [f"{i}" for i in range(self.delta_theta_d.shape[1])]
@@ -56,6 +80,10 @@ class SimResult:
     def to_dataframe(self):
         """The run as a pandas DataFrame, one row per logged sample (:meth:`columns`).
 
+        Returns
+        -------
+        pandas.DataFrame
+
         Raises
         ------
         MissingDependencyError
@@ -69,7 +97,17 @@ class SimResult:
 
     def to_csv(self, path: str | Path) -> Path:
         """Write :meth:`columns` as CSV (atomically), with the provenance and the scenario as '#'
-        comment lines above (``pandas.read_csv(path, comment="#")`` reads it)."""
+        comment lines above (``pandas.read_csv(path, comment="#")`` reads it).
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+
+        Returns
+        -------
+        pathlib.Path
+            The file written.
+        """
         cols = self.columns()
         header = "".join(f"{line}\n" for line in provenance_comment_lines(self.meta.get("provenance", {})))
         header += "".join(f"# scenario: {line}\n" for line in json.dumps(self.meta.get("scenario", {})).splitlines())
@@ -82,7 +120,17 @@ class SimResult:
         return atomic_write(path, write)
 
     def scenario(self):
-        """The Scenario that produced this run (from ``meta["scenario"]``), to rerun it."""
+        """The Scenario that produced this run (from ``meta["scenario"]``), to rerun it.
+
+        Returns
+        -------
+        Scenario
+
+        Raises
+        ------
+        ConfigurationError
+            The result records no scenario, or the recorded one is invalid.
+        """
         from inertial_dr.sim.scenario_file import scenario_from_dict
 
         if "scenario" not in self.meta:
@@ -90,7 +138,17 @@ class SimResult:
         return scenario_from_dict(self.meta["scenario"])
 
     def save(self, path: str | Path) -> Path:
-        """Write an .npz atomically: an interrupted save leaves no half-written file."""
+        """Write an .npz atomically: an interrupted save leaves no half-written file.
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+
+        Returns
+        -------
+        pathlib.Path
+            The file written.
+        """
         arrays = {name: getattr(self, name) for name in _ARRAYS}
         meta = json.dumps(self.meta)
 
@@ -101,6 +159,23 @@ class SimResult:
 
     @classmethod
     def load(cls, path: str | Path) -> "SimResult":
+        """Read a run written by :meth:`save`.
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+
+        Returns
+        -------
+        SimResult
+
+        Raises
+        ------
+        ResultFileNotFoundError
+            No file at ``path``.
+        ConfigurationError
+            The file is unreadable or lacks a SimResult's arrays.
+        """
         path = Path(path)
         if not path.is_file():
             raise ResultFileNotFoundError(f"no saved run at {path}")
@@ -119,14 +194,39 @@ class SimResult:
 
 
 def errors_from_poses(T_0_E: np.ndarray, T_0_E_desired: np.ndarray) -> np.ndarray:
-    """(N, 4) [X, Y, Z, φ_e]: position of actual minus desired, equivalent angle of ΔR = R_d Rᵀ."""
+    """[X, Y, Z, φ_e] per pose: position of actual minus desired, equivalent angle of ΔR = R_d Rᵀ.
+
+    Parameters
+    ----------
+    T_0_E : numpy.ndarray, shape (N, 4, 4)
+        Actual tool poses.
+    T_0_E_desired : numpy.ndarray, shape (4, 4)
+        Desired tool pose.
+
+    Returns
+    -------
+    numpy.ndarray, shape (N, 4)
+        Position errors (m) and φ_e (rad).
+    """
     dp = T_0_E[:, :3, 3] - T_0_E_desired[:3, 3]
     dR = T_0_E_desired[:3, :3] @ np.swapaxes(T_0_E[:, :3, :3], -1, -2)
     return np.column_stack([dp, rotation_angles(dR)])
 
 
 class Log:
-    """Preallocated log buffers of ``n`` rows; ``result()`` gives the rows written as a SimResult."""
+    """Preallocated log buffers of ``n`` rows; ``result()`` gives the rows written as a SimResult.
+
+    Parameters
+    ----------
+    n : int
+        Rows to allocate.
+    nq, nv, n_arm : int
+        Configuration, velocity and arm sizes.
+    T_des : numpy.ndarray, shape (4, 4)
+        Desired tool pose.
+    meta : dict
+        Copied into the result.
+    """
 
     def __init__(self, n: int, nq: int, nv: int, n_arm: int, T_des: np.ndarray, meta: dict):
         self.t = np.empty(n)
@@ -142,10 +242,26 @@ class Log:
 
     @staticmethod
     def row_bytes(nq: int, nv: int, n_arm: int) -> int:
-        """Bytes one logged row takes (to bound a run's memory before allocating)."""
+        """Bytes one logged row takes (to bound a run's memory before allocating).
+
+        Parameters
+        ----------
+        nq, nv, n_arm : int
+            Configuration, velocity and arm sizes.
+
+        Returns
+        -------
+        int
+        """
         return 8 * (1 + 2 * nq + 2 * nv + 16 + n_arm)
 
     def result(self) -> SimResult:
+        """The ``k`` rows written so far, copied, with their errors.
+
+        Returns
+        -------
+        SimResult
+        """
         k = self.k
         T = self.T[:k]
         return SimResult(t=self.t[:k].copy(), q=self.q[:k].copy(), v=self.v[:k].copy(), tau=self.tau[:k].copy(),

@@ -120,12 +120,33 @@ class Scenario:
         return int(round(self.duration_s / self.schedule.base_dt_s))
 
     def with_(self, **changes) -> "Scenario":
-        """A copy with some fields changed (validated again)."""
+        """A copy with some fields changed (validated again).
+
+        Parameters
+        ----------
+        **changes
+            Field names and their new values.
+
+        Returns
+        -------
+        Scenario
+
+        Raises
+        ------
+        ConfigurationError
+            A changed value is invalid.
+        """
         return replace(self, **changes)
 
     def describe(self) -> dict:
         """The scenario as plain data, stored with saved runs: ``scenario_file.scenario_from_dict``
-        reads it back (see :mod:`inertial_dr.sim.scenario_file`)."""
+        reads it back (see :mod:`inertial_dr.sim.scenario_file`).
+
+        Returns
+        -------
+        dict
+            JSON-serialisable; parts that cannot be written are described, not refused.
+        """
         from inertial_dr.sim.scenario_file import scenario_to_dict
 
         return scenario_to_dict(self, strict=False)

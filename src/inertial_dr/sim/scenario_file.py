@@ -55,8 +55,25 @@ def _plain(value, strict: bool = True):
 
 def part_to_dict(part, strict: bool = True) -> dict:
     """A registered part as ``{"kind": class name, field: value, ...}`` (None fields left out).
-    With ``strict=False`` an unregistered part is described as ``{"kind": ..., "repr": ...}``
-    (for the record of a run; it cannot be read back)."""
+
+    Parameters
+    ----------
+    part : dataclass instance
+        A disturbance, law, estimator, base, gains, schedule or sensor model (:data:`KINDS`).
+    strict : bool
+        False: describe an unregistered part as ``{"kind": ..., "repr": ...}`` (for the record
+        of a run; it cannot be read back).
+
+    Returns
+    -------
+    dict
+        Plain data: arrays as (nested) lists, nested parts as dicts.
+
+    Raises
+    ------
+    ConfigurationError
+        ``strict`` and a part (or a nested one) whose kind is not registered.
+    """
     kind = type(part).__name__
     if kind not in KINDS or KINDS[kind] is not type(part):
         if not strict:
@@ -70,7 +87,26 @@ def part_to_dict(part, strict: bool = True) -> dict:
 
 
 def part_from_dict(data: dict, where: str = "part"):
-    """The part a dict of :func:`part_to_dict` describes."""
+    """The part a dict of :func:`part_to_dict` describes.
+
+    Parameters
+    ----------
+    data : dict
+        ``{"kind": ..., field: value, ...}``; lists of numbers become float arrays, nested
+        tables parts.
+    where : str
+        Where ``data`` sits in the file, for error messages.
+
+    Returns
+    -------
+    object
+        An instance of ``KINDS[data["kind"]]``.
+
+    Raises
+    ------
+    ConfigurationError
+        No ``kind``, an unknown kind or field, or values the part refuses.
+    """
     if not isinstance(data, dict) or "kind" not in data:
         raise ConfigurationError(f"{where} must be a table with a 'kind'; got {data!r}")
     kind = data["kind"]
@@ -99,8 +135,24 @@ def part_from_dict(data: dict, where: str = "part"):
 
 
 def scenario_to_dict(scenario: Scenario, strict: bool = True) -> dict:
-    """The scenario as plain data (JSON- and TOML-safe); ``strict=False`` describes parts that
-    cannot be read back (a callable disturbance) by their repr instead of refusing them."""
+    """The scenario as plain data (JSON- and TOML-safe); a run without a law has ``law = "none"``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    strict : bool
+        False: describe parts that cannot be read back (a callable disturbance) by their repr
+        instead of refusing them.
+
+    Returns
+    -------
+    dict
+
+    Raises
+    ------
+    ConfigurationError
+        ``strict`` and a part that cannot be written.
+    """
     out = {}
     for f in dataclasses.fields(Scenario):
         value = getattr(scenario, f.name)
@@ -112,7 +164,21 @@ def scenario_to_dict(scenario: Scenario, strict: bool = True) -> dict:
 
 
 def scenario_from_dict(data: dict) -> Scenario:
-    """The Scenario a dict of :func:`scenario_to_dict` describes (validated as any Scenario)."""
+    """The Scenario a dict of :func:`scenario_to_dict` describes (validated as any Scenario).
+
+    Parameters
+    ----------
+    data : dict
+
+    Returns
+    -------
+    Scenario
+
+    Raises
+    ------
+    ConfigurationError
+        Not a dict, unknown fields, no ``duration_s``, or an invalid part or field.
+    """
     if not isinstance(data, dict):
         raise ConfigurationError(f"a scenario must be a table, got {type(data).__name__}")
     names = {f.name for f in dataclasses.fields(Scenario)}
@@ -134,12 +200,36 @@ def scenario_from_dict(data: dict) -> Scenario:
 
 
 def save_scenario(scenario: Scenario, path: str | Path) -> Path:
-    """Write ``scenario`` as a TOML file (atomically)."""
+    """Write ``scenario`` as a TOML file (atomically).
+
+    Parameters
+    ----------
+    scenario : Scenario
+    path : str or pathlib.Path
+
+    Returns
+    -------
+    pathlib.Path
+        The file written.
+
+    Raises
+    ------
+    ConfigurationError
+        A part that cannot be written (e.g. a callable disturbance).
+    """
     return atomic_write_text(path, "# inertial_dr scenario (SI units, radians)\n" + dumps(scenario_to_dict(scenario)))
 
 
 def load_scenario(path: str | Path) -> Scenario:
     """Read a TOML scenario file.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+
+    Returns
+    -------
+    Scenario
 
     Raises
     ------
@@ -159,7 +249,19 @@ def load_scenario(path: str | Path) -> Scenario:
 
 
 def with_seed(scenario: Scenario, seed: int) -> Scenario:
-    """The scenario with every seed in it (random disturbances, sensor noise) set to ``seed``."""
+    """The scenario with every seed in it (random disturbances, also inside sums, and sensor
+    noise) set to ``seed``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    seed : int
+        Seed ≥ 0.
+
+    Returns
+    -------
+    Scenario
+    """
 
     def reseed(d):
         if isinstance(d, D.RandomSteps):

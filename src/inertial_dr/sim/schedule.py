@@ -25,8 +25,17 @@ MAX_HYPERPERIOD_TICKS = 200_000
 
 @dataclass(frozen=True)
 class Event:
-    """The tasks due at ``tick`` (offset within the hyperperiod); ``law_phase`` is the servo
-    tick's position within the current law period, in [0, 1) (for the setpoint ramp)."""
+    """The tasks due at one tick of the hyperperiod.
+
+    Parameters
+    ----------
+    tick : int
+        Offset within the hyperperiod, in base ticks.
+    sensor, law, servo : bool
+        Whether the end-point sensor, the kinematic law and the joint servos run at this tick.
+    law_phase : float
+        The tick's position within the current law period, in [0, 1) (for the setpoint ramp).
+    """
 
     tick: int
     sensor: bool
@@ -38,12 +47,61 @@ class Event:
 class Tasks(Protocol):
     """What :meth:`Schedule.walk` drives (a single run, or a batch of runs in lockstep)."""
 
-    def block(self, start: int, stop: int) -> None: ...
-    def advance(self, ticks: int) -> None: ...
-    def sensor(self, n: int) -> None: ...
-    def law(self, n: int) -> None: ...
-    def servo(self, n: int, k: int) -> None: ...
-    def end_block(self, n: int) -> None: ...
+    def block(self, start: int, stop: int) -> None:
+        """Prepare a hyperperiod's block of ticks.
+
+        Parameters
+        ----------
+        start, stop : int
+            The block's base ticks, [start, stop).
+        """
+
+    def advance(self, ticks: int) -> None:
+        """Integrate the plant, torques held.
+
+        Parameters
+        ----------
+        ticks : int
+            Base ticks to integrate (≥ 0).
+        """
+
+    def sensor(self, n: int) -> None:
+        """Take the end-point sensor sample due at tick ``n``.
+
+        Parameters
+        ----------
+        n : int
+            Base tick (time ``n * base_dt_s``).
+        """
+
+    def law(self, n: int) -> None:
+        """Run the kinematic law at tick ``n``.
+
+        Parameters
+        ----------
+        n : int
+            Base tick.
+        """
+
+    def servo(self, n: int, k: int) -> None:
+        """Run the joint servos at tick ``n``.
+
+        Parameters
+        ----------
+        n : int
+            Base tick.
+        k : int
+            Index of this servo tick within the current block.
+        """
+
+    def end_block(self, n: int) -> None:
+        """Close a block after its last event.
+
+        Parameters
+        ----------
+        n : int
+            The last tick run.
+        """
 
 
 @dataclass(frozen=True)
@@ -79,14 +137,17 @@ class Schedule:
 
     @property
     def servo_period_s(self) -> float:
+        """Servo period, s."""
         return self.servo_ticks * self.base_dt_s
 
     @property
     def sensor_period_s(self) -> float:
+        """End-point sensor period, s."""
         return self.sensor_ticks * self.base_dt_s
 
     @property
     def law_period_s(self) -> float:
+        """Kinematic law period, s."""
         return self.law_ticks * self.base_dt_s
 
     @property
@@ -96,16 +157,43 @@ class Schedule:
 
     @property
     def hyperperiod_s(self) -> float:
+        """Hyperperiod, s (0.306 s for the report's rates)."""
         return self.hyperperiod_ticks * self.base_dt_s
 
     def refined(self, factor: int) -> "Schedule":
-        """The same task periods on a base tick ``factor`` times finer (convergence checks)."""
+        """The same task periods on a base tick ``factor`` times finer (convergence checks).
+
+        Parameters
+        ----------
+        factor : int
+            Refinement factor ≥ 1.
+
+        Returns
+        -------
+        Schedule
+
+        Raises
+        ------
+        ConfigurationError
+            ``factor`` is not an integer ≥ 1.
+        """
         factor = check_int(factor, "factor", minimum=1)
         return Schedule(self.base_dt_s / factor, self.servo_ticks * factor, self.sensor_ticks * factor,
                         self.law_ticks * factor)
 
     def events(self, law: bool = True) -> tuple[Event, ...]:
-        """The ticks of one hyperperiod at which a task runs (``law=False``: no law task)."""
+        """The ticks of one hyperperiod at which a task runs (computed once per schedule).
+
+        Parameters
+        ----------
+        law : bool
+            Include the law task; False: a run without a law.
+
+        Returns
+        -------
+        tuple of Event
+            In tick order.
+        """
         return self._events_with_law if law else self._events_without_law
 
     @cached_property
@@ -134,6 +222,15 @@ class Schedule:
         ``tasks.advance(ticks)`` up to n and the due tasks in the order sensor → law → servo
         (``servo(n, k)`` with k counting the block's servo ticks); ``tasks.end_block(n)`` after
         the block's last event; finally the plant runs to ``n_ticks``.
+
+        Parameters
+        ----------
+        n_ticks : int
+            Length of the run in base ticks.
+        tasks : Tasks
+            What to drive.
+        law : bool
+            Whether the law task runs.
         """
         pattern = [(e.tick, e.sensor, e.law, e.servo) for e in self.events(law)]
         period = self.hyperperiod_ticks
@@ -158,5 +255,11 @@ class Schedule:
         tasks.advance(n_ticks - done)
 
     def describe(self) -> dict:
+        """The schedule as plain data (base tick and periods), for scenario files.
+
+        Returns
+        -------
+        dict
+        """
         return {"base_dt_s": self.base_dt_s, "servo_ticks": self.servo_ticks, "sensor_ticks": self.sensor_ticks,
                 "law_ticks": self.law_ticks}

@@ -91,7 +91,17 @@ class SensorModel:
     def laser_tracker(cls, seed: int = 0) -> "SensorModel":
         """A 6-DoF laser tracker on the tool (typical published figures for the class, e.g. a
         Leica AT960 with a T-Mac probe: up to 1 kHz, ±15 µm + 6 µm/m, ±0.01°): 1 kHz, 2 ms
-        latency, 20 µm and 5·10⁻⁵ rad (0.003°) white noise per axis (1σ)."""
+        latency, 20 µm and 5·10⁻⁵ rad (0.003°) white noise per axis (1σ).
+
+        Parameters
+        ----------
+        seed : int
+            Noise seed (≥ 0).
+
+        Returns
+        -------
+        SensorModel
+        """
         return cls(source="direct", rate_hz=1000.0, delay_s=0.002, noise_position_m=20e-6, noise_angle_rad=5e-5,
                    seed=seed)
 
@@ -99,7 +109,17 @@ class SensorModel:
     def camera(cls, seed: int = 0) -> "SensorModel":
         """An optical motion-capture system tracking the tool (typical of the class, e.g. Vicon /
         OptiTrack: 100–250 Hz, sub-millimetre): 120 Hz, 10 ms latency, 0.2 mm and 10⁻³ rad
-        (0.06°) white noise per axis (1σ)."""
+        (0.06°) white noise per axis (1σ).
+
+        Parameters
+        ----------
+        seed : int
+            Noise seed (≥ 0).
+
+        Returns
+        -------
+        SensorModel
+        """
         return cls(source="direct", rate_hz=120.0, delay_s=0.010, noise_position_m=2e-4, noise_angle_rad=1e-3,
                    seed=seed)
 
@@ -109,7 +129,17 @@ class SensorModel:
         an ADIS16495: gyro bias instability 0.8°/h, angle random walk 0.1°/√h, accelerometer
         bias 3.2 µg, velocity random walk 0.008 m/s/√h; here the bias left after calibration is
         taken as 1°/h and 30 µg): b_g = 4.8·10⁻⁶ rad/s, ARW 2.9·10⁻⁵ rad/√s, b_a = 3·10⁻⁴ m/s²,
-        VRW 1.3·10⁻⁴ m/s/√s."""
+        VRW 1.3·10⁻⁴ m/s/√s.
+
+        Parameters
+        ----------
+        seed : int
+            Seed of the bias draw and the noise (≥ 0).
+
+        Returns
+        -------
+        SensorModel
+        """
         return cls(source="base_imu", gyro_bias_rad_s=4.8e-6, gyro_noise_rad_sqrt_s=2.9e-5, accel_bias_m_s2=3e-4,
                    accel_noise_m_s_sqrt_s=1.3e-4, seed=seed)
 
@@ -119,12 +149,23 @@ class SensorModel:
         return "standin" if self.source is None else self.source
 
     def imu(self, name: str) -> float:
-        """An IMU option's value (0 when None)."""
+        """An IMU option's value (0 when None).
+
+        Parameters
+        ----------
+        name : str
+            One of the ``gyro_*`` / ``accel_*`` fields.
+
+        Returns
+        -------
+        float
+        """
         value = getattr(self, name)
         return 0.0 if value is None else float(value)
 
     @property
     def noisy(self) -> bool:
+        """Whether any white noise is set (position or angle > 0)."""
         return self.noise_position_m > 0 or self.noise_angle_rad > 0
 
     @property
@@ -133,11 +174,30 @@ class SensorModel:
         return self.kind == "base_imu"
 
     def delay_samples(self, base_dt_s: float, sensor_ticks: int) -> int:
-        """How many sensor samples back the law's reading is: ⌈delay / sensor period⌉."""
+        """How many sensor samples back the law's reading is: ⌈delay / sensor period⌉, the delay
+        rounded to whole base ticks.
+
+        Parameters
+        ----------
+        base_dt_s : float
+            The schedule's base tick, s.
+        sensor_ticks : int
+            The sensor period in base ticks.
+
+        Returns
+        -------
+        int
+        """
         delay_ticks = int(round(self.delay_s / base_dt_s))
         return -(-delay_ticks // sensor_ticks)
 
     def describe(self) -> dict:
+        """The model as plain data; source options only for a source other than the stand-in.
+
+        Returns
+        -------
+        dict
+        """
         out = {"noise_position_m": self.noise_position_m, "noise_angle_rad": self.noise_angle_rad,
                "delay_s": self.delay_s, "seed": self.seed}
         if self.kind != "standin":

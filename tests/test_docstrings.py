@@ -23,6 +23,7 @@ CHECKED = [
     "inertial_dr.kinematics",
     "inertial_dr.inverses",
     "inertial_dr.bases",
+    "inertial_dr.control",
     "inertial_dr.sim",
     "inertial_dr.metrics",
     "inertial_dr.viz.plots",

@@ -39,8 +39,24 @@ SERVO_INERTIA = ("diagonal", "full")
 
 
 def arm_inertia(robot: Robot, model: pin.Model, data: pin.Data, q_nominal: np.ndarray, kind: str) -> np.ndarray:
-    """The matrix the arm servo multiplies its command u by at ``q_nominal``: diag M_arm or M_arm,
-    shape (n_arm, n_arm) (the arm block of the joint-space inertia, armature included)."""
+    """The matrix the arm servo multiplies its command u by: diag M_arm or M_arm (the arm block
+    of the joint-space inertia, armature included).
+
+    Parameters
+    ----------
+    robot : Robot
+    model : pinocchio.Model
+    data : pinocchio.Data
+        Workspace for ``model``.
+    q_nominal : numpy.ndarray, shape (nq,)
+        Configuration at which M is evaluated.
+    kind : {"diagonal", "full"}
+
+    Returns
+    -------
+    numpy.ndarray, shape (n_arm, n_arm)
+        kg·m² (kg for a prismatic joint).
+    """
     M = pin.crba(model, data, q_nominal)
     av = robot.arm_v
     if kind == "diagonal":
@@ -51,12 +67,38 @@ def arm_inertia(robot: Robot, model: pin.Model, data: pin.Data, q_nominal: np.nd
 
 def default_arm_gains(n: int) -> PIDGains:
     """The arm servo's default (u is an acceleration: Eq. 4.1 multiplies it by M_ii):
-    ω = 15 rad/s, ζ = 0.9, an integral zero at 3 rad/s, a 20 Hz velocity filter."""
+    ω = 15 rad/s, ζ = 0.9, an integral zero at 3 rad/s, a 20 Hz velocity filter.
+
+    Parameters
+    ----------
+    n : int
+        Number of arm joints.
+
+    Returns
+    -------
+    PIDGains
+    """
     return PIDGains.from_bandwidth(omega=15.0, zeta=0.9, n=n, integral_ratio=0.2, velocity_filter_hz=20.0)
 
 
 def check_servo_stable(gains: PIDGains, period_s: float, inertia, name: str) -> None:
-    """Refuse servo gains whose sampled single-joint loop (``servo_loop_poles``) is unstable."""
+    """Refuse servo gains whose sampled single-joint loop (``servo_loop_poles``) is unstable.
+
+    Parameters
+    ----------
+    gains : PIDGains
+    period_s : float
+        Servo period, s.
+    inertia : float or array_like, shape (n,)
+        Each joint's inertia as the loop sees it (1 for the arm's M-scaled command).
+    name : str
+        What the gains are, for the message.
+
+    Raises
+    ------
+    ConfigurationError
+        A joint's loop has spectral radius ≥ 1.
+    """
     radius = np.abs(servo_loop_poles(gains, period_s, inertia)).max(axis=1)
     bad = np.flatnonzero(radius >= 1.0)
     if bad.size:
@@ -130,8 +172,18 @@ class JointServo:
         self._neg_effort = None if effort is None else -effort
 
     def torque(self, q: np.ndarray, setpoint: np.ndarray, out: np.ndarray, v: np.ndarray | None = None) -> None:
-        """One servo period: τ (nv,) into ``out`` for the measured ``q`` and the ``setpoint`` (nq,);
-        ``v`` (nv,) the true joint rates, read by a tachometer estimator only.
+        """One servo period: τ into ``out`` for the measured ``q`` and the ``setpoint``.
+
+        Parameters
+        ----------
+        q : numpy.ndarray, shape (nq,)
+            Measured configuration.
+        setpoint : numpy.ndarray, shape (nq,)
+            Servo setpoint.
+        out : numpy.ndarray, shape (nv,)
+            Receives the torques/forces (N·m, N), clipped to the effort limits if set.
+        v : numpy.ndarray, shape (nv,), optional
+            True joint rates, read by a tachometer estimator only.
 
         Raises
         ------
@@ -191,7 +243,8 @@ class BatchJointServo:
     Raises
     ------
     ConfigurationError
-        A robot whose configuration is not a plain vector, or servos of different periods.
+        A robot whose configuration is not a plain vector, a member with a velocity estimator,
+        or servos of different periods.
     """
 
     def __init__(self, servos: list[JointServo], threads: int = 1):
@@ -218,7 +271,12 @@ class BatchJointServo:
         return self.prev.shape[0]
 
     def keep(self, rows: np.ndarray) -> None:
-        """Keep only the members ``rows`` (indices into the current stack), in that order."""
+        """Keep only the members ``rows`` (indices into the current stack), in that order.
+
+        Parameters
+        ----------
+        rows : numpy.ndarray of int
+        """
         for name in ("prev", "velocity", "integral", "q_nominal", "full", "effort"):
             setattr(self, name, getattr(self, name)[rows])
         c = self.coefficients
@@ -226,8 +284,17 @@ class BatchJointServo:
                                        ("kp", "ki", "kd", "keep", "gain_raw", "has_integral")}, T=c.T)
 
     def torque(self, Q: np.ndarray, setpoint: np.ndarray, out: np.ndarray) -> None:
-        """One servo period of every member: τ (N, nv) into ``out`` for measured ``Q`` and
-        ``setpoint`` (N, nq)."""
+        """One servo period of every member: τ into ``out``.
+
+        Parameters
+        ----------
+        Q : numpy.ndarray, shape (N, nq)
+            Measured configurations.
+        setpoint : numpy.ndarray, shape (N, nq)
+            Servo setpoints.
+        out : numpy.ndarray, shape (N, nv)
+            Receives the torques/forces (N·m, N), clipped to each member's effort limits.
+        """
         dq = Q - self.prev
         self.prev[:] = Q
         u = pid_step(self.coefficients, self.velocity, self.integral, dq, setpoint - Q)

@@ -21,7 +21,21 @@ from inertial_dr.core.errors import ConfigurationError
 @dataclass(frozen=True, eq=False)
 class PIDGains:
     """Per-joint gains. For the arm, ``u`` is an acceleration (it is multiplied by M_ii), so
-    K_P is in s⁻², K_I in s⁻³, K_D in s⁻¹; for the platform (M = I) they are torque gains."""
+    K_P is in s⁻², K_I in s⁻³, K_D in s⁻¹; for the platform (M = I) they are torque gains.
+
+    Parameters
+    ----------
+    kp, ki, kd : float or array_like, shape (n,)
+        Proportional (> 0), integral and derivative (≥ 0) gains; scalars broadcast to the
+        longest.
+    velocity_filter_hz : float
+        Corner f_c > 0 of the velocity estimate's low-pass filter, Hz.
+
+    Raises
+    ------
+    ConfigurationError
+        Non-finite or negative gains, kp ≤ 0, unequal lengths, or f_c ≤ 0.
+    """
 
     kp: np.ndarray
     ki: np.ndarray
@@ -50,35 +64,87 @@ class PIDGains:
 
     @property
     def n(self) -> int:
+        """Number of joints."""
         return self.kp.size
 
     @classmethod
     def from_bandwidth(cls, omega: float, zeta: float, n: int, integral_ratio: float = 0.2,
                        inertia=1.0, velocity_filter_hz: float = 20.0) -> "PIDGains":
         """Gains placing the continuous PD poles at ω, ζ (times ``inertia``), with an integral
-        zero at ``integral_ratio``·ω."""
+        zero at ``integral_ratio``·ω.
+
+        Parameters
+        ----------
+        omega : float
+            Bandwidth ω, rad/s.
+        zeta : float
+            Damping ratio ζ.
+        n : int
+            Number of joints.
+        integral_ratio : float
+            The integral zero as a fraction of ω.
+        inertia : float or array_like, shape (n,)
+            Per-joint inertia the gains are scaled by (1 for an acceleration command).
+        velocity_filter_hz : float
+            Velocity filter corner, Hz.
+
+        Returns
+        -------
+        PIDGains
+        """
         inertia = np.broadcast_to(np.asarray(inertia, dtype=float), (n,))
         kp = inertia * omega**2
         return cls(kp=kp, ki=kp * integral_ratio * omega, kd=inertia * 2 * zeta * omega,
                    velocity_filter_hz=velocity_filter_hz)
 
     def describe(self) -> dict:
-        """JSON-safe gains (lists per joint)."""
+        """JSON-safe gains (lists per joint).
+
+        Returns
+        -------
+        dict
+        """
         return {"kp": self.kp.tolist(), "ki": self.ki.tolist(), "kd": self.kd.tolist(),
                 "velocity_filter_hz": float(self.velocity_filter_hz)}
 
     def scaled(self, factor: float) -> "PIDGains":
-        """All three gains times ``factor`` (a servo-gain scale for stability maps)."""
+        """All three gains times ``factor`` (a servo-gain scale for stability maps).
+
+        Parameters
+        ----------
+        factor : float
+
+        Returns
+        -------
+        PIDGains
+
+        Raises
+        ------
+        ConfigurationError
+            ``factor`` makes kp ≤ 0 or a gain negative or non-finite.
+        """
         return PIDGains(self.kp * factor, self.ki * factor, self.kd * factor, self.velocity_filter_hz)
 
 
 def servo_loop_poles(gains: PIDGains, period_s: float, inertia=1.0) -> np.ndarray:
     """Closed-loop poles (z-plane), per joint, of the discrete servo on ``inertia``·θ̈ = τ
-    with the torque held over the period (zero-order hold). Shape (n, 5); with K_I = 0 the
-    integrator's pole is reported at 0 (it then has no effect on the loop).
+    with the torque held over the period (zero-order hold).
 
     State: [θ, θ̇, θ_{k−1}, v_f, I]. With τ = inertia·u this is the decoupled loop the
     diag-M scaling aims for; the platform servo (M = I) passes its true joint inertia.
+
+    Parameters
+    ----------
+    gains : PIDGains
+    period_s : float
+        Servo period, s.
+    inertia : float or array_like, shape (n,)
+        Each joint's inertia as the loop sees it.
+
+    Returns
+    -------
+    numpy.ndarray of complex, shape (n, 5)
+        With K_I = 0 the integrator's pole is reported at 0 (it then has no effect on the loop).
     """
     T = float(period_s)
     a = 1.0 - math.exp(-2 * math.pi * gains.velocity_filter_hz * T)
@@ -106,7 +172,22 @@ def servo_loop_poles(gains: PIDGains, period_s: float, inertia=1.0) -> np.ndarra
 @dataclass(frozen=True, eq=False)
 class PIDCoefficients:
     """The discrete recurrence's coefficients per joint, for one servo period ``T`` (arrays
-    broadcastable against the state: shape (n,) in the loop, (n, 1) over columns of a lifted map)."""
+    broadcastable against the state: shape (n,) in the loop, (n, 1) over columns of a lifted
+    map, (N, n) for a batch).
+
+    Parameters
+    ----------
+    kp, ki, kd : numpy.ndarray
+        The gains.
+    keep : numpy.ndarray
+        1 − a: the filter's memory.
+    gain_raw : numpy.ndarray
+        a / T: weight of the raw backward difference, 1/s.
+    has_integral : numpy.ndarray
+        1.0 where K_I > 0 (else the integral state does not exist), 0.0 elsewhere.
+    T : float
+        Servo period, s.
+    """
 
     kp: np.ndarray
     ki: np.ndarray
@@ -118,6 +199,21 @@ class PIDCoefficients:
 
     @classmethod
     def of(cls, kp, ki, kd, filter_hz, period_s: float) -> "PIDCoefficients":
+        """The coefficients for gains, filter corners and a period.
+
+        Parameters
+        ----------
+        kp, ki, kd : array_like, shape (n,)
+            The gains.
+        filter_hz : array_like, shape (n,)
+            Velocity filter corners, Hz.
+        period_s : float
+            Servo period, s.
+
+        Returns
+        -------
+        PIDCoefficients
+        """
         T = float(period_s)
         a = 1.0 - np.exp(-2 * math.pi * np.asarray(filter_hz, dtype=float) * T)
         ki = np.asarray(ki, dtype=float)
@@ -126,8 +222,24 @@ class PIDCoefficients:
 
     @classmethod
     def stacked(cls, members: "list[PIDCoefficients]") -> "PIDCoefficients":
-        """The coefficients of several servos of one period as rows, shape (N, n): one
-        :func:`pid_step` then advances N independent servos (a batch of runs)."""
+        """The coefficients of several servos of one period as rows: one :func:`pid_step` then
+        advances N independent servos (a batch of runs).
+
+        Parameters
+        ----------
+        members : list of PIDCoefficients
+            N coefficient sets of shape (n,), one period.
+
+        Returns
+        -------
+        PIDCoefficients
+            Arrays of shape (N, n).
+
+        Raises
+        ------
+        ConfigurationError
+            The members' periods differ.
+        """
         if len({c.T for c in members}) != 1:
             raise ConfigurationError(f"stacked servos need one period, got {sorted({c.T for c in members})} s")
         c = {k: np.stack([getattr(m, k) for m in members]) for k in
@@ -135,18 +247,41 @@ class PIDCoefficients:
         return cls(**c, T=members[0].T)
 
     def column(self) -> "PIDCoefficients":
-        """The same coefficients shaped (n, 1), to act on a stack of state columns."""
+        """The same coefficients shaped (n, 1), to act on a stack of state columns.
+
+        Returns
+        -------
+        PIDCoefficients
+        """
         c = {k: getattr(self, k)[:, None] for k in ("kp", "ki", "kd", "keep", "gain_raw", "has_integral")}
         return PIDCoefficients(**c, T=self.T)
 
 
 def pid_step(c: PIDCoefficients, velocity: np.ndarray, integral: np.ndarray, dq: np.ndarray, e: np.ndarray,
              qd_error: np.ndarray | None = None) -> np.ndarray:
-    """One servo period of the bracket of Eq. 4.1, in place on the state; returns u.
+    """One servo period of the bracket of Eq. 4.1, in place on the state.
 
-    ``dq`` is θ_k − θ_{k−1} (overwritten), ``e`` = θ_d − θ_k, ``qd_error`` = θ̇_d (None: zero).
     The same recurrence runs the simulation (on states) and the stability analysis (on the
     columns of a transition matrix): it is linear in (velocity, integral, dq, e).
+
+    Parameters
+    ----------
+    c : PIDCoefficients
+    velocity : numpy.ndarray
+        Filtered velocity estimate v_f, updated in place.
+    integral : numpy.ndarray
+        Integral of the error, updated in place.
+    dq : numpy.ndarray
+        θ_k − θ_{k−1} (overwritten).
+    e : numpy.ndarray
+        θ_d − θ_k.
+    qd_error : numpy.ndarray, optional
+        θ̇_d; None: zero.
+
+    Returns
+    -------
+    numpy.ndarray
+        u, shaped as ``e`` (an acceleration for the arm, a torque for the platform).
     """
     velocity *= c.keep
     dq *= c.gain_raw
@@ -164,7 +299,23 @@ def pid_step(c: PIDCoefficients, velocity: np.ndarray, integral: np.ndarray, dq:
 
 class PIDServo:
     """Stateful discrete PID of Eq. 4.1 (the bracket) over the joints of ``q0``; the caller
-    applies diag M and g. Joints in several groups (arm, base) run in one update."""
+    applies diag M and g. Joints in several groups (arm, base) run in one update.
+
+    Parameters
+    ----------
+    gains : PIDGains
+    period_s : float
+        Servo period, s.
+    q0 : numpy.ndarray, shape (n,)
+        Initial position (at rest).
+    integral0 : numpy.ndarray, shape (n,), optional
+        Initial integrator state (default zero).
+
+    Raises
+    ------
+    ConfigurationError
+        ``q0`` does not match the number of joints.
+    """
 
     def __init__(self, gains: PIDGains, period_s: float, q0: np.ndarray, integral0: np.ndarray | None = None):
         self._init(gains.kp, gains.ki, gains.kd, np.full(gains.n, float(gains.velocity_filter_hz)),
@@ -172,7 +323,28 @@ class PIDServo:
 
     @classmethod
     def stacked(cls, groups, period_s: float, q0: np.ndarray, integral0: np.ndarray | None = None) -> "PIDServo":
-        """One servo for several joint groups, each ``(indices, PIDGains)``, in ``q0``'s order."""
+        """One servo for several joint groups, each ``(indices, PIDGains)``, in ``q0``'s order.
+
+        Parameters
+        ----------
+        groups : sequence of (array of int, PIDGains)
+            Joint indices and their gains; together they cover each joint exactly once.
+        period_s : float
+            Servo period, s.
+        q0 : numpy.ndarray, shape (n,)
+            Initial position.
+        integral0 : numpy.ndarray, shape (n,), optional
+            Initial integrator state.
+
+        Returns
+        -------
+        PIDServo
+
+        Raises
+        ------
+        ConfigurationError
+            A joint left uncovered by the groups.
+        """
         n = np.asarray(q0).size
         arrays = np.full((4, n), np.nan)
         for idx, g in groups:
@@ -195,13 +367,40 @@ class PIDServo:
         self.integral = np.zeros_like(q0) if integral0 is None else np.array(integral0, dtype=float)
 
     def update(self, q_measured: np.ndarray, q_desired: np.ndarray, qd_desired=None) -> np.ndarray:
-        """One servo period on vector-space joints: u (the bracket of Eq. 4.1)."""
+        """One servo period on vector-space joints.
+
+        Parameters
+        ----------
+        q_measured : numpy.ndarray, shape (n,)
+        q_desired : numpy.ndarray, shape (n,)
+        qd_desired : numpy.ndarray, shape (n,), optional
+            Desired rate θ̇_d; None: zero.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n,)
+            u, the bracket of Eq. 4.1.
+        """
         np.subtract(q_measured, self._prev, out=self._dq)
         self._prev[:] = q_measured
         return pid_step(self.coefficients, self.velocity, self.integral, self._dq, q_desired - q_measured, qd_desired)
 
     def update_tangent(self, dq: np.ndarray, e: np.ndarray, qd_desired=None) -> np.ndarray:
-        """One servo period from tangent quantities (joints on a manifold): ``dq`` the motion since
-        the last period and ``e`` the error, both (n,) velocity-space vectors."""
+        """One servo period from tangent quantities (joints on a manifold).
+
+        Parameters
+        ----------
+        dq : numpy.ndarray, shape (n,)
+            The motion since the last period (velocity space).
+        e : numpy.ndarray, shape (n,)
+            The error θ_d ⊖ θ.
+        qd_desired : numpy.ndarray, shape (n,), optional
+            Desired rate; None: zero.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n,)
+            u.
+        """
         self._dq[:] = dq
         return pid_step(self.coefficients, self.velocity, self.integral, self._dq, e, qd_desired)

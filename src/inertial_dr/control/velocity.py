@@ -40,8 +40,20 @@ class RunningEstimator(ABC):
 
     @abstractmethod
     def update(self, dq: np.ndarray, v_true: np.ndarray | None = None) -> np.ndarray:
-        """The velocity estimate (n,) after a period in which the joints moved ``dq`` (n,,
-        tangent); ``v_true`` the true joint rates (used by the tachometer only)."""
+        """The velocity estimate after one servo period.
+
+        Parameters
+        ----------
+        dq : numpy.ndarray, shape (n,)
+            The joints' motion over the period (tangent), rad or m.
+        v_true : numpy.ndarray, shape (n,), optional
+            The true joint rates (read by the tachometer only).
+
+        Returns
+        -------
+        numpy.ndarray, shape (n,)
+            rad/s (m/s for a prismatic joint).
+        """
 
 
 @dataclass(frozen=True)
@@ -54,10 +66,27 @@ class VelocityEstimator(ABC):
 
     @abstractmethod
     def start(self, period_s: float, filter_hz: np.ndarray) -> RunningEstimator:
-        """Running state at rest for joints whose servo filters are at ``filter_hz`` (n,), Hz,
-        updated every ``period_s``."""
+        """Running state at rest for joints whose servo filters are at ``filter_hz``.
+
+        Parameters
+        ----------
+        period_s : float
+            Servo period, s (``update`` runs once per period).
+        filter_hz : numpy.ndarray, shape (n,)
+            The servo's velocity-filter corners, Hz (used by the backward difference only).
+
+        Returns
+        -------
+        RunningEstimator
+        """
 
     def describe(self) -> dict:
+        """JSON-safe description (``name``, plus the estimator's options).
+
+        Returns
+        -------
+        dict
+        """
         return {"name": self.name}
 
 
@@ -84,9 +113,25 @@ class _RunningBackwardDifference(RunningEstimator):
 
 def kinematic_model(period_s: float, order: int, psd: float) -> tuple[np.ndarray, np.ndarray]:
     """(F, Q) of the kinematic model of ``order`` states sampled at T, driven by white noise of
-    PSD q in its highest derivative: order 2 constant velocity (q in rad²/s³), order 3 constant
-    acceleration (white jerk, rad²/s⁵). Exact discretisation: Q = ∫₀ᵀ e^{As} G q Gᵀ e^{Aᵀs} ds
-    (Bar-Shalom, Li & Kirubarajan 2001, Sections 6.2–6.3)."""
+    PSD q in its highest derivative. Exact discretisation: Q = ∫₀ᵀ e^{As} G q Gᵀ e^{Aᵀs} ds
+    (Bar-Shalom, Li & Kirubarajan 2001, Sections 6.2–6.3).
+
+    Parameters
+    ----------
+    period_s : float
+        Sample period T, s.
+    order : int
+        2: constant velocity (q in rad²/s³); 3: constant acceleration (white jerk, rad²/s⁵).
+    psd : float
+        Spectral density q.
+
+    Returns
+    -------
+    F : numpy.ndarray, shape (order, order)
+        State transition.
+    Q : numpy.ndarray, shape (order, order)
+        Process noise covariance.
+    """
     T = period_s
     F = np.array([[T**(j - i) / math.factorial(j - i) if j >= i else 0.0 for j in range(order)] for i in range(order)])
     # entry (i, j) of Q: q T^(2n−1−i−j) / ((n−1−i)! (n−1−j)! (2n−1−i−j)), n = order
@@ -97,8 +142,22 @@ def kinematic_model(period_s: float, order: int, psd: float) -> tuple[np.ndarray
 
 
 def steady_state_gain(F: np.ndarray, Q: np.ndarray, r: float) -> np.ndarray:
-    """The steady-state Kalman gain K (n,) for a position measurement of variance r: from the
-    a-priori covariance P that solves the DARE P = F P Fᵀ − F P Hᵀ (H P Hᵀ + r)⁻¹ H P Fᵀ + Q."""
+    """The steady-state Kalman gain K for a position measurement of variance r: from the
+    a-priori covariance P that solves the DARE P = F P Fᵀ − F P Hᵀ (H P Hᵀ + r)⁻¹ H P Fᵀ + Q.
+
+    Parameters
+    ----------
+    F : numpy.ndarray, shape (n, n)
+        State transition.
+    Q : numpy.ndarray, shape (n, n)
+        Process noise covariance.
+    r : float
+        Measurement variance, rad².
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+    """
     H = np.zeros((1, F.shape[0]))
     H[0, 0] = 1.0
     P = scipy.linalg.solve_discrete_are(F.T, H.T, Q, np.array([[r]]))
@@ -141,11 +200,21 @@ class KalmanVelocity(VelocityEstimator):
 
     @property
     def driving_psd(self) -> float:
-        """q: ``psd`` or the lag-matched default."""
+        """q: ``psd`` or the lag-matched default (rad²/s⁵ or rad²/s³)."""
         return LAG_MATCHED_PSD[self.model] if self.psd is None else self.psd
 
     def gain(self, period_s: float) -> np.ndarray:
-        """The steady-state gain K (n_states,) at servo period ``period_s``."""
+        """The steady-state gain K at servo period ``period_s``.
+
+        Parameters
+        ----------
+        period_s : float
+            Servo period, s.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_states,)
+        """
         F, Q = kinematic_model(period_s, KALMAN_MODELS[self.model], self.driving_psd)
         return steady_state_gain(F, Q, self.resolution_rad**2 / 12.0)
 
@@ -154,6 +223,12 @@ class KalmanVelocity(VelocityEstimator):
                               np.size(filter_hz))
 
     def describe(self) -> dict:
+        """JSON-safe description: ``name``, ``model``, the ``psd`` in use and ``resolution_rad``.
+
+        Returns
+        -------
+        dict
+        """
         return {"name": self.name, "model": self.model, "psd": self.driving_psd, "resolution_rad": self.resolution_rad}
 
 
@@ -197,9 +272,17 @@ ESTIMATORS: dict[str, type[VelocityEstimator]] = {c.name: c for c in (BackwardDi
 
 @dataclass(frozen=True)
 class NoiseAndLag:
-    """An estimator's response to a quantised sinusoid: ``noise_rms`` (rad/s) is the RMS of the
-    estimate left after the fitted sinusoid at the test frequency; ``lag_deg`` its phase lag
-    behind the true velocity, ``gain`` its amplitude ratio."""
+    """An estimator's response to a quantised sinusoid.
+
+    Parameters
+    ----------
+    noise_rms : float
+        RMS of the estimate left after the fitted sinusoid at the test frequency, rad/s.
+    lag_deg : float
+        Phase lag behind the true velocity, degrees.
+    gain : float
+        Amplitude ratio of the estimate to the true velocity.
+    """
 
     noise_rms: float
     lag_deg: float

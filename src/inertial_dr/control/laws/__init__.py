@@ -22,7 +22,25 @@ LAWS: dict[str, type[KinematicLaw]] = {
 
 
 def law_by_name(name: str, **gains) -> KinematicLaw | None:
-    """The law called ``name`` (``"none"``: no law, the arm holds its setpoint) with ``gains``."""
+    """The law called ``name`` with ``gains``.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`LAWS`, or ``"none"``: no law (the arm holds its setpoint).
+    **gains
+        The law's fields (``Kc``, ``sigma_min``, ...).
+
+    Returns
+    -------
+    KinematicLaw or None
+        None for ``"none"``.
+
+    Raises
+    ------
+    ConfigurationError
+        An unknown name, or gain values the law refuses.
+    """
     if name == "none":
         return None
     if name not in LAWS:
@@ -31,7 +49,19 @@ def law_by_name(name: str, **gains) -> KinematicLaw | None:
 
 
 def default_law(robot, **gains) -> KinematicLaw:
-    """The law that suits the robot's wrist: J‡ for a spherical wrist, J† otherwise."""
+    """The law that suits the robot's wrist: J‡ for a spherical wrist, J† otherwise.
+
+    Parameters
+    ----------
+    robot : Robot
+    **gains
+        The law's fields (``Kc``, ``sigma_min``).
+
+    Returns
+    -------
+    KinematicLaw
+        A :class:`JddagLaw` or a :class:`JdaggerLaw`.
+    """
     spherical = robot.wrist is not None and robot.wrist.spherical
     return (JddagLaw if spherical else JdaggerLaw)(**gains)
 

@@ -34,6 +34,14 @@ DEFAULT_SIGMA_MIN = 0.1
 def check_gain_matrix(Kc) -> np.ndarray:
     """K_c as a 6×6 matrix: a scalar k_c means k_c·I.
 
+    Parameters
+    ----------
+    Kc : float or array_like, shape (6, 6)
+
+    Returns
+    -------
+    numpy.ndarray, shape (6, 6)
+
     Raises
     ------
     ConfigurationError
@@ -97,18 +105,58 @@ class KinematicLaw(ABC):
         """
 
     def with_(self, **changes) -> "KinematicLaw":
-        """A copy with some gains changed (validated again)."""
+        """A copy with some gains changed (validated again).
+
+        Parameters
+        ----------
+        **changes
+            Field names and their new values.
+
+        Returns
+        -------
+        KinematicLaw
+            Of the same class.
+
+        Raises
+        ------
+        ConfigurationError
+            A changed value is invalid.
+        """
         from dataclasses import replace
 
         return replace(self, **changes)
 
     def describe(self) -> dict:
-        """JSON-safe description (``name``, ``Kc`` as a 6×6 list, ``sigma_min``)."""
+        """JSON-safe description: ``name``, ``Kc`` as a 6×6 list, ``sigma_min``, and the law's own
+        options.
+
+        Returns
+        -------
+        dict
+        """
         return {"name": self.name, "Kc": self.Kc.tolist(), "sigma_min": float(self.sigma_min)}
 
 
 class BoundLaw(ABC):
-    """A law bound to a robot: evaluates Eq. 3.6 at the nominal base and the measured arm angles."""
+    """A law bound to a robot: evaluates Eq. 3.6 at the nominal base and the measured arm angles.
+
+    Parameters
+    ----------
+    law : KinematicLaw
+        The law's gains.
+    robot : Robot
+    q_nominal : array_like, shape (nq,)
+        The nominal configuration: its base part is where the law assumes the base is.
+    T_0_E_desired : array_like, shape (4, 4)
+        The tool pose to hold, in frame 0.
+
+    Raises
+    ------
+    ConfigurationError
+        ``T_0_E_desired`` is not 4×4.
+    ShapeError
+        ``q_nominal`` is not a finite vector of shape (nq,).
+    """
 
     def __init__(self, law: KinematicLaw, robot: Robot, q_nominal, T_0_E_desired):
         self.law = law
@@ -139,11 +187,33 @@ class BoundLaw(ABC):
 
     @abstractmethod
     def jacobian_inverse(self, theta: np.ndarray) -> np.ndarray:
-        """The law's inverse ᵐJ⁻_{m,tool}(η0, θ), shape (n_arm, 6), in mount coordinates."""
+        """The law's inverse ᵐJ⁻_{m,tool}(η0, θ), in mount coordinates.
+
+        Parameters
+        ----------
+        theta : numpy.ndarray, shape (n_arm,)
+            Arm configuration coordinates (rad; m for a prismatic joint).
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_arm, 6)
+        """
 
     def delta_theta(self, theta: np.ndarray, T_0_E: np.ndarray) -> np.ndarray:
-        """Δθ_d (n_arm,) for arm angles ``theta`` (arm configuration coordinates) and a measured
-        tool pose ``T_0_E`` (4×4)."""
+        """Δθ_d for the arm angles and a measured tool pose.
+
+        Parameters
+        ----------
+        theta : numpy.ndarray, shape (n_arm,)
+            Arm configuration coordinates from the encoders (rad; m for a prismatic joint).
+        T_0_E : numpy.ndarray, shape (4, 4)
+            Measured tool pose in frame 0.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_arm,)
+            The commanded joint step Δθ_d.
+        """
         return self.jacobian_inverse(theta) @ (self.R_m_0_Kc @ inertial_error_unchecked(self.T_0_E_desired, T_0_E))
 
     @classmethod
@@ -168,6 +238,16 @@ class BoundLaw(ABC):
         return np.array([law.delta_theta(t, T) for law, t, T in zip(laws, theta, T_0_E)]).reshape(len(laws), -1)
 
     def linearization(self, theta: np.ndarray) -> np.ndarray:
-        """G(θ) = ᵐJ⁻(θ) ᵐ₀R(η0), shape (n_arm, 6): dΔθ_d = G K_c de about an equilibrium."""
+        """G(θ) = ᵐJ⁻(θ) ᵐ₀R(η0): dΔθ_d = G K_c de about an equilibrium.
+
+        Parameters
+        ----------
+        theta : numpy.ndarray, shape (n_arm,)
+            Arm configuration coordinates.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_arm, 6)
+        """
         return self.jacobian_inverse(theta) @ self.R_m_0
 

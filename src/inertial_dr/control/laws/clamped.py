@@ -88,15 +88,49 @@ class ClampedLaw(KinematicLaw):
 
 
 class BoundClamped(MountJacobianLaw):
+    """:class:`ClampedLaw` bound to a robot (made by its ``bind``). It keeps
+    the previous target for the speed bounds, so one bound law serves one run.
+
+    Parameters
+    ----------
+    law : ClampedLaw
+    robot, q_nominal, T_0_E_desired
+        As :class:`~inertial_dr.control.laws.base.BoundLaw`.
+    """
+
     def __init__(self, law, robot, q_nominal, T_0_E_desired):
         super().__init__(law, robot, q_nominal, T_0_E_desired)
         self.bounds = StepBounds.of_robot(robot, law.margin_rad, law.period_s, law.velocity_scale)
 
     def jacobian_inverse(self, theta):
-        """J† of ᵐJ_{m,E}(η0, θ) (σ_min threshold): the step with no joint clamped, (n_arm, 6)."""
+        """J† of ᵐJ_{m,E}(η0, θ) (σ_min threshold): the step with no joint clamped.
+
+        Parameters
+        ----------
+        theta : numpy.ndarray, shape (n_arm,)
+            Arm configuration coordinates.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_arm, 6)
+        """
         return pseudo_inverse(self.mount_jacobian(theta), self.sigma_min)
 
     def delta_theta(self, theta, T_0_E):
+        """The J† step with joints clamped to their bounds (:func:`clamped_step`); the target
+        θ + Δθ is committed to the bounds.
+
+        Parameters
+        ----------
+        theta : numpy.ndarray, shape (n_arm,)
+            Arm configuration coordinates from the encoders.
+        T_0_E : numpy.ndarray, shape (4, 4)
+            Measured tool pose in frame 0.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_arm,)
+        """
         lb, ub = self.bounds(theta)
         step = clamped_step(self.mount_jacobian(theta), self.mount_error(T_0_E), lb, ub, self.sigma_min)
         self.bounds.commit(theta + step)

@@ -69,6 +69,25 @@ class DlsLaw(KinematicLaw):
 
 
 class BoundDls(MountJacobianLaw):
+    """:class:`DlsLaw` bound to a robot (made by its ``bind``).
+
+    Parameters
+    ----------
+    law : DlsLaw
+    robot, q_nominal, T_0_E_desired
+        As :class:`~inertial_dr.control.laws.base.BoundLaw`.
+    """
+
     def jacobian_inverse(self, theta):
-        """(JᵀJ + λ²I)⁻¹Jᵀ of ᵐJ_{m,E}(η0, θ), shape (n_arm, 6)."""
+        """(JᵀJ + λ²I)⁻¹Jᵀ of ᵐJ_{m,E}(η0, θ).
+
+        Parameters
+        ----------
+        theta : numpy.ndarray, shape (n_arm,)
+            Arm configuration coordinates.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_arm, 6)
+        """
         return damped_inverse(self.mount_jacobian(theta), self.law.damping)

@@ -26,7 +26,21 @@ from inertial_dr.robots import Robot
 
 
 def scheduled_damping(sigma_n: float, epsilon: float, damping_max: float) -> float:
-    """λ for the smallest singular value σₙ: λ_max √(1 − (σₙ/ε)²) inside σₙ < ε, else 0."""
+    """λ for the smallest singular value σₙ: λ_max √(1 − (σₙ/ε)²) inside σₙ < ε, else 0.
+
+    Parameters
+    ----------
+    sigma_n : float
+        Smallest singular value of J.
+    epsilon : float
+        Width ε > 0 of the damped region.
+    damping_max : float
+        λ_max, the damping at σₙ = 0.
+
+    Returns
+    -------
+    float
+    """
     if sigma_n >= epsilon:
         return 0.0
     return damping_max * float(np.sqrt(1.0 - (sigma_n / epsilon) ** 2))
@@ -63,8 +77,28 @@ class VariableDlsLaw(KinematicLaw):
 
 
 class BoundVariableDls(MountJacobianLaw):
+    """:class:`VariableDlsLaw` bound to a robot (made by its ``bind``).
+
+    Parameters
+    ----------
+    law : VariableDlsLaw
+    robot, q_nominal, T_0_E_desired
+        As :class:`~inertial_dr.control.laws.base.BoundLaw`.
+    """
+
     def jacobian_inverse(self, theta):
-        """DLS of ᵐJ_{m,E}(η0, θ) with λ from its smallest singular value, shape (n_arm, 6)."""
+        """DLS of ᵐJ_{m,E}(η0, θ) with λ from its smallest singular value (σₙ = 0 for
+        fewer joints than rows).
+
+        Parameters
+        ----------
+        theta : numpy.ndarray, shape (n_arm,)
+            Arm configuration coordinates.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_arm, 6)
+        """
         J = self.mount_jacobian(theta)
         sigma = np.linalg.svd(J, compute_uv=False)
         sigma_n = float(sigma[-1]) if J.shape[1] >= J.shape[0] else 0.0  # fewer joints than rows: rank-deficient

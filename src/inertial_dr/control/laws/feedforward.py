@@ -59,7 +59,17 @@ class FeedforwardLaw(KinematicLaw):
         object.__setattr__(self, "horizon_s", check_number(self.horizon_s, "horizon_s", positive=True))
 
     def feedback_law(self, robot: Robot) -> KinematicLaw:
-        """The feedback law this one adds to, on ``robot``."""
+        """The feedback law this one adds to, on ``robot``.
+
+        Parameters
+        ----------
+        robot : Robot
+
+        Returns
+        -------
+        KinematicLaw
+            ``feedback``, or the robot's default law with this law's ``Kc`` and ``sigma_min``.
+        """
         if self.feedback is not None:
             return self.feedback
         from inertial_dr.control.laws import default_law  # the package registers this module
@@ -75,6 +85,16 @@ class FeedforwardLaw(KinematicLaw):
 
 
 class BoundFeedforward(BoundLaw):
+    """:class:`FeedforwardLaw` bound to a robot (made by its ``bind``), its feedback law bound
+    alongside.
+
+    Parameters
+    ----------
+    law : FeedforwardLaw
+    robot, q_nominal, T_0_E_desired
+        As :class:`~inertial_dr.control.laws.base.BoundLaw`.
+    """
+
     def __init__(self, law, robot, q_nominal, T_0_E_desired):
         super().__init__(law, robot, q_nominal, T_0_E_desired)
         self.feedback = law.feedback_law(robot).bind(robot, q_nominal, T_0_E_desired)
@@ -82,21 +102,73 @@ class BoundFeedforward(BoundLaw):
         self._n_base = robot.base_v.size
 
     def jacobian_inverse(self, theta):
-        """The feedback law's inverse ᵐJ⁻(θ), shape (n_arm, 6)."""
+        """The feedback law's inverse ᵐJ⁻(θ).
+
+        Parameters
+        ----------
+        theta : numpy.ndarray, shape (n_arm,)
+            Arm configuration coordinates.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_arm, 6)
+        """
         return self.feedback.jacobian_inverse(theta)
 
     def base_twist_gain(self, theta: np.ndarray) -> np.ndarray:
-        """⁰J^base_{0,tool}(η0, θ), shape (6, n_base): the tool twist (world frame) per base joint rate."""
+        """⁰J^base_{0,tool}(η0, θ): the tool twist (world frame) per base joint rate.
+
+        Parameters
+        ----------
+        theta : numpy.ndarray, shape (n_arm,)
+            Arm configuration coordinates.
+
+        Returns
+        -------
+        numpy.ndarray, shape (6, n_base)
+        """
         m, d = self.robot.model, self._kinematics_at(theta)
         return pin.getFrameJacobian(m, d, self._f_tool, pin.LOCAL_WORLD_ALIGNED)[:, self._base_v]
 
     def feedforward(self, theta: np.ndarray, base_velocity) -> np.ndarray:
-        """−T G(θ) ⁰J^base η̇, shape (n_arm,), for base joint rates ``base_velocity`` (n_base,)."""
+        """−T G(θ) ⁰J^base η̇: the arm step that cancels the base motion over the horizon T.
+
+        Parameters
+        ----------
+        theta : numpy.ndarray, shape (n_arm,)
+            Arm configuration coordinates.
+        base_velocity : array_like, shape (n_base,)
+            Measured base joint rates η̇ (rad/s, m/s).
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_arm,)
+
+        Raises
+        ------
+        ShapeError
+            ``base_velocity`` is not a finite vector of shape (n_base,).
+        """
         eta_dot = check_vector(base_velocity, self._n_base, "base_velocity")
         twist = self.base_twist_gain(theta) @ eta_dot
         return -self.law.horizon_s * (self.feedback.linearization(theta) @ twist)
 
     def delta_theta(self, theta, T_0_E, base_velocity=None):
+        """The feedback law's Δθ_d plus :meth:`feedforward` when the base rate is given.
+
+        Parameters
+        ----------
+        theta : numpy.ndarray, shape (n_arm,)
+            Arm configuration coordinates from the encoders.
+        T_0_E : numpy.ndarray, shape (4, 4)
+            Measured tool pose in frame 0.
+        base_velocity : array_like, shape (n_base,), optional
+            Base joint rates η̇; None: the feedback law alone.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_arm,)
+        """
         dtheta = self.feedback.delta_theta(theta, T_0_E)
         if base_velocity is None:
             return dtheta

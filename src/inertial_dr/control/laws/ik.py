@@ -69,11 +69,32 @@ class IkLaw(KinematicLaw):
 
 
 def pose_residual(T_target: np.ndarray, T: np.ndarray) -> np.ndarray:
-    """[p_t − p; log(R_t Rᵀ)], shape (6,): the world-frame twist from T to T_target."""
+    """[p_t − p; log(R_t Rᵀ)]: the world-frame twist from T to T_target.
+
+    Parameters
+    ----------
+    T_target, T : numpy.ndarray, shape (4, 4)
+        Poses in frame 0.
+
+    Returns
+    -------
+    numpy.ndarray, shape (6,)
+        Position difference (m) and rotation vector (rad).
+    """
     return np.concatenate([T_target[:3, 3] - T[:3, 3], pin.log3(T_target[:3, :3] @ T[:3, :3].T)])
 
 
 class BoundIk(MountJacobianLaw):
+    """:class:`IkLaw` bound to a robot (made by its ``bind``). ``converged``
+    says whether the last call met the tolerance; ``failures`` counts the calls that did not.
+
+    Parameters
+    ----------
+    law : IkLaw
+    robot, q_nominal, T_0_E_desired
+        As :class:`~inertial_dr.control.laws.base.BoundLaw`.
+    """
+
     def __init__(self, law, robot, q_nominal, T_0_E_desired):
         super().__init__(law, robot, q_nominal, T_0_E_desired)
         #: whether the last call's iterations met the tolerance, and how many calls did not
@@ -81,11 +102,33 @@ class BoundIk(MountJacobianLaw):
         self.failures = 0
 
     def jacobian_inverse(self, theta):
-        """J⁺ of ᵐJ_{m,E}(η0, θ): the law's first-order map, shape (n_arm, 6)."""
+        """J⁺ of ᵐJ_{m,E}(η0, θ): the law's first-order map.
+
+        Parameters
+        ----------
+        theta : numpy.ndarray, shape (n_arm,)
+            Arm configuration coordinates.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_arm, 6)
+        """
         return pseudo_inverse(self.mount_jacobian(theta))
 
     def target_pose(self, theta: np.ndarray, T_0_E: np.ndarray) -> np.ndarray:
-        """T_t (4×4): the nominal-base model's tool pose at θ moved by K_c times the measured error."""
+        """T_t: the nominal-base model's tool pose at θ moved by K_c times the measured error.
+
+        Parameters
+        ----------
+        theta : numpy.ndarray, shape (n_arm,)
+            Arm configuration coordinates.
+        T_0_E : numpy.ndarray, shape (4, 4)
+            Measured tool pose in frame 0.
+
+        Returns
+        -------
+        numpy.ndarray, shape (4, 4)
+        """
         u = self.law.Kc @ pose_residual(self.T_0_E_desired, T_0_E)
         T = self._kinematics_at(theta).oMf[self._f_tool].homogeneous
         out = np.eye(4)
@@ -94,6 +137,21 @@ class BoundIk(MountJacobianLaw):
         return out
 
     def delta_theta(self, theta, T_0_E):
+        """θ_d ⊖ θ, θ_d from damped Newton iterations (CLIK) from θ to :meth:`target_pose`; sets
+        ``converged`` and counts a miss of the tolerance in ``failures``.
+
+        Parameters
+        ----------
+        theta : numpy.ndarray, shape (n_arm,)
+            Arm configuration coordinates from the encoders.
+        T_0_E : numpy.ndarray, shape (4, 4)
+            Measured tool pose in frame 0.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_arm,)
+            The last iterate's step, also when the iterations did not converge.
+        """
         m = self.robot.model
         T_t = self.target_pose(theta, T_0_E)
         q_start = self._q.copy()  # (η0, θ), set by target_pose

@@ -18,7 +18,13 @@ from inertial_dr.robots import Robot
 
 @dataclass(frozen=True, eq=False)
 class JdaggerLaw(KinematicLaw):
-    """Eq. 3.6 with the SVD pseudoinverse J† (singular values below σ_min dropped)."""
+    """Eq. 3.6 with the SVD pseudoinverse J† (singular values below σ_min dropped).
+
+    Parameters
+    ----------
+    Kc, sigma_min
+        As :class:`~inertial_dr.control.laws.base.KinematicLaw`.
+    """
 
     name: ClassVar[str] = "jdagger"
 
@@ -27,8 +33,27 @@ class JdaggerLaw(KinematicLaw):
 
 
 class BoundJdagger(BoundLaw):
+    """:class:`JdaggerLaw` bound to a robot (made by its ``bind``).
+
+    Parameters
+    ----------
+    law : JdaggerLaw
+    robot, q_nominal, T_0_E_desired
+        As :class:`~inertial_dr.control.laws.base.BoundLaw`.
+    """
+
     def jacobian_inverse(self, theta):
-        """ᵐJ†_{m,E}(θ) at (η0, θ), shape (n_arm, 6)."""
+        """ᵐJ†_{m,E}(η0, θ), the σ_min-thresholded pseudoinverse.
+
+        Parameters
+        ----------
+        theta : numpy.ndarray, shape (n_arm,)
+            Arm configuration coordinates.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_arm, 6)
+        """
         m, d = self.robot.model, self._kinematics_at(theta)
         J = pin.getFrameJacobian(m, d, self._f_tool, pin.LOCAL_WORLD_ALIGNED)[:, self._arm_v]
         return pseudo_inverse(self.R_m_0 @ J, self.sigma_min)

@@ -26,7 +26,13 @@ from inertial_dr.robots import Robot
 
 @dataclass(frozen=True, eq=False)
 class JddagLaw(KinematicLaw):
-    """Eq. 3.6 with the approximate pseudoinverse J‡ (spherical wrists)."""
+    """Eq. 3.6 with the approximate pseudoinverse J‡ (spherical wrists).
+
+    Parameters
+    ----------
+    Kc, sigma_min
+        As :class:`~inertial_dr.control.laws.base.KinematicLaw`.
+    """
 
     name: ClassVar[str] = "jddag"
 
@@ -35,6 +41,21 @@ class JddagLaw(KinematicLaw):
 
 
 class BoundJddag(BoundLaw):
+    """:class:`JddagLaw` bound to a robot (made by its ``bind``). With numba
+    and a 6-joint arm each step is one compiled call.
+
+    Parameters
+    ----------
+    law : JddagLaw
+    robot, q_nominal, T_0_E_desired
+        As :class:`~inertial_dr.control.laws.base.BoundLaw`.
+
+    Raises
+    ------
+    NotSphericalWristError
+        The robot has no wrist, or its last three axes do not meet.
+    """
+
     def __init__(self, law, robot, q_nominal, T_0_E_desired):
         wrist = robot.wrist
         if wrist is None or not wrist.spherical:
@@ -50,7 +71,17 @@ class BoundJddag(BoundLaw):
         self._J6, self._JD = np.empty((6, 6)), np.empty((6, 6))
 
     def jacobian_inverse(self, theta):
-        """ᵐJ‡_{m,E}(θ) at (η0, θ), shape (n_arm, 6)."""
+        """ᵐJ‡_{m,E}(η0, θ).
+
+        Parameters
+        ----------
+        theta : numpy.ndarray, shape (n_arm,)
+            Arm configuration coordinates.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_arm, 6)
+        """
         m, d = self.robot.model, self._kinematics_at(theta)
         oMf = d.oMf
         R_f_0 = oMf[self._f_forearm].rotation.T
@@ -74,6 +105,20 @@ class BoundJddag(BoundLaw):
                 oMf[self._f_mount].rotation)
 
     def delta_theta(self, theta, T_0_E):
+        """Δθ_d of Eq. 3.6 with J‡: one compiled call when the kernel is loaded (a tie at σ_min or an
+        input the kernel declines takes the reference path).
+
+        Parameters
+        ----------
+        theta : numpy.ndarray, shape (n_arm,)
+            Arm configuration coordinates from the encoders.
+        T_0_E : numpy.ndarray, shape (4, 4)
+            Measured tool pose in frame 0.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_arm,)
+        """
         if self._kernel is not None:  # the same law in one compiled call (numba installed)
             out = np.empty(6)
             code = self._kernel(*self._kernel_inputs(theta), T_0_E, self.T_0_E_desired, self.R_m_0_Kc, self._params,
@@ -86,7 +131,21 @@ class BoundJddag(BoundLaw):
     def delta_theta_batch(cls, laws, theta, T_0_E):
         """As :meth:`BoundLaw.delta_theta_batch`, the law's algebra vectorised over the members
         (:func:`~inertial_dr.inverses.fast.jddag_law_batch`) when all run the compiled kernel;
-        a member the kernel declines takes its own :meth:`delta_theta`."""
+        a member the kernel declines takes its own :meth:`delta_theta`.
+
+        Parameters
+        ----------
+        laws : list of BoundJddag
+            N bound laws (their gains, thresholds and nominal bases may differ).
+        theta : numpy.ndarray, shape (N, n_arm)
+            Arm angles per member.
+        T_0_E : numpy.ndarray, shape (N, 4, 4)
+            Measured tool pose per member.
+
+        Returns
+        -------
+        numpy.ndarray, shape (N, n_arm)
+        """
         if any(law._kernel is None for law in laws):
             return super().delta_theta_batch(laws, theta, T_0_E)
         n = len(laws)

@@ -56,12 +56,37 @@ class StepBounds:
         return lo - theta, hi - theta
 
     def commit(self, target: np.ndarray) -> None:
-        """Remember the target θ + Δθ the law sent (the next call's speed bound starts from it)."""
+        """Remember the target θ + Δθ the law sent (the next call's speed bound starts from it).
+
+        Parameters
+        ----------
+        target : array_like, shape (n_arm,)
+        """
         self.previous_target = np.array(target, dtype=float)
 
     @classmethod
     def of_robot(cls, robot, margin: float, period_s: float, velocity_scale: float = 1.0) -> "StepBounds":
-        """The arm's bounds from the robot model (vector-space arm joints only)."""
+        """The arm's bounds from the robot model (vector-space arm joints only).
+
+        Parameters
+        ----------
+        robot : Robot
+        margin : float
+            Distance kept from each position limit (rad, or m), ≥ 0.
+        period_s : float
+            The law period, s.
+        velocity_scale : float
+            Fraction (> 0) of the model's joint speed limits allowed.
+
+        Returns
+        -------
+        StepBounds
+
+        Raises
+        ------
+        ConfigurationError
+            Joints on a manifold, a bad number, or a margin that leaves a joint no range.
+        """
         if not robot.is_vector_space:
             raise ConfigurationError(f"joint-limit laws need plain angle/length joints; {robot.name} has "
                                      "joints on a manifold (continuous joints)")

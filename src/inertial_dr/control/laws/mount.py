@@ -11,14 +11,41 @@ from inertial_dr.kinematics.attitude import inertial_error_unchecked
 
 
 class MountJacobianLaw(BoundLaw):
-    """A bound law whose inverse is computed from ᵐJ_{m,tool}(η0, θ) (6, n_arm)."""
+    """A bound law whose inverse is computed from ᵐJ_{m,tool}(η0, θ) (6, n_arm).
+
+    Parameters
+    ----------
+    law, robot, q_nominal, T_0_E_desired
+        As :class:`~inertial_dr.control.laws.base.BoundLaw`.
+    """
 
     def mount_jacobian(self, theta: np.ndarray) -> np.ndarray:
-        """ᵐJ_{m,tool}(η0, θ), shape (6, n_arm): tool twist in mount coordinates per arm joint rate."""
+        """ᵐJ_{m,tool}(η0, θ): tool twist in mount coordinates per arm joint rate.
+
+        Parameters
+        ----------
+        theta : numpy.ndarray, shape (n_arm,)
+            Arm configuration coordinates.
+
+        Returns
+        -------
+        numpy.ndarray, shape (6, n_arm)
+        """
         m, d = self.robot.model, self._kinematics_at(theta)
         J = pin.getFrameJacobian(m, d, self._f_tool, pin.LOCAL_WORLD_ALIGNED)[:, self._arm_v]
         return self.R_m_0 @ J
 
     def mount_error(self, T_0_E: np.ndarray) -> np.ndarray:
-        """ᵐ₀R(η0) K_c (⁰u_d − ⁰u_k), shape (6,): the error the law's inverse acts on."""
+        """ᵐ₀R(η0) K_c (⁰u_d − ⁰u_k): the error the law's inverse acts on.
+
+        Parameters
+        ----------
+        T_0_E : numpy.ndarray, shape (4, 4)
+            Measured tool pose in frame 0.
+
+        Returns
+        -------
+        numpy.ndarray, shape (6,)
+            Position rows (m) and rotation rows (rad), scaled by K_c.
+        """
         return self.R_m_0_Kc @ inertial_error_unchecked(self.T_0_E_desired, T_0_E)

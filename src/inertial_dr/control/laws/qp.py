@@ -36,8 +36,25 @@ ACTIVE_TOLERANCE = 1e-7
 
 def polish(H: np.ndarray, g: np.ndarray, x: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> np.ndarray:
     """The exact minimiser of ½xᵀHx + gᵀx on the solver's active set (joints on a bound held
-    there, the others solved from H_ff x_f = −g_f − H_fa x_a), as OSQP's solution polishing does;
-    ``x`` itself if the polished free joints leave their bounds (the active set was wrong)."""
+    there, the others solved from H_ff x_f = −g_f − H_fa x_a), as OSQP's solution polishing does.
+
+    Parameters
+    ----------
+    H : numpy.ndarray, shape (n, n)
+        Hessian (positive definite).
+    g : numpy.ndarray, shape (n,)
+        Linear term.
+    x : numpy.ndarray, shape (n,)
+        The solver's solution.
+    lb, ub : numpy.ndarray, shape (n,)
+        Bounds on x.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+        The polished solution, or ``x`` clipped to the bounds if the polished free joints leave
+        them (the active set was wrong).
+    """
     at_lb, at_ub = x <= lb + ACTIVE_TOLERANCE, x >= ub - ACTIVE_TOLERANCE
     active = at_lb | at_ub
     out = np.where(at_lb, lb, np.where(at_ub, ub, x))
@@ -104,6 +121,16 @@ class QpLaw(KinematicLaw):
 
 
 class BoundQp(MountJacobianLaw):
+    """:class:`QpLaw` bound to a robot (made by its ``bind``). It keeps
+    the previous target for the speed bounds, so one bound law serves one run.
+
+    Parameters
+    ----------
+    law : QpLaw
+    robot, q_nominal, T_0_E_desired
+        As :class:`~inertial_dr.control.laws.base.BoundLaw`.
+    """
+
     def __init__(self, law, robot, q_nominal, T_0_E_desired):
         super().__init__(law, robot, q_nominal, T_0_E_desired)
         self.bounds = StepBounds.of_robot(robot, law.margin_rad, law.period_s, law.velocity_scale)
@@ -111,10 +138,39 @@ class BoundQp(MountJacobianLaw):
         self._reg = law.damping**2 * np.eye(robot.n_arm)
 
     def jacobian_inverse(self, theta):
-        """(JᵀJ + λ²I)⁻¹Jᵀ of ᵐJ_{m,E}(η0, θ): the QP's solution with no bound active, (n_arm, 6)."""
+        """(JᵀJ + λ²I)⁻¹Jᵀ of ᵐJ_{m,E}(η0, θ): the QP's solution with no bound active.
+
+        Parameters
+        ----------
+        theta : numpy.ndarray, shape (n_arm,)
+            Arm configuration coordinates.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_arm, 6)
+        """
         return damped_inverse(self.mount_jacobian(theta), self.law.damping)
 
     def delta_theta(self, theta, T_0_E):
+        """The QP step within the joint bounds, polished on its active set (:func:`polish`); the
+        target θ + Δθ is committed to the bounds.
+
+        Parameters
+        ----------
+        theta : numpy.ndarray, shape (n_arm,)
+            Arm configuration coordinates from the encoders.
+        T_0_E : numpy.ndarray, shape (4, 4)
+            Measured tool pose in frame 0.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_arm,)
+
+        Raises
+        ------
+        ConfigurationError
+            The QP solver returned no solution.
+        """
         J, e = self.mount_jacobian(theta), self.mount_error(T_0_E)
         lb, ub = self.bounds(theta)
         H, g = J.T @ J + self._reg, -(J.T @ e)

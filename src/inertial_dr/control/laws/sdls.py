@@ -31,7 +31,19 @@ from inertial_dr.robots import Robot
 
 
 def clamp_max_abs(w: np.ndarray, d: float) -> np.ndarray:
-    """w scaled down so that max |wⱼ| ≤ d (Buss & Kim's ClampMaxAbs)."""
+    """w scaled down so that max |wⱼ| ≤ d (Buss & Kim's ClampMaxAbs).
+
+    Parameters
+    ----------
+    w : numpy.ndarray, shape (n,)
+    d : float
+        The bound, ≥ 0.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+        ``w`` itself when already within ``d``.
+    """
     peak = float(np.abs(w).max(initial=0.0))
     return w if peak <= d else w * (d / peak)
 
@@ -95,9 +107,41 @@ class SdlsLaw(KinematicLaw):
 
 
 class BoundSdls(MountJacobianLaw):
+    """:class:`SdlsLaw` bound to a robot (made by its ``bind``).
+
+    Parameters
+    ----------
+    law : SdlsLaw
+    robot, q_nominal, T_0_E_desired
+        As :class:`~inertial_dr.control.laws.base.BoundLaw`.
+    """
+
     def jacobian_inverse(self, theta):
-        """J⁺ of ᵐJ_{m,E}(η0, θ) (exact zeros dropped): SDLS for vanishing error, shape (n_arm, 6)."""
+        """J⁺ of ᵐJ_{m,E}(η0, θ) (exact zeros dropped): SDLS for vanishing error.
+
+        Parameters
+        ----------
+        theta : numpy.ndarray, shape (n_arm,)
+            Arm configuration coordinates.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_arm, 6)
+        """
         return pseudo_inverse(self.mount_jacobian(theta))
 
     def delta_theta(self, theta, T_0_E):
+        """The SDLS step (:func:`sdls_step`) on ᵐJ_{m,E} and the mount-frame error.
+
+        Parameters
+        ----------
+        theta : numpy.ndarray, shape (n_arm,)
+            Arm configuration coordinates from the encoders.
+        T_0_E : numpy.ndarray, shape (4, 4)
+            Measured tool pose in frame 0.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_arm,)
+        """
         return sdls_step(self.mount_jacobian(theta), self.mount_error(T_0_E), self.law.gamma_max)

@@ -53,6 +53,16 @@ class TransposeLaw(KinematicLaw):
 
 
 class BoundTranspose(MountJacobianLaw):
+    """:class:`TransposeLaw` bound to a robot (made by its ``bind``). α is fixed
+    at binding: ``law.alpha``, or 1/σ_max² of ᵐJ at the nominal pose.
+
+    Parameters
+    ----------
+    law : TransposeLaw
+    robot, q_nominal, T_0_E_desired
+        As :class:`~inertial_dr.control.laws.base.BoundLaw`.
+    """
+
     def __init__(self, law, robot, q_nominal, T_0_E_desired):
         super().__init__(law, robot, q_nominal, T_0_E_desired)
         if law.alpha is None:
@@ -62,5 +72,15 @@ class BoundTranspose(MountJacobianLaw):
             self.alpha = law.alpha
 
     def jacobian_inverse(self, theta):
-        """α ᵐJ_{m,E}(η0, θ)ᵀ, shape (n_arm, 6)."""
+        """α ᵐJ_{m,E}(η0, θ)ᵀ.
+
+        Parameters
+        ----------
+        theta : numpy.ndarray, shape (n_arm,)
+            Arm configuration coordinates.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_arm, 6)
+        """
         return self.alpha * self.mount_jacobian(theta).T

@@ -20,6 +20,7 @@ griffe = pytest.importorskip("griffe")
 
 CHECKED = [
     "inertial_dr.core",
+    "inertial_dr.robots",
     "inertial_dr.kinematics",
     "inertial_dr.inverses",
     "inertial_dr.bases",

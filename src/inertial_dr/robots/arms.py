@@ -49,7 +49,23 @@ def _fixed_arm(name: str, with_visual: bool):
 
 def approach_axis(model: pin.Model, q: np.ndarray, last_joint: str, tool: str) -> np.ndarray:
     """The tool's approach axis in tool coordinates: the last arm joint's axis, signed to point
-    from that joint's origin towards the tool (as it is where the tool lies along the axis)."""
+    from that joint's origin towards the tool (as it is where the tool lies along the axis).
+
+    Parameters
+    ----------
+    model : pinocchio.Model
+    q : numpy.ndarray, shape (nq,)
+        Configuration at which the axis is taken.
+    last_joint : str
+        The last arm joint.
+    tool : str
+        The tool frame.
+
+    Returns
+    -------
+    numpy.ndarray, shape (3,)
+        Unit vector.
+    """
     data = model.createData()
     pin.computeJointJacobians(model, data, q)
     pin.updateFramePlacements(model, data)
@@ -144,7 +160,22 @@ def load_arm(name: str, base: str | None = CART, *, roles: dict | None = None) -
 
 def assembled_visual_model(robot: Robot) -> pin.GeometryModel:
     """The visual geometry of a catalog arm, composed the same way as its model (fingers locked,
-    appended to the cart with the pedestal drawn)."""
+    appended to the cart with the pedestal drawn).
+
+    Parameters
+    ----------
+    robot : Robot
+        A catalog arm (``robot.assembly`` set).
+
+    Returns
+    -------
+    pinocchio.GeometryModel
+
+    Raises
+    ------
+    URDFError
+        The visual geometry cannot be read, or does not match the robot's model.
+    """
     a = robot.assembly
     model, visual, _, _ = _fixed_arm(a.arm, True)
     if a.base is not None:

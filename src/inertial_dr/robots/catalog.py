@@ -31,7 +31,21 @@ DISTRIBUTION = "example-robot-data"
 
 @dataclass(frozen=True)
 class ArmEntry:
-    """One arm: its files (relative to the robots folder), tool frame and number of arm joints."""
+    """One arm: its files (relative to the robots folder), tool frame and number of arm joints.
+
+    Parameters
+    ----------
+    name : str
+        Catalog name.
+    urdf : str
+        URDF path, relative to :func:`robots_dir`.
+    srdf : str or None
+        SRDF path, relative to :func:`robots_dir`; None where there is none.
+    tool : str
+        The tool frame (URDF link).
+    dof : int
+        Number of arm joints.
+    """
 
     name: str
     urdf: str
@@ -74,17 +88,43 @@ def share_dir() -> Path:
 
 
 def robots_dir() -> Path:
-    """The installed ``example-robot-data/robots`` folder."""
+    """The installed ``example-robot-data/robots`` folder.
+
+    Returns
+    -------
+    pathlib.Path
+
+    Raises
+    ------
+    ModelFileNotFoundError
+        example-robot-data is not installed, or ships no robots folder.
+    """
     return share_dir() / "example-robot-data" / "robots"
 
 
 def package_dirs() -> list[str]:
-    """Folders ``package://example-robot-data/...`` resolves against (Pinocchio's ``package_dirs``)."""
+    """Folders ``package://example-robot-data/...`` resolves against (Pinocchio's ``package_dirs``).
+
+    Returns
+    -------
+    list of str
+
+    Raises
+    ------
+    ModelFileNotFoundError
+        example-robot-data is not installed, or ships no robots folder.
+    """
     return [str(share_dir())]
 
 
 def available_arms() -> tuple[str, ...]:
-    """Names of the catalog's arms whose URDF is in the installed package, in catalog order."""
+    """Names of the catalog's arms whose URDF is in the installed package, in catalog order.
+
+    Returns
+    -------
+    tuple of str
+        Empty when example-robot-data is not installed.
+    """
     try:
         root = robots_dir()
     except ModelFileNotFoundError:
@@ -95,6 +135,14 @@ def available_arms() -> tuple[str, ...]:
 def arm_entry(name: str) -> ArmEntry:
     """The catalog entry of an installed arm.
 
+    Parameters
+    ----------
+    name : str
+
+    Returns
+    -------
+    ArmEntry
+
     Raises
     ------
     ConfigurationError
@@ -104,11 +152,39 @@ def arm_entry(name: str) -> ArmEntry:
 
 
 def arm_urdf(name: str) -> Path:
-    """The URDF file of an arm."""
+    """The URDF file of an arm.
+
+    Parameters
+    ----------
+    name : str
+
+    Returns
+    -------
+    pathlib.Path
+
+    Raises
+    ------
+    ConfigurationError
+        ``name`` is not one of :func:`available_arms`.
+    """
     return robots_dir() / arm_entry(name).urdf
 
 
 def arm_srdf(name: str) -> Path | None:
-    """The SRDF file of an arm, or None where example-robot-data has none for it."""
+    """The SRDF file of an arm, or None where example-robot-data has none for it.
+
+    Parameters
+    ----------
+    name : str
+
+    Returns
+    -------
+    pathlib.Path or None
+
+    Raises
+    ------
+    ConfigurationError
+        ``name`` is not one of :func:`available_arms`.
+    """
     entry = arm_entry(name)
     return None if entry.srdf is None else robots_dir() / entry.srdf

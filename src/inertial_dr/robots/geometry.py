@@ -9,11 +9,19 @@ from inertial_dr.robots.robot import Robot
 
 
 def load_visual_model(robot: Robot) -> pin.GeometryModel:
-    """The robot's visual geometry (``pin.GeometryModel``) for ``robot.model``.
+    """The robot's visual geometry for ``robot.model``.
 
     A catalog arm's is composed like its model (fingers locked, on the cart with its pedestal),
     meshes resolved in example-robot-data; any other robot's is read from its URDF, meshes
     resolved beside it.
+
+    Parameters
+    ----------
+    robot : Robot
+
+    Returns
+    -------
+    pinocchio.GeometryModel
 
     Raises
     ------

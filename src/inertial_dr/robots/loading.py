@@ -34,7 +34,12 @@ BUNDLED = "cart_puma"
 
 
 def default_urdf_path() -> Path:
-    """The bundled cart + PUMA model (a copy of ``urdf/cart_puma.urdf`` shipped as package data)."""
+    """The bundled cart + PUMA model (a copy of ``urdf/cart_puma.urdf`` shipped as package data).
+
+    Returns
+    -------
+    pathlib.Path
+    """
     return Path(str(resources.files("inertial_dr.data").joinpath(f"{BUNDLED}.urdf")))
 
 
@@ -124,8 +129,36 @@ def build_robot(model: pin.Model, name: str, source: Path | None, semantic: Sema
                 assembly: Assembly | None = None) -> Robot:
     """A :class:`Robot` from a Pinocchio model, with roles detected (see the module note).
 
-    ``nominal_q`` (shape (nq,)), when given, replaces the SRDF's nominal state; ``assembly``
-    records how a catalog arm was built.
+    Parameters
+    ----------
+    model : pinocchio.Model
+        Changed in place: unbounded position limits become ±π (vector-space models).
+    name : str
+    source : pathlib.Path or None
+        The file the model came from.
+    semantic : SemanticInfo
+        Groups, end-effector link and named states (an SRDF's).
+    base_joints : sequence of str, optional
+        Overrides the ``base`` group.
+    roles : dict, optional
+        Frame roles to override (keys of :class:`FrameRoles`).
+    nominal_q : numpy.ndarray, shape (nq,), optional
+        Replaces the SRDF's ``nominal`` state.
+    assembly : Assembly, optional
+        How a catalog arm was built.
+
+    Returns
+    -------
+    Robot
+
+    Raises
+    ------
+    UnknownFrameError
+        Unknown base or arm joints, or a role that names no frame.
+    URDFError
+        Unknown role names, no link to serve as the tool, or an unusable nominal state.
+    ShapeError
+        ``nominal_q`` not of shape (nq,).
     """
     _finite_limits(model)
     frames = {model.frames[f].name: f for f in range(model.nframes)}
@@ -199,7 +232,23 @@ def _parent_body_frame(model: pin.Model, joint_id: int) -> int:
 
 
 def with_roles(robot: Robot, **roles) -> Robot:
-    """``robot`` with some frame roles replaced (names must be frames of the robot)."""
+    """``robot`` with some frame roles replaced.
+
+    Parameters
+    ----------
+    robot : Robot
+    **roles
+        Role names (fields of :class:`FrameRoles`) and their frames.
+
+    Returns
+    -------
+    Robot
+
+    Raises
+    ------
+    UnknownFrameError
+        A frame that is not one of the robot's.
+    """
     for role, frame in roles.items():
         robot.frame_id(frame)
     return replace(robot, roles=replace(robot.roles, **roles))

@@ -47,17 +47,52 @@ SHOULDER_FRACTIONS = (1.0, 0.75, 0.5, 0.25, 0.0)
 
 
 def cart_urdf_path() -> Path:
-    """The cart alone (a copy of ``urdf/cart.urdf`` shipped as package data)."""
+    """The cart alone (a copy of ``urdf/cart.urdf`` shipped as package data).
+
+    Returns
+    -------
+    pathlib.Path
+    """
     return Path(str(resources.files("inertial_dr.data").joinpath(f"{CART}.urdf")))
 
 
 def mount_placement(height_m: float) -> pin.SE3:
-    """``T_3_root``: the arm's root frame on a pedestal of ``height_m`` on cart frame 3."""
+    """``T_3_root``: the arm's root frame on a pedestal of ``height_m`` on cart frame 3.
+
+    Parameters
+    ----------
+    height_m : float
+        Pedestal height h, m.
+
+    Returns
+    -------
+    pinocchio.SE3
+        Rx(90°) Tz(h).
+    """
     return pin.SE3(pin.utils.rotate("x", math.pi / 2), np.zeros(3)) * pin.SE3(np.eye(3), np.array([0, 0, height_m]))
 
 
 def chain_joints(model: pin.Model, frame: str, dof: int) -> tuple[str, ...]:
-    """The first ``dof`` actuated joints on the path from the root to ``frame``."""
+    """The first ``dof`` actuated joints on the path from the root to ``frame``.
+
+    Parameters
+    ----------
+    model : pinocchio.Model
+    frame : str
+        Frame name (the tool).
+    dof : int
+        Number of joints wanted.
+
+    Returns
+    -------
+    tuple of str
+        Joint names, root first.
+
+    Raises
+    ------
+    URDFError
+        No such frame, or fewer than ``dof`` actuated joints move it.
+    """
     if not model.existFrame(frame):
         raise URDFError(f"the model has no frame {frame!r}")
     path = [j for j in model.supports[model.frames[model.getFrameId(frame)].parentJoint].tolist()[1:]
@@ -69,7 +104,13 @@ def chain_joints(model: pin.Model, frame: str, dof: int) -> tuple[str, ...]:
 
 def rename_clashing_frames(model: pin.Model) -> None:
     """Give a joint frame named like a link ``<name>_joint`` (z1 has both a link and a joint
-    ``gripperStator``; appending and lookups by name need names to be unique)."""
+    ``gripperStator``; appending and lookups by name need names to be unique).
+
+    Parameters
+    ----------
+    model : pinocchio.Model
+        Renamed in place.
+    """
     links = {f.name for f in model.frames if f.type == pin.FrameType.BODY}
     for f in model.frames:
         if f.type != pin.FrameType.BODY and f.name in links:
@@ -78,7 +119,24 @@ def rename_clashing_frames(model: pin.Model) -> None:
 
 def lock_other_joints(model: pin.Model, keep, geometry: pin.GeometryModel | None = None):
     """``model`` (and ``geometry``) with every actuated joint not in ``keep`` locked at neutral
-    (``pin.buildReducedModel``). Returns (model, geometry or None, locked joint names)."""
+    (``pin.buildReducedModel``).
+
+    Parameters
+    ----------
+    model : pinocchio.Model
+    keep : collection of str
+        Joints to keep movable.
+    geometry : pinocchio.GeometryModel, optional
+        Reduced alongside the model.
+
+    Returns
+    -------
+    model : pinocchio.Model
+        The input itself when nothing is locked.
+    geometry : pinocchio.GeometryModel or None
+    locked : tuple of str
+        Names of the locked joints.
+    """
     lock = [j for j in range(1, model.njoints) if model.names[j] not in keep and model.joints[j].nv > 0]
     if not lock:
         return model, geometry, ()
@@ -99,8 +157,26 @@ def _axis(model: pin.Model, data: pin.Data, joint_id: int):
 
 
 def shoulder_point(model: pin.Model, q: np.ndarray, first: str, second: str) -> np.ndarray:
-    """The point of the first joint's axis nearest the second joint's axis (world, m, at ``q``);
-    the second joint's origin projected on the first axis when the axes are parallel."""
+    """The point of the first joint's axis nearest the second joint's axis; the second joint's
+    origin projected on the first axis when the axes are parallel.
+
+    Parameters
+    ----------
+    model : pinocchio.Model
+    q : numpy.ndarray, shape (nq,)
+    first, second : str
+        The first two arm joints (revolute).
+
+    Returns
+    -------
+    numpy.ndarray, shape (3,)
+        World coordinates, m.
+
+    Raises
+    ------
+    URDFError
+        A joint is not revolute.
+    """
     data = model.createData()
     pin.computeJointJacobians(model, data, q)
     p1, a1 = _axis(model, data, model.getJointId(first))
@@ -113,8 +189,24 @@ def shoulder_point(model: pin.Model, q: np.ndarray, first: str, second: str) -> 
 
 
 def reach(model: pin.Model, arm: tuple[str, ...], tool: str, q0: np.ndarray) -> float:
-    """Largest shoulder-to-tool distance (m) over ``REACH_SAMPLES`` seeded configurations of the
-    arm joints (the others as in ``q0``). The shoulder is fixed in the first arm link."""
+    """Largest shoulder-to-tool distance over ``REACH_SAMPLES`` seeded configurations of the
+    arm joints (the others as in ``q0``). The shoulder is fixed in the first arm link.
+
+    Parameters
+    ----------
+    model : pinocchio.Model
+    arm : tuple of str
+        Arm joints.
+    tool : str
+        Tool frame.
+    q0 : numpy.ndarray, shape (nq,)
+        Configuration of the joints not sampled, and where the shoulder is located.
+
+    Returns
+    -------
+    float
+        m.
+    """
     data = model.createData()
     j1 = model.getJointId(arm[0])
     pin.forwardKinematics(model, data, q0)
@@ -133,7 +225,19 @@ def reach(model: pin.Model, arm: tuple[str, ...], tool: str, q0: np.ndarray) -> 
 @dataclass(frozen=True)
 class Workspace:
     """Where the reference arm holds its tool, in the upright frame U at cart frame 3
-    (``T_3_U = Rx(+90 deg)``: z up, x along frame 3's x), m."""
+    (``T_3_U = Rx(+90 deg)``: z up, x along frame 3's x).
+
+    Parameters
+    ----------
+    tool_radius_m : float
+        r_P: tool distance from the pan axis, m.
+    tool_height_m : float
+        z_P: tool height above frame 3, m.
+    shoulder_height_m : float
+        z_S: shoulder height above frame 3, m.
+    reach_m : float
+        The arm's reach (:func:`reach`), m.
+    """
 
     tool_radius_m: float  # r_P: tool distance from the pan axis
     tool_height_m: float  # z_P: tool height above frame 3
@@ -143,7 +247,21 @@ class Workspace:
 
 @dataclass(frozen=True)
 class Pedestal:
-    """The pedestal height ``h`` and the nominal tool target of one arm (see the module note)."""
+    """The pedestal height ``h`` and the nominal tool target of one arm (see the module note).
+
+    Parameters
+    ----------
+    height_m : float
+        h, m.
+    scale : float
+        s = min(1, reach / reach_PUMA).
+    shoulder_fraction : float
+        f.
+    target_in_root : numpy.ndarray, shape (3,)
+        Tool target in the arm's root frame, m.
+    reach_m : float
+        The arm's reach, m.
+    """
 
     height_m: float
     scale: float  # s
@@ -153,7 +271,21 @@ class Pedestal:
 
 
 def reference_workspace(model: pin.Model, q: np.ndarray, arm: tuple[str, ...], tool: str) -> Workspace:
-    """The :class:`Workspace` of a cart-mounted arm at ``q`` (the bundled PUMA at its nominal pose)."""
+    """The :class:`Workspace` of a cart-mounted arm at ``q`` (the bundled PUMA at its nominal pose).
+
+    Parameters
+    ----------
+    model : pinocchio.Model
+    q : numpy.ndarray, shape (nq,)
+    arm : tuple of str
+        Arm joints.
+    tool : str
+        Tool frame (URDF link).
+
+    Returns
+    -------
+    Workspace
+    """
     data = model.createData()
     pin.framesForwardKinematics(model, data, q)
     U = data.oMf[model.getFrameId(MOUNT_LINK)] * mount_placement(0.0)
@@ -166,7 +298,30 @@ def reference_workspace(model: pin.Model, q: np.ndarray, arm: tuple[str, ...], t
 def pedestal_for(arm_model: pin.Model, arm: tuple[str, ...], tool: str, reference: Workspace,
                  fraction: float) -> Pedestal:
     """Pedestal height and tool target of a fixed arm (root frame = its URDF root) for shoulder
-    fraction ``f = fraction``, by the rule of the module note."""
+    fraction ``f = fraction``, by the rule of the module note.
+
+    Parameters
+    ----------
+    arm_model : pinocchio.Model
+        The arm alone.
+    arm : tuple of str
+        Arm joints.
+    tool : str
+        Tool frame.
+    reference : Workspace
+        The bundled PUMA's.
+    fraction : float
+        f, the shoulder height as a fraction of the scaled PUMA's.
+
+    Returns
+    -------
+    Pedestal
+
+    Raises
+    ------
+    URDFError
+        The shoulder would sit below the root (no pedestal fits).
+    """
     q0 = pin.neutral(arm_model)
     arm_reach = reach(arm_model, arm, tool, q0)
     s = min(1.0, arm_reach / reference.reach_m)
@@ -180,7 +335,19 @@ def pedestal_for(arm_model: pin.Model, arm: tuple[str, ...], tool: str, referenc
 
 
 def pedestal_visual(model: pin.Model, height_m: float) -> pin.GeometryObject:
-    """A cylinder from cart frame 3 up to the arm's root: the pedestal, for the viewer."""
+    """A cylinder from cart frame 3 up to the arm's root: the pedestal, for the viewer.
+
+    Parameters
+    ----------
+    model : pinocchio.Model
+        The cart with the arm appended.
+    height_m : float
+        Pedestal height, m.
+
+    Returns
+    -------
+    pinocchio.GeometryObject
+    """
     import coal
 
     frame = model.getFrameId(MOUNT_LINK)
@@ -195,9 +362,19 @@ def mount_on_cart(arm_model: pin.Model, height_m: float, arm_visual: pin.Geometr
     """The cart with ``arm_model`` appended on frame 3 at ``T_3_root = Rx(90 deg) Tz(height_m)``
     (``pin.appendModel``; the visual models too when ``arm_visual`` is given).
 
+    Parameters
+    ----------
+    arm_model : pinocchio.Model
+    height_m : float
+        Pedestal height, m.
+    arm_visual : pinocchio.GeometryModel, optional
+        The arm's visual geometry.
+
     Returns
     -------
-    (pinocchio.Model, pinocchio.GeometryModel or None)
+    model : pinocchio.Model
+    visual : pinocchio.GeometryModel or None
+        The cart's and the arm's visuals with the pedestal, when ``arm_visual`` is given.
     """
     from inertial_dr.robots.urdf import read_urdf
 

@@ -62,14 +62,47 @@ def _bounded(model: pin.Model):
 
 
 def limit_margin(model: pin.Model, q: np.ndarray, v_indices) -> float:
-    """Smallest (distance to the nearest limit) / (half range) over the bounded joints in ``v_indices``."""
+    """Smallest (distance to the nearest limit) / (half range) over the bounded joints in
+    ``v_indices``.
+
+    Parameters
+    ----------
+    model : pinocchio.Model
+    q : numpy.ndarray, shape (nq,)
+    v_indices : iterable of int
+        Velocity indices of the joints to consider.
+
+    Returns
+    -------
+    float
+        1 at mid-range, 0 at a limit; 1 when none of the joints is bounded.
+    """
     keep = set(int(i) for i in v_indices)
     margins = [min(q[iq] - lo, hi - q[iq]) / (0.5 * (hi - lo)) for iq, lo, hi, iv in _bounded(model) if iv in keep]
     return float(min(margins, default=1.0))
 
 
 def pose_score(model: pin.Model, data: pin.Data, q: np.ndarray, arm_v, tool_id: int, reach_m: float) -> float:
-    """``sigma_min`` of the reach-scaled arm Jacobian at the tool times the joint-limit margin."""
+    """``sigma_min`` of the reach-scaled arm Jacobian at the tool times the joint-limit margin.
+
+    Parameters
+    ----------
+    model : pinocchio.Model
+    data : pinocchio.Data
+        Workspace for ``model``.
+    q : numpy.ndarray, shape (nq,)
+    arm_v : array of int
+        Velocity indices of the arm joints.
+    tool_id : int
+        Frame id of the tool.
+    reach_m : float
+        The arm's reach, m (divides the Jacobian's linear rows).
+
+    Returns
+    -------
+    float
+        Dimensionless.
+    """
     J = pin.computeFrameJacobian(model, data, q, tool_id, pin.LOCAL_WORLD_ALIGNED)[:, arm_v].copy()
     J[:3] /= reach_m
     return float(np.linalg.svd(J, compute_uv=False)[-1]) * limit_margin(model, q, arm_v)
@@ -88,7 +121,24 @@ def _wrapped(q: np.ndarray, bounded) -> np.ndarray:
 def tool_is_lowest(model: pin.Model, data: pin.Data, q: np.ndarray, arm_v, tool_id: int,
                    up: np.ndarray = np.array([0.0, 0.0, 1.0])) -> bool:
     """True when every arm joint origin but the last (the flange, which may be the tool's origin:
-    xArm's ``link_eef``) is at least ``CLEARANCE_M`` above the tool origin."""
+    xArm's ``link_eef``) is at least ``CLEARANCE_M`` above the tool origin.
+
+    Parameters
+    ----------
+    model : pinocchio.Model
+    data : pinocchio.Data
+    q : numpy.ndarray, shape (nq,)
+    arm_v : array of int
+        Velocity indices of the arm joints.
+    tool_id : int
+        Frame id of the tool.
+    up : numpy.ndarray, shape (3,)
+        World "up" direction (unit).
+
+    Returns
+    -------
+    bool
+    """
     pin.framesForwardKinematics(model, data, q)
     tool = data.oMf[tool_id].translation @ up
     arm = set(int(i) for i in arm_v)
@@ -97,7 +147,20 @@ def tool_is_lowest(model: pin.Model, data: pin.Data, q: np.ndarray, arm_v, tool_
 
 
 def inertia_coupling(model: pin.Model, data: pin.Data, q: np.ndarray, arm_v) -> float:
-    """The largest eigenvalue of M_arm⁻¹ diag(M_arm) at ``q`` (1 for a decoupled arm)."""
+    """The largest eigenvalue of M_arm⁻¹ diag(M_arm) at ``q`` (1 for a decoupled arm).
+
+    Parameters
+    ----------
+    model : pinocchio.Model
+    data : pinocchio.Data
+    q : numpy.ndarray, shape (nq,)
+    arm_v : array of int
+        Velocity indices of the arm joints.
+
+    Returns
+    -------
+    float
+    """
     M = pin.crba(model, data, q)
     M = np.triu(M) + np.triu(M, 1).T
     A = M[np.ix_(arm_v, arm_v)]
@@ -107,7 +170,26 @@ def inertia_coupling(model: pin.Model, data: pin.Data, q: np.ndarray, arm_v) -> 
 def pose_key(model: pin.Model, data: pin.Data, q: np.ndarray, arm_v, tool_id: int, reach_m: float,
              down: np.ndarray = np.array([0.0, 0.0, -1.0])) -> tuple[bool, bool, float]:
     """What the search maximises, compared in order: (inertia nearly decoupled, tool is the
-    lowest point, ``pose_score``)."""
+    lowest point, ``pose_score``).
+
+    Parameters
+    ----------
+    model : pinocchio.Model
+    data : pinocchio.Data
+    q : numpy.ndarray, shape (nq,)
+    arm_v : array of int
+        Velocity indices of the arm joints.
+    tool_id : int
+        Frame id of the tool.
+    reach_m : float
+        The arm's reach, m.
+    down : numpy.ndarray, shape (3,)
+        World direction the tool points along (default: gravity's).
+
+    Returns
+    -------
+    tuple of (bool, bool, float)
+    """
     return (inertia_coupling(model, data, q, arm_v) <= DECOUPLING_LIMIT,
             tool_is_lowest(model, data, q, arm_v, tool_id, -down), pose_score(model, data, q, arm_v, tool_id, reach_m))
 

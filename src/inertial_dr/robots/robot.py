@@ -24,7 +24,14 @@ from inertial_dr.core.errors import UnknownFrameError
 
 @dataclass(frozen=True)
 class FrameRoles:
-    """Frame names by role (see the module note)."""
+    """Frame names by role (see the module note).
+
+    Parameters
+    ----------
+    world, mount, arm_root, wrist_centre, tool : str
+        Names in ``Robot.frames`` of the inertial frame, the arm's mount on the base, the arm's
+        first link, the wrist centre and the controlled tool frame.
+    """
 
     world: str
     mount: str
@@ -37,13 +44,23 @@ class FrameRoles:
 class WristGeometry:
     """How nearly the last three arm axes meet in one point.
 
-    ``miss_distance_m`` is the largest distance from the wrist centre to any of the three axes
-    over the sampled configurations: 0 (to rounding) for a spherical wrist. ``forearm_frame`` is
-    the frame the centre is fixed in (the link before the three axes). ``axes_offset_m`` is how
-    nearly the axes meet in one configuration (the largest distance from that configuration's
-    least-squares point to an axis, maximised over the same configurations): the usual wrist
-    offset figure (UR5 47 mm); the forearm-fixed centre misses by more (UR5 104 mm) since the
-    axes' near-meeting point moves in the forearm as the wrist turns.
+    Parameters
+    ----------
+    joints : tuple of 3 str
+        The wrist joints.
+    miss_distance_m : float
+        The largest distance from the wrist centre to any of the three axes over the sampled
+        configurations, m: 0 (to rounding) for a spherical wrist.
+    forearm_frame : str
+        The frame the centre is fixed in (the link before the three axes).
+    centre_in_forearm : numpy.ndarray, shape (3,)
+        The centre in ``forearm_frame`` coordinates, m.
+    axes_offset_m : float
+        How nearly the axes meet in one configuration (the largest distance from that
+        configuration's least-squares point to an axis, maximised over the same
+        configurations), m: the usual wrist offset figure (UR5 47 mm); the forearm-fixed centre
+        misses by more (UR5 104 mm) since the axes' near-meeting point moves in the forearm as
+        the wrist turns.
     """
 
     joints: tuple[str, str, str]
@@ -57,13 +74,28 @@ class WristGeometry:
 
     @property
     def spherical(self) -> bool:
+        """Whether the axes meet: ``miss_distance_m`` ≤ ``SPHERICAL_TOL_M`` (1 µm)."""
         return self.miss_distance_m <= self.SPHERICAL_TOL_M
 
 
 @dataclass(frozen=True)
 class Assembly:
     """How a catalog arm was put together (:mod:`inertial_dr.robots.arms`): enough to rebuild
-    its visual geometry the same way."""
+    its visual geometry the same way.
+
+    Parameters
+    ----------
+    arm : str
+        Catalog name, e.g. ``"ur5"``.
+    base : str or None
+        ``"cart"``, or None for the arm fixed at the world origin.
+    pedestal_height_m : float
+        h in T_3_root = Rx(90°) Tz(h) (the height it would have on the cart), m.
+    locked_joints : tuple of str
+        Joints held at neutral (gripper fingers).
+    tool_target_in_root : numpy.ndarray, shape (3,)
+        Where the nominal pose holds the tool, in the arm root frame, m.
+    """
 
     arm: str  # catalog name, e.g. "ur5"
     base: str | None  # "cart", or None for the arm fixed at the world origin
@@ -76,14 +108,37 @@ class Assembly:
 class Robot:
     """A Pinocchio model with named frames, frame roles and joint groups.
 
-    ``base_joints`` move the mount (the cart's track, pan and tilt; none for a fixed arm);
-    ``arm_joints`` are the actuated arm joints the kinematic law commands. ``*_v`` are their
-    velocity indices, ``*_q`` their configuration indices (they differ where nq ≠ nv, e.g. a
-    continuous joint stores cos and sin). ``nominal_q`` is the configuration scenarios start from
-    unless they say otherwise: the SRDF's ``nominal`` state for the bundled cart + PUMA, the
-    automatic pose of :mod:`inertial_dr.robots.nominal` (base at 0) for a catalog arm, whose
-    ``assembly`` records how it was built (``name`` is then ``"cart_<arm>"``, or ``"<arm>"``
-    fixed).
+    Parameters
+    ----------
+    model : pinocchio.Model
+    name : str
+        ``"cart_<arm>"`` or ``"<arm>"`` for a catalog arm.
+    source : pathlib.Path or None
+        The URDF it was read from.
+    frames : dict of str to int
+        Frame ids by name (``"E"``, ``"6"``, URDF links).
+    roles : FrameRoles
+    base_joints : tuple of str
+        Joints that move the mount (the cart's track, pan and tilt; none for a fixed arm).
+    arm_joints : tuple of str
+        The actuated arm joints the kinematic law commands.
+    base_v, arm_v : numpy.ndarray of int
+        Their velocity indices.
+    base_q, arm_q : numpy.ndarray of int
+        Their configuration indices (they differ from the velocity ones where nq ≠ nv, e.g. a
+        continuous joint stores cos and sin).
+    nominal_q : numpy.ndarray, shape (nq,)
+        The configuration scenarios start from unless they say otherwise: the SRDF's
+        ``nominal`` state for the bundled cart + PUMA, the automatic pose of
+        :mod:`inertial_dr.robots.nominal` (base at 0) for a catalog arm.
+    wrist : WristGeometry or None
+        None for an arm of fewer than three joints.
+    data : pinocchio.Data
+        A workspace for ``model``.
+    cache : dict
+        Derived, per-model lookups (e.g. the columns of J_i_j_in_k per reference frame).
+    assembly : Assembly or None
+        How a catalog arm was built; None for a URDF read as it is.
     """
 
     model: pin.Model
@@ -107,10 +162,12 @@ class Robot:
 
     @property
     def nq(self) -> int:
+        """Configuration size."""
         return self.model.nq
 
     @property
     def nv(self) -> int:
+        """Velocity size."""
         return self.model.nv
 
     @property
@@ -124,7 +181,21 @@ class Robot:
         return bool(self.cache.setdefault("vector_space", _is_vector_space(self.model)))
 
     def frame_id(self, frame: str | int) -> int:
-        """Pinocchio frame id of a frame given by name (``"E"``, ``"6"``, ``6`` or a URDF link)."""
+        """Pinocchio frame id of a frame given by name (``"E"``, ``"6"``, ``6`` or a URDF link).
+
+        Parameters
+        ----------
+        frame : str or int
+
+        Returns
+        -------
+        int
+
+        Raises
+        ------
+        UnknownFrameError
+            No frame of that name; the message lists the valid ones.
+        """
         key = str(frame)
         try:
             return self.frames[key]
@@ -133,11 +204,43 @@ class Robot:
             raise UnknownFrameError(f"unknown frame {frame!r}; valid frames: {valid}") from None
 
     def check_q(self, q, name: str = "q") -> np.ndarray:
-        """``q`` as a float array of shape (nq,), or a clear error."""
+        """``q`` as a float array of shape (nq,), or a clear error.
+
+        Parameters
+        ----------
+        q : array_like
+        name : str
+            What ``q`` is, for the message.
+
+        Returns
+        -------
+        numpy.ndarray, shape (nq,)
+
+        Raises
+        ------
+        ShapeError
+            Wrong shape, or not finite and real.
+        """
         return check_vector(q, self.nq, name)
 
     def check_v(self, v, name: str = "v") -> np.ndarray:
-        """``v`` as a float array of shape (nv,), or a clear error."""
+        """``v`` as a float array of shape (nv,), or a clear error.
+
+        Parameters
+        ----------
+        v : array_like
+        name : str
+            What ``v`` is, for the message.
+
+        Returns
+        -------
+        numpy.ndarray, shape (nv,)
+
+        Raises
+        ------
+        ShapeError
+            Wrong shape, or not finite and real.
+        """
         return check_vector(v, self.nv, name)
 
     @property
@@ -156,11 +259,31 @@ class Robot:
         return np.asarray(self.model.effortLimit)
 
     def neutral(self) -> np.ndarray:
-        """Pinocchio's neutral configuration, shape (nq,)."""
+        """Pinocchio's neutral configuration.
+
+        Returns
+        -------
+        numpy.ndarray, shape (nq,)
+        """
         return pin.neutral(self.model)
 
     def configuration(self, base=None, arm=None) -> np.ndarray:
-        """``nominal_q`` with the base and/or arm coordinates replaced (configuration space)."""
+        """``nominal_q`` with the base and/or arm coordinates replaced (configuration space).
+
+        Parameters
+        ----------
+        base : array_like, shape (base nq,), optional
+        arm : array_like, shape (arm nq,), optional
+
+        Returns
+        -------
+        numpy.ndarray, shape (nq,)
+
+        Raises
+        ------
+        ShapeError
+            A part of the wrong size, or not finite.
+        """
         q = self.nominal_q.copy()
         if base is not None:
             q[self.base_q] = check_vector(base, self.base_q.size, "base configuration")
@@ -169,7 +292,17 @@ class Robot:
         return q
 
     def random_configuration(self, rng: np.random.Generator) -> np.ndarray:
-        """Uniform within the joint limits (seeded by the caller's generator), shape (nq,)."""
+        """Uniform within the joint limits (seeded by the caller's generator); joints on a manifold
+        as :func:`sample_configuration`.
+
+        Parameters
+        ----------
+        rng : numpy.random.Generator
+
+        Returns
+        -------
+        numpy.ndarray, shape (nq,)
+        """
         if self.is_vector_space:
             return rng.uniform(self.lower_limits, self.upper_limits)
         return sample_configuration(self.model, rng)
@@ -220,12 +353,32 @@ def _frame_sort_key(name: str):
 
 
 def velocity_indices(model: pin.Model, joints) -> np.ndarray:
-    """Velocity indices of the named joints, in order."""
+    """Velocity indices of the named joints, in order.
+
+    Parameters
+    ----------
+    model : pinocchio.Model
+    joints : iterable of str
+
+    Returns
+    -------
+    numpy.ndarray of int
+    """
     return np.array([model.joints[model.getJointId(n)].idx_v + k for n in joints
                      for k in range(model.joints[model.getJointId(n)].nv)], dtype=int)
 
 
 def configuration_indices(model: pin.Model, joints) -> np.ndarray:
-    """Configuration indices of the named joints, in order."""
+    """Configuration indices of the named joints, in order.
+
+    Parameters
+    ----------
+    model : pinocchio.Model
+    joints : iterable of str
+
+    Returns
+    -------
+    numpy.ndarray of int
+    """
     return np.array([model.joints[model.getJointId(n)].idx_q + k for n in joints
                      for k in range(model.joints[model.getJointId(n)].nq)], dtype=int)

@@ -12,13 +12,39 @@ from inertial_dr.core.errors import URDFError
 
 @dataclass(frozen=True)
 class SemanticInfo:
+    """What the toolkit reads from an SRDF.
+
+    Parameters
+    ----------
+    groups : dict of str to tuple of str
+        Joint names per group (``"base"``, ``"arm"``, ...).
+    end_effector_link : str or None
+        The first end-effector's parent link.
+    states : dict of str to dict of str to float
+        Named configurations: joint values (rad, m) per ``<group_state>``.
+    """
+
     groups: dict[str, tuple[str, ...]] = field(default_factory=dict)
     end_effector_link: str | None = None
     states: dict[str, dict[str, float]] = field(default_factory=dict)
 
 
 def read_srdf(path: str | Path) -> SemanticInfo:
-    """Groups (by joint), the first end-effector's parent link, and group states of an SRDF."""
+    """Groups (by joint), the first end-effector's parent link, and group states of an SRDF.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+
+    Returns
+    -------
+    SemanticInfo
+
+    Raises
+    ------
+    URDFError
+        Unreadable or malformed XML, or a group-state value that is not a number.
+    """
     path = Path(path)
     try:
         root = ET.fromstring(path.read_text())

@@ -56,7 +56,25 @@ def _read_armature(root: ET.Element) -> dict[str, float]:
 
 
 def read_urdf(path: str | Path) -> tuple[pin.Model, ET.Element]:
-    """The Pinocchio model of a URDF file (armature applied) and its XML root."""
+    """The Pinocchio model of a URDF file (armature applied) and its XML root.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+
+    Returns
+    -------
+    model : pinocchio.Model
+    root : xml.etree.ElementTree.Element
+
+    Raises
+    ------
+    ModelFileNotFoundError
+        No such file.
+    URDFError
+        Malformed XML, a structure urdfdom would reject, physically inconsistent inertias, bad
+        transmissions, a model Pinocchio refuses, or no movable joint.
+    """
     urdf_path = Path(path)
     if not urdf_path.is_file():
         raise ModelFileNotFoundError(f"URDF file not found: {urdf_path}")

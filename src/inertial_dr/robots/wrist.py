@@ -52,16 +52,38 @@ def _largest_distance(point, lines) -> float:
 
 
 def fit_wrist_centre(model: pin.Model, wrist_joints, rng_seed: int = 0):
-    """Wrist geometry of three joints: (centre in the forearm frame (3,), miss distance m,
-    forearm joint id, axes offset m).
+    """Wrist geometry of three joints.
 
     The centre is the least-squares point of the axes over ``SAMPLES`` seeded configurations of
     the three wrist joints at once (neutral, then draws), fixed in the forearm; the miss distance
     is its largest distance to an axis over them (what the wrist joints' motion moves that point
-    by, per rad/s). The axes offset says how nearly
-    the axes meet in each configuration: the largest distance from that configuration's own
-    least-squares point to an axis, maximised over the configurations (UR5: 47.3 mm, half the
-    94.65 mm between its two axis crossings).
+    by, per rad/s). The axes offset says how nearly the axes meet in each configuration: the
+    largest distance from that configuration's own least-squares point to an axis, maximised
+    over the configurations (UR5: 47.3 mm, half the 94.65 mm between its two axis crossings).
+
+    Parameters
+    ----------
+    model : pinocchio.Model
+    wrist_joints : sequence of 3 str
+        The last three arm joints.
+    rng_seed : int
+        Seed of the sampled configurations.
+
+    Returns
+    -------
+    centre : numpy.ndarray, shape (3,)
+        In the forearm frame, m.
+    miss_distance : float
+        m.
+    forearm_id : int
+        Joint id of the forearm (the first wrist joint's parent).
+    axes_offset : float
+        m.
+
+    Raises
+    ------
+    URDFError
+        Not three joints, or a wrist joint that is not revolute.
     """
     if len(wrist_joints) != 3:
         raise URDFError(f"a wrist has three joints, got {list(wrist_joints)}")
@@ -85,7 +107,24 @@ def wrist_centre_frame(model: pin.Model, forearm_id: int, centre: np.ndarray, fr
     column for each, the wrist's with zero linear part): an existing frame of the last wrist link
     whose origin stays on the centre (e.g. the report's frame 9), or a new operational frame
     ``wrist_centre`` on that link. A frame of an earlier wrist link would do for the point but
-    not for the Jacobian: the last wrist joint does not move it."""
+    not for the Jacobian: the last wrist joint does not move it.
+
+    Parameters
+    ----------
+    model : pinocchio.Model
+        A new frame is added to it when none fits.
+    forearm_id : int
+        Joint id of the forearm.
+    centre : numpy.ndarray, shape (3,)
+        The centre in the forearm frame, m.
+    frames : dict of str to int
+        Frame ids by name; a new frame is added to it too.
+    wrist_joints : sequence of 3 str
+
+    Returns
+    -------
+    str
+    """
     data = model.createData()
     last = model.getJointId(wrist_joints[-1])
     rng = np.random.default_rng(1)

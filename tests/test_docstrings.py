@@ -26,6 +26,7 @@ CHECKED = [
     "inertial_dr.bases",
     "inertial_dr.control",
     "inertial_dr.sim",
+    "inertial_dr.stability",
     "inertial_dr.metrics",
     "inertial_dr.viz.plots",
 ]

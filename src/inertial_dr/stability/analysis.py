@@ -31,7 +31,25 @@ from inertial_dr.stability.validation import (CLASSIFICATION_RULE, VALIDATION_DU
 
 @dataclass(frozen=True)
 class StabilityResults:
-    """Everything the ``stability`` command writes (maps as rows, key numbers in ``summary``)."""
+    """Everything the ``stability`` command writes (maps as rows, key numbers in ``summary``).
+
+    Parameters
+    ----------
+    kinematic : StabilityMap
+        The kinematic map over (axis, k_c, δ).
+    dynamic : StabilityMap
+        The lifted multi-rate loop: the servo_gain 1 grid and the servo-gain grid.
+    single_rate : StabilityMap
+        The single-rate approximation on the servo_gain 1 grid.
+    validation : ValidationRuns or None
+        The nonlinear runs, if validated.
+    example_eigenvalues : numpy.ndarray of complex, shape (6,)
+        Eigenvalues of M_k at the Figure 3.2 example (pan 30°, K_c = I).
+    example_alpha_rad : float
+        Their largest rotation α, rad.
+    summary : dict
+        JSON-safe key numbers (boundaries, ranges, grids, agreement, runtime).
+    """
 
     kinematic: StabilityMap
     dynamic: StabilityMap  # lifted multi-rate loop, servo_gain 1 grid + servo-gain grid
@@ -44,8 +62,30 @@ class StabilityResults:
 
 def analyse(robot: Robot | None = None, scenario=None, *, quick: bool = False, validate: bool = True,
             progress=None) -> StabilityResults:
-    """The whole stability analysis on the nominal configuration of ``scenario``
-    (default: simulate.Scenario defaults). ``quick`` uses coarse grids (for tests/reports)."""
+    """The whole stability analysis on the nominal configuration of ``scenario``.
+
+    Parameters
+    ----------
+    robot : Robot, optional
+        Default: the scenario's robot.
+    scenario : Scenario, optional
+        Default: ``Scenario(duration_s=1.0)``.
+    quick : bool
+        Coarse grids and fewer validation runs (for tests and reports).
+    validate : bool
+        Run the validation by simulation.
+    progress : callable, optional
+        ``progress(message)`` at each stage; also shows a progress bar over the validation runs.
+
+    Returns
+    -------
+    StabilityResults
+
+    Raises
+    ------
+    ConfigurationError
+        The scenario has no law.
+    """
     scenario = scenario or Scenario(duration_s=1.0)
     robot = robot or robot_for(scenario)
     if scenario.law is None:
@@ -177,7 +217,18 @@ def analyse(robot: Robot | None = None, scenario=None, *, quick: bool = False, v
 
 
 def save_results(results: StabilityResults, out_dir) -> list:
-    """Write the CSVs (atomically) and ``stability_summary.json``; returns the paths."""
+    """Write the CSVs (atomically) and ``stability_summary.json`` (with provenance).
+
+    Parameters
+    ----------
+    results : StabilityResults
+    out_dir : str or pathlib.Path
+
+    Returns
+    -------
+    list of pathlib.Path
+        The files written.
+    """
     out = Path(out_dir)
     paths = [results.kinematic.save_csv(out / "stability_kinematic.csv"),
              results.dynamic.save_csv(out / "stability_dynamic.csv"),

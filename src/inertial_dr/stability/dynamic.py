@@ -35,9 +35,33 @@ def dynamic_map(robot: Robot, scenario, kc, delta_rad, axes=tuple(CART_ROTATION_
                 *, method: str = "lifted") -> StabilityMap:
     """Spectral radius (per J‡ period) of the linearised full loop over (axis, servo gain, δ, k_c).
 
-    ``method``: "lifted" (exact multi-rate) or "single_rate" (every block at the servo
-    period). Where no arm pose holds the end-effector at its desired pose (the platform
-    offset puts it out of reach) the radius is NaN and the point is not stable.
+    Where no arm pose holds the end-effector at its desired pose (the platform offset puts it
+    out of reach) the radius is NaN and the point is not stable.
+
+    Parameters
+    ----------
+    robot : Robot
+    scenario : Scenario
+        The loop to linearise (schedule, gains, sensor delay).
+    kc : float or array_like
+        Scalar gains.
+    delta_rad : float or array_like
+        Platform offsets, rad.
+    axes : sequence of str
+        Platform axes ("pan", "tilt").
+    servo_gains : sequence of float
+        Servo gain scales.
+    method : {"lifted", "single_rate"}
+        "lifted": exact multi-rate; "single_rate": every block at the servo period.
+
+    Returns
+    -------
+    StabilityMap
+
+    Raises
+    ------
+    ConfigurationError
+        An unknown method or axis.
     """
     _check_method(method)
     kc = np.atleast_1d(np.asarray(kc, dtype=float))
@@ -51,9 +75,24 @@ def dynamic_map(robot: Robot, scenario, kc, delta_rad, axes=tuple(CART_ROTATION_
 
 
 def boundary_cause(robot: Robot, scenario, delta, kc: float = 1.0) -> str:
-    """Why the full loop is not asymptotically stable at ``delta``: "unstable" (radius > 1),
-    "marginal (sigma_min well)" (radius 1: J‡ drops a singular direction, the error there is
-    left alone), "no equilibrium" (the desired pose is out of reach), or "stable"."""
+    """Why the full loop is not asymptotically stable at ``delta``.
+
+    Parameters
+    ----------
+    robot : Robot
+    scenario : Scenario
+    delta : array_like, shape (3,)
+        Platform offset [track m, pan rad, tilt rad].
+    kc : float
+        Scalar gain.
+
+    Returns
+    -------
+    str
+        "unstable" (radius > 1), "marginal (sigma_min well)" (radius 1: J‡ drops a singular
+        direction, the error there is left alone), "no equilibrium" (the desired pose is out of
+        reach), or "stable".
+    """
     try:
         r = float(linearize_loop(robot, scenario, delta).radius([kc])[0])
     except ConfigurationError:
@@ -66,8 +105,35 @@ def boundary_cause(robot: Robot, scenario, delta, kc: float = 1.0) -> str:
 def dynamic_boundary(robot: Robot, scenario, axis: str, kc: float = 1.0, *, sign: float = 1.0,
                      servo_gain: float = 1.0, step_deg: float = 2.5, max_deg: float = 85.0,
                      method: str = "lifted") -> float:
-    """The smallest |δ| (rad, on the side ``sign``) at which the linearised full loop with
-    K_c = k_c I stops being asymptotically stable (``method`` as in :func:`dynamic_map`)."""
+    """The smallest |δ| on the side ``sign`` at which the linearised full loop with K_c = k_c I
+    stops being asymptotically stable: a grid search refined by bisection.
+
+    Parameters
+    ----------
+    robot : Robot
+    scenario : Scenario
+    axis : {"pan", "tilt"}
+    kc : float
+        Scalar gain.
+    sign : float
+        +1 or −1: the side of δ searched.
+    servo_gain : float
+        Servo gain scale.
+    step_deg, max_deg : float
+        The search grid: 0 to ``max_deg`` in steps of ``step_deg``, degrees.
+    method : {"lifted", "single_rate"}
+        As in :func:`dynamic_map`.
+
+    Returns
+    -------
+    float
+        rad; NaN if the loop stays stable up to ``max_deg``.
+
+    Raises
+    ------
+    ConfigurationError
+        An unknown method or axis.
+    """
 
     _check_method(method)
 

@@ -90,12 +90,47 @@ def axis_offset(axis: str, d: float) -> np.ndarray:
 
 def platform_rotation(robot: Robot, eta) -> np.ndarray:
     """⁰ₘR(η): orientation of the mount frame m (the report's frame 3) for the base at η
-    (independent of the arm)."""
+    (independent of the arm).
+
+    Parameters
+    ----------
+    robot : Robot
+        A robot on the 3-joint cart.
+    eta : array_like, shape (3,)
+        Base configuration [track m, pan rad, tilt rad].
+
+    Returns
+    -------
+    numpy.ndarray, shape (3, 3)
+
+    Raises
+    ------
+    ShapeError
+        ``eta`` is not a finite 3-vector.
+    """
     return frame_pose(robot, robot.configuration(base=check_vector(eta, 3, "eta")), robot.roles.mount)[:3, :3]
 
 
 def disturbance_rotation(robot: Robot, eta0, delta) -> np.ndarray:
-    """⁰₃R(η0+δ) ³₀R(η0), the 3×3 rotation whose spectrum gives α in Eq. 3.42."""
+    """⁰₃R(η0+δ) ³₀R(η0), the 3×3 rotation whose spectrum gives α in Eq. 3.42.
+
+    Parameters
+    ----------
+    robot : Robot
+    eta0 : array_like, shape (3,)
+        Nominal base configuration.
+    delta : array_like, shape (3,)
+        Base offset δ [track m, pan rad, tilt rad].
+
+    Returns
+    -------
+    numpy.ndarray, shape (3, 3)
+
+    Raises
+    ------
+    ShapeError
+        ``eta0`` or ``delta`` is not a finite 3-vector.
+    """
     eta0 = check_vector(eta0, 3, "eta0")
     return platform_rotation(robot, eta0 + _check_delta(delta)) @ platform_rotation(robot, eta0).T
 
@@ -147,6 +182,23 @@ def closed_loop_system(M, dt: float = T_LAW_S) -> control.StateSpace:
     """Eq. 3.10 as a discrete-time python-control system: state ⁰u, input ⁰u_d.
 
     (The disturbance term Δv_k enters like a second input and does not change the poles.)
+
+    Parameters
+    ----------
+    M : array_like, shape (6, 6)
+        M_{k,k−1} (:func:`closed_loop_matrix`).
+    dt : float
+        Sample period, s (default: the law period).
+
+    Returns
+    -------
+    control.StateSpace
+        A = I − M, B = M, C = I, D = 0.
+
+    Raises
+    ------
+    ShapeError
+        ``M`` is not a finite 6×6 matrix.
     """
     M = np.asarray(M, dtype=float)
     if M.shape != (6, 6) or not np.all(np.isfinite(M)):
@@ -155,12 +207,31 @@ def closed_loop_system(M, dt: float = T_LAW_S) -> control.StateSpace:
 
 
 def spectral_radius(A) -> np.ndarray:
-    """max |eig| of a matrix or of each matrix in a batch (..., n, n)."""
+    """max |eig| of a matrix or of each matrix in a batch.
+
+    Parameters
+    ----------
+    A : array_like, shape (..., n, n)
+
+    Returns
+    -------
+    numpy.ndarray, shape (...)
+    """
     return np.abs(np.linalg.eigvals(np.asarray(A, dtype=float))).max(axis=-1)
 
 
 def eigen_rotation(eigenvalues) -> float:
-    """α = max |arg λ| over the non-zero eigenvalues (Eq. 3.13); 0 if all are zero."""
+    """α = max |arg λ| over the non-zero eigenvalues (Eq. 3.13); 0 if all are zero.
+
+    Parameters
+    ----------
+    eigenvalues : array_like of complex
+
+    Returns
+    -------
+    float
+        rad, in [0, π].
+    """
     lam = np.asarray(eigenvalues, dtype=complex).ravel()
     lam = lam[np.abs(lam) > _ZERO_EIGENVALUE]
     return float(np.abs(np.angle(lam)).max()) if lam.size else 0.0
@@ -168,14 +239,35 @@ def eigen_rotation(eigenvalues) -> float:
 
 def rho(alpha):
     """ρ(α) of Eq. 3.19: the distance from 0 to the disc boundary |λ − 1| = 1 along the ray
-    at angle α; equals 2 cos α for |α| < 90° and 0 beyond (see the module note)."""
+    at angle α; equals 2 cos α for |α| < 90° and 0 beyond (see the module note).
+
+    Parameters
+    ----------
+    alpha : float or array_like
+        rad.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        Shaped as ``alpha``.
+    """
     a = np.abs(np.asarray(alpha, dtype=float))
     out = np.where(a < math.pi / 2, 2.0 * np.cos(np.minimum(a, math.pi / 2)), 0.0)
     return float(out) if out.ndim == 0 else out
 
 
 def rho_eq_3_19(alpha):
-    """Eq. 3.19 exactly as printed, 2/√(tan²α + 1); for the test that it equals 2 cos α."""
+    """Eq. 3.19 exactly as printed, 2/√(tan²α + 1); for the test that it equals 2 cos α.
+
+    Parameters
+    ----------
+    alpha : float or array_like
+        rad.
+
+    Returns
+    -------
+    numpy.ndarray
+    """
     return 2.0 / np.sqrt(np.tan(np.asarray(alpha, dtype=float)) ** 2 + 1.0)
 
 
@@ -183,9 +275,17 @@ def rho_eq_3_19(alpha):
 class GainChoice:
     """The gain of Eq. 3.42–3.43 for a maximum platform deviation δ̄.
 
-    alpha_rad: largest eigenvalue rotation of ⁰₃R(η0+δ) ³₀R(η0) over the corners δ of the
-    box |δ_i| ≤ δ̄_i (the report evaluates δ = δ̄ only; the sign of each offset can matter);
-    kc: 2 cos α, the largest stable scalar gain; eigenvalues: the spectrum at the worst corner.
+    Parameters
+    ----------
+    alpha_rad : float
+        Largest eigenvalue rotation of ⁰₃R(η0+δ) ³₀R(η0) over the corners δ of the box
+        |δ_i| ≤ δ̄_i (the report evaluates δ = δ̄ only; the sign of each offset can matter), rad.
+    kc : float
+        2 cos α, the largest stable scalar gain.
+    eigenvalues : numpy.ndarray of complex, shape (3,)
+        The spectrum at the worst corner.
+    worst_delta : numpy.ndarray, shape (3,)
+        That corner δ.
     """
 
     alpha_rad: float
@@ -195,7 +295,26 @@ class GainChoice:
 
 
 def choose_gain(robot: Robot, eta0, delta_max) -> GainChoice:
-    """k_c = 2 cos α with α from the spectrum of ⁰₃R(η0+δ̄) ³₀R(η0) (Eq. 3.42–3.43)."""
+    """k_c = 2 cos α with α from the spectrum of ⁰₃R(η0+δ) ³₀R(η0) over the corners of the box
+    |δ| ≤ δ̄ (Eq. 3.42–3.43).
+
+    Parameters
+    ----------
+    robot : Robot
+    eta0 : array_like, shape (3,)
+        Nominal base configuration.
+    delta_max : array_like, shape (3,)
+        δ̄ [track m, pan rad, tilt rad] (signs ignored).
+
+    Returns
+    -------
+    GainChoice
+
+    Raises
+    ------
+    ShapeError
+        ``eta0`` or ``delta_max`` is not a finite 3-vector.
+    """
     eta0 = check_vector(eta0, 3, "eta0")
     delta_max = np.abs(_check_delta(delta_max, "delta_max"))
     best = None
@@ -211,7 +330,26 @@ def choose_gain(robot: Robot, eta0, delta_max) -> GainChoice:
 
 def check_gain(Kc, robot: Robot, eta0, delta_max) -> bool:
     """True if K_c meets Eq. 3.36 for disturbances up to δ̄; otherwise warn
-    (:class:`UnstableGainWarning`, with the bound) and return False."""
+    (:class:`UnstableGainWarning`, with the bound) and return False.
+
+    Parameters
+    ----------
+    Kc : float or array_like, shape (6, 6)
+    robot : Robot
+    eta0 : array_like, shape (3,)
+        Nominal base configuration.
+    delta_max : array_like, shape (3,)
+        δ̄ [track m, pan rad, tilt rad].
+
+    Returns
+    -------
+    bool
+
+    Raises
+    ------
+    ConfigurationError
+        ``Kc`` is not a valid gain (:func:`~inertial_dr.control.laws.check_gain_matrix`).
+    """
     Kc = check_gain_matrix(Kc)
     choice = choose_gain(robot, eta0, delta_max)
     sigma = float(np.linalg.norm(Kc, 2))
@@ -228,9 +366,31 @@ def check_gain(Kc, robot: Robot, eta0, delta_max) -> bool:
 
 
 def unit_gain_matrices(robot: Robot, theta, eta0, axis: str, delta_rad, *, law: KinematicLaw | None = None) -> np.ndarray:
-    """M_k with K_c = I for a batch of offsets δ on one platform axis, (n_delta, 6, 6).
+    """M_k with K_c = I for a batch of offsets δ on one platform axis.
 
     J J‡ depends on θ only, so it is computed once; only ⁰₃R(η0+δ) changes with δ.
+
+    Parameters
+    ----------
+    robot : Robot
+    theta : array_like
+        Arm configuration coordinates.
+    eta0 : array_like, shape (3,)
+        Nominal base configuration.
+    axis : {"pan", "tilt"}
+    delta_rad : float or array_like, shape (n_delta,)
+        Offsets on ``axis``, rad.
+    law : KinematicLaw, optional
+        Whose inverse (default J‡).
+
+    Returns
+    -------
+    numpy.ndarray, shape (n_delta, 6, 6)
+
+    Raises
+    ------
+    ConfigurationError
+        An unknown axis.
     """
     eta0 = check_vector(eta0, 3, "eta0")
     i = _axis_index(axis)
@@ -245,10 +405,29 @@ def unit_gain_matrices(robot: Robot, theta, eta0, axis: str, delta_rad, *, law: 
 
 
 def kinematic_radius(robot: Robot, theta, eta0, axis: str, kc, delta_rad, *, law: KinematicLaw | None = None) -> np.ndarray:
-    """Spectral radius of I − k_c M_k(δ) over the grid, shape (n_delta, n_kc).
+    """Spectral radius of I − k_c M_k(δ) over the grid.
 
     M_k is linear in k_c for K_c = k_c I, so eig(I − k_c M) = 1 − k_c eig(M): one batched
     eig over δ, then broadcasting over k_c.
+
+    Parameters
+    ----------
+    robot : Robot
+    theta : array_like
+        Arm configuration coordinates.
+    eta0 : array_like, shape (3,)
+        Nominal base configuration.
+    axis : {"pan", "tilt"}
+    kc : float or array_like, shape (n_kc,)
+        Scalar gains.
+    delta_rad : float or array_like, shape (n_delta,)
+        Offsets on ``axis``, rad.
+    law : KinematicLaw, optional
+        Whose inverse (default J‡).
+
+    Returns
+    -------
+    numpy.ndarray, shape (n_delta, n_kc)
     """
     lam = np.linalg.eigvals(unit_gain_matrices(robot, theta, eta0, axis, delta_rad, law=law))
     kc = np.atleast_1d(np.asarray(kc, dtype=float))
@@ -259,7 +438,28 @@ def kinematic_map(
     robot: Robot, theta, eta0, kc, delta_rad, axes=tuple(CART_ROTATION_AXES), *, law: KinematicLaw | None = None
 ) -> StabilityMap:
     """The kinematic stability map over (k_c, δ) for each platform axis (servo_gain = 1,
-    i.e. the perfect servo of Eq. 3.7)."""
+    i.e. the perfect servo of Eq. 3.7).
+
+    Parameters
+    ----------
+    robot : Robot
+    theta : array_like
+        Arm configuration coordinates.
+    eta0 : array_like, shape (3,)
+        Nominal base configuration.
+    kc : float or array_like
+        Scalar gains.
+    delta_rad : float or array_like
+        Offsets, rad.
+    axes : sequence of str
+        Platform axes ("pan", "tilt").
+    law : KinematicLaw, optional
+        Whose inverse (default J‡).
+
+    Returns
+    -------
+    StabilityMap
+    """
     kc = np.atleast_1d(np.asarray(kc, dtype=float))
     delta_rad = np.atleast_1d(np.asarray(delta_rad, dtype=float))
     return StabilityMap.concatenate(
@@ -270,7 +470,17 @@ def kinematic_map(
 
 def analytic_boundary_kc(delta_rad):
     """The boundary k_c = 2 cos δ (Eq. 3.42–3.43 for a rotation δ about one axis, whose
-    eigenvalues are e^{±iδ}); 0 beyond 90°."""
+    eigenvalues are e^{±iδ}); 0 beyond 90°.
+
+    Parameters
+    ----------
+    delta_rad : float or array_like
+        rad.
+
+    Returns
+    -------
+    float or numpy.ndarray
+    """
     return rho(delta_rad)
 
 
@@ -278,8 +488,34 @@ def kinematic_boundary(
     robot: Robot, theta, eta0, axis: str, kc: float = 1.0, *, law: KinematicLaw | None = None,
     xtol_rad: float = 1e-9
 ) -> float:
-    """The smallest δ > 0 (rad) at which I − k_c M_k(δ) reaches spectral radius 1, by bisection
-    on [0, 90°]. Raises ConfigurationError if the loop is unstable at δ = 0 or stable at 90°."""
+    """The smallest δ > 0 at which I − k_c M_k(δ) reaches spectral radius 1, by bisection on
+    [0, 90°].
+
+    Parameters
+    ----------
+    robot : Robot
+    theta : array_like
+        Arm configuration coordinates.
+    eta0 : array_like, shape (3,)
+        Nominal base configuration.
+    axis : {"pan", "tilt"}
+    kc : float
+        Scalar gain.
+    law : KinematicLaw, optional
+        Whose inverse (default J‡).
+    xtol_rad : float
+        Bisection tolerance, rad.
+
+    Returns
+    -------
+    float
+        δ, rad.
+
+    Raises
+    ------
+    ConfigurationError
+        The loop is unstable at δ = 0 or stable at 90°.
+    """
 
     def f(d):
         return float(kinematic_radius(robot, theta, eta0, axis, [kc], [d], law=law)[0, 0]) - 1.0

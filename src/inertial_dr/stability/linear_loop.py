@@ -115,16 +115,41 @@ def equilibrium_arm_pose(robot: Robot, eta, theta_start, T_0_E_desired, *, tol: 
 
 @dataclass(frozen=True, eq=False)
 class LinearLoop:
-    """The linearised sampled-data loop at one base offset δ (see the module note).
-
-    ``G1`` is the law's linearisation for K_c = I (Δθ_d = k_c G1 e; the derivative of the
-    inverse multiplies e* = 0 and drops out).
+    """The linearised sampled-data loop at one base offset δ (see the module note); made by
+    :func:`linearize_loop`.
 
     Stacked state (deviations from the equilibrium): Q, V plant (tangent, nv each); TAU torques
     held since the last servo tick; SP, SF, SI the joint servo's previous sample, filtered
     velocity and integral (nv each, arm and base stacked as in the simulation); ENC the arm
     encoder value of the last servo tick (what the law reads); SR0..SRm sensor readings in flight
     (SRm is the one the law uses); IS, IT start and target of the setpoint ramp.
+
+    Parameters
+    ----------
+    robot : Robot
+    delta : numpy.ndarray, shape (3,)
+        The base offset [track m, pan rad, tilt rad].
+    q_eq : numpy.ndarray, shape (nq,)
+        Equilibrium: base at η0 + δ, arm at θ*.
+    tau_eq : numpy.ndarray, shape (nv,)
+        g(q_eq), N·m (N).
+    plant : control.StateSpace
+        The continuous plant, 2 nv states (:func:`linearize_plant`).
+    J_pose : numpy.ndarray, shape (6, nv)
+        d[p; φ] of the tool in the world per dq (the sensor).
+    G1 : numpy.ndarray, shape (n_arm, 6)
+        The law's linearisation for K_c = I (Δθ_d = k_c G1 e; the derivative of the inverse
+        multiplies e* = 0 and drops out).
+    arm_mass : numpy.ndarray, shape (n_arm, n_arm)
+        diag M or M of the arm at (η0, θ*), the servo's scaling.
+    arm_torque_gradient : numpy.ndarray, shape (n_arm, n_arm)
+        ∂(S(η0, ·) u* + g(η0, ·))/∂θ at θ*, S the scaling.
+    arm_gains, base_gains : PIDGains
+    schedule : Schedule
+    delay_samples : int
+        Sensor delay, in sensor samples.
+    saturated : bool
+        The equilibrium torque exceeds the effort limits (saturation is not modelled).
     """
 
     robot: Robot
@@ -155,6 +180,7 @@ class LinearLoop:
 
     @property
     def n_states(self) -> int:
+        """Size of the stacked state."""
         return self._layout()[1]
 
     @property
@@ -236,20 +262,55 @@ class LinearLoop:
         return Z
 
     def monodromy(self, kc) -> np.ndarray:
-        """Φ(k_c): the state transition over one hyperperiod, shape (n_kc, n, n)."""
+        """Φ(k_c): the state transition over one hyperperiod.
+
+        Parameters
+        ----------
+        kc : float or array_like, shape (n_kc,)
+            Scalar gains.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_kc, n_states, n_states)
+        """
         kc = np.atleast_1d(np.asarray(kc, dtype=float))
         n = self.n_states
         Z = np.broadcast_to(np.eye(n), (kc.size, n, n)).copy()
         return self._apply(Z, kc, self._events(), {})
 
     def radius(self, kc) -> np.ndarray:
-        """Spectral radius per law period, ρ(Φ)^(T_law / T_hyper), for each k_c."""
+        """Spectral radius per law period, ρ(Φ)^(T_law / T_hyper), for each k_c.
+
+        Parameters
+        ----------
+        kc : float or array_like, shape (n_kc,)
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_kc,)
+        """
         r = spectral_radius(self.monodromy(kc))
         return r ** (self.schedule.law_ticks / self.hyperperiod_ticks)
 
     def simulate_linear(self, z0, kc: float, n_hyperperiods: int = 1):
-        """Run the linear model from deviation state z0; returns (ticks, J_pose dq) at each
-        sensor sample (before the sample is taken), for comparison with the simulation."""
+        """Run the linear model from a deviation state, for comparison with the simulation.
+
+        Parameters
+        ----------
+        z0 : array_like, shape (n_states,)
+            Initial deviation (:meth:`initial_deviation`).
+        kc : float
+            Scalar gain.
+        n_hyperperiods : int
+            Length of the run.
+
+        Returns
+        -------
+        ticks : numpy.ndarray of int, shape (n_samples,)
+            Base tick of each sensor sample.
+        poses : numpy.ndarray, shape (n_samples, 6)
+            J_pose dq at each sample (before the sample is taken): tool deviation, m and rad.
+        """
         L, n, _ = self._layout()
         Z = np.asarray(z0, dtype=float).reshape(1, n, 1).copy()
         kcs = np.array([float(kc)])
@@ -267,7 +328,17 @@ class LinearLoop:
 
     def initial_deviation(self, scenario: Scenario) -> np.ndarray:
         """The deviation from this equilibrium of the simulation's initial state for ``scenario``
-        (at rest at (η0, θ0), the servo's integrators as the simulation sets them)."""
+        (at rest at (η0, θ0), the servo's integrators as the simulation sets them).
+
+        Parameters
+        ----------
+        scenario : Scenario
+            The scenario the loop was linearised from.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_states,)
+        """
         robot = self.robot
         L, n, m = self._layout()
         z = np.zeros(n)

@@ -22,10 +22,24 @@ STABLE_BELOW = 1.0 - MARGINAL_TOL
 
 @dataclass(frozen=True)
 class StabilityMap:
-    """One row per grid point (the CSV columns), flat arrays of equal length.
+    """One row per grid point (the CSV columns), flat arrays of equal length N; stable ⇔
+    radius < 1.
 
-    ``spectral_radius`` is per J‡ period (for the dynamic loop: the per-period equivalent
-    of the lifted monodromy matrix, see :func:`inertial_dr.stability.dynamic.dynamic_map`); stable ⇔ radius < 1.
+    Parameters
+    ----------
+    axis : numpy.ndarray of str, shape (N,)
+        Platform axis ("pan"/"tilt").
+    kc : numpy.ndarray, shape (N,)
+        Scalar gain k_c (K_c = k_c I).
+    delta_deg : numpy.ndarray, shape (N,)
+        Platform offset δ, degrees.
+    servo_gain : numpy.ndarray, shape (N,)
+        Servo gain scale.
+    spectral_radius : numpy.ndarray, shape (N,)
+        Per J‡ period (for the dynamic loop: the per-period equivalent of the lifted
+        monodromy matrix, see :func:`inertial_dr.stability.dynamic.dynamic_map`); NaN where
+        there is no equilibrium.
+    stable : numpy.ndarray of bool, shape (N,)
     """
 
     axis: np.ndarray
@@ -41,7 +55,27 @@ class StabilityMap:
         return len(self.kc)
 
     def select(self, axis: str, servo_gain: float = 1.0):
-        """(kc values, delta_deg values, radius[n_delta, n_kc]) for one axis and servo gain."""
+        """One axis and servo gain of the map as a grid.
+
+        Parameters
+        ----------
+        axis : str
+        servo_gain : float
+
+        Returns
+        -------
+        kc : numpy.ndarray, shape (n_kc,)
+            Sorted gains.
+        delta_deg : numpy.ndarray, shape (n_delta,)
+            Sorted offsets, degrees.
+        radius : numpy.ndarray, shape (n_delta, n_kc)
+            NaN where the map has no point.
+
+        Raises
+        ------
+        ConfigurationError
+            No points for that axis and servo gain.
+        """
         m = (self.axis == axis) & np.isclose(self.servo_gain, servo_gain)
         if not np.any(m):
             raise ConfigurationError(f"no grid points for axis {axis!r} and servo gain {servo_gain}")
@@ -51,17 +85,42 @@ class StabilityMap:
         return kc, dd, radius
 
     def csv_text(self) -> str:
+        """The map as CSV, a header of :attr:`COLUMNS` and one line per row.
+
+        Returns
+        -------
+        str
+        """
         lines = [",".join(self.COLUMNS)]
         for a, k, d, g, r, s in zip(self.axis, self.kc, self.delta_deg, self.servo_gain, self.spectral_radius, self.stable):
             lines.append(f"{a},{k:.6g},{d:.6g},{g:.6g},{r:.9g},{int(bool(s))}")
         return "\n".join(lines) + "\n"
 
     def save_csv(self, path):
-        """Write :meth:`csv_text` to ``path`` atomically; returns the path."""
+        """Write :meth:`csv_text` to ``path`` atomically.
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+
+        Returns
+        -------
+        pathlib.Path
+        """
         return atomic_write_text(path, self.csv_text())
 
     @staticmethod
     def concatenate(maps) -> "StabilityMap":
+        """The rows of several maps, in order, as one map.
+
+        Parameters
+        ----------
+        maps : iterable of StabilityMap
+
+        Returns
+        -------
+        StabilityMap
+        """
         maps = list(maps)
         return StabilityMap(*(np.concatenate([getattr(m, c) for m in maps]) for c in StabilityMap.COLUMNS))
 

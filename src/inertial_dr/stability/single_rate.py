@@ -24,6 +24,20 @@ def single_rate_loop(loop: LinearLoop, kc: float, period_s: float | None = None)
     target from the encoder value of the previous tick, the servo tracks the previous target
     (the interpolation ramp is one period long, so it has just reached it).
     With every block at T, this equals the lifted model for Schedule(T, 1, 1, 1).
+
+    Parameters
+    ----------
+    loop : LinearLoop
+        The linearised loop.
+    kc : float
+        Scalar gain k_c.
+    period_s : float, optional
+        T, s.
+
+    Returns
+    -------
+    control.StateSpace
+        Discrete-time, period T, no inputs, outputs the joint deviations q1..qn.
     """
     T = loop.schedule.servo_period_s if period_s is None else float(period_s)
     robot = loop.robot
@@ -75,6 +89,17 @@ def single_rate_radius(loop: LinearLoop, kc, period_s: float | None = None) -> n
 
     The closed-loop matrix is affine in k_c (the law has no feedthrough), so two
     interconnections give A(k_c) = A(0) + k_c (A(1) − A(0)) and one batched eig does the rest.
+
+    Parameters
+    ----------
+    loop : LinearLoop
+    kc : float or array_like, shape (n_kc,)
+    period_s : float, optional
+        T, s (default: the servo period).
+
+    Returns
+    -------
+    numpy.ndarray, shape (n_kc,)
     """
     T = loop.schedule.servo_period_s if period_s is None else float(period_s)
     A0 = np.asarray(single_rate_loop(loop, 0.0, T).A)

@@ -30,7 +30,21 @@ CLASSIFICATION_RULE = (
 
 
 def classify_run(result=None, error: Exception | None = None) -> tuple[bool, str]:
-    """(converged, reason) for a :class:`~inertial_dr.simulate.SimResult` or a divergence."""
+    """Classify a run by :data:`CLASSIFICATION_RULE`.
+
+    Parameters
+    ----------
+    result : SimResult, optional
+        The run (:class:`~inertial_dr.sim.result.SimResult`).
+    error : Exception, optional
+        Its divergence, if it diverged.
+
+    Returns
+    -------
+    converged : bool
+    reason : str
+        Why, with the numbers.
+    """
     if error is not None or result is None:
         when = getattr(error, "time_s", None)
         return False, f"diverged at t = {when:.2f} s" if when is not None else "diverged"
@@ -47,14 +61,48 @@ def classify_run(result=None, error: Exception | None = None) -> tuple[bool, str
 
 
 def ramped_offset(axis: str, delta: float, ramp_s: float):
-    """A disturbance that brings ``axis`` to ``delta`` along a raised cosine over ``ramp_s`` and holds it."""
+    """A disturbance that brings ``axis`` to ``delta`` along a raised cosine over ``ramp_s`` and holds it.
+
+    Parameters
+    ----------
+    axis : str
+        The cart joint ("pan", "tilt").
+    delta : float
+        Final offset, rad.
+    ramp_s : float
+        Ramp duration, s.
+
+    Returns
+    -------
+    Sampled
+    """
     t = np.linspace(0.0, ramp_s, 41)
     return Sampled(t, delta * (0.5 - 0.5 * np.cos(np.pi * t / ramp_s)), joint=axis)
 
 
 @dataclass(frozen=True)
 class ValidationRuns:
-    """Nonlinear runs at grid points, with both predictions (flat arrays, one per run)."""
+    """Nonlinear runs at grid points, with both predictions (flat arrays, one entry per run).
+
+    Parameters
+    ----------
+    axis : numpy.ndarray of str
+        Platform axis.
+    kc : numpy.ndarray
+        Scalar gain.
+    delta_deg : numpy.ndarray
+        Platform offset, degrees.
+    servo_gain : numpy.ndarray
+        Servo gain scale.
+    kinematic_stable, dynamic_stable : numpy.ndarray of bool
+        The predictions.
+    dynamic_radius : numpy.ndarray
+        The full loop's spectral radius per law period (NaN: no equilibrium).
+    converged : numpy.ndarray of bool
+        The outcome (:func:`classify_run`).
+    reason : numpy.ndarray of str
+        Why.
+    """
 
     axis: np.ndarray
     kc: np.ndarray
@@ -70,12 +118,30 @@ class ValidationRuns:
                "converged", "reason")
 
     def agreement(self, which: str, axis: str | None = None) -> float:
-        """Percentage of runs whose outcome matches the ``which`` ("kinematic"/"dynamic") prediction."""
+        """Percentage of runs whose outcome matches a prediction.
+
+        Parameters
+        ----------
+        which : {"kinematic", "dynamic"}
+        axis : str, optional
+            Only this axis's runs.
+
+        Returns
+        -------
+        float
+            NaN when there are no runs on ``axis``.
+        """
         pred = self.kinematic_stable if which == "kinematic" else self.dynamic_stable
         m = np.ones(self.kc.size, bool) if axis is None else self.axis == axis
         return float(100.0 * np.mean(pred[m] == self.converged[m])) if np.any(m) else math.nan
 
     def csv_text(self) -> str:
+        """The runs as CSV, a header of :attr:`COLUMNS` and one line per run.
+
+        Returns
+        -------
+        str
+        """
         lines = [",".join(self.COLUMNS)]
         for row in zip(*(getattr(self, c) for c in self.COLUMNS)):
             a, k, d, g, ks, ds, r, c, why = row
@@ -89,12 +155,30 @@ BATCH = 10
 
 def validate_by_simulation(robot: Robot, scenario, points, *, duration_s: float = VALIDATION_DURATION_S,
                            ramp_s: float = VALIDATION_RAMP_S, progress=None) -> ValidationRuns:
-    """Simulate each (axis, δ rad, k_c) of ``points`` (in lockstep batches, ``simulate_batch``)
-    and classify it.
+    """Simulate each (axis, δ, k_c) of ``points`` (in lockstep batches of :data:`BATCH`,
+    ``simulate_batch``) and classify it.
 
     The platform offset is ramped in smoothly over ``ramp_s`` (a raised cosine) and then held,
     so the run tests the stability of the equilibrium at η0 + δ rather than the response to
     an impulsive step. Both predictions are evaluated at the same points.
+
+    Parameters
+    ----------
+    robot : Robot
+    scenario : Scenario
+        The scenario to vary (its law's K_c is replaced per point).
+    points : sequence of (str, float, float)
+        (axis, δ in rad, k_c).
+    duration_s : float
+        Length of each run, s.
+    ramp_s : float
+        Ramp duration, s.
+    progress : callable, optional
+        ``progress(done, total)`` after each batch.
+
+    Returns
+    -------
+    ValidationRuns
     """
     predictions, runs = [], []
     for axis, d, kc in points:

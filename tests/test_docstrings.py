@@ -20,8 +20,13 @@ griffe = pytest.importorskip("griffe")
 
 CHECKED = [
     "inertial_dr.core",
+    "inertial_dr.robots",
     "inertial_dr.kinematics",
-    "inertial_dr.bases.disturbances",
+    "inertial_dr.inverses",
+    "inertial_dr.bases",
+    "inertial_dr.control",
+    "inertial_dr.sim",
+    "inertial_dr.stability",
     "inertial_dr.metrics",
     "inertial_dr.viz.plots",
 ]

@@ -60,9 +60,10 @@ nav:
       - inverses: api/inverses.md
       - bases: api/bases.md
       - control: api/control.md
+      - control.laws: api/laws.md
       - sim: api/sim.md
       - stability: api/stability.md
-      - studies.cirsse130: api/studies.md
+      - studies: api/studies.md
       - viz: api/viz.md
       - bench: api/bench.md
       - metrics, sweep, cli: api/tools.md

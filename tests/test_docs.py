@@ -4,12 +4,15 @@ so a renamed module or heading fails here, before the site build."""
 
 from __future__ import annotations
 
+import ast
 import importlib
 import importlib.util
 import re
 from pathlib import Path
 
 import pytest
+
+import inertial_dr
 
 yaml = pytest.importorskip("yaml")
 
@@ -28,6 +31,7 @@ def _nav_pages(nav) -> list[str]:
 PAGES = _nav_pages(yaml.safe_load((ROOT / "mkdocs.yml").read_text())["nav"])
 IDENTIFIERS = sorted({m for p in PAGES if (DOCS / p).is_file()
                       for m in re.findall(r"^::: ([\w.]+)", (DOCS / p).read_text(), re.M)})
+PACKAGE = Path(inertial_dr.__file__).parent
 INCLUDED = sorted({h for p in DOCS.rglob("*.md") for h in re.findall(r"^<!-- README: (.+?) -->$", p.read_text(), re.M)})
 
 
@@ -51,6 +55,48 @@ def test_api_reference_renders_an_existing_module(identifier):
 
 def test_the_api_reference_covers_the_core_packages():
     assert {"inertial_dr.core.provenance", "inertial_dr.kinematics.jacobians", "inertial_dr.viz.plots"} <= set(IDENTIFIERS)
+
+
+def _public_names(source: str) -> list[str]:
+    """Names a module defines at top level (functions, classes, assignments) without a leading
+    underscore; re-exports (imports) do not count, they are documented where they are defined."""
+    names = []
+    for node in ast.parse(source).body:
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+            names.append(node.name)
+        elif isinstance(node, ast.Assign):
+            names += [t.id for t in node.targets if isinstance(t, ast.Name)]
+        elif isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
+            names.append(node.target.id)
+    return [n for n in names if not n.startswith("_")]
+
+
+def _public_modules() -> dict[str, list[str]]:
+    """Every importable module of the package outside private ones (``_kernels``, ``__main__``)
+    that defines a public name → those names."""
+    found = {}
+    for path in sorted(PACKAGE.rglob("*.py")):
+        parts = ("inertial_dr",) + path.relative_to(PACKAGE).with_suffix("").parts
+        parts = parts[:-1] if parts[-1] == "__init__" else parts
+        if any(p.startswith("_") for p in parts):
+            continue
+        names = _public_names(path.read_text(encoding="utf-8"))
+        if names:
+            found[".".join(parts)] = names
+    return found
+
+
+def test_the_public_module_finder_sees_modules_and_skips_private_ones():
+    modules = _public_modules()
+    assert {"inertial_dr.sweep", "inertial_dr.control.laws", "inertial_dr.sim.batch"} <= set(modules)
+    assert "default_law" in modules["inertial_dr.control.laws"]
+    assert not [m for m in modules if "._" in m]
+    assert _public_names("from x import y\n_a = 1\nB = 2\nclass C: pass\ndef _d(): pass\n") == ["B", "C"]
+
+
+def test_every_module_with_a_public_name_has_an_api_page():
+    missing = sorted(set(_public_modules()) - set(IDENTIFIERS))
+    assert missing == [], f"modules with public names but no '::: module' line in docs/api/*.md: {missing}"
 
 
 @pytest.mark.parametrize("heading", INCLUDED)

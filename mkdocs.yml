@@ -12,6 +12,11 @@ theme:
 
 hooks:
   - docs/hooks/readme_sections.py
+  - docs/hooks/examples.py
+
+# strict turns these into failures: a link to a missing page or anchor
+validation:
+  anchors: warn
 
 exclude_docs: |
   hooks/
@@ -45,6 +50,7 @@ markdown_extensions:
 nav:
   - Home: index.md
   - Guide:
+      - Examples: examples.md
       - Notebooks, plots and provenance: notebooks.md
       - Command line: cli.md
       - Viewing a run: viewer.md

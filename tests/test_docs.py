@@ -99,6 +99,20 @@ def test_every_module_with_a_public_name_has_an_api_page():
     assert missing == [], f"modules with public names but no '::: module' line in docs/api/*.md: {missing}"
 
 
+def test_every_example_notebook_is_shown_on_the_examples_page():
+    shown = re.findall(r"^<!-- EXAMPLE: (\S+) -->$", (DOCS / "examples.md").read_text(), re.M)
+    on_disk = sorted(p.name for p in (ROOT / "examples").glob("[0-9][0-9]_*.py"))
+    assert on_disk and shown == on_disk and "examples.md" in PAGES
+
+
+def test_the_examples_hook_splits_percent_cells():
+    spec = importlib.util.spec_from_file_location("examples_hook", DOCS / "hooks" / "examples.py")
+    hook = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(hook)
+    source = "# ---\n# jupyter: {}\n# ---\n\n# %% [markdown]\n# # Title\n#\n# Text.\n\n# %%\nx = 1  # %% not a cell\n\n# %%\n"
+    assert hook.cells(source) == [("markdown", "# Title\n\nText."), ("code", "x = 1  # %% not a cell")]
+
+
 @pytest.mark.parametrize("heading", INCLUDED)
 def test_included_readme_section_exists(heading):
     assert f"## {heading}" in (ROOT / "README.md").read_text().splitlines()

@@ -22,7 +22,7 @@
 # * **J†** (`jdagger`, the thresholded SVD pseudoinverse) works for any arm: the UR5, whose
 #   wrist axes do not meet, and the 7-DOF Franka Panda.
 #
-# Each arm takes the report's 10° pan step; then the errors are compared.
+# Each arm takes the report's 10° pan step; the errors are compared at the end.
 
 # %%
 # %matplotlib inline
@@ -60,9 +60,6 @@ def summary(label, run):
 for arm, run in runs.items():
     print(summary(arm, run))
 
-# %%
-error_figure(runs, "10° pan step: UR5 (J†) and Kinova (J‡)", "arms_step_10deg.png")
-
 # %% [markdown]
 # ## A 7-DOF arm: the Panda, with the full-inertia servo
 #
@@ -81,3 +78,11 @@ except ConfigurationError as refused:
 
 runs["panda"] = simulate(step.with_(servo_inertia="full"), panda)
 print(summary("panda (servo_inertia='full')", runs["panda"]))
+
+# %% [markdown]
+# ## The errors side by side
+#
+# Each arm's error through the same step (one colour per arm), as in the report's Figure 5.1.
+
+# %%
+error_figure(runs, "10° pan step: UR5 (J†), Kinova (J‡), Panda (J†, full-inertia servo)", "arms_step_10deg.png")

@@ -72,4 +72,5 @@ nav:
       - studies: api/studies.md
       - viz: api/viz.md
       - bench: api/bench.md
-      - metrics, sweep, cli: api/tools.md
+      - sweep: api/sweep.md
+      - metrics, cli: api/tools.md

@@ -99,6 +99,26 @@ def test_every_module_with_a_public_name_has_an_api_page():
     assert missing == [], f"modules with public names but no '::: module' line in docs/api/*.md: {missing}"
 
 
+def _exported_aliases(source: str) -> set[str]:
+    """Names a module's ``__all__`` lists but that it does not define itself (re-exports)."""
+    exported = set()
+    for node in ast.parse(source).body:
+        if isinstance(node, ast.Assign) and any(getattr(t, "id", None) == "__all__" for t in node.targets):
+            exported = set(ast.literal_eval(node.value))
+    return exported - set(_public_names(source))
+
+
+def test_package_pages_render_their_own_members_only():
+    """griffe renders a package's ``__all__`` re-exports as members: a package page that does
+    not list its ``members`` would document each re-exported class a second time."""
+    text = "".join((DOCS / p).read_text() for p in PAGES if p.startswith("api/"))
+    unrestricted = [m for m in IDENTIFIERS
+                    if (PACKAGE.parent / m.replace(".", "/") / "__init__.py").is_file()
+                    and _exported_aliases((PACKAGE.parent / m.replace(".", "/") / "__init__.py").read_text())
+                    and not re.search(rf"^::: {re.escape(m)}\n    options:\n      members:", text, re.M)]
+    assert unrestricted == []
+
+
 def test_every_example_notebook_is_shown_on_the_examples_page():
     shown = re.findall(r"^<!-- EXAMPLE: (\S+) -->$", (DOCS / "examples.md").read_text(), re.M)
     on_disk = sorted(p.name for p in (ROOT / "examples").glob("[0-9][0-9]_*.py"))

@@ -12,6 +12,11 @@ theme:
 
 hooks:
   - docs/hooks/readme_sections.py
+  - docs/hooks/examples.py
+
+# strict turns these into failures: a link to a missing page or anchor
+validation:
+  anchors: warn
 
 exclude_docs: |
   hooks/
@@ -45,6 +50,7 @@ markdown_extensions:
 nav:
   - Home: index.md
   - Guide:
+      - Examples: examples.md
       - Notebooks, plots and provenance: notebooks.md
       - Command line: cli.md
       - Viewing a run: viewer.md
@@ -60,9 +66,11 @@ nav:
       - inverses: api/inverses.md
       - bases: api/bases.md
       - control: api/control.md
+      - control.laws: api/laws.md
       - sim: api/sim.md
       - stability: api/stability.md
-      - studies.cirsse130: api/studies.md
+      - studies: api/studies.md
       - viz: api/viz.md
       - bench: api/bench.md
-      - metrics, sweep, cli: api/tools.md
+      - sweep: api/sweep.md
+      - metrics, cli: api/tools.md

@@ -97,3 +97,16 @@ def test_stacked_servo_equals_the_separate_arm_and_platform_servos(rng):
                                    rtol=1e-14)
     with pytest.raises(ConfigurationError, match="cover every joint"):
         PIDServo.stacked([(slice(0, 3), plat)], T, q0)
+
+
+def test_servo_loop_radius_is_the_poles_largest_modulus_and_its_memory_is_not_shared():
+    from inertial_dr.control.servo import servo_loop_radius
+
+    gains, T = default_arm_gains(6).scaled(3.0), Schedule().servo_period_s
+    inertia = np.linspace(0.5, 2.0, 6)
+    expected = np.abs(servo_loop_poles(gains, T, inertia)).max(axis=1)
+    first = servo_loop_radius(gains, T, inertia)
+    np.testing.assert_array_equal(first, expected)
+    first[:] = -1.0  # the caller's copy; the remembered value stays right
+    np.testing.assert_array_equal(servo_loop_radius(gains, T, inertia), expected)
+    np.testing.assert_array_equal(servo_loop_radius(gains, T, 1.0), np.abs(servo_loop_poles(gains, T, 1.0)).max(axis=1))

@@ -26,7 +26,7 @@ from dataclasses import replace
 import numpy as np
 import pinocchio as pin
 
-from inertial_dr.control.servo import PIDCoefficients, PIDGains, PIDServo, pid_step, servo_loop_poles
+from inertial_dr.control.servo import PIDCoefficients, PIDGains, PIDServo, pid_step, servo_loop_radius
 from inertial_dr.control.velocity import VelocityEstimator
 from inertial_dr.core.arrays import as_slice
 from inertial_dr.core.checks import check_choice, check_int
@@ -99,7 +99,7 @@ def check_servo_stable(gains: PIDGains, period_s: float, inertia, name: str) -> 
     ConfigurationError
         A joint's loop has spectral radius ≥ 1.
     """
-    radius = np.abs(servo_loop_poles(gains, period_s, inertia)).max(axis=1)
+    radius = servo_loop_radius(gains, period_s, inertia)
     bad = np.flatnonzero(radius >= 1.0)
     if bad.size:
         raise ConfigurationError(

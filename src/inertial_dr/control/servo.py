@@ -297,6 +297,36 @@ def pid_step(c: PIDCoefficients, velocity: np.ndarray, integral: np.ndarray, dq:
     return u
 
 
+_RADIUS_CACHE: dict = {}
+
+
+def servo_loop_radius(gains: PIDGains, period_s: float, inertia=1.0) -> np.ndarray:
+    """The spectral radius of :func:`servo_loop_poles` per joint, shape (n,), remembered per
+    (gains, period, inertia): every run checks its servo, and a sweep's runs share theirs.
+
+    Parameters
+    ----------
+    gains : PIDGains
+    period_s : float
+        Servo period, s.
+    inertia : float or array_like, shape (n,)
+        Each joint's inertia as in :func:`servo_loop_poles`.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+    """
+    inertia = np.broadcast_to(np.asarray(inertia, dtype=float), (gains.n,))
+    key = (gains.kp.tobytes(), gains.ki.tobytes(), gains.kd.tobytes(), float(gains.velocity_filter_hz),
+           float(period_s), inertia.tobytes())
+    radius = _RADIUS_CACHE.get(key)
+    if radius is None:
+        if len(_RADIUS_CACHE) > 4096:
+            _RADIUS_CACHE.clear()
+        radius = _RADIUS_CACHE[key] = np.abs(servo_loop_poles(gains, period_s, inertia)).max(axis=1)
+    return radius.copy()
+
+
 class PIDServo:
     """Stateful discrete PID of Eq. 4.1 (the bracket) over the joints of ``q0``; the caller
     applies diag M and g. Joints in several groups (arm, base) run in one update.

@@ -19,7 +19,7 @@ import pinocchio as pin
 
 from inertial_dr.control.interpolation import ArmSpace, LinearInterpolator
 from inertial_dr.control.joint_servo import JointServo, arm_inertia, check_servo_stable, default_arm_gains
-from inertial_dr.control.servo import servo_loop_poles
+from inertial_dr.control.servo import servo_loop_radius
 from inertial_dr.core.arrays import as_slice
 from inertial_dr.core.errors import ConfigurationError, SimulationDivergedError
 from inertial_dr.core.provenance import provenance
@@ -110,7 +110,7 @@ def check_servo_decoupled(robot: Robot, model: pin.Model, data: pin.Data, gains,
     M = arm_inertia(robot, model, data, qn, "full")
     lam = np.linalg.eigvals(np.linalg.solve(M, arm_inertia(robot, model, data, qn, inertia))).real
     for value in (lam.min(), lam.max()):
-        radius = np.abs(servo_loop_poles(gains, period_s, np.full(gains.n, 1.0 / value))).max()
+        radius = servo_loop_radius(gains, period_s, np.full(gains.n, 1.0 / value)).max()
         if radius >= 1.0:
             hint = " (servo_inertia=\"full\", --servo-inertia full, scales by the whole M)" if inertia == "diagonal" else ""
             raise ConfigurationError(

@@ -18,7 +18,7 @@ import pinocchio as pin
 
 from inertial_dr.core.checks import check_choice, check_int
 from inertial_dr.robots import Robot
-from inertial_dr.sim.plant import INTEGRATORS
+from inertial_dr.sim.plant import INTEGRATORS, without_gravity
 
 
 def model_pool(model: pin.Model, threads: int) -> pin.ModelPool:
@@ -64,10 +64,7 @@ class BatchPlant:
     def __init__(self, robot: Robot, integrator: str = "semi_implicit_euler", gravity: bool = True,
                  threads: int = 1):
         self.integrator = check_choice(integrator, INTEGRATORS, "integrator")
-        model = robot.model
-        if not gravity:
-            model = model.copy()
-            model.gravity = pin.Motion.Zero()
+        model = robot.model if gravity else without_gravity(robot.model)
         self.model = model
         self.threads = check_int(threads, "threads", minimum=1)
         self.pool = model_pool(model, self.threads)

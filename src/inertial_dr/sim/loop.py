@@ -24,7 +24,7 @@ from inertial_dr.core.arrays import as_slice
 from inertial_dr.core.errors import ConfigurationError, SimulationDivergedError
 from inertial_dr.core.provenance import provenance
 from inertial_dr.robots import Robot, load_robot
-from inertial_dr.sim.plant import Plant, RigidBodyPlant
+from inertial_dr.sim.plant import Plant, RigidBodyPlant, without_gravity
 from inertial_dr.sim.result import Log, SimResult
 from inertial_dr.sim.scenario import Scenario
 from inertial_dr.sim.sensor import EndPointSensor
@@ -244,7 +244,7 @@ class SingleRun:
                 f"{MAX_LOG_BYTES / 2**30:g} GiB): raise log_every or shorten the run")
         self.robot, self.scenario, self.on_log, self.bar = robot, sc, on_log, None
         self.plant = RigidBodyPlant(robot, sc.integrator, sc.gravity) if plant is None else plant
-        model = robot.model if sc.gravity else _without_gravity(robot.model)  # what the servo evaluates
+        model = robot.model if sc.gravity else without_gravity(robot.model)  # what the servo evaluates
         self.model, self.data = model, model.createData()
         self.aq, self.bq = as_slice(robot.arm_q), as_slice(robot.base_q)
         self.f_tool = robot.frame_id(robot.roles.tool)
@@ -275,7 +275,6 @@ class SingleRun:
         self._servo_ticks = sched.servo_ticks
 
     def block(self, start: int, stop: int) -> None:
-        # the base's setpoints at this hyperperiod's servo ticks, at once
         """Evaluate the base's setpoints at the block's servo ticks, at once.
 
         Parameters
@@ -361,9 +360,9 @@ class SingleRun:
         self.joint_servo.torque(q, self.setpoint, self.tau, self.v)
 
     def end_block(self, n: int) -> None:
-        # Divergence is checked once per hyperperiod; the error then names the first logged
-        # sample past the margin, so "when" keeps the sensor's resolution.
-        """Check the state against the joint limits widened by ``DIVERGENCE_MARGIN``.
+        """Check the state against the joint limits widened by ``DIVERGENCE_MARGIN`` (once per
+        hyperperiod; the error then names the first logged sample past the margin, so "when"
+        keeps the sensor's resolution).
 
         Parameters
         ----------
@@ -414,26 +413,19 @@ def _progress_bar(sc: Scenario, enabled: bool):
 
 def _meta(robot: Robot, scenario: Scenario) -> dict:
     """What a saved run records besides its arrays: the scenario, the robot and the column names."""
-    v_names = [""] * robot.nv
-    for j in range(1, robot.model.njoints):
-        joint = robot.model.joints[j]
-        for k in range(joint.nv):
-            v_names[joint.idx_v + k] = robot.model.names[j] + (f"[{k}]" if joint.nv > 1 else "")
-    return {"scenario": scenario.describe(), "robot": scenario.robot, "q_names": _coordinate_names(robot),
+    v_names = _coordinate_names(robot, "v")
+    return {"scenario": scenario.describe(), "robot": scenario.robot, "q_names": _coordinate_names(robot, "q"),
             "v_names": v_names, "arm_v_names": [v_names[i] for i in robot.arm_v]}
 
 
-def _coordinate_names(robot: Robot) -> list[str]:
-    """A name per configuration coordinate (a joint with several coordinates gets [k] suffixes)."""
-    names = [""] * robot.nq
+def _coordinate_names(robot: Robot, space: str = "q") -> list[str]:
+    """A name per configuration (``"q"``) or velocity (``"v"``) coordinate; a joint with several
+    gets ``[k]`` suffixes."""
+    n = robot.nq if space == "q" else robot.nv
+    names = [""] * n
     for j in range(1, robot.model.njoints):
         joint = robot.model.joints[j]
-        for k in range(joint.nq):
-            names[joint.idx_q + k] = robot.model.names[j] + (f"[{k}]" if joint.nq > 1 else "")
+        size, start = (joint.nq, joint.idx_q) if space == "q" else (joint.nv, joint.idx_v)
+        for k in range(size):
+            names[start + k] = robot.model.names[j] + (f"[{k}]" if size > 1 else "")
     return names
-
-
-def _without_gravity(model: pin.Model) -> pin.Model:
-    m = model.copy()
-    m.gravity = pin.Motion.Zero()
-    return m

@@ -20,6 +20,22 @@ from inertial_dr.robots import Robot
 INTEGRATORS = ("semi_implicit_euler", "rk4")
 
 
+def without_gravity(model: pin.Model) -> pin.Model:
+    """A copy of ``model`` with zero gravity.
+
+    Parameters
+    ----------
+    model : pin.Model
+
+    Returns
+    -------
+    pin.Model
+    """
+    out = model.copy()
+    out.gravity = pin.Motion.Zero()
+    return out
+
+
 class Plant(ABC):
     """What the closed loop needs of a plant."""
 
@@ -62,10 +78,7 @@ class RigidBodyPlant(Plant):
 
     def __init__(self, robot: Robot, integrator: str = "semi_implicit_euler", gravity: bool = True):
         self.integrator = check_choice(integrator, INTEGRATORS, "integrator")
-        model = robot.model
-        if not gravity:
-            model = model.copy()
-            model.gravity = pin.Motion.Zero()
+        model = robot.model if gravity else without_gravity(robot.model)
         self.model = model
         self.data = model.createData()
         self.vector_space = robot.is_vector_space

@@ -28,6 +28,7 @@ _GIT_TIMEOUT_S = 2.0
 _PACKAGE_DIR = Path(__file__).resolve().parents[1]
 
 
+@functools.lru_cache(maxsize=None)  # reading package metadata costs ms; a run records it every time
 def package_version(name: str) -> str | None:
     """The installed version of a distribution.
 

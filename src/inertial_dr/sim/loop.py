@@ -273,6 +273,8 @@ class SingleRun:
         self.sensor_k = 0
         self.base_sp = None
         self._servo_ticks = sched.servo_ticks
+        # q, v and τ are only ever updated in place, so the plant step can be bound once
+        self.advance = functools.partial(self.plant.step, self.q, self.v, self.tau, self.h)
 
     def block(self, start: int, stop: int) -> None:
         """Evaluate the base's setpoints at the block's servo ticks, at once.
@@ -285,7 +287,7 @@ class SingleRun:
         servo_n = np.arange(start, stop, self._servo_ticks)
         self.base_sp = self.scenario.base.eta0 + self.scenario.disturbance(servo_n * self.h)
 
-    def advance(self, ticks: int) -> None:
+    def advance(self, ticks: int) -> None:  # replaced per instance by the bound plant step
         """Integrate the plant ``ticks`` base ticks with the torques held.
 
         Parameters

@@ -234,25 +234,28 @@ class Schedule:
         """
         pattern = [(e.tick, e.sensor, e.law, e.servo) for e in self.events(law)]
         period = self.hyperperiod_ticks
+        # bound once: this loop runs ~2000 events per simulated second
+        block, advance, sensor, law_task, servo, end_block = (tasks.block, tasks.advance, tasks.sensor, tasks.law,
+                                                              tasks.servo, tasks.end_block)
         done = 0
-        for block in range(0, n_ticks, period):
-            tasks.block(block, min(block + period, n_ticks))
+        for start in range(0, n_ticks, period):
+            block(start, min(start + period, n_ticks))
             k = 0
             for offset, is_sensor, is_law, is_servo in pattern:
-                n = block + offset
+                n = start + offset
                 if n >= n_ticks:
                     break
-                tasks.advance(n - done)
+                advance(n - done)
                 done = n
                 if is_sensor:
-                    tasks.sensor(n)
+                    sensor(n)
                 if is_law:
-                    tasks.law(n)
+                    law_task(n)
                 if is_servo:
-                    tasks.servo(n, k)
+                    servo(n, k)
                     k += 1
-            tasks.end_block(done)
-        tasks.advance(n_ticks - done)
+            end_block(done)
+        advance(n_ticks - done)
 
     def describe(self) -> dict:
         """The schedule as plain data (base tick and periods), for scenario files.

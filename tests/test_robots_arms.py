@@ -321,3 +321,11 @@ def test_composed_visual_model_has_cart_arm_and_pedestal(mounted, name):
         hand = robot.model.frames[robot.frame_id("panda_hand")].parentJoint
         fingers = [g for g in visual.geometryObjects if "finger" in g.name]
         assert fingers and all(g.parentJoint == hand for g in fingers)
+
+
+def test_an_unknown_robot_name_lists_the_robots_by_name():
+    from inertial_dr.core.errors import ModelFileNotFoundError
+    from inertial_dr.robots import load_robot
+
+    with pytest.raises(ModelFileNotFoundError, match=r"unknown robot 'ur55'.*cart_puma, .*ur5.*panda"):
+        load_robot("ur55")

@@ -23,7 +23,7 @@ import numpy as np
 import pinocchio as pin
 
 from inertial_dr.core.checks import check_vector
-from inertial_dr.core.errors import ConfigurationError, UnknownFrameError, URDFError
+from inertial_dr.core.errors import ConfigurationError, ModelFileNotFoundError, UnknownFrameError, URDFError
 from inertial_dr.robots.robot import (Assembly, FrameRoles, Robot, WristGeometry, configuration_indices,
                                       velocity_indices)
 from inertial_dr.robots.srdf import SemanticInfo, read_srdf
@@ -81,6 +81,9 @@ def load_robot(spec: str | Path | None = None, *, base="cart", base_joints=None,
         raise ConfigurationError(f"base= applies to the example-robot-data arms {catalog.available_arms()}, "
                                  f"not to {spec!r}")
     path = default_urdf_path() if spec is None or str(spec) == BUNDLED else Path(spec)
+    if isinstance(spec, str) and not path.exists() and path.suffix.lower() != ".urdf":
+        raise ModelFileNotFoundError(f"unknown robot {spec!r}: not a URDF file; robots by name: {BUNDLED}, "
+                                     f"{', '.join(catalog.available_arms())}")
     model, _ = read_urdf(path)
     srdf_path = path.with_suffix(".srdf")
     semantic = read_srdf(srdf_path) if srdf_path.is_file() else SemanticInfo()

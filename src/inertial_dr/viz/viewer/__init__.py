@@ -48,7 +48,8 @@ from inertial_dr.viz.viewer.playback import (
     keyframes,
 )
 from inertial_dr.viz.viewer.runs import check_result, load_run
-from inertial_dr.viz.viewer.scene import Viewer, base_marker_frame, default_camera, export_html
+from inertial_dr.viz.viewer.markers import base_marker_frame, default_camera
+from inertial_dr.viz.viewer.scene import Viewer, export_html
 from inertial_dr.viz.viewer.server import DEFAULT_HOST, check_host, page_url
 
 __all__ = [

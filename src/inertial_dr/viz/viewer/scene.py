@@ -27,7 +27,6 @@ import meshcat.animation
 import meshcat.geometry as mg
 import meshcat.transformations as mtf
 import numpy as np
-import pinocchio as pin
 import zmq
 
 from inertial_dr.core.checks import check_number
@@ -36,101 +35,15 @@ from inertial_dr.core.files import atomic_write_text
 from inertial_dr.kinematics.poses import frame_pose
 from inertial_dr.robots import Robot, load_robot
 from inertial_dr.robots.geometry import load_visual_model
+from inertial_dr.viz.viewer.markers import (
+    BALL_RADIUS, BASE_BAR_LENGTH, BASE_BAR_WIDTH, BASE_COLOR, HELD_COLOR, TRAIL_COLOR, TRIAD_LENGTH,
+    TRIAD_WIDTH, add_triad, base_marker_frame, default_camera, robot_size)
 from inertial_dr.viz.viewer.playback import DEFAULT_FPS, LiveDrawer, check_playback, check_rate, keyframes
 from inertial_dr.viz.viewer.runs import check_result
 from inertial_dr.viz.viewer.server import DEFAULT_HOST, Server, check_host
 
 _REPLY_TIMEOUT_MS = 20_000
 _BROWSER_POLL_S = 0.1
-
-# Marker colours (0xRRGGBB); sizes are fractions of the robot's size (see robot_size).
-_AXIS_COLORS = (0xE0302B, 0x2DB84B, 0x2B6FE0)
-_TRAIL_COLOR = 0xFF8C00
-_HELD_COLOR = 0xD23CD2
-_BASE_COLOR = 0xF2C200
-_TRIAD_LENGTH = 0.1  # × robot size
-_TRIAD_WIDTH = 0.008
-_BASE_BAR_LENGTH = 0.45
-_BASE_BAR_WIDTH = 0.02
-_BALL_RADIUS = 0.017
-
-# The default camera looks at the robot from this direction (world frame, z up), from this
-# many robot sizes away: front right, above.
-_VIEW_DIRECTION = np.array([1.3, -1.05, 1.3]) / np.linalg.norm([1.3, -1.05, 1.3])
-_VIEW_DISTANCE = 1.15
-
-
-def base_marker_frame(robot: Robot) -> str | None:
-    """The frame the base marker sits on: the link moved by the last base joint.
-
-    Parameters
-    ----------
-    robot : Robot
-
-    Returns
-    -------
-    str or None
-        The link's frame name; None for a fixed arm (no base joints).
-    """
-    if not robot.base_joints:
-        return None
-    joint = robot.model.getJointId(robot.base_joints[-1])
-    return next((f.name for f in robot.model.frames if f.parentJoint == joint and f.type == pin.FrameType.BODY), None)
-
-
-def robot_size(robot: Robot) -> tuple[np.ndarray, float]:
-    """Where the robot is and how big, at its nominal configuration.
-
-    Parameters
-    ----------
-    robot : Robot
-
-    Returns
-    -------
-    centre : ndarray, shape (3,)
-        Centre of the box around the robot's frame origins (frame 0, m).
-    size : float
-        The box diagonal, at least the distance from the mount to the tool (m).
-    """
-    pin.framesForwardKinematics(robot.model, robot.data, robot.nominal_q)
-    points = np.array([f.translation for f in robot.data.oMf])
-    lo, hi = points.min(axis=0), points.max(axis=0)
-    fm, ft = robot.frame_id(robot.roles.mount), robot.frame_id(robot.roles.tool)
-    reach = np.linalg.norm(robot.data.oMf[ft].translation - robot.data.oMf[fm].translation)
-    return (lo + hi) / 2, max(float(np.linalg.norm(hi - lo)), float(reach), 0.1)
-
-
-def default_camera(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
-    """A camera that frames the robot at its nominal configuration.
-
-    The target is the centre of the box around the frame origins (the nominal tool among
-    them); the eye is ``_VIEW_DISTANCE`` robot sizes away, front right and above in the world frame.
-
-    Parameters
-    ----------
-    robot : Robot
-
-    Returns
-    -------
-    target, position : ndarray, shape (3,)
-        Orbit target and eye (frame 0, m), for :meth:`Viewer.set_camera`.
-    """
-    centre, size = robot_size(robot)
-    R_0_w = frame_pose(robot, robot.nominal_q, robot.roles.world)[:3, :3]
-    return centre, centre + R_0_w @ _VIEW_DIRECTION * (_VIEW_DISTANCE * size)
-
-
-def _add_triad(node, length: float, width: float, opacity: float) -> None:
-    """Three bars along x, y, z under ``node`` (lines are 1 px wide in WebGL, too thin to read)."""
-    for axis, color in enumerate(_AXIS_COLORS):
-        size = [width] * 3
-        size[axis] = length
-        offset = np.eye(4)
-        offset[axis, 3] = length / 2
-        material = mg.MeshLambertMaterial(color=color, opacity=opacity, transparent=opacity < 1.0)
-        node[f"axis_{axis}"].set_object(mg.Box(size), material)
-        node[f"axis_{axis}"].set_transform(offset)
-
 
 def _check_pose(T, name: str) -> np.ndarray:
     try:
@@ -343,17 +256,17 @@ class Viewer:
     def _load_markers(self) -> None:
         s = self._size
         markers = self._vis["markers"]
-        _add_triad(markers["desired"], 1.5 * _TRIAD_LENGTH * s, 1.5 * _TRIAD_WIDTH * s, 0.35)
-        _add_triad(markers["actual"], _TRIAD_LENGTH * s, _TRIAD_WIDTH * s, 1.0)
+        add_triad(markers["desired"], 1.5 * TRIAD_LENGTH * s, 1.5 * TRIAD_WIDTH * s, 0.35)
+        add_triad(markers["actual"], TRIAD_LENGTH * s, TRIAD_WIDTH * s, 1.0)
         if self._base_frame is not None:
             # A bar along x of the base's last moving link: its round parts (discs, pedestals)
             # hide a rotation otherwise.
             bar = markers["base"]["bar"]
-            length = _BASE_BAR_LENGTH * s
-            bar.set_object(mg.Box([length, _BASE_BAR_WIDTH * s, _BASE_BAR_WIDTH * s]),
-                           mg.MeshLambertMaterial(color=_BASE_COLOR))
+            length = BASE_BAR_LENGTH * s
+            bar.set_object(mg.Box([length, BASE_BAR_WIDTH * s, BASE_BAR_WIDTH * s]),
+                           mg.MeshLambertMaterial(color=BASE_COLOR))
             bar.set_transform(mtf.translation_matrix([length / 2, 0.0, 0.0]))
-        markers["held"].set_object(mg.Sphere(_BALL_RADIUS * s), mg.MeshLambertMaterial(color=_HELD_COLOR))
+        markers["held"].set_object(mg.Sphere(BALL_RADIUS * s), mg.MeshLambertMaterial(color=HELD_COLOR))
 
     def set_camera(self, target, position) -> None:
         """Point the default camera from ``position`` at ``target`` (both (3,) in frame 0, m)."""
@@ -379,8 +292,8 @@ class Viewer:
         self._trail: list[np.ndarray] = []
         self._held_trail: list[np.ndarray] = []
         self._reference = None if reference_q is None else self.robot.check_q(reference_q, "reference_q")
-        self._draw_line("trail", np.zeros((0, 3)), _TRAIL_COLOR)
-        self._draw_line("held_trail", np.zeros((0, 3)), _HELD_COLOR)
+        self._draw_line("trail", np.zeros((0, 3)), TRAIL_COLOR)
+        self._draw_line("held_trail", np.zeros((0, 3)), HELD_COLOR)
         node = self._vis["markers"]["desired"]
         if desired is None:
             self._send(node.set_property, "visible", False)
@@ -437,8 +350,8 @@ class Viewer:
             trail.append(point.copy())
             if len(trail) > self._max_trail:  # keep the cost of one draw bounded
                 del trail[: len(trail) - self._max_trail]
-        self._draw_line("trail", np.array(self._trail), _TRAIL_COLOR)
-        self._draw_line("held_trail", np.array(self._held_trail), _HELD_COLOR)
+        self._draw_line("trail", np.array(self._trail), TRAIL_COLOR)
+        self._draw_line("held_trail", np.array(self._held_trail), HELD_COLOR)
 
     # -- live, replay, animation -------------------------------------------------------
 
@@ -551,8 +464,8 @@ class Viewer:
         self.draw(q[0], T[0])  # the still scene before the animation starts
         self._trail = list(T[:, :3, 3])
         self._held_trail = [self.held_still_point(qi) for qi in q]
-        self._draw_line("trail", np.array(self._trail), _TRAIL_COLOR)
-        self._draw_line("held_trail", np.array(self._held_trail), _HELD_COLOR)
+        self._draw_line("trail", np.array(self._trail), TRAIL_COLOR)
+        self._draw_line("held_trail", np.array(self._held_trail), HELD_COLOR)
         anim = meshcat.animation.Animation(default_framerate=fps)
         for k, i in zip(frames.tolist(), samples.tolist()):
             with anim.at_frame(self._vis, k) as frame:

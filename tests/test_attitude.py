@@ -130,3 +130,19 @@ def test_small_angle_vector_and_axis_angle_agree_for_small_errors(rng):
 def test_bad_rotations_are_refused(f, args, fragment):
     with pytest.raises(ShapeError, match=fragment):
         f(*args)
+
+
+def test_pose_residual_is_the_translation_and_rotation_vector_between_two_poses():
+    """T_target = (p + dp, exp3(w) R): the residual is [dp; w] exactly (|w| < π)."""
+    import pinocchio as pin
+
+    from inertial_dr.kinematics import pose_residual
+
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        R = pin.exp3(rng.normal(size=3))
+        p, dp, w = rng.normal(size=3), rng.normal(size=3), rng.uniform(-1, 1, 3)
+        T, T_target = np.eye(4), np.eye(4)
+        T[:3, :3], T[:3, 3] = R, p
+        T_target[:3, :3], T_target[:3, 3] = pin.exp3(w) @ R, p + dp
+        np.testing.assert_allclose(pose_residual(T_target, T), np.r_[dp, w], atol=1e-12)

@@ -5,6 +5,7 @@ from inertial_dr.kinematics.attitude import (
     attitude_error_matrix,
     equivalent_axis_angle,
     inertial_error,
+    pose_residual,
     rotation_angles,
     small_angle_vector,
 )
@@ -22,6 +23,6 @@ from inertial_dr.kinematics.poses import frame_pose, relative_pose
 __all__ = [
     "attitude_error_matrix", "condition_number", "coordinate_frame_transform", "equivalent_axis_angle",
     "forward_dynamics", "frame_pose", "gravity", "inertial_error", "inverse_dynamics", "jacobian", "joints_after",
-    "manipulability", "mass_matrix", "potential_energy", "relative_pose", "rotation_angles", "skew",
+    "manipulability", "mass_matrix", "pose_residual", "potential_energy", "relative_pose", "rotation_angles", "skew",
     "small_angle_vector", "velocity_frame_transform",
 ]

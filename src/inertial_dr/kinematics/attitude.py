@@ -169,3 +169,19 @@ def inertial_error_unchecked(T_0_E_desired: np.ndarray, T_0_E: np.ndarray) -> np
     Td, T = T_0_E_desired, T_0_E
     dR = Td[:3, :3] @ T[:3, :3].T
     return np.array([Td[0, 3] - T[0, 3], Td[1, 3] - T[1, 3], Td[2, 3] - T[2, 3], dR[2, 1], dR[0, 2], dR[1, 0]])
+
+
+def pose_residual(T_target: np.ndarray, T: np.ndarray) -> np.ndarray:
+    """[p_t − p; log(R_t Rᵀ)]: the world-frame twist from T to T_target.
+
+    Parameters
+    ----------
+    T_target, T : numpy.ndarray, shape (4, 4)
+        Poses in frame 0.
+
+    Returns
+    -------
+    numpy.ndarray, shape (6,)
+        Position difference (m) and rotation vector (rad).
+    """
+    return np.concatenate([T_target[:3, 3] - T[:3, 3], pin.log3(T_target[:3, :3] @ T[:3, :3].T)])

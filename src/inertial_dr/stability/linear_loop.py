@@ -33,6 +33,7 @@ from inertial_dr.control.interpolation import LinearInterpolator
 from inertial_dr.control.joint_servo import arm_inertia, default_arm_gains
 from inertial_dr.control.servo import PIDCoefficients, PIDGains, pid_step
 from inertial_dr.core.errors import ConfigurationError
+from inertial_dr.kinematics.attitude import pose_residual
 from inertial_dr.kinematics.jacobians import jacobian
 from inertial_dr.robots import Robot
 from inertial_dr.sim.loop import initial_configuration
@@ -102,7 +103,7 @@ def equilibrium_arm_pose(robot: Robot, eta, theta_start, T_0_E_desired, *, tol: 
     for _ in range(100):
         pin.framesForwardKinematics(robot.model, data, q)
         T = data.oMf[f_tool].homogeneous
-        err = np.concatenate([T_0_E_desired[:3, 3] - T[:3, 3], pin.log3(T_0_E_desired[:3, :3] @ T[:3, :3].T)])
+        err = pose_residual(T_0_E_desired, T)
         if np.linalg.norm(err) < tol:
             return q[robot.arm_q].copy()
         J = jacobian(robot, q, mount, tool, robot.roles.world)

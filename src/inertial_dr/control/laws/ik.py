@@ -30,6 +30,7 @@ from inertial_dr.control.laws.dls import damped_inverse
 from inertial_dr.control.laws.mount import MountJacobianLaw
 from inertial_dr.core.checks import check_int, check_number
 from inertial_dr.inverses.reference import pseudo_inverse
+from inertial_dr.kinematics.attitude import pose_residual
 from inertial_dr.robots import Robot
 
 
@@ -66,22 +67,6 @@ class IkLaw(KinematicLaw):
     def describe(self) -> dict:
         return {**super().describe(), "damping": self.damping, "max_iterations": self.max_iterations,
                 "tolerance": self.tolerance}
-
-
-def pose_residual(T_target: np.ndarray, T: np.ndarray) -> np.ndarray:
-    """[p_t − p; log(R_t Rᵀ)]: the world-frame twist from T to T_target.
-
-    Parameters
-    ----------
-    T_target, T : numpy.ndarray, shape (4, 4)
-        Poses in frame 0.
-
-    Returns
-    -------
-    numpy.ndarray, shape (6,)
-        Position difference (m) and rotation vector (rad).
-    """
-    return np.concatenate([T_target[:3, 3] - T[:3, 3], pin.log3(T_target[:3, :3] @ T[:3, :3].T)])
 
 
 class BoundIk(MountJacobianLaw):

@@ -9,9 +9,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import ClassVar
 
-import pinocchio as pin
 
-from inertial_dr.control.laws.base import BoundLaw, KinematicLaw
+from inertial_dr.control.laws.base import KinematicLaw
+from inertial_dr.control.laws.mount import MountJacobianLaw
 from inertial_dr.inverses import pseudo_inverse
 from inertial_dr.robots import Robot
 
@@ -32,7 +32,7 @@ class JdaggerLaw(KinematicLaw):
         return BoundJdagger(self, robot, q_nominal, T_0_E_desired)
 
 
-class BoundJdagger(BoundLaw):
+class BoundJdagger(MountJacobianLaw):
     """:class:`JdaggerLaw` bound to a robot (made by its ``bind``).
 
     Parameters
@@ -54,6 +54,4 @@ class BoundJdagger(BoundLaw):
         -------
         numpy.ndarray, shape (n_arm, 6)
         """
-        m, d = self.robot.model, self._kinematics_at(theta)
-        J = pin.getFrameJacobian(m, d, self._f_tool, pin.LOCAL_WORLD_ALIGNED)[:, self._arm_v]
-        return pseudo_inverse(self.R_m_0 @ J, self.sigma_min)
+        return pseudo_inverse(self.mount_jacobian(theta), self.sigma_min)

@@ -17,7 +17,6 @@ from inertial_dr.core.errors import ConfigurationError, SimulationDivergedError
 from inertial_dr.robots import load_robot
 from inertial_dr.sim import Scenario, Schedule, SensorModel, simulate
 from inertial_dr.sim.batch import simulate_batch
-from inertial_dr.sim.batch_plant import BatchPlant
 from inertial_dr.sim.plant import RigidBodyPlant
 from inertial_dr.sweep import SweepTable, grid, jobs, run_batch, run_one, sweep
 
@@ -83,7 +82,7 @@ def test_without_a_law_and_with_rk4_and_the_jdagger_law_members_still_equal_simu
 
 @pytest.mark.parametrize("change, field", [
     ({"duration_s": 0.3}, "duration_s"), ({"schedule": Schedule(servo_ticks=10)}, "schedule"),
-    ({"robot": "ur5"}, "robot"), ({"law": JdaggerLaw()}, "law class"), ({"law": None}, "law class"),
+    ({"robot": "ur5"}, "robot"), ({"law": None}, r"law \(one or none\)"),
     ({"log_every": 2}, "log_every"),
 ])
 def test_members_that_do_not_share_the_batch_fields_are_refused(change, field):
@@ -109,7 +108,7 @@ def test_the_batched_plant_steps_each_member_as_the_single_plant(integrator):
     V = rng.standard_normal((5, robot.nv))
     TAU = 20.0 * rng.standard_normal((5, robot.nv))
     Qb, Vb = Q.copy(), V.copy()
-    BatchPlant(robot, integrator, threads=2).step(Qb, Vb, TAU, 3e-4, 7)
+    RigidBodyPlant(robot, integrator, threads=2).advance(Qb, Vb, TAU, 0.0, 3e-4, 7)
     single = RigidBodyPlant(robot, integrator)
     for k in range(5):
         q, v = Q[k].copy(), V[k].copy()

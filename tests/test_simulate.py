@@ -264,5 +264,5 @@ def test_a_base_motion_no_plant_integrates_is_refused_by_name(robot):
 
     with pytest.raises(ConfigurationError, match="no plant integrates a 'teleported' base whose joints are magic"):
         plant_for(robot, Teleported())
-    with pytest.raises(ConfigurationError, match="'teleported' base's scenarios one by one"):
+    with pytest.raises(ConfigurationError, match="no plant integrates a 'teleported' base whose joints are magic"):
         simulate_batch([S.Scenario(duration_s=0.1, base=Teleported())] * 2, robot)

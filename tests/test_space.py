@@ -162,7 +162,7 @@ def test_a_thruster_pulse_changes_the_momentum_by_its_impulse(ur5):
     q, v, tau = ur5.nominal_q.copy(), np.zeros(ur5.nv), np.zeros(ur5.nv)
     plant.step(q, v, tau, 1e-3, 300)
     h = centroidal_momentum(ur5.model, ur5.model.createData(), q, v)
-    assert plant.t == pytest.approx(0.3)
+    assert plant.clock_s == pytest.approx(0.3)
     np.testing.assert_allclose(h[:3], [2.0, 0, 0], atol=2e-3)  # N·s; the bus's small turn tilts it
 
 

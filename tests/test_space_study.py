@@ -86,7 +86,7 @@ def test_bad_space_options_give_one_error_line(tmp_path, capsys, argv, match):
 def test_the_fixed_base_law_loses_the_tool_where_the_law_on_jstar_holds_it(tmp_path):
     """A UR5 on a 15 kg bus, the bus slewed ≈ 57° by its wheel: J† on J* holds the tool; J† on
     the fixed-base Jacobian lets it go."""
-    r = space_study("ur5", "jdagger", "slew", 8.0, tmp_path, bus_mass_kg=15.0, strength=0.53, quick=True)
+    r = space_study("ur5", "jdagger", "slew", 8.0, tmp_path, bus_mass_kg=15.0, strength=0.5, quick=True)
     star, fixed = r["runs"]["generalized"], r["runs"]["fixed"]
     assert star["outcome"] == "held" and star["max_position_error_m"] < 0.015
     assert fixed["outcome"] != "held" and fixed["final_position_error_m"] > 0.05
@@ -140,13 +140,13 @@ def test_the_kinematic_loop_gain_on_orbit_is_one_for_jstar_and_jstar_jinv_for_th
 
 
 def test_the_loop_hands_the_law_the_jacobian_its_base_names(ur5):
-    from inertial_dr.sim.loop import SingleRun
+    from inertial_dr.sim.engine import Run
 
     cart = idr.load_robot("ur5")
-    assert SingleRun(cart, Scenario(duration_s=0.01, law=JdaggerLaw(), robot="ur5"), None).bound_law.jacobian == "fixed"
+    assert Run(cart, [Scenario(duration_s=0.01, law=JdaggerLaw(), robot="ur5")]).members[0].law.jacobian == "fixed"
     for jacobian in ("generalized", "fixed"):
-        run = SingleRun(ur5, orbit_scenario(ur5, "thruster", JdaggerLaw(), 1.0, jacobian), None)
-        assert run.bound_law.jacobian == jacobian
+        run = Run(ur5, [orbit_scenario(ur5, "thruster", JdaggerLaw(), 1.0, jacobian)])
+        assert run.members[0].law.jacobian == jacobian
 
 
 def test_the_path_is_a_half_cosine_from_zero_to_the_displacement():

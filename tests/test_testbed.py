@@ -17,7 +17,8 @@ from inertial_dr.sim.friction import JointFriction
 from inertial_dr.sim.payload import PayloadPart, payload_inertia, with_payload
 from inertial_dr.sim.plant import FrictionPlant, RigidBodyPlant
 from inertial_dr.sim.scenario import Scenario
-from inertial_dr.sim.testbed import DelayedSetpoint, TestbedEffects, TestbedRun, quantise
+from inertial_dr.sim.engine import Run
+from inertial_dr.sim.testbed import DelayedSetpoint, TestbedEffects, quantise
 from inertial_dr.studies.cirsse130 import testbed as T
 
 
@@ -118,19 +119,20 @@ def test_friction_plant_without_friction_is_the_rigid_body_plant():
 def test_the_sensor_reads_forward_kinematics_of_the_encoder_readings():
     robot = load_robot()
     res = T.encoder_resolution(robot)
-    run = TestbedRun(robot, Scenario(duration_s=0.1, law=None), None,
-                     effects=TestbedEffects(encoder_resolution=tuple(res), sensor_from_encoders=True))
-    run.q[:] += np.linspace(1.7e-5, 3.3e-5, robot.nq)  # between counts
-    q_enc = run.read_encoders()
+    effects = TestbedEffects(encoder_resolution=tuple(res), sensor_from_encoders=True)
+    run = Run(robot, [Scenario(duration_s=0.1, law=None, testbed=effects)])
+    run.Q[0] += np.linspace(1.7e-5, 3.3e-5, robot.nq)  # between counts
     run.block(0, 30)
+    run.servo(0, 0)  # the servo tick reads the encoders
     run.sensor(0)
+    q = run.Q[0]
     model = robot.model.copy()
     data = model.createData()
-    pin.framesForwardKinematics(model, data, quantise(run.q, res))
+    pin.framesForwardKinematics(model, data, quantise(q, res))
     expected = data.oMf[robot.frame_id("E")].homogeneous
-    assert np.array_equal(q_enc, quantise(run.q, res)) and not np.array_equal(q_enc, run.q)
-    assert np.allclose(run.T_meas, expected, atol=1e-14)
-    assert not np.allclose(run.T_meas, run.log.T[0], atol=1e-9)  # the log keeps the true pose
+    assert np.array_equal(run.Q_enc[0], quantise(q, res)) and not np.array_equal(run.Q_enc[0], q)
+    assert np.allclose(run.T_meas[0], expected, atol=1e-14)
+    assert not np.allclose(run.T_meas[0], run.log.T[0, 0], atol=1e-9)  # the log keeps the true pose
 
 
 def test_testbed_parameters_refuse_values_outside_their_range():
@@ -161,23 +163,21 @@ def test_plain_reproduce_defaults_to_the_testbed_and_runs_a_short_case(tmp_path)
 
 def test_a_testbed_run_with_every_effect_off_is_the_ideal_run():
     from inertial_dr.sim import simulate
-    from inertial_dr.sim.testbed import testbed_run_type
     from inertial_dr.studies.cirsse130 import cases as X
 
     sc = X.scenario("step_10deg", True, duration_s=0.7)
     a = simulate(sc)
-    b = simulate(sc, run_type=testbed_run_type(TestbedEffects()))
+    b = simulate(sc.with_(testbed=TestbedEffects()))
     assert np.array_equal(a.q, b.q) and np.array_equal(a.error, b.error)
 
 
 def test_stale_messages_feed_the_law_the_previous_reading_and_are_seeded():
     from inertial_dr.sim import simulate
-    from inertial_dr.sim.testbed import testbed_run_type
     from inertial_dr.studies.cirsse130 import cases as X
 
     sc = X.scenario("step_10deg", True, duration_s=0.9)
     fresh = simulate(sc)
-    runs = [simulate(sc, run_type=testbed_run_type(TestbedEffects(stale_probability=0.5, seed=s))) for s in (1, 1, 2)]
+    runs = [simulate(sc.with_(testbed=TestbedEffects(stale_probability=0.5, seed=s))) for s in (1, 1, 2)]
     assert np.array_equal(runs[0].q, runs[1].q)
     assert not np.array_equal(runs[0].q, runs[2].q) and not np.array_equal(runs[0].q, fresh.q)
 
@@ -196,20 +196,21 @@ def test_overshoot_past_zero_is_the_first_trough_of_a_decaying_sine():
 
 
 @pytest.mark.parametrize("latency, expected_every", [(0.0045, 1), (0.00611, 2), (0.0105, 3)])
-def test_an_overrunning_law_runs_every_ceil_latency_over_period_ticks(latency, expected_every):
+def test_an_overrunning_law_runs_every_ceil_latency_over_period_ticks(latency, expected_every, monkeypatch):
     from inertial_dr.studies.cirsse130 import cases as X
 
     robot = load_robot()
-    sc = X.scenario("step_10deg", True, duration_s=0.2)
-    run = TestbedRun(robot, sc, None, effects=TestbedEffects(latency_s=latency, overrun=True))
+    sc = X.scenario("step_10deg", True, duration_s=0.2, testbed=TestbedEffects(latency_s=latency, overrun=True))
+    run = Run(robot, [sc])
     ran = []
-    original = run.bound_law.delta_theta
+    law_class = type(run.members[0].law)
+    original = law_class.delta_theta_batch
 
-    def spy(*args, **kwargs):
-        ran.append(True)
-        return original(*args, **kwargs)
+    def spy(laws, *args, **kwargs):
+        ran.append(len(laws))
+        return original(laws, *args, **kwargs)
 
-    run.bound_law.delta_theta = spy
+    monkeypatch.setattr(law_class, "delta_theta_batch", spy)
     law_ticks = range(0, sc.n_ticks, sc.schedule.law_ticks)
     for n in law_ticks:
         run.law(n)

@@ -34,6 +34,10 @@ class Base(ABC):
     kind: ClassVar[str] = ""
     #: one of :data:`BASE_MOTIONS`
     motion: ClassVar[str] = "servoed"
+    #: the Jacobian a law inverts on this base (see ``control.laws.base.JACOBIANS``)
+    law_jacobian: ClassVar[str] = "fixed"
+    #: the longest run the base can carry, s (None: any; a recorded motion's log ends)
+    max_duration_s: float | None = None
     eta0: np.ndarray
 
     @abstractmethod
@@ -69,6 +73,24 @@ class Base(ABC):
             Gains for the base joints.
         """
         return PIDGains.zero(robot.base_v.size)
+
+    def setpoints(self, disturbance, t: np.ndarray) -> np.ndarray | None:
+        """The base servo's setpoints at times ``t``. This default is the rule for a base that is
+        not servoed: none (its setpoints stay at η0, and its gains are zero); a servoed base
+        overrides it.
+
+        Parameters
+        ----------
+        disturbance : Disturbance
+            The scenario's δ(t).
+        t : numpy.ndarray, shape (k,)
+            s.
+
+        Returns
+        -------
+        numpy.ndarray, shape (k, robot.base_q.size), or None
+        """
+        return None
 
     @abstractmethod
     def describe(self) -> dict:

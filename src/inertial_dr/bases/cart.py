@@ -89,6 +89,20 @@ class CartBase(Base):
         return PIDGains.from_bandwidth(omega=8.0, zeta=0.8, n=3, integral_ratio=0.2, inertia=inertia,
                                        velocity_filter_hz=20.0)
 
+    def setpoints(self, disturbance, t):
+        """η0 + δ(t) (see :meth:`Base.setpoints`).
+
+        Parameters
+        ----------
+        disturbance : Disturbance
+        t : numpy.ndarray, shape (k,)
+
+        Returns
+        -------
+        numpy.ndarray, shape (k, 3)
+        """
+        return self.eta0 + disturbance(t)
+
     def describe(self) -> dict:
         """The base as plain data (kind, η0, and the gains if set), for scenario files and provenance.
 

@@ -68,8 +68,8 @@ def bench_batch(rep: Report, robot: Robot) -> None:
         The cart + PUMA.
     """
     from inertial_dr.sim.batch import simulate_batch
-    from inertial_dr.sim.batch_plant import BatchPlant
     from inertial_dr.sim.loop import simulate
+    from inertial_dr.sim.plant import RigidBodyPlant
 
     sec = f"Batches: simulate_batch of N = {N_BATCH} runs (robot-ticks per wall s)"
     print(f"\n{sec}")
@@ -82,14 +82,14 @@ def bench_batch(rep: Report, robot: Robot) -> None:
     simulate(sc.with_(duration_s=0.05), robot)
 
     # The floor: the batched plant alone, N members from the start pose under gravity torques.
-    plant = BatchPlant(robot, sc.integrator, sc.gravity, threads=1)
+    plant = RigidBodyPlant(robot, sc.integrator, sc.gravity, threads=1)
     q0 = initial_configuration(robot, sc)
     Q0 = np.tile(q0, (N_BATCH, 1))
     TAU = np.tile(pin.computeGeneralizedGravity(robot.model, robot.model.createData(), q0), (N_BATCH, 1))
     h = sc.schedule.base_dt_s
 
     def floor():
-        plant.step(Q0.copy(), np.zeros(Q0.shape), TAU, h, ticks)
+        plant.advance(Q0.copy(), np.zeros(Q0.shape), TAU, 0.0, h, ticks)
 
     funcs = {
         "batch": lambda: simulate_batch(scenarios, robot),

@@ -67,7 +67,7 @@ def floor_run(robot: Robot, scenario, counts: LoopCounts) -> float:
     float
         Wall seconds.
     """
-    from inertial_dr.sim.plant import RigidBodyPlant
+    from inertial_dr.sim.plant import without_gravity
 
     m = robot.model
     d, dc = m.createData(), m.createData()
@@ -76,7 +76,8 @@ def floor_run(robot: Robot, scenario, counts: LoopCounts) -> float:
     tau = pin.computeGeneralizedGravity(m, dc, q).copy()
     fE, f9 = robot.frame_id("E"), robot.frame_id("9")
     lwa = pin.LOCAL_WORLD_ALIGNED
-    plant = RigidBodyPlant(robot, scenario.integrator, scenario.gravity)
+    mp = robot.model if scenario.gravity else without_gravity(robot.model)
+    dp, h, aba = mp.createData(), scenario.schedule.base_dt_s, pin.aba
     t0 = time.perf_counter()
     for _ in range(counts.sensor):
         pin.forwardKinematics(m, d, q)
@@ -88,7 +89,9 @@ def floor_run(robot: Robot, scenario, counts: LoopCounts) -> float:
     for _ in range(counts.servo):
         pin.crba(m, dc, q)
         pin.computeGeneralizedGravity(m, dc, q)
-    plant.step(q, v, tau, scenario.schedule.base_dt_s, counts.ticks)
+    for _ in range(counts.aba):  # the bare dynamics: ABA and a vector-space update per call
+        v += h * aba(mp, dp, q, v, tau)
+        q += h * v
     return time.perf_counter() - t0
 
 

@@ -109,163 +109,85 @@ def check_servo_stable(gains: PIDGains, period_s: float, inertia, name: str) -> 
 
 
 class JointServo:
-    """Eq. 4.1 for every joint of ``robot``, started at rest at ``q0`` (nq,).
+    """Eq. 4.1 for every joint of ``robot``, for a batch of N members started at rest at ``Q0``.
+
+    Each member keeps its own gains, nominal base, inertia scaling, torque limits and velocity
+    estimator; the PID bracket runs on the (N, nv) stacks in one
+    :func:`~inertial_dr.control.servo.pid_step`. M is evaluated per member; g per member for a
+    batch of one and in one ``pin.rneaInParallel`` call for more (the same values to rounding).
 
     Parameters
     ----------
     robot : Robot
     model : pin.Model
         The model the servo evaluates M and g on (the plant's, e.g. without gravity).
-    arm_gains, base_gains : PIDGains
-        Gains for the arm joints (accelerations) and the base joints (torques).
+    arm_gains, base_gains : PIDGains or sequence of PIDGains
+        Gains for the arm joints (accelerations) and the base joints (torques): one for all
+        members or one each.
     period_s : float
         Servo period, s.
-    q0 : ndarray, shape (nq,)
-        Initial configuration; its base part is the nominal base the model is evaluated at.
-    base_integral0 : ndarray, shape (n_base,), optional
+    Q0 : ndarray, shape (N, nq) or (nq,)
+        Initial configurations; their base part is the nominal base the model is evaluated at.
+    base_integral0 : ndarray, shape (N, n_base) or (n_base,), optional
         Initial integrator state of the base servo (e.g. holding gravity from the start).
-    torque_limits : bool
+    torque_limits : bool or sequence of bool
         Clip the torques to ``robot.effort_limits``.
-    inertia : str
+    inertia : str or sequence of str
         ``"diagonal"`` (Eq. 4.1) or ``"full"`` (see the module note).
-    velocity_estimator : VelocityEstimator, optional
+    velocity_estimator : VelocityEstimator or sequence of (VelocityEstimator or None), optional
         How joint velocities are estimated (None: the report's filtered backward difference,
         inside ``pid_step``). One estimator runs over every joint, arm and base.
-    """
-
-    def __init__(self, robot: Robot, model: pin.Model, arm_gains: PIDGains, base_gains: PIDGains | None,
-                 period_s: float, q0: np.ndarray, base_integral0=None, torque_limits: bool = True,
-                 inertia: str = "diagonal", velocity_estimator: VelocityEstimator | None = None):
-        self.robot = robot
-        self._model = model
-        self._data = model.createData()
-        self._vector = robot.is_vector_space
-        av, bv = as_slice(robot.arm_v), as_slice(robot.base_v)
-        self._av, self._aq = av, as_slice(robot.arm_q)
-        groups = [(robot.arm_v, arm_gains)] + ([(robot.base_v, base_gains)] if robot.base_v.size else [])
-        integral0 = np.zeros(model.nv)
-        if base_integral0 is not None:
-            integral0[bv] = base_integral0
-        if self._vector:
-            self.pid = PIDServo.stacked(groups, period_s, q0, integral0)
-        else:
-            self.pid = PIDServo.stacked(groups, period_s, np.zeros(model.nv), integral0)
-            self._prev = np.array(q0, dtype=float)
-        self._estimator = None
-        self.velocity_estimator = velocity_estimator
-        if velocity_estimator is not None:
-            if not isinstance(velocity_estimator, VelocityEstimator):
-                raise ConfigurationError(f"velocity_estimator must be a VelocityEstimator, got {velocity_estimator!r}")
-            c = self.pid.coefficients
-            filter_hz = -np.log(c.keep) / (2 * np.pi * c.T)  # each joint's filter corner, for the estimator
-            self._estimator = velocity_estimator.start(period_s, filter_hz)
-            self._needs_v = velocity_estimator.needs_true_velocity
-            # pid_step's filter then passes the estimate through unchanged: v = 0·v + 1·estimate
-            self.pid.coefficients = replace(c, keep=np.zeros_like(c.keep), gain_raw=np.ones_like(c.gain_raw))
-            self._prev = np.array(q0, dtype=float)
-        self.q_nominal = np.array(q0, dtype=float)  # arm part refreshed from the encoders each tick
-        self._full = check_choice(inertia, SERVO_INERTIA, "servo inertia") == "full"
-        self._scale = np.ones(model.nv)  # diag M on the arm, 1 on the base (M = I)
-        self._gcomp = np.zeros(model.nv)  # g on the arm, 0 on the base
-        effort = robot.effort_limits if torque_limits else None
-        self._effort = effort
-        self._neg_effort = None if effort is None else -effort
-
-    def torque(self, q: np.ndarray, setpoint: np.ndarray, out: np.ndarray, v: np.ndarray | None = None) -> None:
-        """One servo period: τ into ``out`` for the measured ``q`` and the ``setpoint``.
-
-        Parameters
-        ----------
-        q : numpy.ndarray, shape (nq,)
-            Measured configuration.
-        setpoint : numpy.ndarray, shape (nq,)
-            Servo setpoint.
-        out : numpy.ndarray, shape (nv,)
-            Receives the torques/forces (N·m, N), clipped to the effort limits if set.
-        v : numpy.ndarray, shape (nv,), optional
-            True joint rates, read by a tachometer estimator only.
-
-        Raises
-        ------
-        ConfigurationError
-            A tachometer estimator and no ``v``.
-        """
-        if self._estimator is not None:
-            u = self._update_with_estimator(q, setpoint, v)
-        elif self._vector:
-            u = self.pid.update(q, setpoint)
-        else:
-            m = self._model
-            u = self.pid.update_tangent(pin.difference(m, self._prev, q), pin.difference(m, q, setpoint))
-            self._prev[:] = q
-        qn, av = self.q_nominal, self._av
-        qn[self._aq] = q[self._aq]
-        if self._full:
-            np.copyto(out, u)
-            out[av] = arm_inertia(self.robot, self._model, self._data, qn, "full") @ u[av]
-        else:
-            self._scale[av] = pin.crba(self._model, self._data, qn).diagonal()[av]
-            np.multiply(self._scale, u, out=out)
-        self._gcomp[av] = pin.computeGeneralizedGravity(self._model, self._data, qn)[av]
-        out += self._gcomp
-        if self._effort is not None:
-            np.minimum(np.maximum(out, self._neg_effort, out=out), self._effort, out=out)
-
-    def _update_with_estimator(self, q, setpoint, v):
-        if self._needs_v and v is None:
-            raise ConfigurationError(f"the {self.velocity_estimator.name} estimator needs the true joint "
-                                     "velocities: pass v to JointServo.torque")
-        m = self._model
-        if self._vector:
-            dq, e = q - self._prev, setpoint - q
-        else:
-            dq, e = pin.difference(m, self._prev, q), pin.difference(m, q, setpoint)
-        self._prev[:] = q
-        return self.pid.update_tangent(self._estimator.update(dq, v), e)
-
-
-
-class BatchJointServo:
-    """The :class:`JointServo` of each of N runs of one vector-space robot, advanced together:
-    the PID bracket on (N, nv) stacks in one :func:`~inertial_dr.control.servo.pid_step`, the
-    gravity compensation of all members in one ``pin.rneaInParallel`` call, diag M (or M) per
-    member. Each member keeps its own gains, nominal base, inertia scaling and torque limits;
-    the values are those its own servo would give.
-
-    Parameters
-    ----------
-    servos : list of JointServo
-        Freshly built servos of one robot on one model (one servo period), e.g. the members'
-        of a batch; their state is copied.
     threads : int
         Threads of the batched gravity evaluation.
 
     Raises
     ------
     ConfigurationError
-        A robot whose configuration is not a plain vector, a member with a velocity estimator,
-        or servos of different periods.
+        An unknown inertia scaling, a velocity estimator that is not one, or ``threads`` < 1.
     """
 
-    def __init__(self, servos: list[JointServo], threads: int = 1):
-        first = servos[0]
-        if not first._vector:
-            raise ConfigurationError(f"BatchJointServo needs a vector-space robot; {first.robot.name} is not one")
-        if any(s._estimator is not None for s in servos):
-            raise ConfigurationError("BatchJointServo runs the report's velocity filter only; "
-                                     "members with another velocity estimator run one by one")
-        self.robot, self._model, self._data = first.robot, first._model, first._model.createData()
-        self._av, self._aq = first._av, first._aq
-        self.coefficients = PIDCoefficients.stacked([s.pid.coefficients for s in servos])
-        self.prev = np.stack([s.pid._prev for s in servos])
-        self.velocity = np.stack([s.pid.velocity for s in servos])
-        self.integral = np.stack([s.pid.integral for s in servos])
-        self.q_nominal = np.stack([s.q_nominal for s in servos])
-        self.full = np.array([s._full for s in servos])
-        self.effort = np.stack([np.full(self._model.nv, np.inf) if s._effort is None else s._effort for s in servos])
-        self._pool = pin.ModelPool(self._model, check_int(threads, "threads", minimum=1))
-        self._threads = threads
-        self._zero = np.zeros((0, self._model.nv))
+    def __init__(self, robot: Robot, model: pin.Model, arm_gains, base_gains, period_s: float, Q0,
+                 base_integral0=None, torque_limits=True, inertia="diagonal", velocity_estimator=None,
+                 threads: int = 1):
+        Q0 = np.atleast_2d(np.asarray(Q0, dtype=float))
+        n = Q0.shape[0]
+        each = lambda value: list(value) if isinstance(value, (list, tuple)) else [value] * n  # noqa: E731
+        arm_gains, base_gains, limits = each(arm_gains), each(base_gains), each(torque_limits)
+        inertia, estimators = each(inertia), each(velocity_estimator)
+        self.robot, self._model, self._data = robot, model, model.createData()
+        self._vector = robot.is_vector_space
+        self._av, self._aq, bv = as_slice(robot.arm_v), as_slice(robot.arm_q), as_slice(robot.base_v)
+        integral0 = np.zeros((n, model.nv))
+        if base_integral0 is not None:
+            integral0[:, bv] = base_integral0
+        coefficients = []
+        for i in range(n):
+            groups = [(robot.arm_v, arm_gains[i])] + ([(robot.base_v, base_gains[i])] if robot.base_v.size else [])
+            coefficients.append(PIDServo.stacked(groups, period_s, np.zeros(model.nv)).coefficients)
+        self._estimators = []
+        for i, est in enumerate(estimators):
+            if est is None:
+                self._estimators.append(None)
+                continue
+            if not isinstance(est, VelocityEstimator):
+                raise ConfigurationError(f"velocity_estimator must be a VelocityEstimator, got {est!r}")
+            c = coefficients[i]
+            filter_hz = -np.log(c.keep) / (2 * np.pi * c.T)  # each joint's filter corner, for the estimator
+            self._estimators.append((est, est.start(period_s, filter_hz)))
+            # pid_step's filter then passes the estimate through unchanged: v = 0·v + 1·estimate
+            coefficients[i] = replace(c, keep=np.zeros_like(c.keep), gain_raw=np.ones_like(c.gain_raw))
+        self.coefficients = PIDCoefficients.stacked(coefficients)
+        self.prev = Q0.copy()
+        self.velocity = np.zeros((n, model.nv))  # filtered estimate v_f (the law's base rate reads it)
+        self.integral = integral0
+        self.q_nominal = Q0.copy()  # arm part refreshed from the encoders each tick
+        self.full = np.array([check_choice(k, SERVO_INERTIA, "servo inertia") == "full" for k in inertia])
+        self.effort = np.stack([robot.effort_limits if on else np.full(model.nv, np.inf) for on in limits])
+        self._neg_effort = -self.effort
+        self._any_estimator = any(e is not None for e in self._estimators)
+        self._threads = check_int(threads, "threads", minimum=1)
+        self._pool = None
+        self._zero = np.zeros((0, model.nv))
 
     def __len__(self) -> int:
         return self.prev.shape[0]
@@ -277,13 +199,15 @@ class BatchJointServo:
         ----------
         rows : numpy.ndarray of int
         """
-        for name in ("prev", "velocity", "integral", "q_nominal", "full", "effort"):
+        for name in ("prev", "velocity", "integral", "q_nominal", "full", "effort", "_neg_effort"):
             setattr(self, name, getattr(self, name)[rows])
+        self._estimators = [self._estimators[i] for i in rows]
+        self._any_estimator = any(e is not None for e in self._estimators)
         c = self.coefficients
         self.coefficients = PIDCoefficients(**{k: getattr(c, k)[rows] for k in
-                                       ("kp", "ki", "kd", "keep", "gain_raw", "has_integral")}, T=c.T)
+                                               ("kp", "ki", "kd", "keep", "gain_raw", "has_integral")}, T=c.T)
 
-    def torque(self, Q: np.ndarray, setpoint: np.ndarray, out: np.ndarray) -> None:
+    def torque(self, Q: np.ndarray, setpoint: np.ndarray, out: np.ndarray, V: np.ndarray | None = None) -> None:
         """One servo period of every member: τ into ``out``.
 
         Parameters
@@ -294,11 +218,29 @@ class BatchJointServo:
             Servo setpoints.
         out : numpy.ndarray, shape (N, nv)
             Receives the torques/forces (N·m, N), clipped to each member's effort limits.
+        V : numpy.ndarray, shape (N, nv), optional
+            True joint rates, read by a tachometer estimator only.
+
+        Raises
+        ------
+        ConfigurationError
+            A tachometer estimator and no ``V``.
         """
-        dq = Q - self.prev
+        m, d = self._model, self._data
+        if self._vector:
+            dq, e = Q - self.prev, setpoint - Q
+        else:
+            dq = np.array([pin.difference(m, a, b) for a, b in zip(self.prev, Q)])
+            e = np.array([pin.difference(m, a, b) for a, b in zip(Q, setpoint)])
         self.prev[:] = Q
-        u = pid_step(self.coefficients, self.velocity, self.integral, dq, setpoint - Q)
-        qn, av, m, d = self.q_nominal, self._av, self._model, self._data
+        for i, est in enumerate(self._estimators if self._any_estimator else ()):
+            if est is not None:
+                if est[0].needs_true_velocity and V is None:
+                    raise ConfigurationError(f"the {est[0].name} estimator needs the true joint velocities: "
+                                             "pass V to JointServo.torque")
+                dq[i] = est[1].update(dq[i], None if V is None else V[i])
+        u = pid_step(self.coefficients, self.velocity, self.integral, dq, e)
+        qn, av = self.q_nominal, self._av
         qn[:, self._aq] = Q[:, self._aq]
         np.copyto(out, u)
         for i in range(qn.shape[0]):
@@ -306,8 +248,17 @@ class BatchJointServo:
                 out[i, av] = arm_inertia(self.robot, m, d, qn[i], "full") @ u[i, av]
             else:
                 out[i, av] *= pin.crba(m, d, qn[i]).diagonal()[av]
-        if self._zero.shape != out.shape:
-            self._zero = np.zeros(out.shape)
+        out[:, av] += self._gravity(qn)[:, av]
+        np.minimum(np.maximum(out, self._neg_effort, out=out), self.effort, out=out)
+
+    def _gravity(self, qn: np.ndarray) -> np.ndarray:
+        """g(q) of each member, (N, nv)."""
+        m = self._model
+        if qn.shape[0] == 1:
+            return pin.computeGeneralizedGravity(m, self._data, qn[0]).reshape(1, -1)
+        if self._zero.shape != qn.shape[:1] + (m.nv,):
+            self._zero = np.zeros((qn.shape[0], m.nv))
+        if self._pool is None:
+            self._pool = pin.ModelPool(m, self._threads)
         g = pin.rneaInParallel(self._threads, self._pool, qn.T, self._zero.T, self._zero.T)
-        out[:, av] += np.reshape(g, (m.nv, -1)).T[:, av]  # (nv,) for a batch of one, (nv, N) otherwise
-        np.minimum(np.maximum(out, -self.effort, out=out), self.effort, out=out)
+        return np.reshape(g, (m.nv, -1)).T

@@ -1,9 +1,8 @@
 """The plant of a free-floating base: ABA with the bus's actuator wrench as an external force,
 integrated on the configuration manifold (``pin.integrate``), in zero gravity.
 
-The plant counts its own time (ticks × h since it was made), because the actuators' wrench
-(:meth:`~inertial_dr.bases.spacecraft.FreeFloatingBase.wrench`) is a function of time and each
-integrator stage needs it at its own instant. Pinocchio's ``fext`` is per joint, in the joint's
+The actuators' wrench (:meth:`~inertial_dr.bases.spacecraft.FreeFloatingBase.wrench`) is a
+function of time: each integrator stage evaluates it at its own instant of the run's clock. Pinocchio's ``fext`` is per joint, in the joint's
 frame: the wrench is given in bus coordinates about the bus's centre, the free-flyer joint's
 origin, so it enters as it is.
 
@@ -19,18 +18,20 @@ import pinocchio as pin
 
 from inertial_dr.core.checks import check_choice
 from inertial_dr.robots import Robot
+from inertial_dr.sim.integrators import STEPPERS
 from inertial_dr.sim.plant import INTEGRATORS, Plant, without_gravity
 
 
 class FreeFloatingPlant(Plant):
-    """Forward dynamics of an arm on a free-floating bus, the bus's actuators applied.
+    """Forward dynamics of an arm on a free-floating bus, the bus's actuators applied; a batch's
+    members each on their own bus.
 
     Parameters
     ----------
     robot : Robot
         Its base joint a free-flyer (``load_robot(..., base="spacecraft")``).
-    base : FreeFloatingBase
-        Supplies the actuators' wrench ``base.wrench(t)``.
+    bases : FreeFloatingBase or sequence of FreeFloatingBase
+        Supply the actuators' wrench ``base.wrench(t)``, one per member.
     integrator : {"semi_implicit_euler", "rk4"}
         As :class:`~inertial_dr.sim.plant.RigidBodyPlant` (the symplectic default; RK4 on the
         manifold for accuracy).
@@ -41,74 +42,60 @@ class FreeFloatingPlant(Plant):
         An unknown ``integrator``.
     """
 
-    def __init__(self, robot: Robot, base, integrator: str = "semi_implicit_euler"):
+    def __init__(self, robot: Robot, bases, integrator: str = "semi_implicit_euler"):
         self.integrator = check_choice(integrator, INTEGRATORS, "integrator")
         self.model = without_gravity(robot.model)
         self.data = self.model.createData()
-        self.base = base
-        self.t = 0.0
+        self.vector_space = robot.is_vector_space
+        self.bases = list(bases) if isinstance(bases, (list, tuple)) else [bases]
+        self.base = self.bases[0]
         self._joint = robot.model.joints[robot.model.getJointId(robot.base_joints[0])].id
         self._fext = [pin.Force.Zero() for _ in range(self.model.njoints)]
-        self._actuated = len(base.actuators) > 0
-        self.step = self._euler if integrator == "semi_implicit_euler" else self._rk4
+        self._out = np.zeros((0, robot.nv))
+        self._interval = None  # the (sub)step being taken, for the actuators' one-sided values
 
-    def acceleration(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, t: float) -> np.ndarray:
-        """v̇ at (q, v) under τ and the actuators' wrench at ``t``.
+    def advance(self, Q, V, TAU, t0, h, count):
+        """As :meth:`Plant.advance`, with the steps split at the actuators' switching instants: a
+        pulse that starts or ends inside a step would put a jump inside an RK4 step (an O(h)
+        error). Each (sub)step's stages see the actuators as they are inside it (their one-sided
+        value at its ends)."""
+        t_end = t0 + count * h
+        cuts = sorted({e for base in self.bases for a in base.actuators
+                       for e in (a.start_s, a.start_s + a.duration_s) if t0 < e < t_end})
+        if not cuts:  # no switch inside: one pass, stages at its ends one-sided
+            self._interval = (t0, t_end)
+            super().advance(Q, V, TAU, t0, h, count)
+            self._interval = None
+            return
+        stepper, grid = STEPPERS[self.integrator], t0 + h * np.arange(count + 1)
+        for a, b in zip(grid[:-1], grid[1:]):
+            inside = [e for e in cuts if a < e < b]
+            for lo, hi in zip([a] + inside, inside + [b]):
+                self._interval = (lo, hi)
+                stepper(self, Q, V, TAU, lo, hi - lo, 1, self.vector_space)
+        self._interval = None
+
+    def acceleration(self, Q, V, TAU, t):
+        """ABA of each member under τ and its bus actuators' wrench at ``t``."""
+        if self._interval is not None:  # the one-sided value at a step's ends
+            lo, hi = self._interval
+            t = min(max(t, lo + 1e-9 * (hi - lo)), hi - 1e-9 * (hi - lo))
+        if self._out.shape != V.shape:
+            self._out = np.zeros(V.shape)
+        out, model, data = self._out, self.model, self.data
+        for j, base in enumerate(self.bases[: Q.shape[0]]):
+            if base.actuators:
+                self._fext[self._joint] = pin.Force(base.wrench(t))
+                out[j] = pin.aba(model, data, Q[j], V[j], TAU[j], self._fext)
+            else:
+                out[j] = pin.aba(model, data, Q[j], V[j], TAU[j])
+        return out
+
+    def keep(self, rows: np.ndarray) -> None:
+        """Keep only the members ``rows`` (a batch whose other members stopped).
 
         Parameters
         ----------
-        q : numpy.ndarray, shape (nq,)
-        v : numpy.ndarray, shape (nv,)
-        tau : numpy.ndarray, shape (nv,)
-            Joint torques (the bus's entries are zero: it is unactuated).
-        t : float
-            s.
-
-        Returns
-        -------
-        numpy.ndarray, shape (nv,)
+        rows : numpy.ndarray of int
         """
-        if not self._actuated:
-            return pin.aba(self.model, self.data, q, v, tau).copy()
-        self._fext[self._joint] = pin.Force(self.base.wrench(t))
-        return pin.aba(self.model, self.data, q, v, tau, self._fext).copy()
-
-    def _euler(self, q, v, tau, h, count):
-        """Advance ``q`` and ``v`` in place by ``count`` ticks of ``h`` s, τ held (``step``;
-        semi-implicit Euler: ``v += h·a; q ← q ⊕ h·v``; ``rk4`` has the same signature).
-
-        Parameters
-        ----------
-        q : numpy.ndarray, shape (nq,)
-            Configuration, updated in place.
-        v : numpy.ndarray, shape (nv,)
-            Velocity, updated in place.
-        tau : numpy.ndarray, shape (nv,)
-            Joint torques (N·m, N), held.
-        h : float
-            Tick length, s.
-        count : int
-            Number of ticks.
-        """
-        model, accel = self.model, self.acceleration
-        for _ in range(count):
-            v += h * accel(q, v, tau, self.t)
-            q[:] = pin.integrate(model, q, h * v)
-            self.t += h
-
-    def _rk4(self, q, v, tau, h, count):
-        model, accel, integrate = self.model, self.acceleration, pin.integrate
-        for _ in range(count):
-            t = self.t
-            a1 = accel(q, v, tau, t)
-            v2 = v + 0.5 * h * a1
-            a2 = accel(integrate(model, q, 0.5 * h * v), v2, tau, t + 0.5 * h)
-            v3 = v + 0.5 * h * a2
-            a3 = accel(integrate(model, q, 0.5 * h * v2), v3, tau, t + 0.5 * h)
-            v4 = v + h * a3
-            a4 = accel(integrate(model, q, h * v3), v4, tau, t + h)
-            q[:] = integrate(model, q, h / 6.0 * (v + 2 * v2 + 2 * v3 + v4))
-            v += h / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
-            self.t += h
-
-    step = _euler  # replaced per instance in __init__
+        self.bases = [self.bases[i] for i in rows]

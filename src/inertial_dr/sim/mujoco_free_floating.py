@@ -22,7 +22,7 @@ import pinocchio as pin
 from inertial_dr.core.checks import check_choice
 from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.robots import Robot
-from inertial_dr.sim.plant import INTEGRATORS, Plant
+from inertial_dr.sim.plant import INTEGRATORS, PeerPlant
 
 _AXES = {"X": "1 0 0", "Y": "0 1 0", "Z": "0 0 1"}
 
@@ -99,7 +99,7 @@ def _vec(x) -> str:
     return " ".join(repr(float(a)) for a in x)
 
 
-class MujocoFreeFloatingPlant(Plant):
+class MujocoFreeFloatingPlant(PeerPlant):
     """MuJoCo's forward dynamics of a free-floating arm (:func:`mjcf_from_model`), stepped
     ``count`` times with τ held; the state converted from and to Pinocchio's coordinates.
 

@@ -33,7 +33,7 @@ import numpy as np
 from inertial_dr.core.checks import check_bool, check_choice
 from inertial_dr.core.errors import ConfigurationError, URDFError
 from inertial_dr.robots import Robot, load_robot
-from inertial_dr.sim.plant import INTEGRATORS, Plant
+from inertial_dr.sim.plant import INTEGRATORS, PeerPlant
 
 #: Mass (kg) given to a massless body that carries inertia (MuJoCo needs both positive).
 MIN_MASS_KG = 1e-6
@@ -142,7 +142,7 @@ def pinocchio_twin(robot: Robot) -> Robot:
         return replace(load_robot(path), source=None)
 
 
-class MujocoPlant(Plant):
+class MujocoPlant(PeerPlant):
     """MuJoCo's forward dynamics of ``robot``'s URDF, stepped ``count`` times with τ held.
 
     Parameters

@@ -10,16 +10,16 @@ joint friction (:mod:`inertial_dr.sim.friction`) to the rigid bodies.
 
 from __future__ import annotations
 
-from abc import ABC, abstractmethod
+from abc import ABC
 
 import numpy as np
 import pinocchio as pin
 
-from inertial_dr.core.checks import check_choice
+from inertial_dr.core.checks import check_choice, check_int
 from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.robots import Robot
+from inertial_dr.sim.integrators import INTEGRATORS, STEPPERS
 
-INTEGRATORS = ("semi_implicit_euler", "rk4")
 
 
 def without_gravity(model: pin.Model) -> pin.Model:
@@ -39,11 +39,115 @@ def without_gravity(model: pin.Model) -> pin.Model:
 
 
 class Plant(ABC):
-    """What the closed loop needs of a plant."""
+    """What the closed loop needs of a plant: advance a batch of states, torques held.
 
-    @abstractmethod
+    A plant of Pinocchio's dynamics implements :meth:`acceleration` (and, with prescribed
+    coordinates, :meth:`constrain`); :meth:`advance` then runs the scenario's integrator
+    (:mod:`inertial_dr.sim.integrators`). A peer that integrates itself (MuJoCo) overrides
+    :meth:`advance`.
+
+    Attributes
+    ----------
+    model : pinocchio.Model
+        The model integrated (gravity as the scenario has it).
+    integrator : str
+        One of :data:`~inertial_dr.sim.integrators.INTEGRATORS`.
+    vector_space : bool
+        The configuration is a plain vector (revolute and prismatic joints only).
+    max_members : int or None
+        The most members one call may advance (None: any number).
+    constrained : bool
+        Some coordinates are prescribed (:meth:`constrain` puts them on their values).
+    clock_s : float
+        The time of the state :meth:`step` advances, s (from 0 at the plant's making).
+    """
+
+    clock_s: float = 0.0
+    constrained: bool = False
+    model: pin.Model
+    integrator: str = "semi_implicit_euler"
+    vector_space: bool = True
+    max_members: int | None = None
+
+    def acceleration(self, Q: np.ndarray, V: np.ndarray, TAU: np.ndarray, t: float) -> np.ndarray:
+        """v̇ of each member at time ``t``.
+
+        Parameters
+        ----------
+        Q : numpy.ndarray, shape (N, nq)
+        V : numpy.ndarray, shape (N, nv)
+        TAU : numpy.ndarray, shape (N, nv)
+            Joint torques/forces (N·m, N).
+        t : float
+            s.
+
+        Returns
+        -------
+        numpy.ndarray, shape (N, nv)
+            May be a buffer the next call reuses.
+        """
+        raise NotImplementedError(f"{type(self).__name__} integrates itself: use advance()")
+
+    def constrain(self, Q: np.ndarray, V: np.ndarray, t: float) -> None:
+        """Put the prescribed coordinates on their values at ``t``, in place (none here).
+
+        Parameters
+        ----------
+        Q : numpy.ndarray, shape (N, nq)
+        V : numpy.ndarray, shape (N, nv)
+        t : float
+            s.
+        """
+
+    def integrate(self, Q: np.ndarray, dQ: np.ndarray) -> np.ndarray:
+        """Q ⊕ dQ per member.
+
+        Parameters
+        ----------
+        Q : numpy.ndarray, shape (N, nq)
+        dQ : numpy.ndarray, shape (N, nv)
+
+        Returns
+        -------
+        numpy.ndarray, shape (N, nq)
+            A new array.
+        """
+        if self.vector_space:
+            return Q + dQ
+        return np.array([pin.integrate(self.model, q, dq) for q, dq in zip(Q, dQ)]).reshape(Q.shape)
+
+    def advance(self, Q: np.ndarray, V: np.ndarray, TAU: np.ndarray, t0: float, h: float, count: int) -> None:
+        """Advance the stacks in place by ``count`` steps of ``h`` s from time ``t0``, τ held.
+
+        Parameters
+        ----------
+        Q : numpy.ndarray, shape (N, nq)
+            Configurations, C-contiguous, updated in place.
+        V : numpy.ndarray, shape (N, nv)
+            Velocities, C-contiguous, updated in place.
+        TAU : numpy.ndarray, shape (N, nv)
+            Joint torques/forces (N·m, N), held.
+        t0 : float
+            Time at the start, s (the run's clock: prescribed motion and actuators read it).
+        h : float
+            Step, s.
+        count : int
+            Number of steps (≥ 0).
+        """
+        STEPPERS[self.integrator](self, Q, V, TAU, t0, h, count, self.vector_space)
+
+    def keep(self, rows: np.ndarray) -> None:
+        """Keep only the members ``rows`` (a batch whose other members stopped); plants with
+        per-member parts (bases, friction) drop the others'.
+
+        Parameters
+        ----------
+        rows : numpy.ndarray of int
+        """
+
     def step(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, h: float, count: int) -> None:
-        """Advance ``q`` and ``v`` in place by ``count`` ticks of ``h`` s, τ held.
+        """One state advanced in place by ``count`` steps of ``h`` s, τ held: :meth:`advance` on a
+        batch of one, the plant keeping its own clock from t = 0 (so one instance serves one run).
 
         Parameters
         ----------
@@ -52,100 +156,121 @@ class Plant(ABC):
         v : numpy.ndarray, shape (nv,)
             Velocity, updated in place.
         tau : numpy.ndarray, shape (nv,)
-            Joint torques/forces (N·m, N), held over the ticks.
+            Joint torques/forces (N·m, N), held over the steps.
         h : float
-            Tick length, s.
+            Step, s.
         count : int
-            Number of ticks (≥ 0).
+            Number of steps (≥ 0).
         """
+        t0 = self.clock_s
+        Q, V = q.reshape(1, -1), v.reshape(1, -1)
+        if Q.base is None or V.base is None:  # not views (non-contiguous input): write back after
+            Q, V = Q.copy(), V.copy()
+        self.advance(Q, V, np.reshape(tau, (1, -1)), t0, h, count)
+        q[:], v[:] = Q[0], V[0]
+        self.clock_s = t0 + count * h
+
+
+class PeerPlant(Plant):
+    """A plant that integrates one state itself (another library's dynamics, e.g. MuJoCo's): it
+    implements :meth:`step`, and runs a batch of one."""
+
+    max_members = 1
+
+    def advance(self, Q, V, TAU, t0, h, count):
+        """:meth:`step` on the batch's one row, in place (``t0`` is the peer's own clock's).
+
+        Parameters
+        ----------
+        Q : numpy.ndarray, shape (1, nq)
+        V : numpy.ndarray, shape (1, nv)
+        TAU : numpy.ndarray, shape (1, nv)
+        t0 : float
+            s.
+        h : float
+            Step, s.
+        count : int
+            Number of steps.
+        """
+        self.step(Q[0], V[0], TAU[0], h, count)
 
 
 class RigidBodyPlant(Plant):
-    """Pinocchio's forward dynamics (ABA) of ``robot``, integrated per tick.
+    """Pinocchio's forward dynamics (ABA) of ``robot``.
+
+    A batch of one calls ``pin.aba``; a larger one ``pin.abaInParallel`` over a model pool, which
+    evaluates in Pinocchio's WORLD convention: the accelerations agree with ``pin.aba``'s to
+    rounding (~1e-14 relative), not bit for bit.
 
     Parameters
     ----------
     robot : Robot
     integrator : {"semi_implicit_euler", "rk4"}
-        ``"semi_implicit_euler"`` (symplectic: ``v += h·a; q ← q ⊕ h·v``, one ABA call a tick,
-        bounded energy error) or ``"rk4"`` (classical, four calls, for convergence checks).
+        ``"semi_implicit_euler"`` (symplectic: ``v += h·a; q ← q ⊕ h·v``, one ABA call a step,
+        bounded energy error) or ``"rk4"`` (classical, four calls).
     gravity : bool
         False: integrate the model with zero gravity.
+    threads : int
+        Threads of the batched ABA (≥ 1).
 
     Raises
     ------
     ConfigurationError
-        An unknown ``integrator``.
+        An unknown ``integrator``, or ``threads`` < 1.
     """
 
-    def __init__(self, robot: Robot, integrator: str = "semi_implicit_euler", gravity: bool = True):
+    def __init__(self, robot: Robot, integrator: str = "semi_implicit_euler", gravity: bool = True,
+                 threads: int = 1):
         self.integrator = check_choice(integrator, INTEGRATORS, "integrator")
         model = robot.model if gravity else without_gravity(robot.model)
         self.model = model
         self.data = model.createData()
         self.vector_space = robot.is_vector_space
-        self.step = self._euler if integrator == "semi_implicit_euler" else self._rk4
+        self.threads = check_int(threads, "threads", minimum=1)
+        self._pool = None
+        self._a = np.empty((0, model.nv))
 
-    def _integrate(self, q, dq):
-        return q + dq if self.vector_space else pin.integrate(self.model, q, dq)
+    def advance(self, Q, V, TAU, t0, h, count):
+        """As :meth:`Plant.advance`; a batch of one steps its row (the same arithmetic, without
+        the batch axis's per-tick cost)."""
+        if Q.shape[0] == 1:
+            Q, V, TAU = Q[0], V[0], TAU[0]
+        STEPPERS[self.integrator](self, Q, V, TAU, t0, h, count, self.vector_space)
 
-    def _euler(self, q, v, tau, h, count):
-        """Advance ``q`` and ``v`` in place by ``count`` ticks of ``h`` s, τ held (``step``; this is
-        the semi-implicit Euler one, ``rk4`` has the same signature).
+    def integrate(self, Q, dQ):
+        """As :meth:`Plant.integrate`, also on one member's row (nq,)."""
+        if Q.ndim == 1:
+            return Q + dQ if self.vector_space else pin.integrate(self.model, Q, dQ)
+        return super().integrate(Q, dQ)
 
-        Parameters
-        ----------
-        q : numpy.ndarray, shape (nq,)
-            Configuration, updated in place.
-        v : numpy.ndarray, shape (nv,)
-            Velocity, updated in place.
-        tau : numpy.ndarray, shape (nv,)
-            Joint torques/forces (N·m, N), held.
-        h : float
-            Tick length, s.
-        count : int
-            Number of ticks.
-        """
-        model, data, aba = self.model, self.data, pin.aba
-        if self.vector_space:
-            for _ in range(count):
-                v += h * aba(model, data, q, v, tau)
-                q += h * v
-            return
-        integrate = pin.integrate
-        for _ in range(count):
-            v += h * aba(model, data, q, v, tau)
-            q[:] = integrate(model, q, h * v)
-
-    def _rk4(self, q, v, tau, h, count):
-        model, data, aba, integrate = self.model, self.data, pin.aba, self._integrate
-        for _ in range(count):
-            a1 = aba(model, data, q, v, tau).copy()
-            v2 = v + 0.5 * h * a1
-            a2 = aba(model, data, integrate(q, 0.5 * h * v), v2, tau).copy()
-            v3 = v + 0.5 * h * a2
-            a3 = aba(model, data, integrate(q, 0.5 * h * v2), v3, tau).copy()
-            v4 = v + h * a3
-            a4 = aba(model, data, integrate(q, h * v3), v4, tau).copy()
-            q[:] = integrate(q, h / 6.0 * (v + 2 * v2 + 2 * v3 + v4))
-            v += h / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
-
-    step = _euler  # replaced per instance in __init__
+    def acceleration(self, Q, V, TAU, t):
+        """ABA of each member (``t`` unused: the dynamics do not depend on time); of one member
+        for rows of shape (nq,)."""
+        if Q.ndim == 1:
+            return pin.aba(self.model, self.data, Q, V, TAU)
+        if self._a.shape != V.shape:
+            self._a = np.empty(V.shape)
+        if self._pool is None:
+            self._pool = pin.ModelPool(self.model, self.threads)
+        pin.abaInParallel(self.threads, self._pool, Q.T, V.T, TAU.T, self._a.T)
+        return self._a
 
 
 class FrictionPlant(RigidBodyPlant):
-    """:class:`RigidBodyPlant` with joint friction on some joints: each tick the ABA sees
-    τ + τ_f(v) (semi-implicit Euler; the friction is evaluated at the tick's start velocity).
+    """:class:`RigidBodyPlant` with joint friction on some joints: the ABA sees τ + τ_f(v).
 
     Parameters
     ----------
     robot : Robot
-    friction : JointFriction
-        Friction of the joints ``joints`` (velocity indices).
+    friction : JointFriction or sequence of JointFriction
+        Friction of the joints ``joints`` (velocity indices); a sequence gives each member of a
+        batch its own.
     joints : array_like of int
         Velocity indices the friction acts on (e.g. ``robot.arm_v``).
     gravity : bool
         False: integrate the model with zero gravity.
+    integrator : {"semi_implicit_euler", "rk4"}
+        The friction is evaluated at each stage's velocity.
 
     Raises
     ------
@@ -154,40 +279,57 @@ class FrictionPlant(RigidBodyPlant):
         configuration is not a plain vector.
     """
 
-    def __init__(self, robot: Robot, friction, joints, gravity: bool = True):
-        super().__init__(robot, "semi_implicit_euler", gravity)
+    def __init__(self, robot: Robot, friction, joints, gravity: bool = True,
+                 integrator: str = "semi_implicit_euler", threads: int = 1):
+        super().__init__(robot, integrator, gravity, threads)
         self.joints = np.asarray(joints, dtype=int)
-        if friction.n != self.joints.size:
-            raise ConfigurationError(f"friction for {friction.n} joints, applied to {self.joints.size}")
+        frictions = list(friction) if isinstance(friction, (list, tuple)) else [friction]
+        for f in frictions:
+            if f.n != self.joints.size:
+                raise ConfigurationError(f"friction for {f.n} joints, applied to {self.joints.size}")
         if not self.vector_space:
             raise ConfigurationError(f"FrictionPlant needs a vector-space robot; {robot.name} is not one")
-        self.friction = friction
-        self._tau = np.zeros(robot.nv)
-        self.step = self._euler_with_friction
+        self.frictions = frictions
+        self.friction = frictions[0]
+        self._tau = np.zeros((0, robot.nv))
 
-    def _euler_with_friction(self, q, v, tau, h, count):
-        model, data, aba, torque, joints, total = (self.model, self.data, pin.aba, self.friction.torque,
-                                                   self.joints, self._tau)
-        for _ in range(count):
-            np.copyto(total, tau)
-            total[joints] += torque(v[joints])
-            v += h * aba(model, data, q, v, total)
-            q += h * v
+    def keep(self, rows):
+        """As :meth:`Plant.keep`: each member's own friction."""
+        if len(self.frictions) > 1:
+            self.frictions = [self.frictions[i] for i in rows]
+
+    def acceleration(self, Q, V, TAU, t):
+        """ABA of each member under τ + τ_f(v)."""
+        if self._tau.shape != TAU.shape:
+            self._tau = np.zeros(TAU.shape)
+        total, joints = self._tau, self.joints
+        np.copyto(total, TAU)
+        if len(self.frictions) == 1:  # rows (nv,) or stacks (N, nv)
+            total[..., joints] += self.friction.torque(V[..., joints])
+        else:
+            for j, f in enumerate(self.frictions):
+                total[j, joints] += f.torque(V[j, joints])
+        return super().acceleration(Q, V, total, t)
 
 
-def plant_for(robot: Robot, base, integrator: str = "semi_implicit_euler", gravity: bool = True) -> Plant:
-    """The plant a run on ``base`` integrates by default: one rule per base motion (see
+def plant_for(robot: Robot, bases, integrator: str = "semi_implicit_euler", gravity: bool = True, *,
+              friction=None, threads: int = 1) -> Plant:
+    """The plant a run (or a batch of runs) on ``bases`` integrates: one rule per base motion (see
     :mod:`inertial_dr.bases.base`). A servoed base's joints are ordinary joints of the rigid-body
     model.
 
     Parameters
     ----------
     robot : Robot
-    base : Base
-        The scenario's base.
+    bases : Base or sequence of Base
+        Each member's base (one motion for all).
     integrator : {"semi_implicit_euler", "rk4"}
     gravity : bool
         False: zero gravity.
+    friction : JointFriction or sequence of (JointFriction or None), optional
+        Friction on the arm's joints (each member's own, or none).
+    threads : int
+        Threads of the batched ABA.
 
     Returns
     -------
@@ -196,19 +338,31 @@ def plant_for(robot: Robot, base, integrator: str = "semi_implicit_euler", gravi
     Raises
     ------
     ConfigurationError
-        A base motion no plant here integrates, gravity on a free-floating base, or an unknown
-        ``integrator``.
+        A base motion no plant here integrates, members on bases of different motions, friction on
+        a base that is not servoed, gravity on a free-floating base, or an unknown ``integrator``.
     """
-    if base.motion == "servoed":
-        return RigidBodyPlant(robot, integrator, gravity)
-    if base.motion == "prescribed":  # the base's trajectory is given; the arm's dynamics respond to it
+    bases = list(bases) if isinstance(bases, (list, tuple)) else [bases]
+    motion, kind = bases[0].motion, bases[0].kind
+    if any(b.motion != motion for b in bases):
+        raise ConfigurationError("a batch's members must share their base's motion; "
+                                 f"{sorted({b.motion for b in bases})} given")
+    frictions = friction if isinstance(friction, (list, tuple)) else [friction] * len(bases)
+    if any(f is not None for f in frictions):
+        if motion != "servoed":
+            raise ConfigurationError(f"friction is modelled on servoed bases only, not on a {kind!r} base")
+        if any(f is None for f in frictions):
+            raise ConfigurationError("either every member of a batch has friction or none has")
+        return FrictionPlant(robot, list(frictions), robot.arm_v, gravity, integrator, threads)
+    if motion == "servoed":
+        return RigidBodyPlant(robot, integrator, gravity, threads)
+    if motion == "prescribed":  # the base's trajectory is given; the arm's dynamics respond to it
         from inertial_dr.sim.prescribed_plant import PrescribedBasePlant
 
-        return PrescribedBasePlant(robot, base, integrator, gravity)
-    if base.motion == "free":  # in orbit: zero gravity, the bus's actuators as an external wrench
+        return PrescribedBasePlant(robot, bases, integrator, gravity)
+    if motion == "free":  # in orbit: zero gravity, the bus's actuators as an external wrench
         if gravity:
-            raise ConfigurationError(f"a {base.kind!r} base floats in zero gravity: run it with gravity=False")
+            raise ConfigurationError(f"a {kind!r} base floats in zero gravity: run it with gravity=False")
         from inertial_dr.sim.free_floating_plant import FreeFloatingPlant  # it builds on this module
 
-        return FreeFloatingPlant(robot, base, integrator)
-    raise ConfigurationError(f"no plant integrates a {base.kind!r} base whose joints are {base.motion}")
+        return FreeFloatingPlant(robot, bases, integrator)
+    raise ConfigurationError(f"no plant integrates a {kind!r} base whose joints are {motion}")

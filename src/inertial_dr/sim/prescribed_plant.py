@@ -25,20 +25,19 @@ from inertial_dr.core.checks import check_choice
 from inertial_dr.robots import Robot
 from inertial_dr.sim.plant import INTEGRATORS, Plant, without_gravity
 
-#: Ticks of base trajectory evaluated at once.
+#: Samples of base trajectory evaluated at once.
 CHUNK_TICKS = 4096
 
 
 class PrescribedBasePlant(Plant):
-    """Hybrid dynamics of ``robot`` on a base whose joints follow ``base.trajectory``.
-
-    The plant counts its ticks from t = 0 (the run's start), so one instance serves one run.
+    """Hybrid dynamics of ``robot`` on bases whose joints follow ``base.trajectory``; a batch's
+    members each follow their own base.
 
     Parameters
     ----------
     robot : Robot
-    base : Base
-        A prescribed base with ``trajectory(t) -> (q, v, a)`` over its joints.
+    bases : Base or sequence of Base
+        Prescribed bases with ``trajectory(t) -> (q, v, a)`` over their joints, one per member.
     integrator : {"semi_implicit_euler", "rk4"}
     gravity : bool
         False: zero gravity.
@@ -49,29 +48,22 @@ class PrescribedBasePlant(Plant):
         An unknown ``integrator``.
     """
 
-    def __init__(self, robot: Robot, base, integrator: str = "semi_implicit_euler", gravity: bool = True):
+    constrained = True
+
+    def __init__(self, robot: Robot, bases, integrator: str = "semi_implicit_euler", gravity: bool = True):
         self.integrator = check_choice(integrator, INTEGRATORS, "integrator")
         self.model = robot.model if gravity else without_gravity(robot.model)
         self.data = self.model.createData()
-        self.base, self.robot = base, robot
+        self.bases = list(bases) if isinstance(bases, (list, tuple)) else [bases]
+        self.base, self.robot = self.bases[0], robot
         self.bq, self.bv = as_slice(robot.base_q), as_slice(robot.base_v)
         self.av, self.aq = as_slice(robot.arm_v), as_slice(robot.arm_q)
         self.vector_space = robot.is_vector_space
-        self.tick = 0
-        self._chunk_start, self._chunk, self._h = 0, None, None
+        self._chunks = [_Trajectory(b) for b in self.bases]
         self._a = np.zeros(robot.nv)
+        self._out = np.zeros((0, robot.nv))
+        self._base_acc = np.zeros((len(self.bases), self.bv.stop - self.bv.start))
         self._lower = np.tril_indices(robot.n_arm, -1)
-        self.step = self._euler if integrator == "semi_implicit_euler" else self._rk4
-
-    def _base_at(self, half: int, h: float):
-        """(q_b, v_b, a_b) at t = half · h / 2 (half-tick resolution, for RK4's midpoints)."""
-        if self._chunk is None or h != self._h or not (self._chunk_start <= half < self._chunk_start + 2 * CHUNK_TICKS):
-            self._chunk_start, self._h = half, h
-            t = (half + np.arange(2 * CHUNK_TICKS + 1)) * (h / 2)
-            self._chunk = self.base.trajectory(t)
-        k = half - self._chunk_start
-        q, v, a = self._chunk
-        return q[k], v[k], a[k]
 
     def arm_acceleration(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, base_acc: np.ndarray) -> np.ndarray:
         """a_a = M_aa⁻¹ (τ_a − RNEA(q, v, [a_b; 0])_a) (see the module note).
@@ -100,68 +92,68 @@ class PrescribedBasePlant(Plant):
         M[self._lower] = M.T[self._lower]  # CRBA fills the upper triangle
         return np.linalg.solve(M, tau[av] - b)
 
-    def _set_base(self, q, v, half, h):
-        qb, vb, ab = self._base_at(half, h)
-        q[self.bq] = qb
-        v[self.bv] = vb
-        return ab
+    def constrain(self, Q, V, t):
+        """Each member's base joints on its trajectory at ``t`` (and its acceleration kept for
+        :meth:`acceleration` at the same ``t``)."""
+        for j, chunk in enumerate(self._chunks[: Q.shape[0]]):
+            Q[j, self.bq], V[j, self.bv], self._base_acc[j] = chunk.at(t)
 
-    def _integrate(self, q, dq):
-        return q + dq if self.vector_space else pin.integrate(self.model, q, dq)
+    def acceleration(self, Q, V, TAU, t):
+        """The base's prescribed accelerations and the arm's response, per member (the base part
+        of ``Q``, ``V`` already on the trajectory at ``t``: :meth:`constrain`)."""
+        if self._out.shape != V.shape:
+            self._out = np.zeros(V.shape)
+        out = self._out
+        for j in range(Q.shape[0]):
+            out[j, self.bv] = self._base_acc[j]
+            out[j, self.av] = self.arm_acceleration(Q[j], V[j], TAU[j], self._base_acc[j])
+        return out
 
-    def _euler(self, q, v, tau, h, count):
-        """Advance ``q`` and ``v`` in place by ``count`` ticks of ``h`` s, τ held (``step``).
+    def advance(self, Q, V, TAU, t0, h, count):
+        """As :meth:`Plant.advance`, the bases' trajectories sampled on the steps' grid."""
+        dt = h if self.integrator == "semi_implicit_euler" else 0.5 * h
+        for chunk in self._chunks:
+            chunk.on_grid(dt)
+        super().advance(Q, V, TAU, t0, h, count)
+
+    def keep(self, rows: np.ndarray) -> None:
+        """Keep only the members ``rows`` (a batch whose other members stopped).
 
         Parameters
         ----------
-        q : numpy.ndarray, shape (nq,)
-            Configuration, updated in place.
-        v : numpy.ndarray, shape (nv,)
-            Velocity, updated in place.
-        tau : numpy.ndarray, shape (nv,)
-            Joint torques (N·m, N), held; the base part is ignored.
-        h : float
-            Tick length, s.
-        count : int
-            Number of ticks.
+        rows : numpy.ndarray of int
         """
-        av, aq = self.av, self.aq
-        for _ in range(count):
-            ab = self._set_base(q, v, 2 * self.tick, h)
-            v[av] += h * self.arm_acceleration(q, v, tau, ab)
-            if self.vector_space:
-                q[aq] += h * v[av]
-            else:
-                dq = np.zeros(v.size)
-                dq[av] = h * v[av]
-                q[:] = pin.integrate(self.model, q, dq)
-            self.tick += 1
-            self._set_base(q, v, 2 * self.tick, h)
+        self.bases = [self.bases[i] for i in rows]
+        self._chunks = [self._chunks[i] for i in rows]
+        self._base_acc = self._base_acc[rows]
 
-    def _rk4(self, q, v, tau, h, count):
-        av = self.av
-        for _ in range(count):
-            n2 = 2 * self.tick
-            q0, v0 = q.copy(), v.copy()
 
-            def stage(dq_arm, dv_arm, half):
-                qs, vs = q0.copy(), v0.copy()
-                dq = np.zeros(v.size)
-                dq[av] = dq_arm
-                qs = self._integrate(qs, dq)
-                vs[av] += dv_arm
-                ab = self._set_base(qs, vs, half, h)
-                return vs[av].copy(), self.arm_acceleration(qs, vs, tau, ab)
+class _Trajectory:
+    """A base's trajectory sampled ``CHUNK_TICKS`` times at once on the grid the integrator steps
+    on (``dt``: the step, or half of it for RK4's midpoints), so each sample is computed once."""
 
-            k1v, k1a = stage(0.0, 0.0, n2)
-            k2v, k2a = stage(0.5 * h * k1v, 0.5 * h * k1a, n2 + 1)
-            k3v, k3a = stage(0.5 * h * k2v, 0.5 * h * k2a, n2 + 1)
-            k4v, k4a = stage(h * k3v, h * k3a, n2 + 2)
-            dq = np.zeros(v.size)
-            dq[av] = h / 6.0 * (k1v + 2 * k2v + 2 * k3v + k4v)
-            q[:] = self._integrate(q0, dq)
-            v[av] = v0[av] + h / 6.0 * (k1a + 2 * k2a + 2 * k3a + k4a)
-            self.tick += 1
-            self._set_base(q, v, 2 * self.tick, h)
+    def __init__(self, base):
+        self.base = base
+        self.dt = None
+        self._t0, self._chunk = 0.0, None
 
-    step = _euler  # replaced per instance in __init__
+    def at(self, t: float):
+        """(q_b, v_b, a_b) at ``t``."""
+        if self._chunk is not None:
+            k = (t - self._t0) / self.dt
+            i = int(round(k))
+            if 0 <= i < CHUNK_TICKS and abs(k - i) < 1e-6:
+                q, v, a = self._chunk
+                return q[i], v[i], a[i]
+        if self.dt is None:  # not on a stepping grid: one sample
+            q, v, a = self.base.trajectory(np.array([t]))
+            return q[0], v[0], a[0]
+        self._t0 = t
+        self._chunk = self.base.trajectory(t + np.arange(CHUNK_TICKS) * self.dt)
+        q, v, a = self._chunk
+        return q[0], v[0], a[0]
+
+    def on_grid(self, dt: float) -> None:
+        """Sample every ``dt`` s from now on."""
+        if dt != self.dt:
+            self.dt, self._chunk = dt, None

@@ -18,9 +18,12 @@ from inertial_dr.control.servo import PIDGains
 from inertial_dr.control.velocity import VelocityEstimator
 from inertial_dr.core.checks import check_bool, check_choice, check_int, check_number
 from inertial_dr.core.errors import ConfigurationError
-from inertial_dr.sim.plant import INTEGRATORS
+from inertial_dr.robots import Robot
+from inertial_dr.sim.friction import JointFriction
+from inertial_dr.sim.integrators import INTEGRATORS
 from inertial_dr.sim.schedule import Schedule
 from inertial_dr.sim.sensor import SensorModel
+from inertial_dr.sim.testbed import TestbedEffects
 
 #: A run longer than this many base ticks is refused (2**40 ticks: ~10 years at 0.3 ms).
 MAX_TICKS = 2**40
@@ -39,8 +42,9 @@ class Scenario:
     law : KinematicLaw or None
         The kinematic law (default J‡ with K_c = I, σ_min = 0.1); None: no rejection, the arm
         holds its initial setpoint.
-    robot : str
-        What :func:`~inertial_dr.robots.load_robot` loads when ``simulate`` is given no robot.
+    robot : str or Robot
+        The robot: a name or URDF path :func:`~inertial_dr.robots.load_robot` loads, or a loaded
+        :class:`~inertial_dr.robots.Robot` (a scenario file can name only the former).
     base : Base
         The base and its nominal configuration η0 (default the report's cart, :class:`CartBase`).
     theta0 : array_like, optional
@@ -60,6 +64,12 @@ class Scenario:
         ``"semi_implicit_euler"`` or ``"rk4"``.
     gravity, torque_limits : bool
         Plant with gravity; servo torques clipped to the effort limits.
+    testbed : TestbedEffects, optional
+        A testbed's loop-side imperfections (encoders, sensor from encoders, latency, overrun,
+        stale messages); None: an ideal loop. Its sensor replaces ``sensor``, which must then be
+        the default stand-in.
+    friction : JointFriction, optional
+        Friction on the arm's joints (the plant's τ + τ_f(v)); None: none. Servoed bases only.
     log_every : int
         Log one sensor sample in this many.
     name : str
@@ -80,6 +90,8 @@ class Scenario:
     integrator: str = "semi_implicit_euler"
     gravity: bool = True
     torque_limits: bool = True
+    testbed: TestbedEffects | None = None
+    friction: JointFriction | None = None
     log_every: int = 1
     name: str = "custom"
 
@@ -93,14 +105,28 @@ class Scenario:
             raise ConfigurationError(
                 f"duration_s must be between one base tick ({self.schedule.base_dt_s:g} s) and "
                 f"{MAX_TICKS * self.schedule.base_dt_s:.3g} s, got {self.duration_s!r}")
+        longest = self.base.max_duration_s
+        if longest is not None and d > longest + 1e-9:
+            raise ConfigurationError(f"duration_s = {d:g} s is longer than the {longest:g} s the {self.base.kind} "
+                                     "base's motion covers")
         object.__setattr__(self, "disturbance", as_disturbance(self.disturbance))
         if self.base.motion == "prescribed" and not isinstance(self.disturbance, Zero):
             raise ConfigurationError(f"a {self.base.kind} base prescribes its own motion: disturbance must be none, "
                                      f"got {type(self.disturbance).__name__}")
         if self.law is not None and not isinstance(self.law, KinematicLaw):
             raise ConfigurationError(f"law must be a KinematicLaw or None, got {self.law!r}")
-        if not isinstance(self.robot, str) or not self.robot:
-            raise ConfigurationError(f"robot must be a robot name or URDF path, got {self.robot!r}")
+        if not (isinstance(self.robot, Robot) or (isinstance(self.robot, str) and self.robot)):
+            raise ConfigurationError(f"robot must be a Robot, a robot name or a URDF path, got {self.robot!r}")
+        if self.testbed is not None:
+            if not isinstance(self.testbed, TestbedEffects):
+                raise ConfigurationError(f"testbed must be TestbedEffects or None, got {type(self.testbed).__name__}")
+            if self.sensor != SensorModel():
+                raise ConfigurationError("the testbed's end-point sensor replaces the scenario's: give the scenario "
+                                         "the default SensorModel()")
+        if self.friction is not None and not isinstance(self.friction, JointFriction):
+            raise ConfigurationError(f"friction must be JointFriction or None, got {type(self.friction).__name__}")
+        if self.friction is not None and self.base.motion != "servoed":
+            raise ConfigurationError(f"friction is modelled on servoed bases only, not on a {self.base.kind!r} base")
         if self.theta0 is not None:
             theta0 = np.asarray(self.theta0)
             if np.iscomplexobj(theta0) or theta0.ndim != 1 or not np.all(np.isfinite(theta0.astype(float))):
@@ -117,6 +143,11 @@ class Scenario:
         check_int(self.log_every, "log_every", minimum=1)
         if not isinstance(self.name, str):
             raise ConfigurationError(f"name must be a string, got {self.name!r}")
+
+    @property
+    def robot_name(self) -> str:
+        """The robot's name, as outputs and saved runs record it."""
+        return self.robot if isinstance(self.robot, str) else self.robot.name
 
     @property
     def n_ticks(self) -> int:

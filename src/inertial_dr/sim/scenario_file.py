@@ -17,6 +17,7 @@ import numpy as np
 
 from inertial_dr.bases import disturbances as D
 from inertial_dr.bases.cart import CartBase
+from inertial_dr.bases.recorded import RecordedMotionBase
 from inertial_dr.bases.ship import ShipBase
 from inertial_dr.bases.waves import SeaState
 from inertial_dr.bases.spacecraft import FreeFloatingBase, ThrusterPulse, WheelTorque
@@ -26,9 +27,11 @@ from inertial_dr.control.velocity import BackwardDifference, KalmanVelocity, Tac
 from inertial_dr.core.errors import ConfigurationError, ResultFileNotFoundError
 from inertial_dr.core.files import atomic_write_text
 from inertial_dr.core.toml_writer import dumps
+from inertial_dr.sim.friction import JointFriction
 from inertial_dr.sim.scenario import Scenario
 from inertial_dr.sim.schedule import Schedule
 from inertial_dr.sim.sensor import SensorModel
+from inertial_dr.sim.testbed import TestbedEffects
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -41,8 +44,8 @@ KINDS: dict[str, type] = {
     **{cls.__name__: cls for cls in LAWS.values()},
     **{cls.__name__: cls for cls in (BackwardDifference, KalmanVelocity, Tachometer)},
     "CartBase": CartBase, "ShipBase": ShipBase, "SeaState": SeaState, "PIDGains": PIDGains, "Schedule": Schedule,
-    "SensorModel": SensorModel,
-    **{cls.__name__: cls for cls in (FreeFloatingBase, ThrusterPulse, WheelTorque)},
+    "SensorModel": SensorModel, "TestbedEffects": TestbedEffects, "JointFriction": JointFriction,
+    **{cls.__name__: cls for cls in (FreeFloatingBase, ThrusterPulse, WheelTorque, RecordedMotionBase)},
 }
 
 
@@ -163,9 +166,30 @@ def scenario_to_dict(scenario: Scenario, strict: bool = True) -> dict:
         value = getattr(scenario, f.name)
         if f.name == "law" and value is None:
             out["law"] = "none"
+        elif f.name == "robot":
+            if strict and not isinstance(value, str):
+                _check_loads_by_name(value)
+            out["robot"] = scenario.robot_name  # a loaded Robot is written by the name it loads by
         elif value is not None:
             out[f.name] = _plain(value, strict)
     return out
+
+
+def _check_loads_by_name(robot) -> None:
+    """Refuse a Robot that its name does not load again (one changed in Python, e.g. a payload
+    added): a file naming it would silently run another robot."""
+    from inertial_dr.sim.loop import robot_for
+
+    try:
+        loaded = robot_for(Scenario(duration_s=1.0, robot=robot.name))
+    except ConfigurationError:
+        loaded = None
+    same = loaded is not None and loaded.model.nq == robot.model.nq and all(
+        np.isclose(a.mass, b.mass) and np.allclose(a.lever, b.lever)
+        for a, b in zip(loaded.model.inertias, robot.model.inertias))
+    if not same:
+        raise ConfigurationError(f"the scenario's robot {robot.name!r} was changed after loading (its name loads "
+                                 "another model): a scenario file can name only robots that load by name")
 
 
 def scenario_from_dict(data: dict) -> Scenario:

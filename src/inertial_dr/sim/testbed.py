@@ -16,26 +16,22 @@
   previous sample instead of its newest (asynchronous CTOS messages and shared memory,
   Section 4.2.2); seeded.
 
-Friction and the payload belong to the plant and the model (:class:`~inertial_dr.sim.plant.FrictionPlant`,
+Each is a field of :class:`TestbedEffects`, a scenario's ``testbed`` part, applied by the loop's
+one body (:mod:`inertial_dr.sim.engine`). Friction and the payload belong to the plant and the
+model (the scenario's ``friction`` (:class:`~inertial_dr.sim.plant.FrictionPlant`,
 :mod:`inertial_dr.sim.payload`); the servo's gains to the scenario.
 """
 
 from __future__ import annotations
 
-import functools
 from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 
 from inertial_dr.control.interpolation import LinearInterpolator
 from inertial_dr.core.checks import check_bool, check_int, check_number
 from inertial_dr.core.errors import ConfigurationError
-from inertial_dr.robots import Robot
-from inertial_dr.sim.loop import SingleRun
-from inertial_dr.sim.scenario import Scenario
-from inertial_dr.sim.sensor import SensorModel
 
 
 def quantise(q: np.ndarray, resolution: np.ndarray) -> np.ndarray:
@@ -163,109 +159,3 @@ class TestbedEffects:
         return {"encoder_resolution": None if self.encoder_resolution is None else list(self.encoder_resolution),
                 "sensor_from_encoders": self.sensor_from_encoders, "latency_s": self.latency_s, "overrun": self.overrun,
                 "stale_probability": self.stale_probability, "seed": self.seed}
-
-
-class TestbedRun(SingleRun):
-    """A :class:`~inertial_dr.sim.loop.SingleRun` with the :class:`TestbedEffects`.
-
-    Parameters
-    ----------
-    robot : Robot
-    scenario : Scenario
-        Its sensor must be the plain stand-in (no noise, no delay): the testbed's sensor
-        replaces it.
-    plant : Plant or None
-    on_log : callable, optional
-    effects : TestbedEffects
-
-    Raises
-    ------
-    ConfigurationError
-        A scenario sensor other than the plain stand-in, or encoder resolutions of the wrong size.
-    """
-
-    __test__ = False
-
-    def __init__(self, robot: Robot, scenario: Scenario, plant, on_log=None, *, effects: TestbedEffects):
-        if scenario.sensor != SensorModel():
-            raise ConfigurationError("the testbed's end-point sensor replaces the scenario's: give the scenario "
-                                     "the default SensorModel()")
-        super().__init__(robot, scenario, plant, on_log)
-        self.effects = effects
-        if effects.encoder_resolution is None:
-            self._resolution = np.zeros(robot.nq)
-        else:
-            self._resolution = np.asarray(effects.encoder_resolution, dtype=float)
-            if self._resolution.size != robot.nq:
-                raise ConfigurationError(f"encoder_resolution has {self._resolution.size} values; "
-                                         f"{robot.name} has {robot.nq} coordinates")
-        self.q_enc = quantise(self.q, self._resolution)
-        self._rng = np.random.default_rng(effects.seed)
-        self._previous_reading = self.T_meas
-        self._busy_until = -np.inf  # overrun: when the law's last computation ends
-        if effects.latency_s > 0:
-            self.interp = DelayedSetpoint(self.interp, effects.latency_s)
-
-    def read_encoders(self) -> np.ndarray:
-        """The quantised joint positions, kept for the sensor driver until the next servo tick.
-
-        Returns
-        -------
-        numpy.ndarray, shape (robot.nq,)
-        """
-        self.q_enc = quantise(self.q, self._resolution)
-        return self.q_enc
-
-    def sensor(self, n: int) -> None:
-        """Log the true state; the reading is forward kinematics of the encoder readings when
-        ``sensor_from_encoders``.
-
-        Parameters
-        ----------
-        n : int
-            Base tick.
-        """
-        self._previous_reading = self.T_meas
-        super().sensor(n)
-        if self.effects.sensor_from_encoders:
-            pin.forwardKinematics(self.model, self.data, self.q_enc)
-            self.T_meas = pin.updateFramePlacement(self.model, self.data, self.f_tool).homogeneous.copy()
-
-    def law(self, n: int) -> None:
-        """The law on the newest reading, or, with probability ``stale_probability``, on the one
-        before; with ``overrun``, not at all while its previous computation is still running.
-
-        Parameters
-        ----------
-        n : int
-            Base tick.
-        """
-        if self.effects.overrun:
-            t = n * self.h
-            if t < self._busy_until - 1e-12:
-                return
-            self._busy_until = t + self.effects.latency_s
-        p = self.effects.stale_probability
-        if p > 0 and self._rng.random() < p:
-            newest, self.T_meas = self.T_meas, self._previous_reading
-            super().law(n)
-            self.T_meas = newest
-        else:
-            super().law(n)
-
-
-def testbed_run_type(effects: TestbedEffects):
-    """What :func:`~inertial_dr.sim.loop.simulate` takes as ``run_type`` for these effects.
-
-    Parameters
-    ----------
-    effects : TestbedEffects
-
-    Returns
-    -------
-    callable
-        ``(robot, scenario, plant, on_log) -> TestbedRun``.
-    """
-    if not isinstance(effects, TestbedEffects):
-        raise ConfigurationError(f"effects must be TestbedEffects, got {type(effects).__name__}")
-    return functools.partial(TestbedRun, effects=effects)

@@ -35,6 +35,9 @@ DEFAULT_SIGMA_MIN = 0.1
 #: momentum: J*, :mod:`inertial_dr.kinematics.generalized_jacobian`). The loop picks it from the
 #: base's motion (:meth:`BoundLaw.use_jacobian`).
 JACOBIANS = ("fixed", "generalized")
+#: What a law may declare it reads beyond (θ, T_0_E) (:attr:`BoundLaw.inputs`):
+#: ``base_velocity``, the base joints' rates as the servo estimates them (n_base,).
+LAW_INPUTS = ("base_velocity",)
 
 
 def check_gain_matrix(Kc) -> np.ndarray:
@@ -166,6 +169,9 @@ class BoundLaw(ABC):
 
     #: whether :meth:`use_jacobian` may switch this law to J* (laws built on :meth:`frame_jacobian`)
     takes_generalized_jacobian: ClassVar[bool] = False
+    #: what the law reads beyond (θ, T_0_E); the loop passes exactly these to ``delta_theta``
+    #: (:data:`LAW_INPUTS` names them)
+    inputs: ClassVar[tuple[str, ...]] = ()
 
     def __init__(self, law: KinematicLaw, robot: Robot, q_nominal, T_0_E_desired):
         self.law = law
@@ -274,7 +280,8 @@ class BoundLaw(ABC):
         return self.jacobian_inverse(theta) @ (self.R_m_0_Kc @ inertial_error_unchecked(self.T_0_E_desired, T_0_E))
 
     @classmethod
-    def delta_theta_batch(cls, laws: "list[BoundLaw]", theta: np.ndarray, T_0_E: np.ndarray) -> np.ndarray:
+    def delta_theta_batch(cls, laws: "list[BoundLaw]", theta: np.ndarray, T_0_E: np.ndarray,
+                          **inputs: np.ndarray) -> np.ndarray:
         """Δθ_d of N bound laws of this class at once (a batch of runs); each row is what that
         law's :meth:`delta_theta` gives. This default evaluates them in turn; laws with a
         vectorised form override it.
@@ -287,12 +294,15 @@ class BoundLaw(ABC):
             Arm angles per member.
         T_0_E : ndarray, shape (N, 4, 4)
             Measured tool pose per member.
+        **inputs : ndarray, shape (N, ...)
+            The declared :attr:`inputs`, a row per member.
 
         Returns
         -------
         ndarray, shape (N, n_arm)
         """
-        return np.array([law.delta_theta(t, T) for law, t, T in zip(laws, theta, T_0_E)]).reshape(len(laws), -1)
+        return np.array([law.delta_theta(t, T, **{k: v[j] for k, v in inputs.items()})
+                         for j, (law, t, T) in enumerate(zip(laws, theta, T_0_E))]).reshape(len(laws), -1)
 
     def linearization(self, theta: np.ndarray) -> np.ndarray:
         """G(θ) = ᵐJ⁻(θ) ᵐ₀R(η0): dΔθ_d = G K_c de about an equilibrium.

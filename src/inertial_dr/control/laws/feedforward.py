@@ -48,8 +48,6 @@ class FeedforwardLaw(KinematicLaw):
     feedback: KinematicLaw | None = None
     horizon_s: float = REPORT_LAW_PERIOD_S
     name: ClassVar[str] = "feedforward"
-    #: the loop passes the base joint rates to ``delta_theta`` as ``base_velocity``
-    uses_base_velocity: ClassVar[bool] = True
 
     def __post_init__(self):
         super().__post_init__()
@@ -94,6 +92,9 @@ class BoundFeedforward(BoundLaw):
     robot, q_nominal, T_0_E_desired
         As :class:`~inertial_dr.control.laws.base.BoundLaw`.
     """
+
+    #: the loop passes the base joint rates to ``delta_theta`` as ``base_velocity``
+    inputs: ClassVar[tuple[str, ...]] = ("base_velocity",)
 
     def __init__(self, law, robot, q_nominal, T_0_E_desired):
         super().__init__(law, robot, q_nominal, T_0_E_desired)

@@ -143,7 +143,7 @@ class BoundJddag(BoundLaw):
         return super().delta_theta(theta, T_0_E)
 
     @classmethod
-    def delta_theta_batch(cls, laws, theta, T_0_E):
+    def delta_theta_batch(cls, laws, theta, T_0_E, **inputs):
         """As :meth:`BoundLaw.delta_theta_batch`, the law's algebra vectorised over the members
         (:func:`~inertial_dr.inverses.fast.jddag_law_batch`) when all run the compiled kernel;
         a member the kernel declines takes its own :meth:`delta_theta`.
@@ -161,8 +161,8 @@ class BoundJddag(BoundLaw):
         -------
         numpy.ndarray, shape (N, n_arm)
         """
-        if any(law._kernel is None for law in laws):
-            return super().delta_theta_batch(laws, theta, T_0_E)
+        if len(laws) == 1 or any(law._kernel is None for law in laws):  # one member: the compiled law step
+            return super().delta_theta_batch(laws, theta, T_0_E, **inputs)
         n = len(laws)
         J0, R_0_6, R_0_3 = np.empty((n, 6, 6)), np.empty((n, 3, 3)), np.empty((n, 3, 3))
         p_9, p_E = np.empty((n, 3)), np.empty((n, 3))

@@ -38,11 +38,10 @@ from inertial_dr.bases.cart import CartBase
 from inertial_dr.control.servo import PIDGains
 from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.robots import Robot, load_robot
-from inertial_dr.sim import SimResult, simulate
+from inertial_dr.sim import Scenario, SimResult, simulate
 from inertial_dr.sim.friction import JointFriction
 from inertial_dr.sim.payload import PayloadPart, with_payload
-from inertial_dr.sim.plant import FrictionPlant
-from inertial_dr.sim.testbed import TestbedEffects, testbed_run_type
+from inertial_dr.sim.testbed import TestbedEffects
 from inertial_dr.studies.cirsse130 import cases as X
 from inertial_dr.studies.cirsse130.cart_puma import load_akb
 
@@ -259,9 +258,36 @@ def effects_of(config: TestbedConfig, robot: Robot) -> TestbedEffects:
         seed=config.seed)
 
 
+def testbed_scenario(case: X.Case | str, rejection: bool, config: TestbedConfig, robot: Robot | None = None,
+                     **overrides) -> Scenario:
+    """One Chapter 5 case on the testbed configuration, as a scenario: the robot with its payload,
+    the testbed's effects and friction are its parts (so a batch carries them).
+
+    Parameters
+    ----------
+    case : Case or str
+    rejection : bool
+        With the report's law (True) or none.
+    config : TestbedConfig
+    robot : Robot, optional
+        The cart + PUMA with its payload (:func:`testbed_robot`); default built from ``config``.
+    **overrides
+        Scenario fields (e.g. ``duration_s``).
+
+    Returns
+    -------
+    Scenario
+    """
+    robot = testbed_robot(config) if robot is None else robot
+    arm, base = _gains(config, robot)
+    friction = puma_friction().scaled(config["friction_scale"]) if "friction" in config.effects else None
+    return X.scenario(case, rejection, arm_gains=arm, base=base, robot=robot, testbed=effects_of(config, robot),
+                      friction=friction, **overrides)
+
+
 def run_case(case: X.Case | str, rejection: bool, config: TestbedConfig, robot: Robot | None = None,
              **overrides) -> SimResult:
-    """One Chapter 5 case on the testbed configuration.
+    """One Chapter 5 case on the testbed configuration (:func:`testbed_scenario`, simulated).
 
     Parameters
     ----------
@@ -278,13 +304,7 @@ def run_case(case: X.Case | str, rejection: bool, config: TestbedConfig, robot: 
     -------
     SimResult
     """
-    robot = testbed_robot(config) if robot is None else robot
-    arm, base = _gains(config, robot)
-    sc = X.scenario(case, rejection, arm_gains=arm, base=base, **overrides)
-    plant = None
-    if "friction" in config.effects:
-        plant = FrictionPlant(robot, puma_friction().scaled(config["friction_scale"]), robot.arm_v)
-    return simulate(sc, robot, plant=plant, run_type=testbed_run_type(effects_of(config, robot)))
+    return simulate(testbed_scenario(case, rejection, config, robot, **overrides))
 
 
 def stored_calibration() -> dict:

@@ -1,0 +1,490 @@
+"""The closed loop's one body: N ≥ 1 runs of one robot in lockstep, driven by
+:meth:`~inertial_dr.sim.schedule.Schedule.walk`.
+
+:func:`~inertial_dr.sim.loop.simulate` is a batch of one through this code and
+:func:`~inertial_dr.sim.batch.simulate_batch` a batch of many, so a member's result is its single
+run's. Each member is set up from its own scenario (:class:`Member`: start pose, law, sensor,
+setpoint ramp, testbed effects, log); the state and what acts on it every tick are stacks with a
+leading member axis:
+
+* plant: the scenario's plant over the (N, nq)/(N, nv) stacks (:mod:`inertial_dr.sim.plant`);
+* servo: one :class:`~inertial_dr.control.joint_servo.JointServo` over the stacks;
+* law: one ``delta_theta_batch`` call per law class among the members, with the inputs each
+  class declares (:attr:`~inertial_dr.control.laws.base.BoundLaw.inputs`);
+* sensor: forward kinematics and each member's own sensor model (its own generator and rate).
+
+Within a tick the order is sensor → law → servo, so each reads the freshest data, as on the
+testbed. A member that diverges is frozen (dropped from the stacks) and reported; the others go on.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from inertial_dr.control.interpolation import ArmSpace, LinearInterpolator
+from inertial_dr.control.joint_servo import JointServo
+from inertial_dr.core.arrays import as_slice
+from inertial_dr.core.errors import ConfigurationError, SimulationDivergedError
+from inertial_dr.robots import Robot
+from inertial_dr.sim.plant import Plant, plant_for, without_gravity
+from inertial_dr.sim.result import Log
+from inertial_dr.sim.scenario import Scenario
+from inertial_dr.sim.sensor import EndPointSensor
+from inertial_dr.sim.servo_setup import initial_configuration, servo_setup
+from inertial_dr.sim.testbed import DelayedSetpoint, TestbedEffects, quantise
+
+#: A joint this far past its limit (rad, or m for a prismatic joint) means the run has diverged.
+DIVERGENCE_MARGIN = 0.5
+#: The most memory a run's (or a batch's) log may take; longer runs must log less often.
+MAX_LOG_BYTES = 4 * 2**30
+_NO_EFFECTS = TestbedEffects()
+
+
+class AllDiverged(Exception):
+    """Every member of the batch has diverged: the walk stops early."""
+
+
+class Member:
+    """One scenario's own parts in a batch: its start, bound law, sensor, setpoint ramp, testbed
+    effects and log.
+
+    Parameters
+    ----------
+    robot : Robot
+    scenario : Scenario
+    model : pinocchio.Model
+        The model the servo and sensor evaluate (gravity as the scenario has it).
+    n_logs : int
+        Rows of the log.
+
+    Raises
+    ------
+    ConfigurationError
+        The scenario does not fit the robot (base, law, gains, encoder resolutions).
+    """
+
+    def __init__(self, robot: Robot, scenario: Scenario, model: pin.Model, n_logs: int):
+        sc, sched = scenario, scenario.schedule
+        data = model.createData()
+        self.scenario = sc
+        self.q0 = q0 = initial_configuration(robot, sc)
+        pin.framesForwardKinematics(model, data, q0)
+        self.T_desired = T_des = data.oMf[robot.frame_id(robot.roles.tool)].homogeneous.copy()
+        self.arm_gains, self.base_gains, self.base_integral0 = servo_setup(robot, sc, model, data, q0)
+        self.law = None if sc.law is None else sc.law.bind(robot, q0, T_des)
+        if self.law is not None:  # the Jacobian the law inverts is the base's to say (J* in orbit)
+            self.law.use_jacobian(sc.base.law_jacobian)
+        self.theta0 = q0[as_slice(robot.arm_q)].copy()
+        self.space = None if robot.is_vector_space else ArmSpace(robot, q0)
+        self.effects = effects = sc.testbed or _NO_EFFECTS
+        ramp = LinearInterpolator(self.theta0, sched.law_period_s, self.space)
+        self.ramp = DelayedSetpoint(ramp, effects.latency_s) if effects.latency_s > 0 else ramp
+        self.sensor = EndPointSensor(sc.sensor, T_des, sched.base_dt_s, sched.sensor_ticks)
+        self.resolution = np.zeros(robot.nq)
+        if effects.encoder_resolution is not None:
+            self.resolution = np.asarray(effects.encoder_resolution, dtype=float)
+            if self.resolution.size != robot.nq:
+                raise ConfigurationError(f"encoder_resolution has {self.resolution.size} values; "
+                                         f"{robot.name} has {robot.nq} coordinates")
+        self.rng = np.random.default_rng(effects.seed)  # stale-message draws
+        self.busy_until = -np.inf  # overrun: when the law's last computation ends
+        self.log = Log(n_logs, robot.nq, robot.nv, robot.n_arm, T_des, run_meta(robot, sc))
+
+
+class Run:
+    """N runs' parts and stacked state, driven by :meth:`~inertial_dr.sim.schedule.Schedule.walk`
+    (its :class:`~inertial_dr.sim.schedule.Tasks`).
+
+    ``self.live`` lists the members still running (indices into the scenarios); row j of every
+    stack (``Q``, ``V``, ``TAU``, ...) is member ``live[j]``.
+
+    Parameters
+    ----------
+    robot : Robot
+    scenarios : list of Scenario
+        Members that share the fields :func:`~inertial_dr.sim.batch.shared_field_mismatch` checks.
+    plant : Plant, optional
+        Default: the scenarios' own (:func:`~inertial_dr.sim.plant.plant_for`).
+    threads : int
+        Threads for the batched dynamics.
+    on_log : callable, optional
+        ``on_log(t, q, T_0_E)`` at each logged sample of a batch of one (the live viewer).
+
+    Raises
+    ------
+    ConfigurationError
+        A member does not fit the robot, the logs would exceed ``MAX_LOG_BYTES``, or a plant
+        that cannot take this many members.
+    """
+
+    def __init__(self, robot: Robot, scenarios: list[Scenario], plant: Plant | None = None, threads: int = 1,
+                 on_log=None):
+        sc, sched = scenarios[0], scenarios[0].schedule
+        n = len(scenarios)
+        n_logs = (sc.n_ticks - 1) // (sched.sensor_ticks * sc.log_every) + 1
+        log_bytes = n * n_logs * Log.row_bytes(robot.nq, robot.nv, robot.n_arm)
+        if log_bytes > MAX_LOG_BYTES:
+            raise ConfigurationError(
+                f"{n} run(s) of {sc.duration_s:g} s log {n} × {n_logs} samples ({log_bytes / 2**30:.3g} GiB, "
+                f"limit {MAX_LOG_BYTES / 2**30:g} GiB): raise log_every, shorten the runs or split the batch")
+        self.robot, self.scenario, self.h = robot, sc, sched.base_dt_s
+        self.model = model = robot.model if sc.gravity else without_gravity(robot.model)
+        self.data = model.createData()
+        self.members = members = [Member(robot, s, model, n_logs) for s in scenarios]
+        if plant is None:
+            plant = plant_for(robot, [s.base for s in scenarios], sc.integrator, sc.gravity,
+                              friction=[s.friction for s in scenarios], threads=threads)
+        elif plant.max_members is not None and n > plant.max_members:
+            raise ConfigurationError(f"{type(plant).__name__} advances {plant.max_members} run(s) at a time, "
+                                     f"not a batch of {n}")
+        self.plant = plant
+        self.on_log, self.bar = on_log, None
+        self.aq, self.bq = as_slice(robot.arm_q), as_slice(robot.base_q)
+        self.base_v = as_slice(robot.base_v)
+        self.f_tool = robot.frame_id(robot.roles.tool)
+        self.f_mount = robot.frame_id(robot.roles.mount)
+        self.errors: dict[int, SimulationDivergedError] = {}
+        self.live = np.arange(n)
+        self.tick = 0
+        self.Q = np.stack([m.q0 for m in members])
+        self.V = np.zeros((n, robot.nv))
+        self.TAU = np.zeros((n, robot.nv))
+        self.SP = self.Q.copy()
+        self.theta0 = np.stack([m.theta0 for m in members])
+        self.theta_enc = self.theta0.copy()
+        self.dtheta = np.zeros((n, robot.n_arm))
+        self.T_meas = np.stack([m.T_desired for m in members])
+        self.T_previous = self.T_meas.copy()  # the reading before the newest (stale messages)
+        self.T_true = np.empty((n, 4, 4))
+        self.resolution = np.stack([m.resolution for m in members])
+        self.quantised = bool(self.resolution.any())
+        self.Q_enc = quantise(self.Q, self.resolution)
+        self.joint_servo = JointServo(robot, model, [m.arm_gains for m in members], [m.base_gains for m in members],
+                                sched.servo_period_s, self.Q, np.stack([m.base_integral0 for m in members]),
+                                [s.torque_limits for s in scenarios], [s.servo_inertia for s in scenarios],
+                                [s.velocity_estimator for s in scenarios], threads)
+        self.lo = robot.lower_limits - DIVERGENCE_MARGIN
+        self.hi = robot.upper_limits + DIVERGENCE_MARGIN
+        self.with_law = members[0].law is not None
+        classes = {type(m.law) for m in members}
+        self._laws = [m.law for m in members]  # the live members' (kept in step by _keep)
+        self._live = list(members)  # the live members, in the stacks' order
+        self.log_every = sc.log_every
+        self._one_class, self._law_class = len(classes) == 1, next(iter(classes))
+        self.mount_pose = any(s.sensor.needs_mount_pose for s in scenarios)
+        self.from_encoders = np.array([m.effects.sensor_from_encoders for m in members])
+        self.stale = np.array([m.effects.stale_probability > 0 for m in members])
+        self.overrun = np.array([m.effects.overrun for m in members])
+        self.any_stale, self.any_overrun = bool(self.stale.any()), bool(self.overrun.any())
+        self.any_from_encoders = bool(self.from_encoders.any())
+        self.base_sp = None
+        self.sensor_k = 0
+        # the logs of all members in one set of stacks; each member's Log views its column
+        self.log = log = Log(n_logs, robot.nq, robot.nv, robot.n_arm, None, {})
+        log.q, log.v, log.tau, log.sp, log.dth = (
+            np.empty((n_logs, n, k)) for k in (robot.nq, robot.nv, robot.nv, robot.nq, robot.n_arm))
+        log.T = np.empty((n_logs, n, 4, 4))
+        for i, m in enumerate(members):
+            m.log.t = log.t
+            m.log.q, m.log.v, m.log.tau = log.q[:, i], log.v[:, i], log.tau[:, i]
+            m.log.sp, m.log.T, m.log.dth = log.sp[:, i], log.T[:, i], log.dth[:, i]
+
+    # ------------------------------------------------------------------ the tasks
+
+    def block(self, start: int, stop: int) -> None:
+        """Evaluate each live member's base setpoints at the block's servo ticks, at once.
+
+        Parameters
+        ----------
+        start, stop : int
+            The block's base ticks, [start, stop).
+        """
+        t = np.arange(start, stop, self.scenario.schedule.servo_ticks) * self.h
+        sps = [self.members[i].scenario.base.setpoints(self.members[i].scenario.disturbance, t) for i in self.live]
+        self.base_sp = None if sps[0] is None else np.stack(sps)
+
+    def advance(self, ticks: int) -> None:
+        """Integrate the live members' stacks ``ticks`` base ticks, torques held.
+
+        Parameters
+        ----------
+        ticks : int
+        """
+        if ticks:
+            self.plant.advance(self.Q, self.V, self.TAU, self.tick * self.h, self.h, ticks)
+            self.tick += ticks
+
+    def sensor(self, n: int) -> None:
+        """Forward kinematics per live member, the logged sample, and each member's sensor.
+
+        Parameters
+        ----------
+        n : int
+            Base tick.
+        """
+        model, data, f, T_true = self.model, self.data, self.f_tool, self.T_true[: self.live.size]
+        T_meas, mount = self.T_meas, self.mount_pose
+        if self.any_stale:
+            self.T_previous[:] = T_meas
+        for j, (q, member) in enumerate(zip(self.Q, self._live)):
+            pin.forwardKinematics(model, data, q)
+            T_true[j] = pin.updateFramePlacement(model, data, f).homogeneous
+            # the base-IMU sensor integrates the mount's motion
+            T_mount = pin.updateFramePlacement(model, data, self.f_mount).homogeneous if mount else None
+            T_meas[j] = member.sensor.read(T_true[j], T_mount)
+        if self.sensor_k % self.log_every == 0:
+            self._log(n * self.h, T_true)
+        self.sensor_k += 1
+        if self.any_from_encoders:  # FK of the last servo tick's readings
+            for j in np.flatnonzero(self.from_encoders[self.live]):
+                pin.forwardKinematics(model, data, self.Q_enc[j])
+                T_meas[j] = pin.updateFramePlacement(model, data, f).homogeneous
+
+    def _log(self, t: float, T_true: np.ndarray) -> None:
+        log, k = self.log, self.log.k
+        cols = slice(None) if self.live.size == len(self.members) else self.live
+        log.t[k] = t
+        log.q[k, cols] = self.Q
+        log.v[k, cols] = self.V
+        log.tau[k, cols] = self.TAU
+        log.sp[k, cols] = self.SP
+        log.T[k, cols] = T_true
+        log.dth[k, cols] = self.dtheta
+        log.k += 1
+        if self.on_log is not None:
+            self.on_log(t, self.Q[0].copy(), T_true[0].copy())
+        if self.bar is not None and k % 250 == 0:
+            self.bar.update(t - self.bar.n)
+
+    def law(self, n: int) -> None:
+        """The laws of the members that run at this tick, one batched call per law class; each
+        member's setpoint ramps to θ + Δθ_d over one law period.
+
+        Parameters
+        ----------
+        n : int
+            Base tick.
+        """
+        if not self.with_law:
+            return
+        self._freeze_non_finite(n)
+        t, members, live = n * self.h, self.members, self.live
+        rows = self._law_rows(t)
+        each = range(live.size) if isinstance(rows, slice) else rows
+        T_used = self.T_meas
+        if self.any_stale:  # stale messages: this tick reads the sensor's previous sample
+            stale = [j for j in each if self.stale[live[j]]
+                     and members[live[j]].rng.random() < members[live[j]].effects.stale_probability]
+            if stale:
+                T_used = self.T_meas.copy()
+                T_used[stale] = self.T_previous[stale]
+        for cls, js in self._by_class(rows):
+            inputs = {}
+            if "base_velocity" in cls.inputs:  # the base encoders' filtered rate, as the servo estimates it
+                inputs["base_velocity"] = self.joint_servo.velocity[js][:, self.base_v]
+            laws = self._laws if isinstance(js, slice) else [members[live[j]].law for j in js]
+            self.dtheta[js] = cls.delta_theta_batch(laws, self.theta_enc[js], T_used[js], **inputs)
+        for j in each:
+            m, theta, dtheta = members[live[j]], self.theta_enc[j], self.dtheta[j]
+            m.ramp.set_target(t, theta + dtheta if m.space is None else m.space.integrate(theta, dtheta))
+
+    def _law_rows(self, t: float):
+        """The live rows whose law runs at ``t`` (a slice for all): all but those whose last
+        computation is still running (overrun)."""
+        live = self.live
+        if not self.any_overrun:
+            return slice(None)
+        run = np.ones(live.size, dtype=bool)
+        for j in np.flatnonzero(self.overrun[live]):
+            m = self.members[live[j]]
+            if t < m.busy_until - 1e-12:
+                run[j] = False
+            else:
+                m.busy_until = t + m.effects.latency_s
+        return np.flatnonzero(run)
+
+    def _by_class(self, rows: np.ndarray):
+        """(law class, rows) for each law class among ``rows``."""
+        if self._one_class:
+            return [(self._law_class, rows)]
+        groups: dict[type, list[int]] = {}
+        for j in (range(self.live.size) if isinstance(rows, slice) else rows):
+            groups.setdefault(type(self.members[self.live[j]].law), []).append(j)
+        return [(cls, np.array(js)) for cls, js in groups.items()]
+
+    def _freeze_non_finite(self, n: int) -> None:
+        """A member whose readings became NaN/inf between the divergence checks has diverged:
+        it must not reach its law (whose kernels refuse non-finite input)."""
+        if np.isfinite(self.theta_enc.sum() + self.T_meas.sum() + self.T_previous.sum()):
+            return  # (a sum that overflows only sends it to the member-by-member check)
+        bad = ~(np.isfinite(self.theta_enc).all(axis=1) & np.isfinite(self.T_meas).all(axis=(1, 2))
+                & np.isfinite(self.T_previous).all(axis=(1, 2)))
+        if bad.any():
+            self.end_block(n, force=np.flatnonzero(bad))
+
+    def servo(self, n: int, k: int) -> None:
+        """Sample the encoders, set the arm and base setpoints, and compute the servo torques.
+
+        Parameters
+        ----------
+        n : int
+            Base tick.
+        k : int
+            Index of this servo tick within the block (into the base setpoints).
+        """
+        if self.quantised:
+            self.Q_enc = quantise(self.Q, self.resolution)
+            q_read = self.Q_enc
+        else:
+            q_read = self.Q_enc = self.Q
+        self.theta_enc = q_read[:, self.aq].copy()
+        t, members, SP, aq = n * self.h, self.members, self.SP, self.aq
+        if self.with_law:
+            for j, member in enumerate(self._live):
+                SP[j, aq] = member.ramp.value(t)
+        else:
+            SP[:, aq] = self.theta0[self.live]
+        if self.base_sp is not None:  # other bases' setpoints stay at η0 (their servo gains are zero)
+            SP[:, self.bq] = self.base_sp[:, k]
+        self.joint_servo.torque(q_read, SP, self.TAU, self.V)
+
+    def end_block(self, n: int, force: np.ndarray | None = None) -> None:
+        """Freeze the live members past the joint limits' margin (or those in ``force``), recording
+        each one's divergence; the error names the first logged sample past the margin, so
+        "when" keeps the sensor's resolution.
+
+        Parameters
+        ----------
+        n : int
+            The last tick run.
+        force : numpy.ndarray of int, optional
+            Rows that have diverged whatever their state says.
+
+        Raises
+        ------
+        AllDiverged
+            No member is left.
+        """
+        Q = self.Q
+        ok = ((Q >= self.lo) & (Q <= self.hi)).all(axis=1)  # NaN fails both comparisons
+        if force is not None:
+            ok[force] = False
+        if ok.all():
+            return
+        for j in np.flatnonzero(~ok):
+            i = int(self.live[j])
+            m = self.members[i]
+            m.log.k = self.log.k
+            self.errors[i] = diverged(self.robot, Q[j].copy(), n * self.h, m.log, self.lo, self.hi)
+        self._keep(np.flatnonzero(ok))
+        if not self.live.size:
+            raise AllDiverged
+
+    def _keep(self, rows: np.ndarray) -> None:
+        """Freeze every member but the live ones at ``rows``: drop the others from the stacks."""
+        self.live = self.live[rows]
+        for name in ("Q", "V", "TAU", "SP", "theta_enc", "dtheta", "T_meas", "T_previous", "resolution", "Q_enc"):
+            setattr(self, name, np.ascontiguousarray(getattr(self, name)[rows]))
+        if self.base_sp is not None:
+            self.base_sp = self.base_sp[rows]
+        self.joint_servo.keep(rows)
+        self._live = [self.members[i] for i in self.live]
+        self._laws = [m.law for m in self._live]
+        if hasattr(self.plant, "keep"):
+            self.plant.keep(rows)
+
+    def results(self) -> list:
+        """Each member's result (or its divergence), in the scenarios' order.
+
+        Returns
+        -------
+        list of SimResult or SimulationDivergedError
+        """
+        out = []
+        for i, m in enumerate(self.members):
+            if i in self.errors:
+                out.append(self.errors[i])
+            else:
+                m.log.k = self.log.k
+                out.append(m.log.result())
+        return out
+
+
+def diverged(robot: Robot, q: np.ndarray, t: float, log: Log, lo: np.ndarray, hi: np.ndarray) -> SimulationDivergedError:
+    """The error for a run whose state left [lo, hi] by time ``t``: it reports the first logged
+    sample outside, and the partial result ends just before it.
+
+    Parameters
+    ----------
+    robot : Robot
+    q : numpy.ndarray, shape (nq,)
+        The state found outside.
+    t : float
+        When, s.
+    log : Log
+        The run's log (cut at the first sample outside).
+    lo, hi : numpy.ndarray, shape (nq,)
+        The limits widened by the margin.
+
+    Returns
+    -------
+    SimulationDivergedError
+    """
+    logged = log.q[: log.k]
+    first = np.flatnonzero(~((logged >= lo) & (logged <= hi)).all(axis=1))
+    if first.size:
+        log.k = int(first[0])
+        t, q = float(log.t[log.k]), logged[log.k].copy()
+    names = coordinate_names(robot)
+    if not np.all(np.isfinite(q)):
+        where = "the state became NaN/inf"
+    else:
+        lo, hi = robot.lower_limits, robot.upper_limits
+        excess = np.maximum(lo - q, q - hi)
+        i = int(np.argmax(excess))
+        where = (f"{names[i]} = {q[i]:+.3f} is {excess[i]:.3f} past its limit "
+                 f"[{lo[i]:+.3f}, {hi[i]:+.3f}]")
+    return SimulationDivergedError(
+        f"simulation diverged at t = {t:.4f} s: {where}; the partial result "
+        f"({log.k} samples) is in the exception's .partial", partial=log.result(), time_s=t)
+
+
+def run_meta(robot: Robot, scenario: Scenario) -> dict:
+    """What a saved run records besides its arrays: the scenario, the robot and the column names.
+
+    Parameters
+    ----------
+    robot : Robot
+    scenario : Scenario
+
+    Returns
+    -------
+    dict
+    """
+    v_names = coordinate_names(robot, "v")
+    return {"scenario": scenario.describe(), "robot": scenario.robot_name, "q_names": coordinate_names(robot, "q"),
+            "v_names": v_names, "arm_v_names": [v_names[i] for i in robot.arm_v]}
+
+
+def coordinate_names(robot: Robot, space: str = "q") -> list[str]:
+    """A name per configuration (``"q"``) or velocity (``"v"``) coordinate; a joint with several
+    gets ``[k]`` suffixes.
+
+    Parameters
+    ----------
+    robot : Robot
+    space : {"q", "v"}
+
+    Returns
+    -------
+    list of str
+    """
+    n = robot.nq if space == "q" else robot.nv
+    names = [""] * n
+    for j in range(1, robot.model.njoints):
+        joint = robot.model.joints[j]
+        size, start = (joint.nq, joint.idx_q) if space == "q" else (joint.nv, joint.idx_v)
+        for k in range(size):
+            names[start + k] = robot.model.names[j] + (f"[{k}]" if size > 1 else "")
+    return names

@@ -1,0 +1,133 @@
+"""A batch equals its single runs, on every part kind the engine takes: each member of a mixed
+batch (N ≥ 3) equals its own ``simulate()`` to 1e-12 (relative, or absolute near zero), over every registered law × sensor source
+(the stand-in, a direct sensor at its own 20 Hz rate, a base IMU) × velocity estimator × base kind
+(cart, ship, spacecraft) × testbed effects on and off × plant (rigid bodies, with friction).
+
+The oracle is the single run: the batch of one, whose dynamics are ``pin.aba`` and whose gravity
+is ``computeGeneralizedGravity`` per member, where a larger batch uses Pinocchio's parallel
+routines (another summation order)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import inertial_dr as idr
+from inertial_dr.bases.disturbances import Sine
+from inertial_dr.bases.ship import ShipBase
+from inertial_dr.bases.spacecraft import FreeFloatingBase, WheelTorque
+from inertial_dr.bases.waves import SeaState
+from inertial_dr.control.laws import LAWS
+from inertial_dr.control.velocity import BackwardDifference, KalmanVelocity, Tachometer
+from inertial_dr.core.errors import ConfigurationError
+from inertial_dr.sim import Scenario, SensorModel, simulate
+from inertial_dr.sim.batch import simulate_batch
+from inertial_dr.sim.testbed import TestbedEffects
+from inertial_dr.studies.cirsse130.testbed import encoder_resolution, puma_friction
+
+DURATION = 0.4
+SENSORS = (SensorModel(), SensorModel(source="direct", rate_hz=20.0),
+           SensorModel(source="base_imu", gyro_bias_rad_s=0.05, seed=1))
+ESTIMATORS = (None, BackwardDifference(), KalmanVelocity(), Tachometer())
+FIELDS = ("t", "q", "v", "tau", "q_setpoint", "T_0_E", "error", "delta_theta_d")
+
+
+def _equal(a, b, tol=1e-12):
+    assert len(a) == len(b)
+    for name in FIELDS:
+        np.testing.assert_allclose(getattr(a, name), getattr(b, name), rtol=tol, atol=tol, err_msg=name)
+
+
+def _base(kind: str):
+    """(robot, base, scenario fields) of the bundled PUMA on a base of this kind."""
+    if kind == "cart":
+        return idr.load_robot(), {"disturbance": Sine("pan", math.radians(5.0), 0.6)}
+    if kind == "ship":
+        sea = SeaState(hs_m=1.0, tp_s=6.0, n_frequencies=20, seed=4)
+        return idr.load_robot(base="ship"), {"base": ShipBase(sea, ramp_s=0.2)}
+    wheel = WheelTorque(0.1, 0.2, [0, 0, 20.0])
+    return idr.load_robot(base="microsat"), {"base": FreeFloatingBase(actuators=(wheel,)), "gravity": False}
+
+
+def _members(kind: str, law_names, **extra):
+    """Three members on one base, each with its own law, sensor source and velocity estimator."""
+    robot, fields = _base(kind)
+    out = []
+    for k, name in enumerate(law_names):
+        law = LAWS[name]()
+        out.append(Scenario(duration_s=DURATION, robot=robot, law=law, sensor=SENSORS[k % 3],
+                            velocity_estimator=ESTIMATORS[k % 4], name=f"{kind}/{name}/{k}", **fields, **extra))
+    return robot, out
+
+
+def _check(robot, members):
+    singles = []
+    for sc in members:
+        try:
+            singles.append(simulate(sc))
+        except ConfigurationError as exc:  # a law that refuses this robot or base refuses it in the batch too
+            with pytest.raises(ConfigurationError, match=str(exc)[:40].replace("(", r"\(").replace("[", r"\[")):
+                simulate_batch(members)
+            return
+    for got, single in zip(simulate_batch(members), singles):
+        assert not isinstance(got, Exception), got
+        _equal(got, single)
+
+
+@pytest.mark.parametrize("kind", ["cart", "ship", "spacecraft"])
+@pytest.mark.parametrize("law", sorted(LAWS))
+def test_each_member_of_a_mixed_batch_equals_its_single_run(kind, law):
+    """Members share the law's class and differ in sensor source and velocity estimator."""
+    _check(*_members(kind, [law, law, law]))
+
+
+@pytest.mark.parametrize("kind", ["cart", "ship", "spacecraft"])
+def test_members_of_several_law_classes_run_in_one_batch(kind):
+    _check(*_members(kind, ["jdagger", "dls", "feedforward", "transpose"]))
+
+
+@pytest.mark.parametrize("testbed", [False, True])
+@pytest.mark.parametrize("friction", [False, True])
+def test_testbed_effects_and_friction_batch_as_their_single_runs(testbed, friction):
+    """Testbed effects differ per member (encoders, latency with overrun, stale messages seeded);
+    friction is each member's own."""
+    robot = idr.load_robot()
+    base = Scenario(duration_s=DURATION, robot=robot, disturbance=Sine("pan", math.radians(5.0), 0.6))
+    effects = [TestbedEffects(encoder_resolution=tuple(encoder_resolution(robot)), sensor_from_encoders=True),
+               TestbedEffects(latency_s=0.00611, overrun=True),
+               TestbedEffects(stale_probability=0.3, seed=5, latency_s=0.002)]
+    scale = [0.5, 1.0, 2.0]
+    members = [base.with_(testbed=effects[k] if testbed else None,
+                          friction=puma_friction().scaled(scale[k]) if friction else None,
+                          law=LAWS[("jddag", "jdagger", "dls")[k]](), name=str(k)) for k in range(3)]
+    _check(robot, members)
+
+
+def test_a_robot_that_is_not_the_scenarios_is_refused():
+    with pytest.raises(ConfigurationError, match="is not the scenario's"):
+        simulate(Scenario(duration_s=0.01), idr.load_robot("ur5"))
+    ur5 = idr.load_robot("ur5")
+    result = simulate(Scenario(duration_s=0.01, robot=ur5, law=LAWS["jdagger"]()))
+    assert result.meta["robot"] == ur5.name
+
+
+def test_a_toml_scenario_with_the_testbed_friction_a_direct_sensor_and_a_ship_round_trips(tmp_path):
+    """Every part the engine takes is a scenario part: the file names them and reads them back
+    to the bit, and the run from the file equals the run from Python."""
+    from inertial_dr.sim.scenario_file import load_scenario, save_scenario, scenario_to_dict
+
+    robot = idr.load_robot()
+    testbed = Scenario(duration_s=0.2, robot=robot, disturbance=Sine("pan", math.radians(5.0), 0.6),
+                       testbed=TestbedEffects(encoder_resolution=tuple(encoder_resolution(robot)), latency_s=0.004,
+                                              overrun=True, stale_probability=0.2, seed=3),
+                       friction=puma_friction().scaled(0.7), name="testbed")
+    ship = Scenario(duration_s=0.2, robot="ship_cart_puma", sensor=SensorModel(source="direct", rate_hz=20.0),
+                    base=ShipBase(SeaState(hs_m=1.0, tp_s=6.0, n_frequencies=12, seed=2), ramp_s=0.1), name="ship")
+    for sc in (testbed, ship):
+        path = save_scenario(sc, tmp_path / f"{sc.name}.toml")
+        back = load_scenario(path)
+        assert scenario_to_dict(back) == scenario_to_dict(sc)
+        assert save_scenario(back, tmp_path / "again.toml").read_bytes() == path.read_bytes()
+        _equal(simulate(back), simulate(sc), tol=0.0)

@@ -33,7 +33,7 @@ from inertial_dr.bases.waves import SeaState, WaveComponents, realise
 from inertial_dr.core.checks import check_number, check_vector
 from inertial_dr.core.errors import ConfigurationError, ShapeError
 from inertial_dr.robots import Robot
-from inertial_dr.robots.deck import DECK_JOINTS
+from inertial_dr.robots.deck import DECK_JOINTS, check_on_deck
 
 #: Where the arm stands by default: on the aft working deck, 20 m behind and 4 m above the
 #: motion centre (ship axes, m).
@@ -265,9 +265,7 @@ class ShipBase(Base):
         ConfigurationError
             ``robot``'s base joints are not :data:`~inertial_dr.robots.deck.DECK_JOINTS`.
         """
-        if tuple(robot.base_joints) != DECK_JOINTS:
-            raise ConfigurationError(f"a ship base needs the deck mount (load_robot(..., base=\"ship\")); "
-                                     f"{robot.name} has base joints {list(robot.base_joints)}")
+        check_on_deck(robot, "a ship base")
 
     def describe(self) -> dict:
         """The base as plain data.

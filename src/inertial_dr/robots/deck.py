@@ -18,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.robots.mount import PEDESTAL_RADIUS_M, append_arm
 
 #: The deck's joints, root first: surge-, sway-, heave-direction translations of the deck point,
@@ -138,3 +139,22 @@ def mount_on_deck(arm_model: pin.Model, height_m: float, arm_visual: pin.Geometr
     deck_visual = None if arm_visual is None else _deck_visual(deck, height_m)
     placement = pin.SE3(np.eye(3), np.array([0.0, 0.0, height_m]))
     return append_arm(deck, DECK_FRAME, placement, arm_model, deck_visual, arm_visual)
+
+
+def check_on_deck(robot, what: str) -> None:
+    """Refuse a robot that is not on the deck mount.
+
+    Parameters
+    ----------
+    robot : Robot
+    what : str
+        The base that needs it, for the message (``"a ship base"``).
+
+    Raises
+    ------
+    ConfigurationError
+        ``robot``'s base joints are not :data:`DECK_JOINTS`.
+    """
+    if tuple(robot.base_joints) != DECK_JOINTS:
+        raise ConfigurationError(f"{what} needs the deck mount (load_robot(..., base=\"ship\")); "
+                                 f"{robot.name} has base joints {list(robot.base_joints)}")

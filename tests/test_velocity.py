@@ -103,12 +103,12 @@ def test_servo_with_the_explicit_report_filter_equals_the_default_servo(robot, q
     base = PIDGains.from_bandwidth(omega=10.0, zeta=1.0, n=3)
     a = JointServo(robot, model, gains, base, T, q_nominal)
     b = JointServo(robot, model, gains, base, T, q_nominal, velocity_estimator=BackwardDifference())
-    ta, tb = np.zeros(robot.nv), np.zeros(robot.nv)
+    ta, tb = np.zeros((1, robot.nv)), np.zeros((1, robot.nv))  # the servo runs on (N, ·) stacks
     q = q_nominal.copy()
     for _ in range(40):
         q = q + rng.normal(0, 1e-3, robot.nq)
-        a.torque(q, q_nominal, ta)
-        b.torque(q, q_nominal, tb)
+        a.torque(q[None], q_nominal[None], ta)
+        b.torque(q[None], q_nominal[None], tb)
         np.testing.assert_allclose(tb, ta, rtol=1e-12, atol=1e-9)
 
 
@@ -120,15 +120,16 @@ def test_servo_with_a_tachometer_uses_the_true_rates_and_refuses_to_run_without(
     still = JointServo(robot, robot.model, gains, base, T, q_nominal, torque_limits=False,
                        velocity_estimator=Tachometer())
     v = np.linspace(-1, 1, robot.nv)
-    t1, t0 = np.zeros(robot.nv), np.zeros(robot.nv)
-    servo.torque(q_nominal, q_nominal, t1, v)
-    still.torque(q_nominal, q_nominal, t0, np.zeros(robot.nv))
+    t1, t0 = np.zeros((1, robot.nv)), np.zeros((1, robot.nv))  # the servo runs on (N, ·) stacks
+    qn = q_nominal[None]
+    servo.torque(qn, qn, t1, v[None])
+    still.torque(qn, qn, t0, np.zeros((1, robot.nv)))
     data = robot.model.createData()
     M = pin.crba(robot.model, data, q_nominal).diagonal()
     scale = np.r_[np.ones(3), M[3:]]
-    np.testing.assert_allclose(t1 - t0, -2.0 * v * scale, rtol=1e-12)  # only the K_D term differs
+    np.testing.assert_allclose((t1 - t0)[0], -2.0 * v * scale, rtol=1e-12)  # only the K_D term differs
     with pytest.raises(ConfigurationError, match="tachometer estimator needs the true joint velocities"):
-        servo.torque(q_nominal, q_nominal, t1)
+        servo.torque(qn, qn, t1)
 
 
 def test_bad_estimator_settings_are_refused():

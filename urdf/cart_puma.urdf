@@ -105,7 +105,7 @@
     </visual>
     <visual>
       <origin xyz="-0.010155 -0.2165 1.3256801600770098e-17" rpy="0 1.5707963267948966 -1.617667284989263"/>
-      <geometry><cylinder radius="0.054" length="0.4334760617381311"/></geometry>
+      <geometry><cylinder radius="0.054" length="0.433476061738131"/></geometry>
       <material name="puma"/>
     </visual>
   </link>

@@ -31,7 +31,7 @@ from pathlib import Path
 from inertial_dr.bench.report import TARGETS, Report, format_row, load_text
 from inertial_dr.core.files import atomic_write_text
 
-SECTIONS = ("inverses", "closed_loop", "batch", "rtb", "mujoco", "stability", "sweep", "memory")
+SECTIONS = ("inverses", "closed_loop", "batch", "bases", "rtb", "mujoco", "stability", "sweep", "memory")
 
 
 def _section(name: str, rep: Report, robot) -> None:
@@ -45,6 +45,9 @@ def _section(name: str, rep: Report, robot) -> None:
     elif name == "batch":
         from inertial_dr.bench.batch import bench_batch
         bench_batch(rep, robot)
+    elif name == "bases":
+        from inertial_dr.bench.bases import bench_bases
+        bench_bases(rep)
     elif name == "rtb":
         from inertial_dr.bench.rtb import bench_rtb
         bench_rtb(rep, robot)

@@ -271,6 +271,8 @@ class Run:
         self._freeze_non_finite(n)
         t, members, live = n * self.h, self.members, self.live
         rows = self._law_rows(t)
+        if not isinstance(rows, slice) and not rows.size:
+            return  # every member's last computation is still running
         each = range(live.size) if isinstance(rows, slice) else rows
         T_used = self.T_meas
         if self.any_stale:  # stale messages: this tick reads the sensor's previous sample
@@ -339,7 +341,7 @@ class Run:
         else:
             q_read = self.Q_enc = self.Q
         self.theta_enc = q_read[:, self.aq].copy()
-        t, members, SP, aq = n * self.h, self.members, self.SP, self.aq
+        t, SP, aq = n * self.h, self.SP, self.aq
         if self.with_law:
             for j, member in enumerate(self._live):
                 SP[j, aq] = member.ramp.value(t)

@@ -58,7 +58,23 @@ class FreeFloatingPlant(Plant):
         """As :meth:`Plant.advance`, with the steps split at the actuators' switching instants: a
         pulse that starts or ends inside a step would put a jump inside an RK4 step (an O(h)
         error). Each (sub)step's stages see the actuators as they are inside it (their one-sided
-        value at its ends)."""
+        value at its ends).
+
+        Parameters
+        ----------
+        Q : numpy.ndarray, shape (N, nq)
+            Configurations, updated in place.
+        V : numpy.ndarray, shape (N, nv)
+            Velocities, updated in place.
+        TAU : numpy.ndarray, shape (N, nv)
+            Joint torques/forces (N·m, N), held.
+        t0 : float
+            Time at the start, s.
+        h : float
+            Step, s.
+        count : int
+            Number of steps.
+        """
         t_end = t0 + count * h
         cuts = sorted({e for base in self.bases for a in base.actuators
                        for e in (a.start_s, a.start_s + a.duration_s) if t0 < e < t_end})
@@ -76,7 +92,22 @@ class FreeFloatingPlant(Plant):
         self._interval = None
 
     def acceleration(self, Q, V, TAU, t):
-        """ABA of each member under τ and its bus actuators' wrench at ``t``."""
+        """ABA of each member under τ and its bus actuators' wrench at ``t``.
+
+        Parameters
+        ----------
+        Q : numpy.ndarray, shape (N, nq)
+        V : numpy.ndarray, shape (N, nv)
+        TAU : numpy.ndarray, shape (N, nv)
+            Joint torques/forces (N·m, N).
+        t : float
+            s.
+
+        Returns
+        -------
+        numpy.ndarray, shape (N, nv)
+            May be a buffer the next call reuses.
+        """
         if self._interval is not None:  # the one-sided value at a step's ends
             lo, hi = self._interval
             t = min(max(t, lo + 1e-9 * (hi - lo)), hi - 1e-9 * (hi - lo))

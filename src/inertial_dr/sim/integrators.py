@@ -22,14 +22,48 @@ class Dynamics(Protocol):
     """What an integrator needs of a plant."""
 
     def acceleration(self, Q: np.ndarray, V: np.ndarray, TAU: np.ndarray, t: float) -> np.ndarray:
-        """v̇ of each member at time ``t``, shape (N, nv) (may be a reused buffer)."""
+        """v̇ of each member at time ``t``, shape (N, nv) (may be a reused buffer).
+
+        Parameters
+        ----------
+        Q : numpy.ndarray, shape (N, nq)
+        V : numpy.ndarray, shape (N, nv)
+        TAU : numpy.ndarray, shape (N, nv)
+            Joint torques/forces (N·m, N).
+        t : float
+            s.
+
+        Returns
+        -------
+        numpy.ndarray, shape (N, nv)
+            May be a buffer the next call reuses.
+        """
 
     def integrate(self, Q: np.ndarray, dQ: np.ndarray) -> np.ndarray:
-        """Q ⊕ dQ per member (a new array)."""
+        """Q ⊕ dQ per member (a new array).
+
+        Parameters
+        ----------
+        Q : numpy.ndarray, shape (N, nq) or (nq,)
+        dQ : numpy.ndarray, shape (N, nv) or (nv,)
+
+        Returns
+        -------
+        numpy.ndarray
+            A new array, shaped as ``Q``.
+        """
 
     def constrain(self, Q: np.ndarray, V: np.ndarray, t: float) -> None:
         """Set the prescribed coordinates of ``Q`` and ``V`` to their values at ``t``, in place
-        (called only where ``constrained`` is true)."""
+        (called only where ``constrained`` is true).
+
+        Parameters
+        ----------
+        Q : numpy.ndarray, shape (N, nq)
+        V : numpy.ndarray, shape (N, nv)
+        t : float
+            s.
+        """
 
     constrained: bool
 
@@ -82,8 +116,26 @@ def semi_implicit_euler(dyn: Dynamics, Q: np.ndarray, V: np.ndarray, TAU: np.nda
 
 def rk4(dyn: Dynamics, Q: np.ndarray, V: np.ndarray, TAU: np.ndarray, t0: float, h: float, count: int,
         vector_space: bool) -> None:
-    """``count`` classical RK4 steps on the manifold (stages ⊕ from the step's start), as
-    :func:`semi_implicit_euler`'s parameters say."""
+    """``count`` classical RK4 steps on the manifold (stages ⊕ from the step's start).
+
+    Parameters
+    ----------
+    dyn : Dynamics
+    Q : numpy.ndarray, shape (N, nq)
+        Configurations, updated in place.
+    V : numpy.ndarray, shape (N, nv)
+        Velocities, updated in place.
+    TAU : numpy.ndarray, shape (N, nv)
+        Joint torques/forces (N·m, N), held.
+    t0 : float
+        Time of the first step, s.
+    h : float
+        Step, s.
+    count : int
+        Number of steps.
+    vector_space : bool
+        The configuration is a plain vector.
+    """
     accel, integrate = dyn.acceleration, dyn.integrate
     constrain = dyn.constrain if dyn.constrained else _unconstrained
     for i in range(count):

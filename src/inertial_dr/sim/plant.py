@@ -232,20 +232,62 @@ class RigidBodyPlant(Plant):
 
     def advance(self, Q, V, TAU, t0, h, count):
         """As :meth:`Plant.advance`; a batch of one steps its row (the same arithmetic, without
-        the batch axis's per-tick cost)."""
+        the batch axis's per-tick cost).
+
+        Parameters
+        ----------
+        Q : numpy.ndarray, shape (N, nq)
+            Configurations, updated in place.
+        V : numpy.ndarray, shape (N, nv)
+            Velocities, updated in place.
+        TAU : numpy.ndarray, shape (N, nv)
+            Joint torques/forces (N·m, N), held.
+        t0 : float
+            Time at the start, s.
+        h : float
+            Step, s.
+        count : int
+            Number of steps.
+        """
         if Q.shape[0] == 1:
             Q, V, TAU = Q[0], V[0], TAU[0]
         STEPPERS[self.integrator](self, Q, V, TAU, t0, h, count, self.vector_space)
 
     def integrate(self, Q, dQ):
-        """As :meth:`Plant.integrate`, also on one member's row (nq,)."""
+        """As :meth:`Plant.integrate`, also on one member's row (nq,).
+
+        Parameters
+        ----------
+        Q : numpy.ndarray, shape (N, nq) or (nq,)
+        dQ : numpy.ndarray, shape (N, nv) or (nv,)
+
+        Returns
+        -------
+        numpy.ndarray
+            A new array, shaped as ``Q``.
+        """
         if Q.ndim == 1:
             return Q + dQ if self.vector_space else pin.integrate(self.model, Q, dQ)
         return super().integrate(Q, dQ)
 
     def acceleration(self, Q, V, TAU, t):
         """ABA of each member (``t`` unused: the dynamics do not depend on time); of one member
-        for rows of shape (nq,)."""
+        for rows of shape (nq,).
+
+        Parameters
+        ----------
+        Q : numpy.ndarray, shape (N, nq)
+        V : numpy.ndarray, shape (N, nv)
+        TAU : numpy.ndarray, shape (N, nv)
+            Joint torques/forces (N·m, N).
+        t : float
+            s.
+
+        Returns
+        -------
+        numpy.ndarray, shape (N, nv)
+            May be a buffer the next call reuses.
+        """
         if Q.ndim == 1:
             return pin.aba(self.model, self.data, Q, V, TAU)
         if self._a.shape != V.shape:
@@ -271,6 +313,8 @@ class FrictionPlant(RigidBodyPlant):
         False: integrate the model with zero gravity.
     integrator : {"semi_implicit_euler", "rk4"}
         The friction is evaluated at each stage's velocity.
+    threads : int
+        Threads of the batched ABA.
 
     Raises
     ------
@@ -294,12 +338,32 @@ class FrictionPlant(RigidBodyPlant):
         self._tau = np.zeros((0, robot.nv))
 
     def keep(self, rows):
-        """As :meth:`Plant.keep`: each member's own friction."""
+        """As :meth:`Plant.keep`: each member's own friction.
+
+        Parameters
+        ----------
+        rows : numpy.ndarray of int
+        """
         if len(self.frictions) > 1:
             self.frictions = [self.frictions[i] for i in rows]
 
     def acceleration(self, Q, V, TAU, t):
-        """ABA of each member under τ + τ_f(v)."""
+        """ABA of each member under τ + τ_f(v).
+
+        Parameters
+        ----------
+        Q : numpy.ndarray, shape (N, nq)
+        V : numpy.ndarray, shape (N, nv)
+        TAU : numpy.ndarray, shape (N, nv)
+            Joint torques/forces (N·m, N).
+        t : float
+            s.
+
+        Returns
+        -------
+        numpy.ndarray, shape (N, nv)
+            May be a buffer the next call reuses.
+        """
         if self._tau.shape != TAU.shape:
             self._tau = np.zeros(TAU.shape)
         total, joints = self._tau, self.joints

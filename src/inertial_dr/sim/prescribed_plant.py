@@ -94,13 +94,36 @@ class PrescribedBasePlant(Plant):
 
     def constrain(self, Q, V, t):
         """Each member's base joints on its trajectory at ``t`` (and its acceleration kept for
-        :meth:`acceleration` at the same ``t``)."""
+        :meth:`acceleration` at the same ``t``).
+
+        Parameters
+        ----------
+        Q : numpy.ndarray, shape (N, nq)
+        V : numpy.ndarray, shape (N, nv)
+        t : float
+            s.
+        """
         for j, chunk in enumerate(self._chunks[: Q.shape[0]]):
             Q[j, self.bq], V[j, self.bv], self._base_acc[j] = chunk.at(t)
 
     def acceleration(self, Q, V, TAU, t):
         """The base's prescribed accelerations and the arm's response, per member (the base part
-        of ``Q``, ``V`` already on the trajectory at ``t``: :meth:`constrain`)."""
+        of ``Q``, ``V`` already on the trajectory at ``t``: :meth:`constrain`).
+
+        Parameters
+        ----------
+        Q : numpy.ndarray, shape (N, nq)
+        V : numpy.ndarray, shape (N, nv)
+        TAU : numpy.ndarray, shape (N, nv)
+            Joint torques/forces (N·m, N).
+        t : float
+            s.
+
+        Returns
+        -------
+        numpy.ndarray, shape (N, nv)
+            May be a buffer the next call reuses.
+        """
         if self._out.shape != V.shape:
             self._out = np.zeros(V.shape)
         out = self._out
@@ -110,7 +133,23 @@ class PrescribedBasePlant(Plant):
         return out
 
     def advance(self, Q, V, TAU, t0, h, count):
-        """As :meth:`Plant.advance`, the bases' trajectories sampled on the steps' grid."""
+        """As :meth:`Plant.advance`, the bases' trajectories sampled on the steps' grid.
+
+        Parameters
+        ----------
+        Q : numpy.ndarray, shape (N, nq)
+            Configurations, updated in place.
+        V : numpy.ndarray, shape (N, nv)
+            Velocities, updated in place.
+        TAU : numpy.ndarray, shape (N, nv)
+            Joint torques/forces (N·m, N), held.
+        t0 : float
+            Time at the start, s.
+        h : float
+            Step, s.
+        count : int
+            Number of steps.
+        """
         dt = h if self.integrator == "semi_implicit_euler" else 0.5 * h
         for chunk in self._chunks:
             chunk.on_grid(dt)

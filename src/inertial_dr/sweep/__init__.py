@@ -34,13 +34,13 @@ from inertial_dr.sweep.grids import InvalidScenario, grid, monte_carlo, seeded, 
 from inertial_dr.sweep.interrupt import SweepInterrupted, _signals_interrupt
 from inertial_dr.sweep.pool import _run_local
 from inertial_dr.sweep.progress import _bar, _Rows, read_journal
-from inertial_dr.sweep.runs import BATCH_SIZE, MIN_BATCH, jobs, run_batch, run_job, run_one
+from inertial_dr.sweep.runs import BATCH_SIZE, MIN_BATCH, Runner, jobs, run_batch, run_job, run_one
 from inertial_dr.sweep.table import AXES, STATUSES, SweepTable
 
 __all__ = [
     "AXES", "BATCH_SIZE", "MAX_RETRIES", "MIN_BATCH", "STALL_TIMEOUT_S", "STATUSES", "WORKER_TIMEOUT_S",
     "InvalidScenario", "SweepInterrupted", "SweepTable", "check_scheduler_address", "grid", "jobs", "monte_carlo",
-    "read_journal", "run_batch", "run_job", "run_one", "seeded", "sine_disturbances", "sine_grid", "sweep",
+    "Runner", "read_journal", "run_batch", "run_job", "run_one", "seeded", "sine_disturbances", "sine_grid", "sweep",
 ]
 
 STALL_TIMEOUT_S = 600.0
@@ -60,6 +60,7 @@ def sweep(
     max_retries: int = MAX_RETRIES,
     journal: str | Path | None = None,
     batch_size: int = BATCH_SIZE,
+    units_per_worker: int = 4,
 ) -> SweepTable:
     """Run every scenario and gather one :class:`SweepTable` (rows in the input order).
 
@@ -76,8 +77,9 @@ def sweep(
         Local worker processes (>= 1).
     progress : bool
         Show a progress bar.
-    run : callable
-        A picklable top-level function returning a row (default :func:`run_one`).
+    run : Runner or callable
+        A :class:`~inertial_dr.sweep.runs.Runner` (default :data:`run_one`: a row of metrics per
+        run), which also runs batches, or a picklable top-level function returning a row.
     connect_timeout_s : float
         Bounds the wait for a scheduler given by address, for its first worker, and how long
         a Dask sweep goes on with no worker at all before its unfinished runs are ``lost``.
@@ -95,7 +97,10 @@ def sweep(
         The local pool and Dask send scenarios that share a robot, schedule and duration
         (:func:`~inertial_dr.sim.batch.batch_key`) as batches of up to this many, each run by
         :func:`~inertial_dr.sim.batch.simulate_batch` (rows as :func:`run_one`'s, metrics
-        equal to rounding); see :func:`jobs`. 1, or a ``run`` of your own, sends single runs.
+        equal to rounding); see :func:`jobs`. 1, or a ``run`` that is not a Runner, sends single runs.
+    units_per_worker : int
+        The fewest units of work each local worker gets (:func:`jobs`; 1: its share of the runs
+        in lockstep).
 
     Returns
     -------
@@ -115,7 +120,8 @@ def sweep(
     connect_timeout_s = check_number(connect_timeout_s, "connect_timeout_s", positive=True)
     stall_timeout_s = check_number(stall_timeout_s, "stall_timeout_s", positive=True)
     max_retries = check_int(max_retries, "max_retries", minimum=0)
-    batch_size = check_int(batch_size, "batch_size", minimum=1) if run is run_one else 1
+    batch_size = check_int(batch_size, "batch_size", minimum=1) if isinstance(run, Runner) else 1
+    units_per_worker = check_int(units_per_worker, "units_per_worker", minimum=1)
     if not scenarios:
         return SweepTable.from_rows([])
     rows = _Rows(scenarios, journal, _bar(len(scenarios), progress), stall_timeout_s)
@@ -124,7 +130,7 @@ def sweep(
             try:
                 if executor is None:
                     n = min(workers or os.cpu_count() or 1, len(scenarios))
-                    _run_local(rows, run, n, max_retries, jobs(scenarios, n, batch_size))
+                    _run_local(rows, run, n, max_retries, jobs(scenarios, n, batch_size, units_per_worker))
                 elif isinstance(executor, Executor):
                     _run_executor(rows, executor, run)
                 else:

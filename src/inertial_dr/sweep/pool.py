@@ -18,7 +18,7 @@ import time
 from inertial_dr.core.errors import InertialDRError
 from inertial_dr.sweep.grids import sine_grid
 from inertial_dr.sweep.progress import _POLL_S, _Rows
-from inertial_dr.sweep.runs import _failure_row, run_batch, run_job, run_one
+from inertial_dr.sweep.runs import Runner, _failure_row, run_batch, run_job
 
 
 def _run_local(rows: _Rows, run, n_workers: int, max_retries: int, units: list[tuple[int, ...]]) -> None:
@@ -138,7 +138,7 @@ def _worker_main(conn, run, parent_pid: int) -> None:
     pipe closes. It dies with the parent; Ctrl-C is the parent's to handle."""
     _die_with_parent(parent_pid)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    if run is run_one:
+    if isinstance(run, Runner):
         _warm_up()
     conn.send_bytes(pickle.dumps(_READY))
     while True:

@@ -18,29 +18,101 @@ from inertial_dr.sim.batch import batch_key, simulate_batch
 from inertial_dr.sweep.grids import InvalidScenario
 
 
-def run_one(scenario: Scenario) -> dict:
-    """Run one scenario; never raises for a failed run: returns a row with a status.
+class Runner:
+    """How a sweep turns scenarios into rows: one run (``runner(scenario)``) or a batch of runs
+    in lockstep (:meth:`batch`), each scored by :meth:`score`. Neither raises for a failed run:
+    a failure is a row with its status and message.
 
-    Rows hold the scenario's parameters (``Scenario.describe()``), the max error and the
-    MSE per axis (X, Y, Z in m, φ_e in rad, over the whole run) and the wall time.
+    The rows hold the scenario's parameters (``Scenario.describe()``), the max error and the MSE
+    per axis (X, Y, Z in m, φ_e in rad, over the whole run) and the wall time; a subclass adds
+    to them in :meth:`score` (the sea-state cells' operability scores). Instances must pickle
+    (they travel to worker processes).
     """
-    t0 = time.perf_counter()
-    row = {"status": "ok", "message": "", "max_error": [math.nan] * 4, "mse": [math.nan] * 4, "samples": 0}
-    if isinstance(scenario, InvalidScenario):
-        row.update(status="error", message=scenario.message, params=scenario.describe(), name=scenario.name,
-                   wall_s=0.0)
+
+    def score(self, scenario: Scenario, result) -> dict:
+        """The row of a finished or diverged run.
+
+        Parameters
+        ----------
+        scenario : Scenario
+        result : SimResult or SimulationDivergedError
+            The run, or its divergence (the partial run in ``.partial``).
+
+        Returns
+        -------
+        dict
+        """
+        row = {"status": "ok", "message": "", "max_error": [math.nan] * 4, "mse": [math.nan] * 4, "samples": 0,
+               "params": scenario.describe()}
+        if isinstance(result, SimulationDivergedError):
+            row.update(status="diverged", message=str(result))
+        else:
+            _fill_metrics(row, result)
         return row
-    try:
-        row["params"] = scenario.describe()
-        _fill_metrics(row, simulate(scenario, robot=robot_for(scenario)))
-    except SimulationDivergedError as exc:
-        row.update(status="diverged", message=str(exc))
-    except (InertialDRError, ValueError, TypeError, ArithmeticError, AttributeError) as exc:
-        row.update(status="error", message=f"{type(exc).__name__}: {exc}")
-    row.setdefault("params", _safe_params(scenario))
-    row["name"] = getattr(scenario, "name", repr(scenario))
-    row["wall_s"] = time.perf_counter() - t0
-    return row
+
+    def __call__(self, scenario: Scenario) -> dict:
+        """Run one scenario and score it.
+
+        Parameters
+        ----------
+        scenario : Scenario
+
+        Returns
+        -------
+        dict
+        """
+        t0 = time.perf_counter()
+        if isinstance(scenario, InvalidScenario):
+            row = _failure_row(scenario, "error", scenario.message)
+            row["wall_s"] = 0.0
+            return row
+        try:
+            try:
+                result = simulate(scenario, robot=robot_for(scenario))
+            except SimulationDivergedError as exc:
+                result = exc
+            row = self.score(scenario, result)
+        except (InertialDRError, ValueError, TypeError, ArithmeticError, AttributeError) as exc:
+            row = _failure_row(scenario, "error", f"{type(exc).__name__}: {exc}")
+        row["name"] = getattr(scenario, "name", repr(scenario))
+        row["wall_s"] = time.perf_counter() - t0
+        return row
+
+    def batch(self, scenarios: Sequence[Scenario]) -> list[dict]:
+        """Run scenarios that share a :func:`~inertial_dr.sim.batch.batch_key` in one
+        :func:`~inertial_dr.sim.batch.simulate_batch`, one row each as :meth:`__call__` gives it
+        (the wall time is the batch's shared out). A batch that cannot be set up (a member the
+        robot refuses) runs its members one by one, so each gets its own row and error.
+
+        Parameters
+        ----------
+        scenarios : sequence of Scenario
+
+        Returns
+        -------
+        list of dict
+        """
+        t0 = time.perf_counter()
+        try:
+            results = simulate_batch(scenarios, robot=robot_for(scenarios[0]))
+        except (InertialDRError, ValueError, TypeError, ArithmeticError, AttributeError):
+            return [self(sc) for sc in scenarios]
+        rows = []
+        for sc, result in zip(scenarios, results):
+            try:
+                row = self.score(sc, result)
+            except (InertialDRError, ValueError, TypeError, ArithmeticError, AttributeError) as exc:
+                row = _failure_row(sc, "error", f"{type(exc).__name__}: {exc}")
+            row["name"] = sc.name
+            rows.append(row)
+        wall = (time.perf_counter() - t0) / len(scenarios)
+        for row in rows:
+            row["wall_s"] = wall
+        return rows
+
+
+#: The default runner: a row of metrics per run (``run_one(scenario)``).
+run_one = Runner()
 
 
 def _fill_metrics(row: dict, result) -> None:
@@ -51,34 +123,36 @@ def _fill_metrics(row: dict, result) -> None:
 
 
 def run_batch(scenarios: Sequence[Scenario]) -> list[dict]:
-    """Run scenarios that share a :func:`~inertial_dr.sim.batch.batch_key` in one
-    :func:`~inertial_dr.sim.batch.simulate_batch`; never raises for a failed run: one row per
-    scenario, as :func:`run_one` gives it (a diverged member is a ``diverged`` row; the wall
-    time is the batch's shared out). A batch that cannot be set up (a member the robot refuses)
-    runs its members one by one, so each gets its own row and error.
+    """:meth:`Runner.batch` of the default runner.
+
+    Parameters
+    ----------
+    scenarios : sequence of Scenario
+        Scenarios that share a :func:`~inertial_dr.sim.batch.batch_key`.
+
+    Returns
+    -------
+    list of dict
     """
-    t0 = time.perf_counter()
-    try:
-        results = simulate_batch(scenarios, robot=robot_for(scenarios[0]))
-    except (InertialDRError, ValueError, TypeError, ArithmeticError, AttributeError):
-        return [run_one(sc) for sc in scenarios]
-    wall = (time.perf_counter() - t0) / len(scenarios)
-    rows = []
-    for sc, result in zip(scenarios, results):
-        row = {"status": "ok", "message": "", "max_error": [math.nan] * 4, "mse": [math.nan] * 4, "samples": 0,
-               "params": sc.describe()}
-        if isinstance(result, SimulationDivergedError):
-            row.update(status="diverged", message=str(result))
-        else:
-            _fill_metrics(row, result)
-        row["name"], row["wall_s"] = sc.name, wall
-        rows.append(row)
-    return rows
+    return run_one.batch(scenarios)
 
 
 def run_job(scenarios: Sequence[Scenario], run: Callable[[Scenario], dict] = run_one) -> list[dict]:
-    """The rows of one unit of a sweep's work: a batch (:func:`run_batch`) or one run."""
-    return run_batch(scenarios) if len(scenarios) > 1 else [run(scenarios[0])]
+    """The rows of one unit of a sweep's work: a batch (:meth:`Runner.batch`) or one run.
+
+    Parameters
+    ----------
+    scenarios : sequence of Scenario
+    run : Runner or callable
+        A :class:`Runner` batches; a plain function runs one scenario.
+
+    Returns
+    -------
+    list of dict
+    """
+    if len(scenarios) > 1 and isinstance(run, Runner):
+        return run.batch(scenarios)
+    return [run(sc) for sc in scenarios]
 
 
 #: The most scenarios a sweep sends to a worker as one batch.
@@ -88,7 +162,8 @@ BATCH_SIZE = 64
 MIN_BATCH = 8
 
 
-def jobs(scenarios: Sequence, n_workers: int, batch_size: int = BATCH_SIZE) -> list[tuple[int, ...]]:
+def jobs(scenarios: Sequence, n_workers: int, batch_size: int = BATCH_SIZE,
+         units_per_worker: int = 4) -> list[tuple[int, ...]]:
     """How a sweep splits its scenarios into units of work (indices into ``scenarios``).
 
     Scenarios with one batch key are cut into batches of up to ``batch_size``, at least four per
@@ -102,6 +177,9 @@ def jobs(scenarios: Sequence, n_workers: int, batch_size: int = BATCH_SIZE) -> l
         Workers that will take the units.
     batch_size : int
         The most scenarios per batch (1: every run on its own).
+    units_per_worker : int
+        Batches are cut small enough that each worker gets at least this many (4 by default;
+        1: each worker runs its share of one batch key in lockstep).
 
     Returns
     -------
@@ -116,7 +194,7 @@ def jobs(scenarios: Sequence, n_workers: int, batch_size: int = BATCH_SIZE) -> l
         else:
             out.append((i,))
     for members in groups.values():
-        size = min(batch_size, math.ceil(len(members) / (4 * n_workers)))
+        size = min(batch_size, math.ceil(len(members) / (units_per_worker * n_workers)))
         if size < MIN_BATCH:
             out += [(i,) for i in members]
         else:

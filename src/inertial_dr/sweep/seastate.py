@@ -7,16 +7,18 @@ The cells' scores travel in their rows (``"seastate"``), which the sweep's journ
 
 from __future__ import annotations
 
-import functools
 import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
-from inertial_dr.core.errors import ConfigurationError
-from inertial_dr.studies.seastate.cells import SeaStateSetup, cell_scenario, run_cell, ship_robot
+from inertial_dr.core.errors import ConfigurationError, SimulationDivergedError
+from inertial_dr.sim import Scenario
+from inertial_dr.studies.seastate.cells import SeaStateSetup, cell_scenario, ship_robot
+from inertial_dr.studies.seastate.metrics import Tolerance, seastate_metrics
 from inertial_dr.studies.seastate.report import Cell
-from inertial_dr.sweep import STALL_TIMEOUT_S, sweep
+from inertial_dr.sweep import BATCH_SIZE, STALL_TIMEOUT_S, sweep
 from inertial_dr.sweep.progress import read_journal
+from inertial_dr.sweep.runs import Runner
 
 
 def _values(values: Sequence[float], name: str, positive: bool = True) -> list[float]:
@@ -26,10 +28,69 @@ def _values(values: Sequence[float], name: str, positive: bool = True) -> list[f
     return values
 
 
+class CellRunner(Runner):
+    """A sweep runner for sea-state cells: each row carries the cell's operability scores
+    (``"seastate"``, the :class:`~.metrics.SeaStateMetrics` as a dict) beside the sweep's
+    metrics; cells of one robot and law run in lockstep as batches.
+
+    Parameters
+    ----------
+    tolerance : Tolerance
+    """
+
+    def __init__(self, tolerance: Tolerance = Tolerance()):
+        self.tolerance = tolerance
+
+    def score(self, scenario: Scenario, result) -> dict:
+        """As :meth:`Runner.score`, with the cell's scores (a diverged run's partial record counts
+        its missing time as out of tolerance).
+
+        Parameters
+        ----------
+        scenario : Scenario
+            From :func:`cell_scenario`.
+        result : SimResult or SimulationDivergedError
+
+        Returns
+        -------
+        dict
+        """
+        row = super().score(scenario, result.partial if isinstance(result, SimulationDivergedError) else result)
+        if isinstance(result, SimulationDivergedError):
+            row.update(status="diverged", message=str(result))
+            result = result.partial
+        robot = ship_robot(scenario.robot_name)
+        log_dt = scenario.schedule.sensor_ticks * scenario.log_every * scenario.schedule.base_dt_s
+        row["seastate"] = seastate_metrics(robot, result, scenario.base, scenario.duration_s, log_dt,
+                                           self.tolerance).as_dict()
+        return row
+
+
+def run_cell(scenario: Scenario, tolerance: Tolerance = Tolerance()) -> dict:
+    """Run one cell; never raises for a failed run (:class:`CellRunner` on one scenario).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        From :func:`cell_scenario` (its robot named ``ship_<robot>``).
+    tolerance : Tolerance
+
+    Returns
+    -------
+    dict
+        A sweep row (``status``, ``message``, ``max_error``, ``mse``, ``samples``, ``params``,
+        ``name``, ``wall_s``) and ``"seastate"``: the :class:`~.metrics.SeaStateMetrics` as a dict
+        (None when the run could not start).
+    """
+    row = CellRunner(tolerance)(scenario)
+    row.setdefault("seastate", None)
+    return row
+
+
 def operability_map(robot: str, laws: Sequence[str], hs_m: Sequence[float], tp_s: Sequence[float],
                     headings_deg: Sequence[float], setup: SeaStateSetup = SeaStateSetup(), *, executor=None,
                     workers: int | None = None, progress: bool = True, journal: str | Path | None = None,
-                    stall_timeout_s: float = STALL_TIMEOUT_S) -> list[Cell]:
+                    stall_timeout_s: float = STALL_TIMEOUT_S, batch_size: int = BATCH_SIZE) -> list[Cell]:
     """Run every (law, Hs, Tp, heading) cell.
 
     Parameters
@@ -71,11 +132,11 @@ def operability_map(robot: str, laws: Sequence[str], hs_m: Sequence[float], tp_s
     grid = [(law, h, s, t) for law in laws for h in _values(headings_deg, "heading", positive=False)
             for s in _values(hs_m, "Hs") for t in _values(tp_s, "Tp")]
     scenarios = [cell_scenario(ship, law, s, t, h, setup) for law, h, s, t in grid]  # refuses bad laws now
-    run = functools.partial(run_cell, tolerance=setup.tolerance)
+    run = CellRunner(setup.tolerance)  # cells of one law run in lockstep, as batches
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(journal) if journal is not None else Path(tmp) / "seastate.jsonl"
         sweep(scenarios, executor, workers=workers, progress=progress, run=run, journal=path,
-              stall_timeout_s=stall_timeout_s)
+              stall_timeout_s=stall_timeout_s, batch_size=batch_size, units_per_worker=1)
         rows = {r["index"]: r for r in read_journal(path)}
     name = robot.removeprefix("ship_")
     return [Cell(name, law, s, t, h, rows.get(i, {"status": "lost", "message": "no row"}))

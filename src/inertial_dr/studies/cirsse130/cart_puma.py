@@ -191,7 +191,7 @@ def _vec(v) -> str:
 
 def _segment_visual(p: np.ndarray, radius: float, material: str) -> str:
     """A cylinder from the link origin to point ``p`` (link coordinates)."""
-    length = float(np.linalg.norm(p))
+    length = math.hypot(*p)  # (not numpy's norm, whose last bit varies with its build)
     if length < 1e-6:
         return ""
     u = p / length

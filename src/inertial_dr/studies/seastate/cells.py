@@ -4,14 +4,13 @@
 A cell's scenario is the arm at its nominal pose on the deck of :class:`~inertial_dr.bases.ship.ShipBase`
 (long-crested JONSWAP seas unless spread, the bundled supply vessel unless another RAO table is
 named), holding its start pose in inertial space with the law, on the report's schedule and servo.
-:func:`run_cell` runs one and never raises for a failed run: its row has a status, as the sweep
+:class:`~inertial_dr.sweep.seastate.CellRunner` runs them and never raises for a failed run: its row has a status, as the sweep
 package's rows do, and the scores of :mod:`.metrics` under ``"seastate"``.
 """
 
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass, field
 from functools import lru_cache
 
@@ -22,12 +21,11 @@ from inertial_dr.bases.ship import DEFAULT_DECK_POSITION_M, ShipBase
 from inertial_dr.bases.waves import SeaState, wave_library
 from inertial_dr.control.laws import default_law, law_by_name
 from inertial_dr.core.checks import check_number
-from inertial_dr.core.errors import ConfigurationError, InertialDRError, SimulationDivergedError
-from inertial_dr.metrics import max_error, mse
+from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.robots import Robot, load_robot
 from inertial_dr.robots.catalog import ARMS
-from inertial_dr.sim import Scenario, simulate
-from inertial_dr.studies.seastate.metrics import Tolerance, seastate_metrics
+from inertial_dr.sim import Scenario
+from inertial_dr.studies.seastate.metrics import Tolerance
 
 #: The robot names a map takes: the bundled PUMA or an example-robot-data arm.
 BUNDLED_ROBOT = "cart_puma"
@@ -144,40 +142,3 @@ def cell_scenario(robot: Robot, law: str, hs_m: float, tp_s: float, heading_deg:
     kinematic_law = default_law(robot) if law == "auto" else law_by_name(law)
     name = f"{robot.name} {law} Hs {hs_m:g} m Tp {tp_s:g} s {heading_deg:g} deg"
     return Scenario(duration_s=setup.duration_s, base=base, law=kinematic_law, robot=robot.name, name=name)
-
-
-def run_cell(scenario: Scenario, tolerance: Tolerance = Tolerance()) -> dict:
-    """Run one cell; never raises for a failed run (a sweep ``run`` function).
-
-    Parameters
-    ----------
-    scenario : Scenario
-        From :func:`cell_scenario` (its robot named ``ship_<robot>``).
-    tolerance : Tolerance
-
-    Returns
-    -------
-    dict
-        A sweep row (``status``, ``message``, ``max_error``, ``mse``, ``samples``, ``params``,
-        ``name``, ``wall_s``) and ``"seastate"``: the :class:`~.metrics.SeaStateMetrics` as a dict
-        (None when the run could not start).
-    """
-    t0 = time.perf_counter()
-    row = {"status": "ok", "message": "", "max_error": [math.nan] * 4, "mse": [math.nan] * 4, "samples": 0,
-           "name": scenario.name, "params": scenario.describe(), "seastate": None}
-    try:
-        robot = ship_robot(scenario.robot)
-        try:
-            result = simulate(scenario, robot)
-        except SimulationDivergedError as exc:
-            row.update(status="diverged", message=str(exc))
-            result = exc.partial
-        log_dt = scenario.schedule.sensor_ticks * scenario.log_every * scenario.schedule.base_dt_s
-        scores = seastate_metrics(robot, result, scenario.base, scenario.duration_s, log_dt, tolerance)
-        row["seastate"] = scores.as_dict()
-        if len(result):
-            row.update(max_error=max_error(result.error).tolist(), mse=mse(result.error).tolist(), samples=len(result))
-    except (InertialDRError, ValueError, ArithmeticError) as exc:
-        row.update(status="error", message=f"{type(exc).__name__}: {exc}")
-    row["wall_s"] = time.perf_counter() - t0
-    return row

@@ -37,7 +37,7 @@ class Cell:
     robot, law : str
     hs_m, tp_s, heading_deg : float
     row : dict
-        :func:`~inertial_dr.studies.seastate.cells.run_cell`'s row (or a sweep's failure row).
+        :func:`~inertial_dr.sweep.seastate.run_cell`'s row (or a sweep's failure row).
     """
 
     robot: str

@@ -1,0 +1,122 @@
+"""Section 2c, batches on every base: :func:`~inertial_dr.sim.batch.simulate_batch` against the
+same runs one after another, a UR5 on the ship's deck and on the microsat's bus, and a sea-state
+map's cells batched against cell by cell [batch_over_single_throughput_ship,
+batch_over_single_throughput_space, seastate_map_speedup].
+
+Throughput is robot-ticks per wall second, timed in interleaved rounds
+(:func:`~inertial_dr.core.timing.interleaved`), set-up inside the timed calls for both sides.
+The full bench runs the issue's settings (N = 64, 30 s ship runs); ``--quick`` shorter runs.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from inertial_dr.bench.report import Report
+from inertial_dr.core.timing import interleaved, median_ratio
+
+#: Members of the timed batches.
+N_MEMBERS = 64
+
+
+def ship_scenarios(duration_s: float, n: int) -> list:
+    """``n`` UR5 runs on the supply vessel's deck: Hs 1–2 m, Tp 6–10 s, head to beam seas.
+
+    Parameters
+    ----------
+    duration_s : float
+    n : int
+
+    Returns
+    -------
+    list of Scenario
+    """
+    from inertial_dr.studies.seastate.cells import SeaStateSetup, cell_scenario, ship_robot
+
+    robot = ship_robot("ur5")
+    setup = SeaStateSetup(duration_s=duration_s, ramp_s=min(5.0, duration_s / 2))
+    return [cell_scenario(robot, "auto", 1.0 + (k % 4) / 3, 6.0 + (k % 5), 180.0 - 30.0 * (k % 4), setup)
+            for k in range(n)]
+
+
+def space_scenarios(duration_s: float, n: int) -> list:
+    """``n`` UR5 runs on the microsat: the slew case at strengths 0.5–1.
+
+    Parameters
+    ----------
+    duration_s : float
+    n : int
+
+    Returns
+    -------
+    list of Scenario
+    """
+    from inertial_dr.control.laws import JdaggerLaw
+    from inertial_dr.robots import load_robot
+    from inertial_dr.studies.orbit.cases import orbit_scenario
+
+    robot = load_robot("ur5", base="microsat")
+    return [orbit_scenario(robot, "slew", JdaggerLaw(), duration_s, strength=0.5 + 0.5 * k / max(n - 1, 1))
+            .with_(robot=robot, name=f"space_{k}") for k in range(n)]
+
+
+def _throughput(rep: Report, sec: str, name: str, scenarios: list, n_single: int, rounds: int, key: str,
+                target: str) -> None:
+    from inertial_dr.sim.batch import simulate_batch
+    from inertial_dr.sim.loop import simulate
+
+    def singles():
+        for sc in scenarios[:n_single]:
+            try:
+                simulate(sc)
+            except Exception:  # a diverged run still costs its ticks  # noqa: BLE001
+                pass
+
+    simulate_batch(scenarios[:2])  # warm-up: kernels loaded, caches filled
+    times = interleaved({"batch": lambda: simulate_batch(scenarios), "single": singles}, 1, rounds)
+    ticks = scenarios[0].n_ticks
+    rate = {"batch": len(scenarios) * ticks / times["batch"], "single": n_single * ticks / times["single"]}
+    rep.add(sec, f"{name}: simulate_batch, N = {len(scenarios)}", float(np.median(rate["batch"])), "ticks/s")
+    rep.add(sec, f"{name}: simulate, one after another ({n_single} runs)", float(np.median(rate["single"])),
+            "ticks/s")
+    rep.add(sec, f"{name}: batch / single (throughput, 1 core)", float(np.median(rate["batch"] / rate["single"])),
+            "×", key=key, note=f"target {target}; {len(scenarios)} members × {scenarios[0].duration_s:g} s")
+
+
+def bench_bases(rep: Report) -> None:
+    """The batch throughput on the ship and in orbit, and a sea-state map batched.
+
+    Parameters
+    ----------
+    rep : Report
+        Receives the rows.
+    """
+    sec = "Batches on every base (robot-ticks per wall s)"
+    print(f"\n{sec}")
+    quick = rep.quick
+    _throughput(rep, sec, "UR5 on the ship", ship_scenarios(2.0 if quick else 30.0, 16 if quick else N_MEMBERS),
+                2 if quick else 4, 2, "batch_over_single_throughput_ship", ">= 2.0")
+    _throughput(rep, sec, "UR5 on the microsat", space_scenarios(3.0, 16 if quick else N_MEMBERS),
+                2 if quick else 4, 2, "batch_over_single_throughput_space", ">= 2.0")
+    _seastate_map(rep, sec, quick)
+
+
+def _seastate_map(rep: Report, sec: str, quick: bool) -> None:
+    """16 cells of the README's UR5 map (``--duration`` shortened with ``--quick``), batched in
+    lockstep against one cell at a time, one worker each."""
+    from inertial_dr.studies.seastate.cells import SeaStateSetup
+    from inertial_dr.sweep.seastate import operability_map
+
+    setup = SeaStateSetup(duration_s=10.0 if quick else 150.0, ramp_s=5.0 if quick else 20.0)
+    grid = dict(hs_m=[0.5, 1.0, 1.5, 2.0], tp_s=[6.0, 8.0, 10.0, 12.0], headings_deg=[180.0])
+    operability_map("ur5", ["jdagger"], [0.5], [8.0], [180.0], SeaStateSetup(duration_s=1.0, ramp_s=0.5),
+                    workers=1, progress=False)  # warm-up
+
+    def run(batched: bool):
+        return lambda: operability_map("ur5", ["jdagger"], setup=setup, workers=1, progress=False,
+                                       batch_size=16 if batched else 1, **grid)
+
+    times = interleaved({"batched": run(True), "cell_by_cell": run(False)}, 1, 1 if not quick else 2)
+    rep.add(sec, "sea-state map, 16 cells: cell by cell / batched (wall time)",
+            median_ratio(times, "cell_by_cell", "batched"), "×", key="seastate_map_speedup",
+            note=f"target >= 2.0; UR5, J†, {setup.duration_s:g} s cells, one worker")

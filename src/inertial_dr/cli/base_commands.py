@@ -89,14 +89,8 @@ def _cmd_seastate(args) -> int:
     import time
 
     from inertial_dr.core.checks import check_int, check_number
-    from inertial_dr.core.files import check_writable
-    from inertial_dr.core.provenance import provenance
-    from inertial_dr.studies.seastate.cells import SeaStateSetup
-    from inertial_dr.studies.seastate.metrics import Tolerance
-    from inertial_dr.studies.seastate.report import write_outputs, yearly_table
-    from inertial_dr.studies.seastate.scatter import load_scatter
-    from inertial_dr.sweep import SweepInterrupted, check_scheduler_address
-    from inertial_dr.sweep.seastate import operability_map
+    from inertial_dr.core.files import check_writable, exclusive_lock
+    from inertial_dr.sweep import check_scheduler_address
 
     started = time.time()
     if args.workers is not None:
@@ -106,22 +100,38 @@ def _cmd_seastate(args) -> int:
     check_number(args.required_pct, "--required-pct", positive=True)
     out = Path(args.out)
     check_writable(out / "SEASTATE.md")  # before the runs, not after them
+    with exclusive_lock(out / "seastate.lock", "inertial-dr seastate"):  # one command per --out at a time
+        return _seastate_into(args, out, started)
+
+
+def _seastate_into(args, out: Path, started: float) -> int:
+    """The seastate command's work, once it holds its --out: run (or resume) the map, write the outputs."""
+    from inertial_dr.core.provenance import provenance
+    from inertial_dr.studies.seastate.cells import SeaStateSetup
+    from inertial_dr.studies.seastate.metrics import Tolerance
+    from inertial_dr.studies.seastate.report import write_outputs, yearly_table
+    from inertial_dr.studies.seastate.scatter import load_scatter
+    from inertial_dr.sweep import SweepInterrupted
+    from inertial_dr.sweep.seastate import operability_map
+
     scatter = load_scatter(args.scatter)
     spread = args.spreading > 0
     setup = SeaStateSetup(duration_s=args.duration, gamma=args.gamma, spreading_s=args.spreading,
                           n_directions=args.directions if spread else 1, n_frequencies=args.frequencies,
                           seed=args.seed, vessel=args.vessel, deck_position_m=tuple(args.deck_position),
                           ramp_s=args.ramp, tolerance=Tolerance(args.tolerance_cm / 100.0, math.radians(args.tolerance_deg)))
+    journal = out / "seastate.partial.jsonl"  # the finished cells; a rerun of the same map resumes from them
     try:
         cells = operability_map(args.robot, args.law, args.hs, args.tp, args.heading, setup, executor=args.scheduler,
-                                workers=args.workers, progress=not args.quiet, journal=out / "seastate.partial.jsonl",
-                                stall_timeout_s=args.stall_timeout)
+                                workers=args.workers, progress=not args.quiet, journal=journal,
+                                stall_timeout_s=args.stall_timeout, resume=True)
     except SweepInterrupted as exc:
-        print(f"inertial-dr: {exc}; the finished rows are in {out / 'seastate.partial.jsonl'}", file=sys.stderr)
+        print(f"inertial-dr: {exc}; the finished rows are in {journal}: rerun the same command to resume",
+              file=sys.stderr)
         return 128 + exc.signum
     for path in write_outputs(cells, out, scatter, setup, args.required_pct, provenance(started)):
         print(f"wrote {path}")
-    (out / "seastate.partial.jsonl").unlink(missing_ok=True)
+    journal.unlink(missing_ok=True)
     for r in yearly_table(cells, scatter, setup, args.required_pct):
         print(f"{args.robot} {r['law']} heading {r['heading_deg']:g} deg: yearly operability "
               f"{100 * r['operability']:.1f} %, Hs limit {r['hs_limit_m']:g} m")

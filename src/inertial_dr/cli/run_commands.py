@@ -187,18 +187,25 @@ def _cmd_bench(args) -> int:
 
 def _cmd_sweep(args) -> int:
     from inertial_dr.core.checks import check_int
-    from inertial_dr.core.files import check_writable
-    from inertial_dr.sweep import SweepInterrupted, check_scheduler_address, monte_carlo, sine_grid, sweep
+    from inertial_dr.core.files import check_writable, exclusive_lock
+    from inertial_dr.sweep import check_scheduler_address
 
     if args.workers is not None:
         check_int(args.workers, "--workers", minimum=1)
     check_int(args.seeds, "--seeds", minimum=0)
     if args.scheduler is not None:
         check_scheduler_address(args.scheduler, "--scheduler")
-    journal = None
-    if args.out:  # before the runs, not after them
-        check_writable(args.out)
-        journal = Path(f"{args.out}.partial.jsonl")  # rows as they finish; removed once the table is written
+    if not args.out:
+        return _sweep_into(args, None)
+    check_writable(args.out)  # before the runs, not after them
+    with exclusive_lock(f"{args.out}.lock", "inertial-dr sweep", args.out):  # one command per --out at a time
+        return _sweep_into(args, Path(f"{args.out}.partial.jsonl"))
+
+
+def _sweep_into(args, journal: Path | None) -> int:
+    """The sweep command's runs (resumed from ``journal`` when it holds the same grid) and its table."""
+    from inertial_dr.sweep import SweepInterrupted, monte_carlo, sine_grid, sweep
+
     law = law_from_args(args, with_kc=False)
     common = dict(kc=args.kc, joint=args.joint, rejection=law is not None, robot=args.robot, law=law)
     if args.seeds:
@@ -207,12 +214,12 @@ def _cmd_sweep(args) -> int:
         scenarios = sine_grid(args.duration, amplitudes_deg=args.amplitude_deg, periods_s=args.period, **common)
     try:
         table = sweep(scenarios, executor=args.scheduler, workers=args.workers, progress=not args.quiet,
-                      journal=journal, stall_timeout_s=args.stall_timeout)
+                      journal=journal, stall_timeout_s=args.stall_timeout, resume=True)
         code = 0 if table.ok.all() else 1
     except SweepInterrupted as exc:
         table, code = exc.table, 128 + exc.signum
-        print(f"inertial-dr: {exc}: {int((table.status != 'lost').sum())} of {len(table)} runs finished",
-              file=sys.stderr)
+        print(f"inertial-dr: {exc}: {int((table.status != 'lost').sum())} of {len(table)} runs finished"
+              + (f"; rerun the same command to resume from {journal}" if journal else ""), file=sys.stderr)
     print(table.text())
     if args.out:
         print(f"wrote {table.save_json(args.out)}")

@@ -7,7 +7,8 @@ installed before), so the temporary file is removed on the way out. SIGKILL cann
 it may leave a ``.NAME.*.tmp`` file, never a half file under ``NAME``.
 
 Errors name the target file, not the temporary one. :func:`check_writable` finds an
-unwritable target before the work that produces it. :func:`write_manifest` and
+unwritable target before the work that produces it. :func:`exclusive_lock` keeps a second
+command from writing the same outputs at the same time. :func:`write_manifest` and
 :func:`manifest_matches` record and check which inputs a folder of results was computed from.
 """
 
@@ -182,6 +183,69 @@ def check_writable(path: str | Path) -> Path:
         os.close(fd)
         os.unlink(tmp)
     return path
+
+
+@contextlib.contextmanager
+def exclusive_lock(path: str | Path, holder: str, output: str | Path | None = None):
+    """Hold the lock file ``path`` while the block runs; a second holder is refused at once.
+
+    The lock is the kernel's (``flock``): it goes with its process, even on SIGKILL, so a
+    killed run never leaves a stale lock. The file holds the holder's pid and is removed at the
+    end (while still locked; a waiting opener that got the removed file takes the new one).
+    Where ``fcntl`` does not exist (Windows) nothing is locked.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The lock file; its folder is created.
+    holder : str
+        What holds it, for the message (e.g. ``"inertial-dr seastate"``).
+    output : str or pathlib.Path, optional
+        What the lock protects, for the message (default: the lock's folder).
+
+    Yields
+    ------
+    pathlib.Path
+        ``path``.
+
+    Raises
+    ------
+    ConfigurationError
+        Another process holds the lock.
+    """
+    from inertial_dr.core.errors import ConfigurationError
+
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not on Linux or macOS
+        yield Path(path)
+        return
+    path = Path(path)
+    with _naming(path):
+        _make_folder(path)
+        while True:
+            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                pid = os.read(fd, 32).decode(errors="replace").strip() or "unknown"
+                os.close(fd)
+                raise ConfigurationError(f"{output or path.parent} is in use by another {holder} (pid {pid}, lock "
+                                         f"{path}); wait for it to finish, or write elsewhere") from None
+            try:
+                if os.stat(path).st_ino == os.fstat(fd).st_ino:
+                    break
+            except FileNotFoundError:
+                pass
+            os.close(fd)  # its last holder removed this file meanwhile: lock the one now there
+    try:
+        os.ftruncate(fd, 0)
+        os.write(fd, f"{os.getpid()}\n".encode())
+        yield path
+    finally:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(path)
+        os.close(fd)
 
 
 # ------------------------------------------------------------------ manifests

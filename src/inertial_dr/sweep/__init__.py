@@ -12,7 +12,8 @@ for ``stall_timeout_s`` (default 600 s), or a Dask cluster has no worker for
 ``connect_timeout_s`` (default 30 s), the unfinished runs are reported as ``lost``. Local
 workers die with the sweep's process (even on SIGKILL); SIGTERM and Ctrl-C stop them and
 raise :class:`SweepInterrupted` with the table so far. With ``journal=PATH`` each row is
-appended to PATH as it finishes (JSON lines, :func:`read_journal`).
+appended to PATH as it finishes (JSON lines, :func:`read_journal`), and with ``resume=True`` a
+rerun of the same grid keeps the rows its journal holds and runs only the others.
 
 Build grids with :func:`grid` (a Cartesian product over Scenario fields) and
 :func:`sine_disturbances` / :func:`seeded` for the disturbance and random-seed axes.
@@ -33,7 +34,8 @@ from inertial_dr.sweep.futures import _run_executor
 from inertial_dr.sweep.grids import InvalidScenario, grid, monte_carlo, seeded, sine_disturbances, sine_grid
 from inertial_dr.sweep.interrupt import SweepInterrupted, _signals_interrupt
 from inertial_dr.sweep.pool import _run_local
-from inertial_dr.sweep.progress import _bar, _Rows, read_journal
+from inertial_dr.sweep.journal import read_journal
+from inertial_dr.sweep.progress import _bar, _Rows
 from inertial_dr.sweep.runs import BATCH_SIZE, MIN_BATCH, jobs, run_batch, run_job, run_one
 from inertial_dr.sweep.table import AXES, STATUSES, SweepTable
 
@@ -60,6 +62,7 @@ def sweep(
     max_retries: int = MAX_RETRIES,
     journal: str | Path | None = None,
     batch_size: int = BATCH_SIZE,
+    resume: bool = False,
 ) -> SweepTable:
     """Run every scenario and gather one :class:`SweepTable` (rows in the input order).
 
@@ -89,13 +92,17 @@ def sweep(
         times, then reported as ``lost``. Runs on the other workers are not affected.
         A batch (see ``batch_size``) is retried, or lost, as a whole.
     journal : str or Path, optional
-        Append every row here as it finishes (JSON lines, see :func:`read_journal`; the file
-        is started afresh), so an interrupted or killed sweep keeps its finished work.
+        Append every row here as it finishes (JSON lines, see :func:`read_journal`), so an
+        interrupted or killed sweep keeps its finished work.
     batch_size : int
         The local pool and Dask send scenarios that share a robot, schedule and duration
         (:func:`~inertial_dr.sim.batch.batch_key`) as batches of up to this many, each run by
         :func:`~inertial_dr.sim.batch.simulate_batch` (rows as :func:`run_one`'s, metrics
         equal to rounding); see :func:`jobs`. 1, or a ``run`` of your own, sends single runs.
+    resume : bool
+        With a ``journal`` of the same grid (same scenarios, run function and package version)
+        already on disk, keep its finished rows (``lost`` ones aside), run only the others and
+        append to it; False (default) starts the journal afresh.
 
     Returns
     -------
@@ -107,7 +114,8 @@ def sweep(
     SweepInterrupted
         SIGINT or SIGTERM arrived (the workers are stopped; the exception holds the table).
     ConfigurationError
-        A bad option, or a Dask scheduler that cannot be reached.
+        A bad option, a Dask scheduler that cannot be reached, or (resuming) a journal of
+        another grid.
     """
     scenarios = list(scenarios)
     if workers is not None:
@@ -118,13 +126,15 @@ def sweep(
     batch_size = check_int(batch_size, "batch_size", minimum=1) if run is run_one else 1
     if not scenarios:
         return SweepTable.from_rows([])
-    rows = _Rows(scenarios, journal, _bar(len(scenarios), progress), stall_timeout_s)
+    rows = _Rows(scenarios, journal, _bar(len(scenarios), progress), stall_timeout_s, run, resume)
     try:
         with _signals_interrupt() as caught:
             try:
-                if executor is None:
-                    n = min(workers or os.cpu_count() or 1, len(scenarios))
-                    _run_local(rows, run, n, max_retries, jobs(scenarios, n, batch_size))
+                if not rows.pending():
+                    pass  # all finished before (a resumed journal)
+                elif executor is None:
+                    n = min(workers or os.cpu_count() or 1, len(rows.pending()))
+                    _run_local(rows, run, n, max_retries, rows.units(n, batch_size))
                 elif isinstance(executor, Executor):
                     _run_executor(rows, executor, run)
                 else:

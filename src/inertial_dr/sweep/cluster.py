@@ -11,7 +11,7 @@ import time
 from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.sweep.futures import _rows_or_failure
 from inertial_dr.sweep.progress import _POLL_S, _Rows
-from inertial_dr.sweep.runs import jobs, run_job
+from inertial_dr.sweep.runs import run_job
 
 _ADDRESS = re.compile(r"^([a-z][a-z0-9+.-]*://)?(\[[0-9a-fA-F:.]+\]|[^\s:/\[\]]+):([0-9]{1,5})$")
 
@@ -72,7 +72,7 @@ def _run_dask(rows: _Rows, executor, run, timeout_s: float, batch_size: int) -> 
             rows.lose_pending(f"not run: no Dask worker joined the scheduler {client.scheduler.address} "
                               f"within {timeout_s:g} s")
             return
-        units = jobs(rows.scenarios, max(1, sum(client.nthreads().values())), batch_size)
+        units = rows.units(max(1, sum(client.nthreads().values())), batch_size)
         futures = client.map(run_job, [[rows.scenarios[i] for i in u] for u in units], run=run, pure=False)
         index = {f.key: u for u, f in zip(units, futures)}
         pending = set(futures)

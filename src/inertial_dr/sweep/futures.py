@@ -11,7 +11,7 @@ from inertial_dr.sweep.runs import _failure_row
 
 
 def _run_executor(rows: _Rows, pool: Executor, run) -> None:
-    futures = {pool.submit(run, sc): i for i, sc in enumerate(rows.scenarios)}
+    futures = {pool.submit(run, rows.scenarios[i]): i for i in rows.pending()}
     pending = set(futures)
     while pending:
         done, pending = futures_wait(pending, timeout=_POLL_S, return_when=FIRST_COMPLETED)

@@ -1,13 +1,13 @@
-"""A running sweep's rows as they finish: the journal (and :func:`read_journal` to read it
-back), the progress bar and the no-progress clock that every backend polls."""
+"""A running sweep's rows as they finish: the journal (:mod:`.journal`), the progress bar and the
+no-progress clock that every backend polls, and the units of work still to run."""
 
 from __future__ import annotations
 
 import json
 import time
-from pathlib import Path
 
-from inertial_dr.sweep.runs import _failure_row
+from inertial_dr.sweep.journal import grid_digest, open_journal
+from inertial_dr.sweep.runs import _failure_row, jobs, run_one
 from inertial_dr.sweep.table import SweepTable
 
 #: How often (s) a backend wakes from waiting on its workers to check the no-progress clock.
@@ -15,9 +15,10 @@ _POLL_S = 0.5
 
 
 class _Rows:
-    """The rows as they finish: journal, progress bar and the no-progress clock."""
+    """The rows as they finish: journal, progress bar and the no-progress clock. With ``resume``,
+    the rows a journal of the same grid already holds count as finished (and are not run)."""
 
-    def __init__(self, scenarios, journal, bar, stall_timeout_s: float):
+    def __init__(self, scenarios, journal, bar, stall_timeout_s: float, run=run_one, resume: bool = False):
         self.scenarios = scenarios
         self.rows: list[dict | None] = [None] * len(scenarios)
         self.bar = bar
@@ -25,9 +26,11 @@ class _Rows:
         self.last_progress = time.monotonic()
         self.journal = None
         if journal is not None:
-            path = Path(journal)
-            path.parent.mkdir(parents=True, exist_ok=True)
-            self.journal = open(path, "w", encoding="utf-8")
+            self.journal, finished = open_journal(journal, grid_digest(scenarios, run), len(scenarios), resume)
+            for i, row in finished.items():
+                self.rows[i] = {k: v for k, v in row.items() if k != "index"}
+            if self.bar is not None and finished:
+                self.bar.update(len(finished))
 
     def done(self, i: int, row: dict) -> None:
         if self.rows[i] is not None:
@@ -45,6 +48,11 @@ class _Rows:
 
     def pending(self) -> list[int]:
         return [i for i, r in enumerate(self.rows) if r is None]
+
+    def units(self, n_workers: int, batch_size: int) -> list[tuple[int, ...]]:
+        """The pending runs cut into units of work (:func:`~inertial_dr.sweep.runs.jobs`)."""
+        todo = self.pending()
+        return [tuple(todo[k] for k in u) for u in jobs([self.scenarios[i] for i in todo], n_workers, batch_size)]
 
     def lose_pending(self, message: str) -> None:
         for i in self.pending():
@@ -64,22 +72,6 @@ class _Rows:
             self.journal.close()
         if self.bar is not None:
             self.bar.close()
-
-
-def read_journal(path: str | Path) -> list[dict]:
-    """The rows a sweep appended to its journal, each with its ``index`` in the input order.
-
-    The journal has one JSON object per line: a row (``name``, ``status``, ``message``,
-    ``max_error``, ``mse``, ``samples``, ``wall_s``, ``params``) plus ``index``; NaN is
-    written as ``NaN``. A last line cut short by a kill is skipped.
-    """
-    rows = []
-    for line in Path(path).read_text(encoding="utf-8").splitlines():
-        try:
-            rows.append(json.loads(line))
-        except ValueError:
-            continue
-    return rows
 
 
 def _bar(total: int, enabled: bool):

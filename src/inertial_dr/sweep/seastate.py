@@ -16,7 +16,7 @@ from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.studies.seastate.cells import SeaStateSetup, cell_scenario, run_cell, ship_robot
 from inertial_dr.studies.seastate.report import Cell
 from inertial_dr.sweep import STALL_TIMEOUT_S, sweep
-from inertial_dr.sweep.progress import read_journal
+from inertial_dr.sweep.journal import read_journal
 
 
 def _values(values: Sequence[float], name: str, positive: bool = True) -> list[float]:
@@ -29,7 +29,7 @@ def _values(values: Sequence[float], name: str, positive: bool = True) -> list[f
 def operability_map(robot: str, laws: Sequence[str], hs_m: Sequence[float], tp_s: Sequence[float],
                     headings_deg: Sequence[float], setup: SeaStateSetup = SeaStateSetup(), *, executor=None,
                     workers: int | None = None, progress: bool = True, journal: str | Path | None = None,
-                    stall_timeout_s: float = STALL_TIMEOUT_S) -> list[Cell]:
+                    stall_timeout_s: float = STALL_TIMEOUT_S, resume: bool = False) -> list[Cell]:
     """Run every (law, Hs, Tp, heading) cell.
 
     Parameters
@@ -52,6 +52,9 @@ def operability_map(robot: str, laws: Sequence[str], hs_m: Sequence[float], tp_s
         Keep the rows here as they finish (default: a temporary file, removed after).
     stall_timeout_s : float
         As :func:`inertial_dr.sweep.sweep`.
+    resume : bool
+        Keep the cells a ``journal`` of the same map already holds, and run only the others
+        (:func:`inertial_dr.sweep.sweep`).
 
     Returns
     -------
@@ -61,7 +64,7 @@ def operability_map(robot: str, laws: Sequence[str], hs_m: Sequence[float], tp_s
     Raises
     ------
     ConfigurationError
-        An unknown robot or law, or a bad grid.
+        An unknown robot or law, a bad grid, or (resuming) the journal of another map.
     SweepInterrupted
         SIGINT or SIGTERM (its table holds the finished rows).
     """
@@ -75,7 +78,7 @@ def operability_map(robot: str, laws: Sequence[str], hs_m: Sequence[float], tp_s
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(journal) if journal is not None else Path(tmp) / "seastate.jsonl"
         sweep(scenarios, executor, workers=workers, progress=progress, run=run, journal=path,
-              stall_timeout_s=stall_timeout_s)
+              stall_timeout_s=stall_timeout_s, resume=resume)
         rows = {r["index"]: r for r in read_journal(path)}
     name = robot.removeprefix("ship_")
     return [Cell(name, law, s, t, h, rows.get(i, {"status": "lost", "message": "no row"}))

@@ -198,26 +198,34 @@ def _cmd_reproduce(args) -> int:
 
 
 def _cmd_calibrate(args) -> int:
-    from inertial_dr.core.files import check_writable
+    from inertial_dr.core.checks import check_int
+    from inertial_dr.core.files import check_writable, exclusive_lock
     from inertial_dr.studies.cirsse130 import calibrate as C
 
-    out = C.default_path() if args.store else args.out
+    out = C.default_path() if args.store else Path(args.out)
     check_writable(out)
-    from inertial_dr.core.checks import check_int
-
     maxiter = check_int(C.DEFAULT_MAXITER if args.maxiter is None else args.maxiter, "--maxiter", minimum=0)
     popsize = check_int(C.DEFAULT_POPSIZE if args.popsize is None else args.popsize, "--popsize", minimum=1)
     check_int(args.workers, "--workers", minimum=1)
     check_int(args.seed, "--seed", minimum=0)
-    print(f"inertial-dr calibrate: {len(C.calibrated_names())} parameters on {', '.join(C.TRAINING_CASES)}, "
-          f"seed {args.seed}, {maxiter} generations of {popsize * len(C.calibrated_names())} on {args.workers} "
-          "processes (a few minutes)", flush=True)
-    result = C.calibrate(seed=args.seed, maxiter=maxiter, popsize=popsize, workers=args.workers)
-    for name, value in result["parameters"].items():
-        r = result["ranges"][name]
-        print(f"  {name} = {value:.4g} {r['unit']}  (range [{r['low']:g}, {r['high']:g}])")
-    print(f"loss {result['loss']:.4g} over {len(result['residuals'])} training rows, {result['evaluations']} evaluations, "
-          f"{result['wall_time_s']:.0f} s; wrote {C.save_calibration(result, out)}")
+    journal = Path(f"{out}.partial.jsonl")  # the evaluations as they finish; a rerun resumes from them
+    with exclusive_lock(f"{out}.lock", "inertial-dr calibrate", out):  # one command per output at a time
+        print(f"inertial-dr calibrate: {len(C.calibrated_names())} parameters on {', '.join(C.TRAINING_CASES)}, "
+              f"seed {args.seed}, {maxiter} generations of {popsize * len(C.calibrated_names())} on {args.workers} "
+              "processes (a few minutes)", flush=True)
+        try:
+            result = C.calibrate(seed=args.seed, maxiter=maxiter, popsize=popsize, workers=args.workers,
+                                 journal=journal, resume=True)
+        except C.CalibrationInterrupted as exc:
+            print(f"inertial-dr: {exc}: rerun the same command to resume", file=sys.stderr)
+            return 128 + exc.signum
+        for name, value in result["parameters"].items():
+            r = result["ranges"][name]
+            print(f"  {name} = {value:.4g} {r['unit']}  (range [{r['low']:g}, {r['high']:g}])")
+        resumed = f" ({result['evaluations_resumed']} from {journal})" if result["evaluations_resumed"] else ""
+        print(f"loss {result['loss']:.4g} over {len(result['residuals'])} training rows, {result['evaluations']} "
+              f"evaluations{resumed}, {result['wall_time_s']:.0f} s; wrote {C.save_calibration(result, out)}")
+        journal.unlink(missing_ok=True)
     return 0
 
 

@@ -32,7 +32,8 @@ from inertial_dr.sim import Scenario
 from inertial_dr.sweep.cluster import _run_dask, check_scheduler_address
 from inertial_dr.sweep.futures import _run_executor
 from inertial_dr.sweep.grids import InvalidScenario, grid, monte_carlo, seeded, sine_disturbances, sine_grid
-from inertial_dr.sweep.interrupt import SweepInterrupted, _signals_interrupt
+from inertial_dr.core.processes import signals_interrupt
+from inertial_dr.sweep.interrupt import SweepInterrupted
 from inertial_dr.sweep.pool import _run_local
 from inertial_dr.sweep.journal import read_journal
 from inertial_dr.sweep.progress import _bar, _Rows
@@ -128,7 +129,7 @@ def sweep(
         return SweepTable.from_rows([])
     rows = _Rows(scenarios, journal, _bar(len(scenarios), progress), stall_timeout_s, run, resume)
     try:
-        with _signals_interrupt() as caught:
+        with signals_interrupt() as caught:
             try:
                 if not rows.pending():
                     pass  # all finished before (a resumed journal)

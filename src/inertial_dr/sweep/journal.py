@@ -1,4 +1,4 @@
-"""A sweep's journal: its rows appended as they finish (one JSON object a line, flushed), under a
+"""A sweep's journal (a :mod:`inertial_dr.core.journal`): its rows appended as they finish, under a
 first line that names the grid they belong to, so a rerun of the same grid can resume from them.
 
 The first line is ``{"journal": "inertial_dr sweep", "format": 1, "grid_sha256": ..., "runs": N}``;
@@ -11,10 +11,10 @@ overwritten, and a last line cut short by a kill is dropped before appending.
 from __future__ import annotations
 
 import functools
-import json
 from pathlib import Path
 from typing import TextIO
 
+from inertial_dr.core import journal
 from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.core.files import inputs_digest
 
@@ -67,7 +67,7 @@ def open_journal(path: str | Path, digest: str, runs: int, resume: bool) -> tupl
     Returns
     -------
     file : text file
-        Open for appending (the caller closes it).
+        Open for appending (the caller closes it; rows go in with :func:`~inertial_dr.core.journal.write_record`).
     finished : dict of int to dict
         Index → row of the runs already finished (empty unless resuming).
 
@@ -77,36 +77,18 @@ def open_journal(path: str | Path, digest: str, runs: int, resume: bool) -> tupl
         Resuming from a file that is not a sweep journal, or the journal of another grid.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     if not (resume and path.is_file()):
-        f = open(path, "w", encoding="utf-8")
-        f.write(json.dumps({"journal": JOURNAL, "format": FORMAT, "grid_sha256": digest, "runs": runs}) + "\n")
-        f.flush()
-        return f, {}
-    data = path.read_bytes()
-    lines = data.decode("utf-8", errors="replace").splitlines()
-    header = _parse(lines[0]) if lines else None
+        return journal.start(path, {"journal": JOURNAL, "format": FORMAT, "grid_sha256": digest, "runs": runs}), {}
+    header, records = journal.read_records(path)
     if not header or header.get("journal") != JOURNAL or header.get("format") != FORMAT:
         raise ConfigurationError(f"{path} is not a sweep journal of this version; remove it to start afresh")
-    rows = read_journal(path)
+    rows = [r for r in records if isinstance(r.get("index"), int)]
     if header.get("grid_sha256") != digest:
         done = len({r["index"] for r in rows if r.get("status") != "lost"})
         raise ConfigurationError(f"{path} is the journal of another grid ({done} of its {header.get('runs')} runs "
                                  "finished); rerun that grid to finish it, or remove the file to start this one")
-    finished = {r["index"]: r for r in rows
-                if r.get("status") != "lost" and isinstance(r.get("index"), int) and 0 <= r["index"] < runs}
-    if not data.endswith(b"\n"):  # a kill cut the last line short: drop it, so the next row starts a line
-        with open(path, "r+b") as raw:
-            raw.truncate(data.rfind(b"\n") + 1)
-    return open(path, "a", encoding="utf-8"), finished
-
-
-def _parse(line: str):
-    try:
-        value = json.loads(line)
-    except ValueError:
-        return None
-    return value if isinstance(value, dict) else None
+    finished = {r["index"]: r for r in rows if r.get("status") != "lost" and 0 <= r["index"] < runs}
+    return journal.append_to(path), finished
 
 
 def read_journal(path: str | Path) -> list[dict]:
@@ -128,9 +110,4 @@ def read_journal(path: str | Path) -> list[dict]:
     list of dict
         The rows, in the order they were written.
     """
-    rows = []
-    for line in Path(path).read_text(encoding="utf-8", errors="replace").splitlines():
-        value = _parse(line)
-        if value is not None and "index" in value:
-            rows.append(value)
-    return rows
+    return [r for r in journal.read_records(path)[1] if "index" in r]

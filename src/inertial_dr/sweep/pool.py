@@ -11,11 +11,9 @@ import multiprocessing.connection
 import os
 import pickle
 import signal
-import sys
-import threading
-import time
 
 from inertial_dr.core.errors import InertialDRError
+from inertial_dr.core.processes import ignoring_sigint, worker_init
 from inertial_dr.sweep.grids import sine_grid
 from inertial_dr.sweep.progress import _POLL_S, _Rows
 from inertial_dr.sweep.runs import _failure_row, run_batch, run_job, run_one
@@ -94,7 +92,8 @@ class _LocalWorker:
         self.conn, child = ctx.Pipe()
         self.process = ctx.Process(target=_worker_main, args=(child, run, os.getpid()), daemon=True,
                                    name="inertial_dr sweep worker")
-        self.process.start()
+        with ignoring_sigint():
+            self.process.start()
         child.close()
         self.ready = False
         self.index: tuple[int, ...] | None = None
@@ -136,8 +135,7 @@ class _LocalWorker:
 def _worker_main(conn, run, parent_pid: int) -> None:
     """A local worker: take (unit, scenarios) from the pipe, send back (unit, rows), until the
     pipe closes. It dies with the parent; Ctrl-C is the parent's to handle."""
-    _die_with_parent(parent_pid)
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    worker_init(parent_pid)
     if run is run_one:
         _warm_up()
     conn.send_bytes(pickle.dumps(_READY))
@@ -167,23 +165,3 @@ def _warm_up() -> None:
     first one."""
     with contextlib.suppress(InertialDRError):
         run_batch(sine_grid(0.01, kc=[1.0, 2.0]))
-
-
-def _die_with_parent(parent_pid: int, poll_s: float = 1.0) -> None:
-    """Exit when the sweep's process goes, even by SIGKILL: the kernel's parent-death signal
-    on Linux (prctl PR_SET_PDEATHSIG), and everywhere a thread that watches the parent pid."""
-    if sys.platform.startswith("linux"):
-        import ctypes
-
-        PR_SET_PDEATHSIG = 1
-        with contextlib.suppress(OSError, AttributeError):
-            ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
-    if os.getppid() != parent_pid:  # the parent died before the signal was armed
-        os._exit(1)
-
-    def watch():
-        while os.getppid() == parent_pid:
-            time.sleep(poll_s)
-        os._exit(1)
-
-    threading.Thread(target=watch, daemon=True, name="parent watchdog").start()

@@ -3,9 +3,9 @@ no-progress clock that every backend polls, and the units of work still to run."
 
 from __future__ import annotations
 
-import json
 import time
 
+from inertial_dr.core.journal import write_record
 from inertial_dr.sweep.journal import grid_digest, open_journal
 from inertial_dr.sweep.runs import _failure_row, jobs, run_one
 from inertial_dr.sweep.table import SweepTable
@@ -38,8 +38,7 @@ class _Rows:
         self.rows[i] = row
         self.last_progress = time.monotonic()
         if self.journal is not None:
-            self.journal.write(json.dumps({"index": i, **row}, allow_nan=True) + "\n")
-            self.journal.flush()  # one row per line, on disk as soon as it is known
+            write_record(self.journal, {"index": i, **row})  # on disk as soon as it is known
         if self.bar is not None:
             self.bar.update(1)
 

@@ -8,6 +8,14 @@ first population, a small budget. The loss is the sum of squared residuals over 
 rows, Z rows left out: log(ours / report) for the magnitudes (a factor 2 costs the same up or
 down), (ours − report) / |report| for A_MSE (dB); a non-finite value (a run that never settles)
 costs ``RESIDUAL_CAP``. The result, with its residuals and the ranges, is stored as JSON.
+
+Interrupts (the sweep's guarantees): the worker processes die with the calibration's process,
+even on SIGKILL, and leave Ctrl-C to it; SIGINT or SIGTERM stop the fit at once (the workers are
+terminated) with :class:`CalibrationInterrupted`. With ``journal=PATH`` each evaluation is appended
+to PATH as it finishes (a :mod:`inertial_dr.core.journal`: the point and its loss), and with
+``resume=True`` a rerun takes the loss of every point the journal holds instead of running it
+again: the fit is seeded and deferred, so it asks for the same points and ends where an
+uninterrupted one would.
 """
 
 from __future__ import annotations
@@ -15,15 +23,19 @@ from __future__ import annotations
 import functools
 import json
 import math
+import os
+import signal
 import time
 from pathlib import Path
 
 import numpy as np
 import scipy.optimize
 
+from inertial_dr.core import journal as J
 from inertial_dr.core.checks import check_int
 from inertial_dr.core.errors import ConfigurationError, SimulationDivergedError
-from inertial_dr.core.files import atomic_write_text
+from inertial_dr.core.files import atomic_write_text, inputs_digest
+from inertial_dr.core.processes import ignoring_sigint, signals_interrupt, worker_init
 from inertial_dr.studies.cirsse130 import cases as X
 from inertial_dr.studies.cirsse130 import testbed as T
 from inertial_dr.studies.cirsse130.heldout import KEY, is_training
@@ -129,8 +141,72 @@ def loss(values: np.ndarray, names: tuple, cases: tuple, reference: list[dict], 
     return float(sum(r * r for r in res.values()))
 
 
+#: The first line of a calibration's journal names it so.
+JOURNAL = "inertial_dr calibration"
+
+
+class CalibrationInterrupted(KeyboardInterrupt):
+    """SIGINT or SIGTERM stopped a calibration: ``signum`` the signal, ``kept`` the evaluations
+    its journal holds (``journal``: the file, or None)."""
+
+    def __init__(self, signum: int, kept: int, journal):
+        where = f"kept in {journal}" if journal is not None else "not kept (no journal)"
+        super().__init__(f"calibration interrupted by {signal.Signals(signum).name}; {kept} evaluations {where}")
+        self.signum, self.kept, self.journal = signum, kept, journal
+
+
+def _evaluate(job):
+    """(i, objective, x) → (i, objective(x)): one evaluation in a worker process."""
+    i, objective, x = job
+    return i, objective(x)
+
+
+class _Evaluations:
+    """The map differential evolution evaluates a generation with: the loss of each point, taken
+    from the journal when it holds the point, otherwise computed (on ``pool``, as they finish)
+    and journaled at once."""
+
+    def __init__(self, pool, journal, inputs: dict, resume: bool):
+        self.pool, self.path, self.values, self.resumed, self.file = pool, journal, {}, 0, None
+        if journal is None:
+            return
+        digest = inputs_digest(inputs)
+        path = Path(journal)
+        if resume and path.is_file():
+            header, records = J.read_records(path)
+            if not header or header.get("journal") != JOURNAL or header.get("inputs_sha256") != digest:
+                raise ConfigurationError(f"{path} holds {len(records)} evaluations of another calibration (other "
+                                         "parameters, cases, overrides or version); remove it to start this one")
+            self.values = {_key(r["x"]): float(r["loss"]) for r in records if "x" in r and "loss" in r}
+            self.file = J.append_to(path)
+        else:
+            self.file = J.start(path, {"journal": JOURNAL, "inputs": inputs, "inputs_sha256": digest})
+
+    def __call__(self, objective, points) -> list[float]:
+        points = [np.asarray(x, dtype=float) for x in points]
+        keys = [_key(x) for x in points]
+        todo = {k: x for k, x in zip(keys, points) if k not in self.values}
+        self.resumed += sum(k in self.values for k in keys)
+        jobs = [(k, objective, x) for k, x in todo.items()]
+        results = self.pool.imap_unordered(_evaluate, jobs) if self.pool is not None else map(_evaluate, jobs)
+        for k, value in results:
+            self.values[k] = float(value)
+            if self.file is not None:
+                J.write_record(self.file, {"x": list(k), "loss": float(value)})
+        return [self.values[k] for k in keys]
+
+    def close(self) -> None:
+        if self.file is not None:
+            self.file.close()
+
+
+def _key(x) -> tuple[float, ...]:
+    return tuple(float(v) for v in x)
+
+
 def calibrate(seed: int = 130, maxiter: int = DEFAULT_MAXITER, popsize: int = DEFAULT_POPSIZE, workers: int = 1,
-              names: tuple | None = None, cases: tuple = TRAINING_CASES, overrides: dict | None = None) -> dict:
+              names: tuple | None = None, cases: tuple = TRAINING_CASES, overrides: dict | None = None,
+              journal: str | Path | None = None, resume: bool = False) -> dict:
     """Fit ``names`` (default :func:`calibrated_names`) on ``cases``.
 
     Parameters
@@ -147,17 +223,25 @@ def calibrate(seed: int = 130, maxiter: int = DEFAULT_MAXITER, popsize: int = DE
     cases : tuple of str
     overrides : dict, optional
         Scenario fields for every run (tests use a short ``duration_s``).
+    journal : str or pathlib.Path, optional
+        Append every evaluation here as it finishes (see the module note).
+    resume : bool
+        Take the evaluations an existing ``journal`` of the same calibration holds (same
+        parameters, cases, overrides and package version) instead of running them again;
+        False starts the journal afresh.
 
     Returns
     -------
     dict
         ``parameters``, ``ranges``, ``residuals``, ``loss``, ``seed``, ``budget``, ``training``,
-        ``evaluations`` and ``wall_time_s``.
+        ``evaluations``, ``evaluations_resumed`` (taken from the journal) and ``wall_time_s``.
 
     Raises
     ------
     ConfigurationError
-        An unknown or uncalibrated parameter name.
+        An unknown or uncalibrated parameter name, or (resuming) the journal of another calibration.
+    CalibrationInterrupted
+        SIGINT or SIGTERM (the workers are stopped; the journal keeps the finished evaluations).
     """
     from inertial_dr.studies.cirsse130.report import reference_rows
 
@@ -175,22 +259,33 @@ def calibrate(seed: int = 130, maxiter: int = DEFAULT_MAXITER, popsize: int = DE
     x0 = [T.PARAMETERS[n].default for n in names]
     objective = functools.partial(loss, names=names, cases=tuple(cases), reference=reference, overrides=overrides)
     started = time.time()
-    pool = None
-    if workers > 1:
-        import multiprocessing
-
-        pool = multiprocessing.get_context("spawn").Pool(workers)
+    inputs = {"version": _version(), "names": list(names), "cases": list(cases), "overrides": overrides}
+    evaluations = _Evaluations(None, journal, inputs, resume)  # a journal of another fit is refused before any work
     try:
-        fit = scipy.optimize.differential_evolution(
-            objective, bounds, seed=seed, maxiter=maxiter, popsize=popsize, x0=x0, polish=False, tol=0.0,
-            init="latinhypercube", updating="deferred", workers=pool.map if pool else 1)
+        with signals_interrupt() as caught:  # SIGTERM stops the fit as SIGINT does
+            try:
+                if workers > 1:
+                    import multiprocessing
+
+                    # spawned workers that die with this process and leave Ctrl-C to it
+                    with ignoring_sigint():
+                        evaluations.pool = multiprocessing.get_context("spawn").Pool(
+                            workers, initializer=worker_init, initargs=(os.getpid(),))
+                fit = scipy.optimize.differential_evolution(
+                    objective, bounds, seed=seed, maxiter=maxiter, popsize=popsize, x0=x0, polish=False, tol=0.0,
+                    init="latinhypercube", updating="deferred", workers=evaluations)
+                values = {n: float(np.clip(v, *b)) for n, v, b in zip(names, fit.x, bounds)}
+                config = T.TestbedConfig(values=values)
+                res = residuals(case_rows(config, cases, **overrides), reference)
+            except KeyboardInterrupt:
+                signum = caught[0] if caught else signal.SIGINT
+                raise CalibrationInterrupted(signum, len(evaluations.values), journal) from None
+            finally:
+                if evaluations.pool is not None:
+                    evaluations.pool.terminate()  # at once: nothing is left to wait for on success either
+                    evaluations.pool.join()
     finally:
-        if pool is not None:
-            pool.close()
-            pool.join()
-    values = {n: float(np.clip(v, *b)) for n, v, b in zip(names, fit.x, bounds)}
-    config = T.TestbedConfig(values=values)
-    res = residuals(case_rows(config, cases, **overrides), reference)
+        evaluations.close()
     return {
         "parameters": values,
         "ranges": {n: {"low": T.PARAMETERS[n].low, "high": T.PARAMETERS[n].high, "unit": T.PARAMETERS[n].unit,
@@ -198,8 +293,15 @@ def calibrate(seed: int = 130, maxiter: int = DEFAULT_MAXITER, popsize: int = DE
         "residuals": res, "loss": float(sum(r * r for r in res.values())), "seed": seed,
         "budget": {"maxiter": maxiter, "popsize": popsize, "method": "scipy.optimize.differential_evolution"},
         "training": {"cases": list(cases), "tables": ["5.1", "5.4", "5.7 (16 s column)"], "overrides": overrides},
-        "evaluations": int(fit.nfev), "wall_time_s": round(time.time() - started, 1),
+        "evaluations": int(fit.nfev), "evaluations_resumed": evaluations.resumed,
+        "wall_time_s": round(time.time() - started, 1),
     }
+
+
+def _version() -> str:
+    import inertial_dr
+
+    return inertial_dr.__version__
 
 
 def save_calibration(result: dict, path: str | Path) -> Path:

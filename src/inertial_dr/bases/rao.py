@@ -18,7 +18,16 @@ The CSV format (one file per vessel, zero forward speed)::
 
 Between grid points the real and imaginary parts of ``amp · e^{i phase}`` are interpolated
 bilinearly (as MSS does; interpolating phase itself would wrap), periodically in heading; below
-the lowest and above the highest frequency the edge values hold. The bundled ``supply`` table is
+the lowest and above the highest frequency the edge values hold.
+
+Headings the table does not hold: a table whose headings all lie in [0, 180] degrees (one side,
+as strip-theory codes give a hull symmetric about its centreline) is completed by the mirror
+about the centreline: heading 360° − β gives the motions of heading β with sway, roll and yaw
+of the other sign (the bundled table, tabulated all round, obeys this to 1e-8). The table then
+covers the whole circle when the gap from its last heading round to its first is no wider than
+its widest gap between neighbours; otherwise it spans its first to its last heading only, and a
+heading outside that span is refused (:class:`~inertial_dr.core.errors.ConfigurationError`),
+never taken from the nearest or the wrapped-around values. The bundled ``supply`` table is
 the Marine Systems Simulator's supply vessel (``data/rao_supply.csv``; see its header).
 """
 
@@ -41,6 +50,9 @@ DOFS = ("surge", "sway", "heave", "roll", "pitch", "yaw")
 #: The vessels shipped as package data: name → file.
 BUNDLED = {"supply": "rao_supply.csv"}
 COLUMNS = ("frequency_rad_s", "heading_deg") + tuple(f"{d}_{c}" for d in DOFS for c in ("amp", "phase_rad"))
+#: Each degree of freedom's sign in the mirror image about the centreline (y → −y: sway, and the
+#: rotations about x and z, roll and yaw, change sign).
+MIRROR_SIGN = np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
 
 
 @dataclass(frozen=True, eq=False)
@@ -56,13 +68,41 @@ class RAOTable:
     values : numpy.ndarray, shape (F, H, 6), complex
         amp · e^{i phase} per degree of freedom (:data:`DOFS`).
     meta : dict
-        The file's ``# key: value`` lines.
+        The file's ``# key: value`` lines (``headings`` says which were made by the mirror).
+    source : str
+        Where the table came from (its file), for messages.
     """
 
     omega: np.ndarray
     heading: np.ndarray
     values: np.ndarray
     meta: dict
+    source: str = "RAO table"
+
+    def check_headings(self, heading) -> None:
+        """Refuse headings outside the table's span (see the module note).
+
+        Parameters
+        ----------
+        heading : array_like
+            rad (any value; taken modulo 2π).
+
+        Raises
+        ------
+        ConfigurationError
+            A heading the table does not span.
+        """
+        h = self.heading
+        if h.size > 1 and h[0] + 2.0 * math.pi - h[-1] <= np.diff(h).max() + 1e-9:
+            return  # all round
+        b = np.mod(np.atleast_1d(np.asarray(heading, dtype=float)), 2.0 * math.pi)
+        d = np.mod(b - h[0], 2.0 * math.pi)
+        outside = (d > h[-1] - h[0] + 1e-9) & (d < 2.0 * math.pi - 1e-9)
+        if outside.any():
+            span = " to ".join(dict.fromkeys(f"{math.degrees(v):g}" for v in (h[0], h[-1])))
+            raise ConfigurationError(f"{self.source}: heading {math.degrees(b[outside][0]):g} deg is outside the RAO "
+                                     f"table's headings ({span} deg, with their mirror images 360 - heading about "
+                                     "the centreline); give RAOs for it")
 
     def __call__(self, omega, heading) -> np.ndarray:
         """The complex RAOs at frequencies and headings (bilinear, see the module note).
@@ -77,7 +117,13 @@ class RAOTable:
         Returns
         -------
         numpy.ndarray, shape (K, 6), complex
+
+        Raises
+        ------
+        ConfigurationError
+            A heading outside the table's span (:meth:`check_headings`).
         """
+        self.check_headings(heading)
         w = np.clip(np.asarray(omega, dtype=float), self.omega[0], self.omega[-1])
         b = np.mod(np.asarray(heading, dtype=float), 2.0 * math.pi)
         i = np.clip(np.searchsorted(self.omega, w, side="right") - 1, 0, self.omega.size - 2)
@@ -150,7 +196,15 @@ def _parse(text: str, where: str) -> RAOTable:
     amp, phase = data[:, :, 2::2], data[:, :, 3::2]
     if np.any(amp < 0):
         raise ConfigurationError(f"{where}: amplitudes must be >= 0")
-    return RAOTable(omega, np.radians(heading_deg), amp * np.exp(1j * phase), meta)
+    values = amp * np.exp(1j * phase)
+    if heading_deg[-1] <= 180.0:  # one side of a symmetric hull: the other is its mirror image
+        inside = (heading_deg > 0.0) & (heading_deg < 180.0)
+        if inside.any():
+            meta = {**meta, "headings": f"{heading_deg[0]:g}-{heading_deg[-1]:g} deg as tabulated; their mirror images "
+                                        "360 - heading about the centreline (sway, roll and yaw of the other sign)"}
+        heading_deg = np.r_[heading_deg, 360.0 - heading_deg[inside][::-1]]
+        values = np.concatenate([values, values[:, inside][:, ::-1] * MIRROR_SIGN], axis=1)
+    return RAOTable(omega, np.radians(heading_deg), values, meta, where)
 
 
 def load_rao(vessel: str | Path = "supply") -> RAOTable:

@@ -38,6 +38,9 @@ from inertial_dr.robots.deck import DECK_JOINTS
 #: Where the arm stands by default: on the aft working deck, 20 m behind and 4 m above the
 #: motion centre (ship axes, m).
 DEFAULT_DECK_POSITION_M = (-20.0, 0.0, 4.0)
+#: The farthest a deck point may lie from the motion centre, m: half the longest ship built
+#: (Seawise Giant, 458 m); farther out is on no ship, and the lever arm would swamp the motions.
+MAX_DECK_DISTANCE_M = 250.0
 
 
 def smooth_ramp(t, duration_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -172,7 +175,8 @@ class ShipBase(Base):
         A bundled RAO table (``"supply"``: the MSS supply vessel) or an RAO CSV path
         (:mod:`inertial_dr.bases.rao`).
     deck_position_m : array_like, shape (3,)
-        Where the arm stands, from the motion centre in ship axes (x forward, y port, z up), m.
+        Where the arm stands, from the motion centre in ship axes (x forward, y port, z up), m;
+        within :data:`MAX_DECK_DISTANCE_M` of it.
     ramp_s : float
         The motion's smooth start, s (> 0).
 
@@ -198,9 +202,13 @@ class ShipBase(Base):
         if not isinstance(self.vessel, str) or not self.vessel:
             raise ConfigurationError(f"vessel must be a vessel name or RAO CSV path, got {self.vessel!r}")
         try:
-            object.__setattr__(self, "deck_position_m", check_vector(self.deck_position_m, 3, "deck_position_m"))
+            r = check_vector(self.deck_position_m, 3, "deck_position_m")
         except ShapeError as exc:
             raise ConfigurationError(str(exc)) from None
+        if np.abs(r).max() > MAX_DECK_DISTANCE_M or np.linalg.norm(r) > MAX_DECK_DISTANCE_M:  # (no norm of 1e300)
+            raise ConfigurationError(f"deck_position_m must lie within {MAX_DECK_DISTANCE_M:g} m of the motion centre "
+                                     f"(half the longest ship, 458 m), got [{', '.join(f'{v:g}' for v in r)}]")
+        object.__setattr__(self, "deck_position_m", r)
         check_number(self.ramp_s, "ramp_s", positive=True)
         rao_path(self.vessel)  # an unknown vessel is refused here, not at the first tick
 

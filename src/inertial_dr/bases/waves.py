@@ -29,6 +29,32 @@ from inertial_dr.core.errors import ConfigurationError
 
 #: The band as multiples of the peak frequency.
 BAND = (1.0 / 3.0, 4.0)
+#: The largest Hs a sea state may have, m: above the largest significant wave height measured,
+#: 19 m (a North Atlantic buoy, 4 February 2013; WMO's record).
+MAX_HS_M = 20.0
+#: The longest Tp, s: beyond the longest ocean swell (periods of 25 s and more are rare; the
+#: scatter diagrams of DNV-RP-C205 end at Tz 18.5 s, Tp ≈ 24 s).
+MAX_TP_S = 30.0
+#: Standard gravity, m/s².
+G = 9.80665
+
+
+def limiting_steepness(tp_s: float) -> float:
+    """The steepest sea of peak period Tp, as its average steepness S_p = 2π Hs / (g Tp²): 1/15 up
+    to Tp = 8 s, 1/25 from 15 s, linear between (DNV-RP-C205 (2010) Sec. 3.5.5.4); steeper
+    waves break.
+
+    Parameters
+    ----------
+    tp_s : float
+        Tp, s.
+
+    Returns
+    -------
+    float
+    """
+    share = min(max((tp_s - 8.0) / (15.0 - 8.0), 0.0), 1.0)
+    return 1.0 / 15.0 + share * (1.0 / 25.0 - 1.0 / 15.0)
 
 
 @dataclass(frozen=True)
@@ -38,9 +64,10 @@ class SeaState:
     Parameters
     ----------
     hs_m : float
-        Significant wave height Hs = 4√m0, m (> 0).
+        Significant wave height Hs = 4√m0, m (> 0, at most :data:`MAX_HS_M`, and no steeper than
+        :func:`limiting_steepness` allows at ``tp_s``).
     tp_s : float
-        Spectral peak period Tp, s (> 0).
+        Spectral peak period Tp, s (> 0, at most :data:`MAX_TP_S`).
     gamma : float
         JONSWAP peak enhancement γ ≥ 1 (3.3: the North Sea mean; 1: Pierson–Moskowitz).
     heading_rad : float
@@ -66,8 +93,17 @@ class SeaState:
     seed: int = 0
 
     def __post_init__(self):
-        check_number(self.hs_m, "hs_m", positive=True)
-        check_number(self.tp_s, "tp_s", positive=True)
+        hs, tp = check_number(self.hs_m, "hs_m", positive=True), check_number(self.tp_s, "tp_s", positive=True)
+        if hs > MAX_HS_M:
+            raise ConfigurationError(f"hs_m must be <= {MAX_HS_M:g} m (above the largest significant wave height "
+                                     f"measured, 19 m), got {hs:g}")
+        if tp > MAX_TP_S:
+            raise ConfigurationError(f"tp_s must be <= {MAX_TP_S:g} s (beyond the longest ocean swell), got {tp:g}")
+        steepness, limit = 2.0 * math.pi * hs / (G * tp**2), limiting_steepness(tp)
+        if steepness > limit:
+            raise ConfigurationError(f"Hs {hs:g} m with Tp {tp:g} s is steeper than a sea can be: 2 pi Hs / (g Tp^2) = "
+                                     f"{steepness:.3g} > {limit:.3g}, the limiting steepness of DNV-RP-C205 (2010) "
+                                     f"Sec. 3.5.5.4 at Tp {tp:g} s")
         if check_number(self.gamma, "gamma") < 1.0:
             raise ConfigurationError(f"gamma must be >= 1 (1: Pierson-Moskowitz), got {self.gamma!r}")
         check_number(self.heading_rad, "heading_rad")

@@ -88,8 +88,9 @@ def add_commands(sub) -> None:
 def _cmd_seastate(args) -> int:
     import time
 
-    from inertial_dr.core.checks import check_int, check_number
+    from inertial_dr.core.checks import check_int
     from inertial_dr.core.files import check_writable, exclusive_lock
+    from inertial_dr.studies.seastate.report import check_required_pct
     from inertial_dr.sweep import check_scheduler_address
 
     started = time.time()
@@ -97,7 +98,7 @@ def _cmd_seastate(args) -> int:
         check_int(args.workers, "--workers", minimum=1)
     if args.scheduler is not None:
         check_scheduler_address(args.scheduler, "--scheduler")
-    check_number(args.required_pct, "--required-pct", positive=True)
+    check_required_pct(args.required_pct, "--required-pct")
     out = Path(args.out)
     check_writable(out / "SEASTATE.md")  # before the runs, not after them
     with exclusive_lock(out / "seastate.lock", "inertial-dr seastate"):  # one command per --out at a time

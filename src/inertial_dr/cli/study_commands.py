@@ -291,8 +291,11 @@ def _cmd_stability(args) -> int:
 
 
 def _cmd_compare(args) -> int:
-    from inertial_dr.studies.compare import answers, compare, write
+    from inertial_dr.core.files import check_writable
+    from inertial_dr.studies.compare import answers, compare, outputs, write
 
+    for path in outputs(args.out):
+        check_writable(path)  # before the runs, not after them
     say = None if args.quiet else (lambda msg: print(f"  {msg}", flush=True))
     comparison = compare(args.robot, laws=args.laws, cases=args.cases, quick=args.quick, progress=say)
     md, table = write(comparison, args.out)

@@ -171,3 +171,34 @@ def check_choice(value, choices, name: str):
     if not isinstance(value, str) or value not in choices:
         raise ConfigurationError(f"{name} must be one of {', '.join(map(str, choices))}; got {value!r}")
     return value
+
+
+def check_distinct(values, name: str, what: str = "value") -> list:
+    """``values`` as a list, if none is given twice.
+
+    Parameters
+    ----------
+    values : iterable of hashable
+        The input (e.g. law names).
+    name : str
+        The input's name, for the error message.
+    what : str
+        What one value is, for the error message (e.g. ``"law"``).
+
+    Returns
+    -------
+    list
+        ``values``, in order.
+
+    Raises
+    ------
+    ConfigurationError
+        A value appears more than once (the first such is named).
+    """
+    values = list(values)
+    seen = set()
+    for v in values:
+        if v in seen:
+            raise ConfigurationError(f"{name} lists {v} twice; give each {what} once")
+        seen.add(v)
+    return values

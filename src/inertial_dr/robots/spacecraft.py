@@ -33,6 +33,38 @@ SPACECRAFT_JOINT = "spacecraft"
 BUS_FRAME = "bus"
 
 
+#: The heaviest bus, kg: twice the ISS (about 420 t), the heaviest spacecraft built. The arm's
+#: momentum (a few kg·m/s) must stay well above the rounding of the bus's: on a 1e30 kg bus the
+#: momentum drift reads 4e13 of the arm's, on 1e6 kg 2e-15.
+MAX_BUS_MASS_KG = 1e6
+
+
+def check_bus_mass(value, name: str = "mass_kg") -> float:
+    """A bus mass, kg: a finite number in (0, :data:`MAX_BUS_MASS_KG`].
+
+    Parameters
+    ----------
+    value : object
+        The input.
+    name : str
+        Its name, for the error message.
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ConfigurationError
+        Not a number, not positive, or heavier than :data:`MAX_BUS_MASS_KG`.
+    """
+    mass = check_number(value, name, positive=True)
+    if mass > MAX_BUS_MASS_KG:
+        raise ConfigurationError(f"{name} must be <= {MAX_BUS_MASS_KG:g} kg (twice the ISS, the heaviest spacecraft; "
+                                 f"the arm's momentum drowns in the rounding of a far heavier bus), got {mass:g}")
+    return mass
+
+
 @dataclass(frozen=True)
 class SpacecraftBody:
     """A spacecraft bus: a uniform box.
@@ -40,7 +72,7 @@ class SpacecraftBody:
     Parameters
     ----------
     mass_kg : float
-        Bus mass, kg (> 0).
+        Bus mass, kg (> 0, at most :data:`MAX_BUS_MASS_KG`).
     size_m : array_like, shape (3,)
         Box edges along the bus's x, y, z, m (> 0).
     source : str
@@ -57,7 +89,7 @@ class SpacecraftBody:
     source: str = ""
 
     def __post_init__(self):
-        object.__setattr__(self, "mass_kg", check_number(self.mass_kg, "mass_kg", positive=True))
+        object.__setattr__(self, "mass_kg", check_bus_mass(self.mass_kg))
         try:
             size = check_vector(self.size_m, 3, "size_m")
         except ShapeError as exc:
@@ -245,7 +277,7 @@ def with_inertia(robot: Robot, mass_kg: float, inertia_kgm2) -> Robot:
         symmetric positive definite.
     """
     bus_body(robot)  # refuses a robot on no bus
-    mass = check_number(mass_kg, "mass_kg", positive=True)
+    mass = check_bus_mass(mass_kg)
     I = np.asarray(inertia_kgm2, dtype=float)
     I = np.diag(I) if I.shape == (3,) else I
     if I.shape != (3, 3) or not np.all(np.isfinite(I)) or not np.allclose(I, I.T) or np.linalg.eigvalsh(I).min() <= 0:

@@ -40,6 +40,7 @@ import pinocchio as pin
 from inertial_dr.bases.disturbances import Step
 from inertial_dr.control.laws import LAWS, default_law, law_by_name
 from inertial_dr.control.velocity import BackwardDifference, KalmanVelocity, Tachometer, noise_and_lag
+from inertial_dr.core.checks import check_distinct
 from inertial_dr.core.errors import ConfigurationError, InertialDRError, SimulationDivergedError
 from inertial_dr.core.files import atomic_write_text
 from inertial_dr.metrics import a_mse_db, mse
@@ -294,9 +295,9 @@ def compare(robot: str = "cart_puma", laws=None, cases=None, *, quick: bool = Fa
     Raises
     ------
     ConfigurationError
-        An unknown law or case.
+        An unknown law or case, or a law given twice.
     """
-    laws = list(DEFAULT_LAWS if laws is None else laws)
+    laws = check_distinct(DEFAULT_LAWS if laws is None else laws, "laws", "law")
     unknown = [n for n in laws if n not in LAWS]
     if unknown:
         raise ConfigurationError(f"unknown law(s) {unknown}; laws: {', '.join(LAWS)}")
@@ -473,8 +474,12 @@ def write_markdown(comparison: Comparison, path) -> Path:
     return atomic_write_text(path, "\n".join(parts))
 
 
+def outputs(out_dir) -> tuple[Path, Path]:
+    """The files :func:`write` writes: DIR/COMPARE.md and DIR/compare.csv."""
+    return Path(out_dir) / "COMPARE.md", Path(out_dir) / "compare.csv"
+
+
 def write(comparison: Comparison, out_dir) -> tuple[Path, Path]:
     """DIR/COMPARE.md and DIR/compare.csv."""
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    return write_markdown(comparison, out / "COMPARE.md"), write_csv(comparison, out / "compare.csv")
+    md, table = outputs(out_dir)
+    return write_markdown(comparison, md), write_csv(comparison, table)

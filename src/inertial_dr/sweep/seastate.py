@@ -12,6 +12,7 @@ import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
+from inertial_dr.core.checks import check_distinct
 from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.studies.seastate.cells import SeaStateSetup, cell_scenario, run_cell, ship_robot
 from inertial_dr.studies.seastate.report import Cell
@@ -24,6 +25,38 @@ def _values(values: Sequence[float], name: str, positive: bool = True) -> list[f
     if not values or any(v != v or (positive and v <= 0) for v in values) or len(set(values)) != len(values):
         raise ConfigurationError(f"{name} needs distinct{' positive' if positive else ''} numbers, got {values}")
     return values
+
+
+def grid_cells(laws: Sequence[str], hs_m: Sequence[float], tp_s: Sequence[float],
+               headings_deg: Sequence[float]) -> list[tuple[str, float, float, float]]:
+    """A map's cells (law, heading, Hs, Tp) in the order law, heading, Hs, Tp; each heading taken
+    modulo 360 (-90 is 270), so two that name one direction are refused, as repeated Hs, Tp or
+    laws are.
+
+    Parameters
+    ----------
+    laws : sequence of str
+    hs_m, tp_s, headings_deg : sequence of float
+        As :func:`operability_map`.
+
+    Returns
+    -------
+    list of tuple
+        ``(law, heading_deg in [0, 360), hs_m, tp_s)``.
+
+    Raises
+    ------
+    ConfigurationError
+        No law, a law, Hs, Tp or direction given twice, or a value that is not a number.
+    """
+    if not laws:
+        raise ConfigurationError("give at least one law")
+    laws = check_distinct(laws, "law", "law")
+    given = _values(headings_deg, "heading", positive=False)
+    headings = [h % 360.0 + 0.0 for h in given]  # + 0.0: -0.0 is 0
+    if len(set(headings)) != len(headings):
+        raise ConfigurationError(f"heading lists the same direction twice (modulo 360 deg): {given}; give each once")
+    return [(law, h, s, t) for law in laws for h in headings for s in _values(hs_m, "Hs") for t in _values(tp_s, "Tp")]
 
 
 def operability_map(robot: str, laws: Sequence[str], hs_m: Sequence[float], tp_s: Sequence[float],
@@ -39,7 +72,8 @@ def operability_map(robot: str, laws: Sequence[str], hs_m: Sequence[float], tp_s
     laws : sequence of str
         Law names (``"auto"``: by the wrist; ``"none"``: no rejection).
     hs_m, tp_s, headings_deg : sequence of float
-        The grid: Hs (m), Tp (s), wave directions of travel relative to the bow (deg; 180 head seas).
+        The grid: Hs (m), Tp (s), wave directions of travel relative to the bow (deg; 180 head seas;
+        taken modulo 360, see :func:`grid_cells`).
     setup : SeaStateSetup
         What every cell shares (duration, sea model, vessel, deck position, tolerance).
     executor : None, Executor, dask.distributed.Client or str
@@ -64,15 +98,13 @@ def operability_map(robot: str, laws: Sequence[str], hs_m: Sequence[float], tp_s
     Raises
     ------
     ConfigurationError
-        An unknown robot or law, a bad grid, or (resuming) the journal of another map.
+        An unknown robot or law, a bad grid, a sea state no sea has, or (resuming) the journal
+        of another map.
     SweepInterrupted
         SIGINT or SIGTERM (its table holds the finished rows).
     """
-    if not laws:
-        raise ConfigurationError("give at least one law")
+    grid = grid_cells(laws, hs_m, tp_s, headings_deg)
     ship = ship_robot(robot)
-    grid = [(law, h, s, t) for law in laws for h in _values(headings_deg, "heading", positive=False)
-            for s in _values(hs_m, "Hs") for t in _values(tp_s, "Tp")]
     scenarios = [cell_scenario(ship, law, s, t, h, setup) for law, h, s, t in grid]  # refuses bad laws now
     run = functools.partial(run_cell, tolerance=setup.tolerance)
     with tempfile.TemporaryDirectory() as tmp:

@@ -18,7 +18,7 @@ from inertial_dr.core.errors import ConfigurationError, SimulationDivergedError
 from inertial_dr.core.files import atomic_write_text, check_writable
 from inertial_dr.kinematics.generalized_jacobian import centroidal_momentum, generalized_jacobian
 from inertial_dr.robots import Robot, load_robot
-from inertial_dr.robots.spacecraft import BODIES, SpacecraftBody, bus_inertia, with_inertia
+from inertial_dr.robots.spacecraft import BODIES, SpacecraftBody, bus_inertia, check_bus_mass, with_inertia
 from inertial_dr.sim.free_floating_plant import FreeFloatingPlant
 from inertial_dr.sim.loop import simulate
 from inertial_dr.sim.plant import INTEGRATORS
@@ -61,7 +61,7 @@ def space_robot(name: str, bus: str = "microsat", bus_mass_kg: float | None = No
     robot = load_robot(None if name == "cart_puma" else name, base=bus)
     if bus_mass_kg is None:
         return robot
-    body = SpacecraftBody(check_number(bus_mass_kg, "bus_mass_kg", positive=True), BODIES[bus].size_m)
+    body = SpacecraftBody(check_bus_mass(bus_mass_kg, "bus_mass_kg"), BODIES[bus].size_m)
     return with_inertia(robot, body.mass_kg, body.inertia().inertia)
 
 

@@ -19,7 +19,7 @@ import numpy as np
 
 from inertial_dr.bases.rao import load_rao
 from inertial_dr.bases.ship import DEFAULT_DECK_POSITION_M, ShipBase
-from inertial_dr.bases.waves import SeaState, wave_library
+from inertial_dr.bases.waves import SeaState, realise, wave_library
 from inertial_dr.control.laws import default_law, law_by_name
 from inertial_dr.core.checks import check_number
 from inertial_dr.core.errors import ConfigurationError, InertialDRError, SimulationDivergedError
@@ -134,13 +134,15 @@ def cell_scenario(robot: Robot, law: str, hs_m: float, tp_s: float, heading_deg:
     Raises
     ------
     ConfigurationError
-        A bad law name or sea state.
+        A bad law name, a sea state no sea has (:class:`~inertial_dr.bases.waves.SeaState`), a deck
+        position on no ship, or a wave direction the vessel's RAO table does not span.
     """
     sea = SeaState(hs_m=float(hs_m), tp_s=float(tp_s), gamma=setup.gamma, heading_rad=math.radians(heading_deg),
                    spreading_s=setup.spreading_s, n_frequencies=setup.n_frequencies,
                    n_directions=setup.n_directions, seed=setup.seed)
     base = ShipBase(sea, vessel=setup.vessel, deck_position_m=np.asarray(setup.deck_position_m, dtype=float),
                     ramp_s=setup.ramp_s)
+    load_rao(setup.vessel).check_headings(realise(sea).direction)  # now, not in the cell's run
     kinematic_law = default_law(robot) if law == "auto" else law_by_name(law)
     name = f"{robot.name} {law} Hs {hs_m:g} m Tp {tp_s:g} s {heading_deg:g} deg"
     return Scenario(duration_s=setup.duration_s, base=base, law=kinematic_law, robot=robot.name, name=name)

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from inertial_dr.bases.rao import load_rao
+from inertial_dr.core.checks import check_number
 from inertial_dr.core.files import atomic_write_text
 from inertial_dr.core.provenance import provenance_comment_lines, provenance_markdown
 from inertial_dr.studies.seastate.cells import SeaStateSetup
@@ -26,6 +27,28 @@ COLUMNS = ("robot", "law", "hs_m", "tp_s", "heading_deg", "hs_realised_m", "effi
            "p95_angle_deg", "within_tolerance_pct", "limit_hits", "status")
 #: The Hs limits whose share of the scatter diagram the report gives (the issue's North Sea anchors).
 HS_LIMITS_M = (1.5, 2.0, 2.5)
+
+
+def check_required_pct(value, name: str = "required_pct") -> float:
+    """A share of the time, in percent: 0 < value <= 100.
+
+    Parameters
+    ----------
+    value : object
+        The input.
+    name : str
+        Its name, for the error message.
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ConfigurationError
+        Not a number in (0, 100].
+    """
+    return check_number(value, name, positive=True, maximum=100.0)
 
 
 @dataclass(frozen=True)
@@ -201,7 +224,13 @@ def yearly_table(cells: list[Cell], scatter: ScatterDiagram, setup: SeaStateSetu
         ``law``, ``heading_deg``, ``operability`` (0..1), ``outside_tp`` (0..1), ``hs_limit_m`` (the
         largest map Hs whose every Tp is operable, 0 if none), ``limits`` ({limit: non-operable cells
         that hit it}; a cell may hit several).
+
+    Raises
+    ------
+    ConfigurationError
+        ``required_pct`` not in (0, 100].
     """
+    check_required_pct(required_pct)
     out = []
     for (law, heading), (hs, tp, by) in _grids(cells).items():
         ok = np.array([[(h, t) in by and by[(h, t)].operable(required_pct) for t in tp] for h in hs])

@@ -87,7 +87,8 @@ def load_scatter(name: str | Path = "north_atlantic") -> ScatterDiagram:
     ResultFileNotFoundError
         No such diagram.
     ConfigurationError
-        Not in the format.
+        Not in the format, or a value no sea has (a non-finite, zero or negative Hs or Tz, or a
+        negative or non-finite count of occurrences).
     """
     if isinstance(name, str) and name in BUNDLED:
         text = resources.files("inertial_dr.data").joinpath(BUNDLED[name]).read_text(encoding="utf-8")
@@ -111,8 +112,20 @@ def load_scatter(name: str | Path = "north_atlantic") -> ScatterDiagram:
         data = np.array([[float(x) for x in r] for r in rows[1:]])
     except ValueError as exc:
         raise ConfigurationError(f"{name}: a value is not a number ({exc})") from None
-    if data.ndim != 2 or data.shape[1] != 3 or np.any(data[:, 2] < 0) or data[:, 2].sum() <= 0:
-        raise ConfigurationError(f"{name}: rows need hs_m, tz_s and non-negative occurrences (some positive)")
+    if data.ndim != 2 or data.shape[1] != 3:
+        raise ConfigurationError(f"{name}: rows need hs_m, tz_s and occurrences")
+    for column, (label, minimum) in enumerate((("hs_m", "> 0"), ("tz_s", "> 0"), ("occurrences", ">= 0"))):
+        values = data[:, column]
+        bad = ~np.isfinite(values) | ((values <= 0) if minimum == "> 0" else (values < 0))
+        if bad.any():  # no sea has a NaN, negative or zero height or period; no count is negative
+            k = int(np.flatnonzero(bad)[0])
+            raise ConfigurationError(f"{name}: row {k + 1}: {label} must be a finite number {minimum}, got {values[k]:g}")
+    with np.errstate(over="ignore"):  # an overflow is the error below
+        total = data[:, 2].sum()
+    if not np.isfinite(total):
+        raise ConfigurationError(f"{name}: the occurrences add up to inf; scale them down (any unit will do)")
+    if total <= 0:
+        raise ConfigurationError(f"{name}: the occurrences are all 0; some must be positive")
     hs, tz = np.unique(data[:, 0]), np.unique(data[:, 1])
     grid = np.zeros((hs.size, tz.size))
     np.add.at(grid, (np.searchsorted(hs, data[:, 0]), np.searchsorted(tz, data[:, 1])), data[:, 2])

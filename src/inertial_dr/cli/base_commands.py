@@ -27,7 +27,8 @@ def add_commands(sub) -> None:
     p.add_argument("--hs", type=positive_float, nargs="+", default=[1.0, 2.0, 3.0], help="significant wave heights (m)")
     p.add_argument("--tp", type=positive_float, nargs="+", default=[6.0, 8.0, 10.0], help="peak periods (s)")
     p.add_argument("--heading", type=float, nargs="+", default=[180.0],
-                   help="wave directions of travel relative to the bow (deg; 180 head seas, 90 beam seas to port)")
+                   help="wave directions of travel relative to the bow (deg, taken modulo 360; 180 head seas, 90 beam "
+                        "seas to port)")
     p.add_argument("--duration", type=positive_float, default=600.0, help="each run's length (s, default 600)")
     p.add_argument("--out", default="seastate", metavar="DIR", help="output folder (default ./seastate)")
     p.add_argument("--gamma", type=float, default=3.3, help="JONSWAP peak enhancement (default 3.3; 1: Pierson-Moskowitz)")
@@ -43,7 +44,7 @@ def add_commands(sub) -> None:
     p.add_argument("--tolerance-cm", type=positive_float, default=5.0, help="position tolerance (cm, default 5)")
     p.add_argument("--tolerance-deg", type=positive_float, default=2.0, help="angle tolerance (deg, default 2)")
     p.add_argument("--required-pct", type=float, default=90.0,
-                   help="a cell is operable with at least this much time within tolerance (%%, default 90)")
+                   help="a cell is operable with at least this much time within tolerance (%%, at most 100; default 90)")
     p.add_argument("--scatter", default="north_atlantic", metavar="NAME_OR_CSV",
                    help="wave scatter diagram for the yearly operability (default north_atlantic: DNV-RP-C205 Table C-2)")
     p.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count)")
@@ -71,7 +72,7 @@ def add_commands(sub) -> None:
     p.add_argument("--duration", type=float, default=5.0, metavar="S", help="run length, s (default 5)")
     p.add_argument("--out", default="out/space", metavar="DIR", help="output folder (default out/space)")
     p.add_argument("--bus", default="microsat", choices=list(BODIES), help="the bus (default microsat; spacecraft: ETS-VII)")
-    p.add_argument("--bus-mass", type=float, default=None, metavar="KG", help="another bus mass (a uniform box of its size)")
+    p.add_argument("--bus-mass", type=float, default=None, metavar="KG", help="another bus mass (a uniform box of its size; at most 1e6 kg)")
     p.add_argument("--integrator", default="rk4", choices=["rk4", "semi_implicit_euler"], help="default rk4")
     p.add_argument("--strength", type=float, default=1.0, help="scale the bus actuators' torque or force (default 1)")
     p.add_argument("--servo-inertia", default="diagonal", choices=["diagonal", "full"],

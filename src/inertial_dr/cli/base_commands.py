@@ -27,7 +27,8 @@ def add_commands(sub) -> None:
     p.add_argument("--hs", type=positive_float, nargs="+", default=[1.0, 2.0, 3.0], help="significant wave heights (m)")
     p.add_argument("--tp", type=positive_float, nargs="+", default=[6.0, 8.0, 10.0], help="peak periods (s)")
     p.add_argument("--heading", type=float, nargs="+", default=[180.0],
-                   help="wave directions of travel relative to the bow (deg; 180 head seas, 90 beam seas to port)")
+                   help="wave directions of travel relative to the bow (deg, taken modulo 360; 180 head seas, 90 beam "
+                        "seas to port)")
     p.add_argument("--duration", type=positive_float, default=600.0, help="each run's length (s, default 600)")
     p.add_argument("--out", default="seastate", metavar="DIR", help="output folder (default ./seastate)")
     p.add_argument("--gamma", type=float, default=3.3, help="JONSWAP peak enhancement (default 3.3; 1: Pierson-Moskowitz)")
@@ -43,7 +44,7 @@ def add_commands(sub) -> None:
     p.add_argument("--tolerance-cm", type=positive_float, default=5.0, help="position tolerance (cm, default 5)")
     p.add_argument("--tolerance-deg", type=positive_float, default=2.0, help="angle tolerance (deg, default 2)")
     p.add_argument("--required-pct", type=float, default=90.0,
-                   help="a cell is operable with at least this much time within tolerance (%%, default 90)")
+                   help="a cell is operable with at least this much time within tolerance (%%, at most 100; default 90)")
     p.add_argument("--scatter", default="north_atlantic", metavar="NAME_OR_CSV",
                    help="wave scatter diagram for the yearly operability (default north_atlantic: DNV-RP-C205 Table C-2)")
     p.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count)")
@@ -71,7 +72,7 @@ def add_commands(sub) -> None:
     p.add_argument("--duration", type=float, default=5.0, metavar="S", help="run length, s (default 5)")
     p.add_argument("--out", default="out/space", metavar="DIR", help="output folder (default out/space)")
     p.add_argument("--bus", default="microsat", choices=list(BODIES), help="the bus (default microsat; spacecraft: ETS-VII)")
-    p.add_argument("--bus-mass", type=float, default=None, metavar="KG", help="another bus mass (a uniform box of its size)")
+    p.add_argument("--bus-mass", type=float, default=None, metavar="KG", help="another bus mass (a uniform box of its size; at most 1e6 kg)")
     p.add_argument("--integrator", default="rk4", choices=["rk4", "semi_implicit_euler"], help="default rk4")
     p.add_argument("--strength", type=float, default=1.0, help="scale the bus actuators' torque or force (default 1)")
     p.add_argument("--servo-inertia", default="diagonal", choices=["diagonal", "full"],
@@ -88,40 +89,51 @@ def add_commands(sub) -> None:
 def _cmd_seastate(args) -> int:
     import time
 
-    from inertial_dr.core.checks import check_int, check_number
-    from inertial_dr.core.files import check_writable
-    from inertial_dr.core.provenance import provenance
-    from inertial_dr.studies.seastate.cells import SeaStateSetup
-    from inertial_dr.studies.seastate.metrics import Tolerance
-    from inertial_dr.studies.seastate.report import write_outputs, yearly_table
-    from inertial_dr.studies.seastate.scatter import load_scatter
-    from inertial_dr.sweep import SweepInterrupted, check_scheduler_address
-    from inertial_dr.sweep.seastate import operability_map
+    from inertial_dr.core.checks import check_int
+    from inertial_dr.core.files import check_writable, exclusive_lock
+    from inertial_dr.studies.seastate.report import check_required_pct
+    from inertial_dr.sweep import check_scheduler_address
 
     started = time.time()
     if args.workers is not None:
         check_int(args.workers, "--workers", minimum=1)
     if args.scheduler is not None:
         check_scheduler_address(args.scheduler, "--scheduler")
-    check_number(args.required_pct, "--required-pct", positive=True)
+    check_required_pct(args.required_pct, "--required-pct")
     out = Path(args.out)
     check_writable(out / "SEASTATE.md")  # before the runs, not after them
+    with exclusive_lock(out / "seastate.lock", "inertial-dr seastate"):  # one command per --out at a time
+        return _seastate_into(args, out, started)
+
+
+def _seastate_into(args, out: Path, started: float) -> int:
+    """The seastate command's work, once it holds its --out: run (or resume) the map, write the outputs."""
+    from inertial_dr.core.provenance import provenance
+    from inertial_dr.studies.seastate.cells import SeaStateSetup
+    from inertial_dr.studies.seastate.metrics import Tolerance
+    from inertial_dr.studies.seastate.report import write_outputs, yearly_table
+    from inertial_dr.studies.seastate.scatter import load_scatter
+    from inertial_dr.sweep import SweepInterrupted
+    from inertial_dr.sweep.seastate import operability_map
+
     scatter = load_scatter(args.scatter)
     spread = args.spreading > 0
     setup = SeaStateSetup(duration_s=args.duration, gamma=args.gamma, spreading_s=args.spreading,
                           n_directions=args.directions if spread else 1, n_frequencies=args.frequencies,
                           seed=args.seed, vessel=args.vessel, deck_position_m=tuple(args.deck_position),
                           ramp_s=args.ramp, tolerance=Tolerance(args.tolerance_cm / 100.0, math.radians(args.tolerance_deg)))
+    journal = out / "seastate.partial.jsonl"  # the finished cells; a rerun of the same map resumes from them
     try:
         cells = operability_map(args.robot, args.law, args.hs, args.tp, args.heading, setup, executor=args.scheduler,
-                                workers=args.workers, progress=not args.quiet, journal=out / "seastate.partial.jsonl",
-                                stall_timeout_s=args.stall_timeout)
+                                workers=args.workers, progress=not args.quiet, journal=journal,
+                                stall_timeout_s=args.stall_timeout, resume=True)
     except SweepInterrupted as exc:
-        print(f"inertial-dr: {exc}; the finished rows are in {out / 'seastate.partial.jsonl'}", file=sys.stderr)
+        print(f"inertial-dr: {exc}; the finished rows are in {journal}: rerun the same command to resume",
+              file=sys.stderr)
         return 128 + exc.signum
     for path in write_outputs(cells, out, scatter, setup, args.required_pct, provenance(started)):
         print(f"wrote {path}")
-    (out / "seastate.partial.jsonl").unlink(missing_ok=True)
+    journal.unlink(missing_ok=True)
     for r in yearly_table(cells, scatter, setup, args.required_pct):
         print(f"{args.robot} {r['law']} heading {r['heading_deg']:g} deg: yearly operability "
               f"{100 * r['operability']:.1f} %, Hs limit {r['hs_limit_m']:g} m")

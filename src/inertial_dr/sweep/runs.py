@@ -29,6 +29,11 @@ class Runner:
     (they travel to worker processes).
     """
 
+    def __repr__(self) -> str:
+        # Stable across processes: a sweep's journal names its runner by it (resume matches it).
+        fields = ", ".join(f"{k}={v!r}" for k, v in sorted(vars(self).items()))
+        return f"{type(self).__module__}.{type(self).__qualname__}({fields})"
+
     def score(self, scenario: Scenario, result) -> dict:
         """The row of a finished or diverged run.
 

@@ -11,13 +11,14 @@ import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
+from inertial_dr.core.checks import check_distinct
 from inertial_dr.core.errors import ConfigurationError, SimulationDivergedError
 from inertial_dr.sim import Scenario
 from inertial_dr.studies.seastate.cells import SeaStateSetup, cell_scenario, ship_robot
 from inertial_dr.studies.seastate.metrics import Tolerance, seastate_metrics
 from inertial_dr.studies.seastate.report import Cell
 from inertial_dr.sweep import BATCH_SIZE, STALL_TIMEOUT_S, sweep
-from inertial_dr.sweep.progress import read_journal
+from inertial_dr.sweep.journal import read_journal
 from inertial_dr.sweep.runs import Runner
 
 
@@ -87,10 +88,43 @@ def run_cell(scenario: Scenario, tolerance: Tolerance = Tolerance()) -> dict:
     return row
 
 
+def grid_cells(laws: Sequence[str], hs_m: Sequence[float], tp_s: Sequence[float],
+               headings_deg: Sequence[float]) -> list[tuple[str, float, float, float]]:
+    """A map's cells (law, heading, Hs, Tp) in the order law, heading, Hs, Tp; each heading taken
+    modulo 360 (-90 is 270), so two that name one direction are refused, as repeated Hs, Tp or
+    laws are.
+
+    Parameters
+    ----------
+    laws : sequence of str
+    hs_m, tp_s, headings_deg : sequence of float
+        As :func:`operability_map`.
+
+    Returns
+    -------
+    list of tuple
+        ``(law, heading_deg in [0, 360), hs_m, tp_s)``.
+
+    Raises
+    ------
+    ConfigurationError
+        No law, a law, Hs, Tp or direction given twice, or a value that is not a number.
+    """
+    if not laws:
+        raise ConfigurationError("give at least one law")
+    laws = check_distinct(laws, "law", "law")
+    given = _values(headings_deg, "heading", positive=False)
+    headings = [h % 360.0 + 0.0 for h in given]  # + 0.0: -0.0 is 0
+    if len(set(headings)) != len(headings):
+        raise ConfigurationError(f"heading lists the same direction twice (modulo 360 deg): {given}; give each once")
+    return [(law, h, s, t) for law in laws for h in headings for s in _values(hs_m, "Hs") for t in _values(tp_s, "Tp")]
+
+
 def operability_map(robot: str, laws: Sequence[str], hs_m: Sequence[float], tp_s: Sequence[float],
                     headings_deg: Sequence[float], setup: SeaStateSetup = SeaStateSetup(), *, executor=None,
                     workers: int | None = None, progress: bool = True, journal: str | Path | None = None,
-                    stall_timeout_s: float = STALL_TIMEOUT_S, batch_size: int = BATCH_SIZE) -> list[Cell]:
+                    stall_timeout_s: float = STALL_TIMEOUT_S, resume: bool = False,
+                    batch_size: int = BATCH_SIZE) -> list[Cell]:
     """Run every (law, Hs, Tp, heading) cell.
 
     Parameters
@@ -100,7 +134,8 @@ def operability_map(robot: str, laws: Sequence[str], hs_m: Sequence[float], tp_s
     laws : sequence of str
         Law names (``"auto"``: by the wrist; ``"none"``: no rejection).
     hs_m, tp_s, headings_deg : sequence of float
-        The grid: Hs (m), Tp (s), wave directions of travel relative to the bow (deg; 180 head seas).
+        The grid: Hs (m), Tp (s), wave directions of travel relative to the bow (deg; 180 head seas;
+        taken modulo 360, see :func:`grid_cells`).
     setup : SeaStateSetup
         What every cell shares (duration, sea model, vessel, deck position, tolerance).
     executor : None, Executor, dask.distributed.Client or str
@@ -113,6 +148,9 @@ def operability_map(robot: str, laws: Sequence[str], hs_m: Sequence[float], tp_s
         Keep the rows here as they finish (default: a temporary file, removed after).
     stall_timeout_s : float
         As :func:`inertial_dr.sweep.sweep`.
+    resume : bool
+        Keep the cells a ``journal`` of the same map already holds, and run only the others
+        (:func:`inertial_dr.sweep.sweep`).
 
     Returns
     -------
@@ -122,21 +160,19 @@ def operability_map(robot: str, laws: Sequence[str], hs_m: Sequence[float], tp_s
     Raises
     ------
     ConfigurationError
-        An unknown robot or law, or a bad grid.
+        An unknown robot or law, a bad grid, a sea state no sea has, or (resuming) the journal
+        of another map.
     SweepInterrupted
         SIGINT or SIGTERM (its table holds the finished rows).
     """
-    if not laws:
-        raise ConfigurationError("give at least one law")
+    grid = grid_cells(laws, hs_m, tp_s, headings_deg)
     ship = ship_robot(robot)
-    grid = [(law, h, s, t) for law in laws for h in _values(headings_deg, "heading", positive=False)
-            for s in _values(hs_m, "Hs") for t in _values(tp_s, "Tp")]
     scenarios = [cell_scenario(ship, law, s, t, h, setup) for law, h, s, t in grid]  # refuses bad laws now
     run = CellRunner(setup.tolerance)  # cells of one law run in lockstep, as batches
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(journal) if journal is not None else Path(tmp) / "seastate.jsonl"
         sweep(scenarios, executor, workers=workers, progress=progress, run=run, journal=path,
-              stall_timeout_s=stall_timeout_s, batch_size=batch_size, units_per_worker=1)
+              stall_timeout_s=stall_timeout_s, resume=resume, batch_size=batch_size, units_per_worker=1)
         rows = {r["index"]: r for r in read_journal(path)}
     name = robot.removeprefix("ship_")
     return [Cell(name, law, s, t, h, rows.get(i, {"status": "lost", "message": "no row"}))

@@ -13,6 +13,7 @@ theme:
 hooks:
   - docs/hooks/readme_sections.py
   - docs/hooks/examples.py
+  - docs/hooks/xrefs.py
 
 # strict turns these into failures: a link to a missing page or anchor
 validation:
@@ -20,6 +21,7 @@ validation:
 
 exclude_docs: |
   hooks/
+  tools/
 
 plugins:
   - search

@@ -40,6 +40,8 @@ plugins:
             filters: ["!^_"]
             show_signature_annotations: true
             heading_level: 2
+            # a constant's `#:` comment is its docstring
+            extensions: [docs/tools/sphinx_comments.py:SphinxComments]
 
 markdown_extensions:
   - admonition

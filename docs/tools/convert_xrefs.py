@@ -28,6 +28,9 @@ from pathlib import Path
 
 import griffe
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from sphinx_comments import SphinxComments  # noqa: E402
+
 ROOT = Path(__file__).resolve().parents[2]
 SRC = ROOT / "src"
 PACKAGE = "inertial_dr"
@@ -99,10 +102,13 @@ class Resolver:
         matches = {p for p in self.by_last.get(last, ()) if p.endswith("." + name.lstrip("."))}
         return matches.pop() if len(matches) == 1 else None
 
-
-def rendered(path: str) -> bool:
-    """Whether the API reference renders the object: mkdocs.yml filters out ``_`` names."""
-    return not any(part.startswith("_") for part in path.split(".")[1:])
+    def rendered(self, path: str) -> bool:
+        """Whether the API reference renders the object: mkdocs.yml filters out ``_`` names, and
+        mkdocstrings shows no object without a docstring (a module always has its page)."""
+        obj = self.lookup(path)
+        if obj is None or any(part.startswith("_") for part in path.split(".")[1:]):
+            return False
+        return obj.is_module or obj.docstring is not None
 
 
 def scopes(source: str, module: str, is_package: bool) -> list[tuple[int, int, Scope]]:
@@ -148,7 +154,7 @@ def convert_file(path: Path, resolver: Resolver, problems: list[str]) -> tuple[s
             shown = shown.rsplit(".", 1)[-1]
         count += 1
         full = resolver.resolve(name, scope)
-        if full is None or not rendered(full):
+        if full is None or not resolver.rendered(full):
             why = f"not rendered: {full}" if full else "not the package's, or not found"
             problems.append(f"{path.relative_to(ROOT)}:{line}: :{role}:`{name}` -> plain text ({why})")
             return f"`{shown}`"
@@ -162,7 +168,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--check", action="store_true", help="rewrite nothing; exit 1 if any role is left")
     parser.add_argument("paths", nargs="*", type=Path, help="files to convert (default: every file of the package)")
     args = parser.parse_args(argv)
-    package = griffe.load(PACKAGE, search_paths=[str(SRC)], resolve_aliases=True, resolve_external=False)
+    package = griffe.load(PACKAGE, search_paths=[str(SRC)], resolve_aliases=True, resolve_external=False,
+                          extensions=griffe.load_extensions(SphinxComments))
     resolver = Resolver(package)
     files = [p.resolve() for p in args.paths] or sorted((SRC / PACKAGE).rglob("*.py"))
     problems: list[str] = []

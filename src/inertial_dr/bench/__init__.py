@@ -31,6 +31,7 @@ from pathlib import Path
 from inertial_dr.bench.report import TARGETS, Report, format_row, load_text
 from inertial_dr.core.files import atomic_write_text
 
+#: The benchmark's sections, in the order they run and print.
 SECTIONS = ("inverses", "closed_loop", "batch", "rtb", "mujoco", "stability", "sweep", "memory")
 
 

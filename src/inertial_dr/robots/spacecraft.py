@@ -30,6 +30,7 @@ from inertial_dr.robots.robot import Robot
 
 #: The free-flyer root joint (the base joint of a spacecraft-mounted arm) and the bus's frame.
 SPACECRAFT_JOINT = "spacecraft"
+#: The bus's frame (the free-flyer joint's child).
 BUS_FRAME = "bus"
 
 
@@ -86,7 +87,9 @@ class SpacecraftBody:
         return {"mass_kg": self.mass_kg, "size_m": list(self.size_m), "source": self.source}
 
 
+#: The ETS-VII chaser: 2540 kg (Oda 2000) on an assumed 2 m cubic bus.
 ETS_VII = SpacecraftBody(2540.0, (2.0, 2.0, 2.0), "ETS-VII chaser mass (Oda 2000); 2 m cubic bus assumed")
+#: A light bus, assumed: 60 kg, a 0.6 m cube.
 MICROSAT = SpacecraftBody(60.0, (0.6, 0.6, 0.6), "a light bus, assumed (60 kg, 0.6 m cube)")
 #: The buses by the base name ``load_robot(..., base=NAME)`` takes (``arms.MOUNTS``).
 BODIES = {"spacecraft": ETS_VII, "microsat": MICROSAT}

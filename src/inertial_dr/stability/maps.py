@@ -49,6 +49,7 @@ class StabilityMap:
     spectral_radius: np.ndarray
     stable: np.ndarray
 
+    #: The CSV's columns, in order.
     COLUMNS = ("axis", "kc", "delta_deg", "servo_gain", "spectral_radius", "stable")
 
     def __len__(self) -> int:

@@ -114,6 +114,7 @@ class ValidationRuns:
     converged: np.ndarray
     reason: np.ndarray
 
+    #: The CSV's columns, in order.
     COLUMNS = ("axis", "kc", "delta_deg", "servo_gain", "kinematic_stable", "dynamic_stable", "dynamic_radius",
                "converged", "reason")
 

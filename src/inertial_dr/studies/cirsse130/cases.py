@@ -55,6 +55,8 @@ class Case:
 
 
 def chapter5_cases() -> dict[str, Case]:
+    """The report's Chapter 5 experiments by name: the 10°, 20° and 30° steps, the 16, 8 and 4 s
+    sinusoids and the two random disturbances, each with its table and run length."""
     cases = [
         Case(f"step_{a}deg", "step", t, None, Step("pan", a * DEG, STEP_ONSET_S), 5.0,
              f"{a}° step in platform rotation")

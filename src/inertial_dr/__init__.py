@@ -2,7 +2,7 @@
 
 One closed loop built from parts (robot, base, sensor, law, servo, plant, schedule), for the
 report's cart + PUMA and for arms from example-robot-data; CIRSSE report #130 (1992) is one
-study on it (:mod:`inertial_dr.studies.cirsse130`).
+study on it ([`inertial_dr.studies.cirsse130`][inertial_dr.studies.cirsse130]).
 
 >>> import inertial_dr as idr
 >>> result = idr.simulate(idr.Scenario(duration_s=0.5))   # the cart + PUMA, J‡, no disturbance

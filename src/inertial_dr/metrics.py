@@ -2,7 +2,7 @@
 
 * maximum overshoot: the peak absolute error after the disturbance starts (the report
   tabulates it for steps; the error starts at zero, so its largest excursion is the peak). The
-  report does not define it; the other reading, :func:`overshoot_past_zero`, is how far the
+  report does not define it; the other reading, [`overshoot_past_zero`][inertial_dr.metrics.overshoot_past_zero], is how far the
   error swings past zero to the side opposite its peak;
 * 4 % settling time (Section 5.1.1): the time for the error to enter and remain within ±ε
   of zero, ε = 4 % of the peak absolute error, measured from the disturbance onset;

@@ -7,9 +7,9 @@ A base kind says how its joints (``robot.base_q`` / ``robot.base_v``) move durin
   far heavier than the arm, whose reaction on it is neglected);
 * ``"free"``: nothing drives them; they respond to the arm (a free-floating spacecraft).
 
-A base that is not servoed keeps :meth:`Base.servo_gains`'s zero gains, so the joint servo
+A base that is not servoed keeps [`Base.servo_gains`][inertial_dr.bases.base.Base.servo_gains]'s zero gains, so the joint servo
 commands no torque on its joints. Which plant integrates a base kind is chosen once, in
-:func:`inertial_dr.sim.plant.plant_for`.
+[`inertial_dr.sim.plant.plant_for`][inertial_dr.sim.plant.plant_for].
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ class Base(ABC):
 
     #: the name scenario files and provenance use
     kind: ClassVar[str] = ""
-    #: one of :data:`BASE_MOTIONS`
+    #: one of [`BASE_MOTIONS`][inertial_dr.bases.base.BASE_MOTIONS]
     motion: ClassVar[str] = "servoed"
     eta0: np.ndarray
 

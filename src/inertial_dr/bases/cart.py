@@ -34,7 +34,7 @@ class CartBase(Base):
         The nominal cart configuration η0 [track m, pan rad, tilt rad]: where the arm's law and
         servo assume the cart is.
     gains : PIDGains, optional
-        The cart servo's gains (torques: M = I); default :meth:`servo_gains`.
+        The cart servo's gains (torques: M = I); default [`servo_gains`][inertial_dr.bases.cart.CartBase.servo_gains].
     """
 
     eta0: np.ndarray = field(default_factory=lambda: np.zeros(3))

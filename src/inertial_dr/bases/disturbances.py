@@ -68,7 +68,7 @@ def _finite(value: float, name: str) -> float:
 
 
 class Disturbance:
-    """Base class: subclasses implement :meth:`_offsets` for an array of times.
+    """Base class: subclasses implement `_offsets` for an array of times.
 
     Calling a disturbance with a time ``t`` (s; scalar or array of N) returns the platform
     offsets δ(t) = [track (m), pan (rad), tilt (rad)], shape (3,) or (N, 3). Two
@@ -272,7 +272,7 @@ class Sampled(Disturbance):
     values : array_like, shape (N,) or (N, 3)
         Offsets (m or rad) of one ``joint``, or of all three platform joints with ``joint=None``.
     joint : str or int, optional
-        The joint of a one-column signal (see :func:`platform_index`).
+        The joint of a one-column signal (see [`platform_index`][inertial_dr.bases.disturbances.platform_index]).
 
     Raises
     ------
@@ -357,7 +357,7 @@ def as_disturbance(d) -> Disturbance:
     Returns
     -------
     Disturbance
-        ``d`` itself, :class:`Zero` for None, or :class:`FromCallable` around a callable.
+        ``d`` itself, [`Zero`][inertial_dr.bases.disturbances.Zero] for None, or [`FromCallable`][inertial_dr.bases.disturbances.FromCallable] around a callable.
 
     Raises
     ------

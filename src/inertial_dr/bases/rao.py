@@ -54,7 +54,7 @@ class RAOTable:
     heading : numpy.ndarray, shape (H,)
         Increasing headings in [0, 2π), rad.
     values : numpy.ndarray, shape (F, H, 6), complex
-        amp · e^{i phase} per degree of freedom (:data:`DOFS`).
+        amp · e^{i phase} per degree of freedom ([`DOFS`][inertial_dr.bases.rao.DOFS]).
     meta : dict
         The file's ``# key: value`` lines.
     """
@@ -96,7 +96,7 @@ class RAOTable:
 
 
 def rao_path(vessel: str | Path) -> Path:
-    """The CSV file of a bundled vessel name (:data:`BUNDLED`) or a path.
+    """The CSV file of a bundled vessel name ([`BUNDLED`][inertial_dr.bases.rao.BUNDLED]) or a path.
 
     Parameters
     ----------
@@ -217,7 +217,7 @@ def write_rao_csv(path: str | Path, omega, heading_rad, values, header: list[str
     ----------
     path : str or pathlib.Path
     omega, heading_rad, values, header
-        As :func:`format_rao_csv`.
+        As [`format_rao_csv`][inertial_dr.bases.rao.format_rao_csv].
 
     Returns
     -------

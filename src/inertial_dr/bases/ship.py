@@ -1,7 +1,7 @@
 """A ship's deck as a prescribed base: the arm's mount follows the vessel's wave-frequency motion.
 
 The vessel's six motions at its motion centre (the RAO table's reference point) are the sea's
-components (:mod:`.waves`) through the vessel's RAOs (:mod:`.rao`):
+components ([`waves`][inertial_dr.bases.waves]) through the vessel's RAOs ([`rao`][inertial_dr.bases.rao]):
 
     η_k(t) = r(t) · Re Σ_j H_k(ω_j, β_j) a_j e^{i(ω_j t + ε_j)},   k = surge, sway, heave, roll, pitch, yaw,
 
@@ -14,7 +14,7 @@ The arm stands at ``deck_position_m`` (r, ship axes: x forward, y port, z up, fr
 centre), so the deck point moves by ``p(t) + R(t) r − r``: the lever arm carries the rotations into
 the deck's translation, exactly (velocity ω × Rr, acceleration α × Rr + ω × (ω × Rr), with ω, α
 the Euler-rate angular velocity and acceleration). The base joints of
-:mod:`inertial_dr.robots.deck` carry exactly that deck pose.
+[`inertial_dr.robots.deck`][inertial_dr.robots.deck] carry exactly that deck pose.
 
 The ship is taken as far heavier than the arm: the arm's reaction on it is neglected (the ship's
 motion is prescribed, whatever the arm does).
@@ -97,7 +97,7 @@ def deck_coordinates(eta, eta_dot, eta_ddot, r) -> tuple[np.ndarray, np.ndarray,
     -------
     q, v, a : numpy.ndarray, shape (T, 6)
         [deck point x, y, z, yaw, pitch, roll] and their derivatives (the order of
-        :data:`inertial_dr.robots.deck.DECK_JOINTS`).
+        [`inertial_dr.robots.deck.DECK_JOINTS`][inertial_dr.robots.deck.DECK_JOINTS]).
     """
     r = np.asarray(r, dtype=float)
     roll, pitch, yaw = eta[:, 3], eta[:, 4], eta[:, 5]
@@ -170,7 +170,7 @@ class ShipBase(Base):
         The sea state (Hs, Tp, γ, heading, spreading, seed).
     vessel : str
         A bundled RAO table (``"supply"``: the MSS supply vessel) or an RAO CSV path
-        (:mod:`inertial_dr.bases.rao`).
+        ([`inertial_dr.bases.rao`][inertial_dr.bases.rao]).
     deck_position_m : array_like, shape (3,)
         Where the arm stands, from the motion centre in ship axes (x forward, y port, z up), m.
     ramp_s : float
@@ -238,7 +238,7 @@ class ShipBase(Base):
         return r * x, rd * x + r * xd, rdd * x + 2 * rd * xd + r * xdd
 
     def trajectory(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The base joints' prescribed (q, v, a) at times ``t`` (:func:`deck_coordinates`).
+        """The base joints' prescribed (q, v, a) at times ``t`` ([`deck_coordinates`][inertial_dr.bases.ship.deck_coordinates]).
 
         Parameters
         ----------
@@ -248,7 +248,7 @@ class ShipBase(Base):
         Returns
         -------
         q, v, a : numpy.ndarray, shape (T, 6)
-            In the order of :data:`inertial_dr.robots.deck.DECK_JOINTS`.
+            In the order of [`inertial_dr.robots.deck.DECK_JOINTS`][inertial_dr.robots.deck.DECK_JOINTS].
         """
         return deck_coordinates(*self.ship_motion(t), self.deck_position_m)
 
@@ -263,7 +263,7 @@ class ShipBase(Base):
         Raises
         ------
         ConfigurationError
-            ``robot``'s base joints are not :data:`~inertial_dr.robots.deck.DECK_JOINTS`.
+            ``robot``'s base joints are not [`DECK_JOINTS`][inertial_dr.robots.deck.DECK_JOINTS].
         """
         if tuple(robot.base_joints) != DECK_JOINTS:
             raise ConfigurationError(f"a ship base needs the deck mount (load_robot(..., base=\"ship\")); "

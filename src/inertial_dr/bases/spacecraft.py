@@ -2,13 +2,13 @@
 
 Nothing drives the bus: its free-flyer joint is unactuated (zero servo gains) and it reacts to the
 arm, in zero gravity. Its disturbances are the bus's attitude-control actuators, acting as
-external wrenches on the bus: a :class:`ThrusterPulse` (a force at a point of the bus, so it
-changes the system's momentum) and a :class:`WheelTorque` (a reaction-wheel couple on the bus:
+external wrenches on the bus: a [`ThrusterPulse`][inertial_dr.bases.spacecraft.ThrusterPulse] (a force at a point of the bus, so it
+changes the system's momentum) and a [`WheelTorque`][inertial_dr.bases.spacecraft.WheelTorque] (a reaction-wheel couple on the bus:
 it changes the angular momentum of the bus + arm, the wheel's own being outside the model). The
-plant that applies them is :class:`~inertial_dr.sim.free_floating_plant.FreeFloatingPlant`.
+plant that applies them is [`FreeFloatingPlant`][inertial_dr.sim.free_floating_plant.FreeFloatingPlant].
 
 For the kinematic laws the tool's Jacobian on this base is the generalized Jacobian J*
-(:mod:`inertial_dr.kinematics.generalized_jacobian`), chosen by the loop from ``motion == "free"``.
+([`inertial_dr.kinematics.generalized_jacobian`][inertial_dr.kinematics.generalized_jacobian]), chosen by the loop from ``motion == "free"``.
 """
 
 from __future__ import annotations
@@ -151,7 +151,7 @@ class FreeFloatingBase(Base):
     actuators : tuple of ThrusterPulse or WheelTorque
         The bus's attitude-control actuators, the run's disturbance.
     law_jacobian : {"generalized", "fixed"}
-        The Jacobian the kinematic law inverts (:data:`inertial_dr.control.laws.base.JACOBIANS`):
+        The Jacobian the kinematic law inverts ([`inertial_dr.control.laws.base.JACOBIANS`][inertial_dr.control.laws.base.JACOBIANS]):
         J* (default), or the fixed-base one, as a law designed on the ground would (for comparison).
 
     Raises

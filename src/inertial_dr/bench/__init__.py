@@ -2,23 +2,23 @@
 
 The machine is shared and noisy, so nothing here is a single absolute time: competitors run
 interleaved in rounds (A B C, B C A, ...), each figure is a median over rounds, and every
-target is a ratio of two things timed in the same rounds (:mod:`.timing`; rows, targets and the
-JSON in :mod:`.report`).
+target is a ratio of two things timed in the same rounds ([`timing`][inertial_dr.core.timing]; rows, targets and the
+JSON in [`report`][inertial_dr.bench.report]).
 
 Sections (JSON keys in brackets):
 
-1. :mod:`.inverses`: Table 2.2 on this machine, one ᵏJ⁻¹_{3,E}, ᵏJ†_{3,E}, ᵏJ‡_{3,E} in frames 6
+1. [`inverses`][inertial_dr.bench.inverses]: Table 2.2 on this machine, one ᵏJ⁻¹_{3,E}, ᵏJ†_{3,E}, ᵏJ‡_{3,E} in frames 6
    and 0, and a batch of configurations [jpinv_over_jddag_*, jddag_over_jinv_*].
-2. :mod:`.closed_loop`: one simulated second against the bare Pinocchio calls that second
-   makes [tick_over_floor, realtime_factor]; :mod:`.batch`, simulate_batch of 256 runs against
+2. [`closed_loop`][inertial_dr.bench.closed_loop]: one simulated second against the bare Pinocchio calls that second
+   makes [tick_over_floor, realtime_factor]; [`batch`][inertial_dr.bench.batch], simulate_batch of 256 runs against
    the per-run loop, the batched plant, two threads and ``mujoco.rollout``
    [batch_over_single_throughput, batch_over_floor, batch_threads_2_over_1,
    ours_batch_over_mujoco_rollout].
-3. Peers (optional ``bench`` extra): :mod:`.rtb`, Robotics Toolbox for Python [rtb_over_ours_*];
-   :mod:`.mujoco`, the same closed loop on MuJoCo's plant [mujoco_over_ours_closed_loop].
-4. Sweeps: :mod:`.stability` [stability_vectorised_over_loop], :mod:`.sweep_scaling`
+3. Peers (optional ``bench`` extra): [`rtb`][inertial_dr.bench.rtb], Robotics Toolbox for Python [rtb_over_ours_*];
+   [`mujoco`][inertial_dr.bench.mujoco], the same closed loop on MuJoCo's plant [mujoco_over_ours_closed_loop].
+4. Sweeps: [`stability`][inertial_dr.bench.stability] [stability_vectorised_over_loop], [`sweep_scaling`][inertial_dr.bench.sweep_scaling]
    [sweep_scaling_2_over_1].
-5. :mod:`.memory`: long runs, in child processes [peak_rss_mb_60s, peak_rss_mb_1h].
+5. [`memory`][inertial_dr.bench.memory]: long runs, in child processes [peak_rss_mb_60s, peak_rss_mb_1h].
 """
 
 from __future__ import annotations
@@ -73,7 +73,7 @@ def run(quick: bool = False, json_path: str | Path | None = None, sections=None)
     json_path : str or Path, optional
         Where to write the JSON.
     sections : sequence of str, optional
-        Names from :data:`SECTIONS` (default: all, in that order).
+        Names from [`SECTIONS`][inertial_dr.bench.SECTIONS] (default: all, in that order).
 
     Returns
     -------

@@ -1,11 +1,11 @@
-"""Section 2b, batches: :func:`~inertial_dr.sim.batch.simulate_batch` of N runs against the
+"""Section 2b, batches: [`simulate_batch`][inertial_dr.sim.batch.simulate_batch] of N runs against the
 per-run loop, the batched plant alone, two threads, and MuJoCo's ``rollout``
 [batch_over_single_throughput, batch_over_floor, batch_threads_2_over_1,
 ours_batch_over_mujoco_rollout].
 
 Throughput is robot-ticks per wall second (one robot-tick: one member advanced one base tick,
 with its share of the sensor, law and servo events). Every ratio is timed in the same
-interleaved rounds (:func:`~inertial_dr.core.timing.interleaved`); set-up (building each
+interleaved rounds ([`interleaved`][inertial_dr.core.timing.interleaved]); set-up (building each
 member's servo, law and sensor) is inside the timed calls, for the batch and the single runs
 alike.
 """
@@ -130,7 +130,7 @@ def bench_batch(rep: Report, robot: Robot) -> None:
 
 
 def _mujoco_rollout(robot: Robot, sc, n: int, ticks: int):
-    """A no-argument call of ``mujoco.rollout`` on the same plant (:class:`MujocoPlant`'s model),
+    """A no-argument call of ``mujoco.rollout`` on the same plant ([`MujocoPlant`][inertial_dr.sim.mujoco_plant.MujocoPlant]'s model),
     ``n`` members for ``ticks`` steps of open-loop torques, one thread; None without MuJoCo."""
     if importlib.util.find_spec("mujoco") is None:
         return None

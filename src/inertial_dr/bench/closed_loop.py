@@ -60,7 +60,7 @@ def floor_run(robot: Robot, scenario, counts: LoopCounts) -> float:
     scenario : inertial_dr.sim.loop.Scenario
         Its start pose, rates, integrator and gravity.
     counts : LoopCounts
-        From :func:`loop_counts`.
+        From [`loop_counts`][inertial_dr.bench.closed_loop.loop_counts].
 
     Returns
     -------
@@ -93,7 +93,7 @@ def floor_run(robot: Robot, scenario, counts: LoopCounts) -> float:
 
 
 def bench_closed_loop(rep: Report, robot: Robot) -> None:
-    """simulate() against :func:`floor_run` in alternating rounds; where the time goes if the
+    """simulate() against [`floor_run`][inertial_dr.bench.closed_loop.floor_run] in alternating rounds; where the time goes if the
     ratio misses its target.
 
     Parameters

@@ -40,7 +40,7 @@ print(json.dumps({"baseline_mb": base / 1024, "peak_mb": peak / 1024, "wall_s": 
 
 
 def memory_run(duration_s: float, log_every: int) -> dict:
-    """Peak resident memory (VmHWM) of one run of :func:`bench_scenario` in a fresh child process.
+    """Peak resident memory (VmHWM) of one run of [`bench_scenario`][inertial_dr.bench.scenario.bench_scenario] in a fresh child process.
 
     Parameters
     ----------

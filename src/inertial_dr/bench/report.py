@@ -47,7 +47,7 @@ class Row:
 
     @property
     def status(self) -> str:
-        """``"met"``/``"MISSED"`` against :data:`TARGETS`, ``"n/a"`` without a value, else ``""``."""
+        """``"met"``/``"MISSED"`` against [`TARGETS`][inertial_dr.bench.report.TARGETS], ``"n/a"`` without a value, else ``""``."""
         if self.key not in TARGETS:
             return ""
         if self.value is None or not math.isfinite(self.value):

@@ -1,6 +1,6 @@
 """The ``inertial-dr`` command: the parser and ``main``; the subcommands live in
-:mod:`.study_commands`, :mod:`.run_commands` and :mod:`.base_commands`, their shared options in
-:mod:`.options`."""
+[`study_commands`][inertial_dr.cli.study_commands], [`run_commands`][inertial_dr.cli.run_commands] and [`base_commands`][inertial_dr.cli.base_commands], their shared options in
+[`options`][inertial_dr.cli.options]."""
 
 from __future__ import annotations
 

@@ -2,7 +2,7 @@
 testbed's interpLib): each new target is approached in a straight line over one law period.
 
 "Straight" is in the arm's configuration space: plain arithmetic for angles, and the geodesic
-``start ⊕ s·(target ⊖ start)`` for joints on a manifold (an :class:`ArmSpace` does ⊕ and ⊖).
+``start ⊕ s·(target ⊖ start)`` for joints on a manifold (an [`ArmSpace`][inertial_dr.control.interpolation.ArmSpace] does ⊕ and ⊖).
 """
 
 from __future__ import annotations

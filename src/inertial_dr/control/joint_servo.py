@@ -10,7 +10,7 @@ its gain multiplied by an eigenvalue of M⁻¹ diag M, and with equal gains on e
 servo is unstable past ≈ 14 (a Panda at a tool-down pose reaches 17–57, see ``robots.nominal``).
 
 The velocity estimate is the report's filtered backward difference, run inside
-:func:`~inertial_dr.control.servo.pid_step`, unless a :class:`~inertial_dr.control.velocity.VelocityEstimator`
+[`pid_step`][inertial_dr.control.servo.pid_step], unless a [`VelocityEstimator`][inertial_dr.control.velocity.VelocityEstimator]
 is given: then the estimator's output is the velocity pid_step uses (its own filter bypassed:
 memory 0, raw gain 1), and the rest of Eq. 4.1 is unchanged.
 
@@ -226,8 +226,8 @@ class JointServo:
 
 
 class BatchJointServo:
-    """The :class:`JointServo` of each of N runs of one vector-space robot, advanced together:
-    the PID bracket on (N, nv) stacks in one :func:`~inertial_dr.control.servo.pid_step`, the
+    """The [`JointServo`][inertial_dr.control.joint_servo.JointServo] of each of N runs of one vector-space robot, advanced together:
+    the PID bracket on (N, nv) stacks in one [`pid_step`][inertial_dr.control.servo.pid_step], the
     gravity compensation of all members in one ``pin.rneaInParallel`` call, diag M (or M) per
     member. Each member keeps its own gains, nominal base, inertia scaling and torque limits;
     the values are those its own servo would give.

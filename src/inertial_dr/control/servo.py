@@ -240,7 +240,7 @@ class PIDCoefficients:
 
     @classmethod
     def stacked(cls, members: "list[PIDCoefficients]") -> "PIDCoefficients":
-        """The coefficients of several servos of one period as rows: one :func:`pid_step` then
+        """The coefficients of several servos of one period as rows: one [`pid_step`][inertial_dr.control.servo.pid_step] then
         advances N independent servos (a batch of runs).
 
         Parameters
@@ -319,7 +319,7 @@ _RADIUS_CACHE: dict = {}
 
 
 def servo_loop_radius(gains: PIDGains, period_s: float, inertia=1.0) -> np.ndarray:
-    """The spectral radius of :func:`servo_loop_poles` per joint, shape (n,), remembered per
+    """The spectral radius of [`servo_loop_poles`][inertial_dr.control.servo.servo_loop_poles] per joint, shape (n,), remembered per
     (gains, period, inertia): every run checks its servo, and a sweep's runs share theirs.
 
     Parameters
@@ -328,7 +328,7 @@ def servo_loop_radius(gains: PIDGains, period_s: float, inertia=1.0) -> np.ndarr
     period_s : float
         Servo period, s.
     inertia : float or array_like, shape (n,)
-        Each joint's inertia as in :func:`servo_loop_poles`.
+        Each joint's inertia as in [`servo_loop_poles`][inertial_dr.control.servo.servo_loop_poles].
 
     Returns
     -------

@@ -3,15 +3,15 @@ factor ... appears to be velocity noise, which arises from backward differencing
 positions. This noise could be reduced by Kalman filtering or by directly measuring the joint
 velocities with tachometers").
 
-* :class:`BackwardDifference` — the report's estimator: v_raw = Δθ/T through a first-order
+* [`BackwardDifference`][inertial_dr.control.velocity.BackwardDifference] — the report's estimator: v_raw = Δθ/T through a first-order
   low-pass filter, v_f += a (v_raw − v_f), a = 1 − exp(−2π f_c T) (the recurrence of
-  :func:`~inertial_dr.control.servo.pid_step`, which the servo runs itself by default);
-* :class:`KalmanVelocity` — a steady-state Kalman filter per joint on a constant-acceleration
+  [`pid_step`][inertial_dr.control.servo.pid_step], which the servo runs itself by default);
+* [`KalmanVelocity`][inertial_dr.control.velocity.KalmanVelocity] — a steady-state Kalman filter per joint on a constant-acceleration
   model (state [θ, θ̇, θ̈], white jerk of spectral density q, measurement θ with the encoder's
   quantisation noise r = Δ²/12); the gain solves the discrete algebraic Riccati equation once;
-* :class:`Tachometer` — ideal measured velocity (the loop must pass the true joint rates).
+* [`Tachometer`][inertial_dr.control.velocity.Tachometer] — ideal measured velocity (the loop must pass the true joint rates).
 
-:func:`noise_and_lag` measures an estimator's velocity-noise RMS and phase lag on quantised
+[`noise_and_lag`][inertial_dr.control.velocity.noise_and_lag] measures an estimator's velocity-noise RMS and phase lag on quantised
 encoder readings of a sinusoid.
 """
 
@@ -58,7 +58,7 @@ class RunningEstimator(ABC):
 
 @dataclass(frozen=True)
 class VelocityEstimator(ABC):
-    """An estimator's configuration; :meth:`start` makes its running state."""
+    """An estimator's configuration; [`start`][inertial_dr.control.velocity.VelocityEstimator.start] makes its running state."""
 
     name: ClassVar[str] = ""
     #: whether ``update`` needs the true joint rates
@@ -181,7 +181,7 @@ class KalmanVelocity(VelocityEstimator):
         Spectral density q of the model's driving noise (rad²/s⁵ for constant acceleration,
         rad²/s³ for constant velocity): larger follows faster motion (less lag) with more
         noise. None: the value that, on the report's 4.5 ms servo and 10⁻⁴ rad encoders, lags
-        the 5 Hz test motion of :func:`noise_and_lag` by the report's filter's 14.4°
+        the 5 Hz test motion of [`noise_and_lag`][inertial_dr.control.velocity.noise_and_lag] by the report's filter's 14.4°
         (``LAG_MATCHED_PSD``).
     resolution_rad : float
         Encoder resolution Δ, rad per count (measurement variance Δ²/12).

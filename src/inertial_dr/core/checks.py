@@ -12,7 +12,7 @@ from inertial_dr.core.errors import ConfigurationError, ShapeError
 
 
 def check_vector(x, n: int, name: str) -> np.ndarray:
-    """A finite real float vector of length ``n``, or :class:`ShapeError` naming what was expected.
+    """A finite real float vector of length ``n``, or [`ShapeError`][inertial_dr.core.errors.ShapeError] naming what was expected.
 
     Parameters
     ----------

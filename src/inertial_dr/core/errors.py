@@ -1,6 +1,6 @@
 """One exception hierarchy for the toolkit.
 
-Every error subclasses :class:`InertialDRError` *and* the builtin a caller would
+Every error subclasses [`InertialDRError`][inertial_dr.core.errors.InertialDRError] *and* the builtin a caller would
 naturally catch (``ValueError`` for bad values and shapes, ``KeyError`` for
 unknown names, ``FileNotFoundError`` for missing files), so both
 ``except InertialDRError`` and ``except ValueError`` work.

@@ -1,14 +1,14 @@
 """Atomic file output: a save that is interrupted never leaves a half-written file
 under the final name (write to a temporary file in the same folder, fsync, rename).
 
-Interrupted means an exception, Ctrl-C (SIGINT) or SIGTERM: while :func:`atomic_write` runs
+Interrupted means an exception, Ctrl-C (SIGINT) or SIGTERM: while [`atomic_write`][inertial_dr.core.files.atomic_write] runs
 in the main thread it turns SIGTERM into ``SystemExit(143)`` (or calls the handler that was
 installed before), so the temporary file is removed on the way out. SIGKILL cannot be caught;
 it may leave a ``.NAME.*.tmp`` file, never a half file under ``NAME``.
 
-Errors name the target file, not the temporary one. :func:`check_writable` finds an
-unwritable target before the work that produces it. :func:`write_manifest` and
-:func:`manifest_matches` record and check which inputs a folder of results was computed from.
+Errors name the target file, not the temporary one. [`check_writable`][inertial_dr.core.files.check_writable] finds an
+unwritable target before the work that produces it. [`write_manifest`][inertial_dr.core.files.write_manifest] and
+[`manifest_matches`][inertial_dr.core.files.manifest_matches] record and check which inputs a folder of results was computed from.
 """
 
 from __future__ import annotations
@@ -115,7 +115,7 @@ def _umask() -> int:
 
 
 def atomic_write_text(path: str | Path, text: str) -> Path:
-    """Write ``text`` (UTF-8) to ``path`` atomically (see :func:`atomic_write`).
+    """Write ``text`` (UTF-8) to ``path`` atomically (see [`atomic_write`][inertial_dr.core.files.atomic_write]).
 
     Parameters
     ----------
@@ -133,7 +133,7 @@ def atomic_write_text(path: str | Path, text: str) -> Path:
 
 
 def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
-    """Write ``data`` to ``path`` atomically (see :func:`atomic_write`).
+    """Write ``data`` to ``path`` atomically (see [`atomic_write`][inertial_dr.core.files.atomic_write]).
 
     Parameters
     ----------
@@ -151,7 +151,7 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
 
 
 def check_writable(path: str | Path) -> Path:
-    """Check, before the work, that :func:`atomic_write` will be able to write ``path``.
+    """Check, before the work, that [`atomic_write`][inertial_dr.core.files.atomic_write] will be able to write ``path``.
 
     Creates the folder if needed (as the save would) and a temporary file in it, removed at
     once; nothing is written under ``path`` itself.
@@ -255,7 +255,7 @@ def manifest_matches(path: str | Path, inputs: dict) -> bool:
     Parameters
     ----------
     path : str or pathlib.Path
-        The manifest (see :func:`write_manifest`).
+        The manifest (see [`write_manifest`][inertial_dr.core.files.write_manifest]).
     inputs : dict
         What this run's outputs would depend on.
 

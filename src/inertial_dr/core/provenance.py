@@ -1,6 +1,6 @@
 """Where a result came from: package versions, the git commit of a checkout, the compiled
 kernels, the host, and when and how long it ran. One flat JSON-safe dict, for saved runs,
-CSV/JSON headers and REPORT.md (:func:`provenance_markdown`, :func:`provenance_comment_lines`).
+CSV/JSON headers and REPORT.md ([`provenance_markdown`][inertial_dr.core.provenance.provenance_markdown], [`provenance_comment_lines`][inertial_dr.core.provenance.provenance_comment_lines]).
 """
 
 from __future__ import annotations
@@ -116,14 +116,14 @@ def provenance(started: float | None = None) -> dict:
 
 
 class Provenance:
-    """Context manager that times a block and records :func:`provenance` when it ends.
+    """Context manager that times a block and records [`provenance`][inertial_dr.core.provenance.provenance] when it ends.
 
     Attributes
     ----------
     started_at : float
         ``time.time()`` on entry (s since the epoch).
     record : dict or None
-        :func:`provenance` taken on exit, its ``wall_time_s`` from a monotonic clock; None
+        [`provenance`][inertial_dr.core.provenance.provenance] taken on exit, its ``wall_time_s`` from a monotonic clock; None
         inside the block.
 
     Examples
@@ -159,7 +159,7 @@ def provenance_markdown(p: dict) -> str:
     Parameters
     ----------
     p : dict
-        A record from :func:`provenance` (any flat dict of str keys works).
+        A record from [`provenance`][inertial_dr.core.provenance.provenance] (any flat dict of str keys works).
 
     Returns
     -------
@@ -178,7 +178,7 @@ def provenance_comment_lines(p: dict) -> list[str]:
     Parameters
     ----------
     p : dict
-        A record from :func:`provenance` (any flat dict of str keys works).
+        A record from [`provenance`][inertial_dr.core.provenance.provenance] (any flat dict of str keys works).
 
     Returns
     -------

@@ -43,12 +43,12 @@ def interleaved(funcs: dict[str, Callable[[], object]], number: int, rounds: int
 
 
 def median_ratio(times: dict[str, np.ndarray], a: str, b: str) -> float:
-    """Median over rounds of ``t_a / t_b`` (both timed in the same rounds by :func:`interleaved`).
+    """Median over rounds of ``t_a / t_b`` (both timed in the same rounds by [`interleaved`][inertial_dr.core.timing.interleaved]).
 
     Parameters
     ----------
     times : dict
-        Name → per-round times (s), from :func:`interleaved`.
+        Name → per-round times (s), from [`interleaved`][inertial_dr.core.timing.interleaved].
     a, b : str
         The numerator's and the denominator's names.
 
@@ -66,7 +66,7 @@ def fastest(times: dict[str, np.ndarray], names: Sequence[str]) -> str:
     Parameters
     ----------
     times : dict
-        Name → per-round times (s), from :func:`interleaved`.
+        Name → per-round times (s), from [`interleaved`][inertial_dr.core.timing.interleaved].
     names : sequence of str
         The candidates.
 
@@ -91,7 +91,7 @@ def cycling(f: Callable, items: Sequence[tuple]) -> Callable[[], object]:
     Returns
     -------
     callable
-        The no-argument wrapper (for :func:`interleaved`).
+        The no-argument wrapper (for [`interleaved`][inertial_dr.core.timing.interleaved]).
     """
     state = [0]
     n = len(items)

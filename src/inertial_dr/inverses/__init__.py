@@ -1,8 +1,8 @@
 """J⁻¹, J† and J‡ (Chapter 2) for one matrix or a batch, their error bounds, and ᵏJ‡_{3,E}.
 
 ``inverse``, ``pseudo_inverse`` and ``approx_pseudo_inverse`` here are the fast ones
-(:mod:`~inertial_dr.inverses.dispatch`); the definitions they are tested against keep the
-same names in :mod:`inertial_dr.inverses.reference`.
+([`dispatch`][inertial_dr.inverses.dispatch]); the definitions they are tested against keep the
+same names in [`inertial_dr.inverses.reference`][inertial_dr.inverses.reference].
 """
 
 from inertial_dr.inverses import reference

@@ -54,7 +54,7 @@ def numba_available() -> bool:
 
 
 def load_kernels() -> dict:
-    """:data:`KERNELS`, imported (compiled, or loaded from numba's disk cache) on first use, so
+    """`KERNELS`, imported (compiled, or loaded from numba's disk cache) on first use, so
     ``import inertial_dr`` does not pay for numba."""
     if not KERNELS:
         try:
@@ -84,7 +84,7 @@ def resolve_backend(backend: str) -> str:
     Raises
     ------
     ConfigurationError
-        ``backend`` is not one of :data:`BACKENDS`.
+        ``backend`` is not one of `BACKENDS`.
     """
     check_choice(backend, BACKENDS, "backend")
     if backend == "auto":

@@ -1,4 +1,4 @@
-"""Compiled kernels behind :func:`inertial_dr.inverses.approx_pseudo_inverse_3_E` (numba).
+"""Compiled kernels behind [`inertial_dr.inverses.approx_pseudo_inverse_3_E`][inertial_dr.inverses.fast.approx_pseudo_inverse_3_E] (numba).
 
 Plain scalar code: numba turns it into one machine-code routine, so a single J‡ costs a
 few hundred floating-point operations instead of dozens of numpy calls. Imported lazily.
@@ -209,7 +209,7 @@ def _svd_sum_into(U, S, Vt, r, out):
 @_jit
 def pinv3_svd(J, r, s2, rank_eps, out):
     """The same thresholded pseudoinverse from LAPACK's SVD, for the blocks the closed form
-    declines; False (reference path) at a tie (see :func:`kept_count`)."""
+    declines; False (reference path) at a tie (see `kept_count`)."""
     A = np.empty((3, 3))
     for i in range(3):
         for j in range(3):
@@ -296,7 +296,7 @@ def block_pinvs(J, params, X, Z):
 
 @_jit
 def _jddag_3_E_into(J, p, R, params, X, Z, out):
-    """ᵏJ‡_{3,E} into ``out``; the code of :func:`block_pinvs` (3 also for non-finite p, R).
+    """ᵏJ‡_{3,E} into ``out``; the code of `block_pinvs` (3 also for non-finite p, R).
     X, Z: 3×3 scratch."""
     if not (_all_finite(p) and _all_finite(R)):
         return 3
@@ -322,7 +322,7 @@ def jddag_3_E_batch(J, p, R, params, out, codes):
 
 @_jit
 def _jddag_into(J, params, X, Z, out):
-    """J‡ = [[X, 0], [−Z D X, Z]] (Eq. 2.27) into ``out``; the code of :func:`block_pinvs`."""
+    """J‡ = [[X, 0], [−Z D X, Z]] (Eq. 2.27) into ``out``; the code of `block_pinvs`."""
     code = block_pinvs(J, params, X, Z)
     if code >= 2:
         return code
@@ -342,7 +342,7 @@ def _jddag_into(J, params, X, Z, out):
 
 @_jit
 def jddag(J, params, out):
-    """One J‡ of a 6×6 J into ``out``; the code of :func:`block_pinvs`."""
+    """One J‡ of a 6×6 J into ``out``; the code of `block_pinvs`."""
     return _jddag_into(J, params, np.empty((3, 3)), np.empty((3, 3)), out)
 
 
@@ -429,7 +429,7 @@ def _certified_inverse_into(J, s2, margin, eig_tol, G, A, piv, out):
 
 @_jit
 def certified_inverse(J, params, out):
-    """One J⁻¹ = J† of a square J into ``out``; 0 or 2 as :func:`_certified_inverse_into`."""
+    """One J⁻¹ = J† of a square J into ``out``; 0 or 2 as `_certified_inverse_into`."""
     n = J.shape[0]
     return _certified_inverse_into(J, params[S2], params[MARGIN], params[EIG_TOL], np.empty((n, n)),
                                    np.empty((n, n)), np.empty(n, dtype=np.int64), out)
@@ -446,7 +446,7 @@ def certified_inverse_batch(J, params, out, codes):
 @_jit
 def _svd_pinv_into(J, s2, rank_eps, gap_tol, out):
     """J† from LAPACK's SVD, in the kernel. False (use the reference) at a tie (see
-    :func:`kept_count`), or where the smallest kept singular value, or its gap to the largest
+    `kept_count`), or where the smallest kept singular value, or its gap to the largest
     dropped one, is below gap_tol · s_max: there two SVD builds could give different J†."""
     U, S, Vt = np.linalg.svd(J)
     r = kept_count(S, math.sqrt(s2), max(J.shape[0], J.shape[1]), rank_eps)
@@ -469,7 +469,7 @@ def _pinv_into(J, params, G, A, piv, out):
 
 @_jit
 def pseudo_inverse(J, params, out):
-    """One thresholded J† of a square J into ``out``; the code of :func:`_pinv_into`."""
+    """One thresholded J† of a square J into ``out``; the code of `_pinv_into`."""
     n = J.shape[0]
     return _pinv_into(J, params, np.empty((n, n)), np.empty((n, n)), np.empty(n, dtype=np.int64), out)
 

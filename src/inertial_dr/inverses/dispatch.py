@@ -1,5 +1,5 @@
 """The J⁻¹, J†, J‡ that users call: the reference's values and errors
-(:mod:`inertial_dr.inverses.reference`), computed by compiled kernels (numba) or numpy's
+([`inertial_dr.inverses.reference`][inertial_dr.inverses.reference]), computed by compiled kernels (numba) or numpy's
 vectorised closed form where those can decide, and by the reference everywhere else.
 
 Agreement with the reference: at most 1e-12 · max(1, max|reference|) per entry (tested). A
@@ -68,7 +68,7 @@ def approx_pseudo_inverse(J, sigma_min: float = 0.0, backend: str = "auto") -> n
     """J‡ = [[B†, 0], [−E† D B†, E†]] (Eq. 2.27) for ``J = [[B, 0], [D, E]]``, fast.
 
     The values and errors of
-    :func:`inertial_dr.inverses.reference.approx_pseudo_inverse` (see the module docstring
+    [`inertial_dr.inverses.reference.approx_pseudo_inverse`][inertial_dr.inverses.reference.approx_pseudo_inverse] (see the module docstring
     for the tolerance). 6×6 matrices use the compiled kernel (backend "numba": closed form,
     LAPACK's 3×3 SVD inside the kernel where the closed form declines) or numpy's vectorised
     closed form for batches (backend "numpy"); 6×n with n > 6 use the reference.
@@ -115,7 +115,7 @@ def approx_pseudo_inverse(J, sigma_min: float = 0.0, backend: str = "auto") -> n
 def pseudo_inverse(J, sigma_min: float = 0.0, backend: str = "auto") -> np.ndarray:
     """J† = V Σ† Uᵀ (Eq. 2.22) with singular values below ``sigma_min`` treated as zero, fast.
 
-    The values and errors of :func:`inertial_dr.inverses.reference.pseudo_inverse` (see the
+    The values and errors of [`inertial_dr.inverses.reference.pseudo_inverse`][inertial_dr.inverses.reference.pseudo_inverse] (see the
     module docstring for the tolerance). With backend "numba", a 6×6 J whose singular values
     are all certified above the threshold (so J† = J⁻¹) is inverted by a compiled LU, and
     any other 6×6 J takes LAPACK's SVD inside the kernel unless a singular value ties with
@@ -162,7 +162,7 @@ def pseudo_inverse(J, sigma_min: float = 0.0, backend: str = "auto") -> np.ndarr
 def inverse(J, backend: str = "auto") -> np.ndarray:
     """J⁻¹ of a square matrix or a batch, fast.
 
-    The values and errors of :func:`inertial_dr.inverses.reference.inverse` (see the module
+    The values and errors of [`inertial_dr.inverses.reference.inverse`][inertial_dr.inverses.reference.inverse] (see the module
     docstring for the tolerance). With backend "numba", a 6×6 J certified well-conditioned
     (cond(J) below ~3e3, hence not singular by the reference's rule) is inverted by a
     compiled LU; every other J, and every J with backend "numpy", takes the reference (SVD
@@ -183,7 +183,7 @@ def inverse(J, backend: str = "auto") -> np.ndarray:
     ShapeError
         J is not a finite real (batch of) square matrix.
     SingularMatrixError
-        Some J is singular (see :func:`inertial_dr.inverses.reference.inverse`).
+        Some J is singular (see [`inertial_dr.inverses.reference.inverse`][inertial_dr.inverses.reference.inverse]).
     ConfigurationError
         ``backend`` is unknown.
     """

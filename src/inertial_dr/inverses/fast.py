@@ -62,7 +62,7 @@ def _certified_inv3(A: np.ndarray, s2: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 def approx_pseudo_inverse_fast(J, sigma_min: float = 0.0) -> np.ndarray:
-    """The reference :func:`~inertial_dr.inverses.reference.approx_pseudo_inverse`, vectorised
+    """The reference [`approx_pseudo_inverse`][inertial_dr.inverses.reference.approx_pseudo_inverse], vectorised
     in closed form in numpy: same values (to ~1e-15 at σ_min = 0.1) and the same errors.
     Matrices near the threshold, and 6×n ones with n > 6, use the reference.
 

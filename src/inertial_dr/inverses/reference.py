@@ -4,7 +4,7 @@ approximation-error bounds of Section 2.4.2.
 
 These are the oracles: plain numpy, written as the report writes them. The functions users
 call (``inertial_dr.inverses.inverse``, ``pseudo_inverse``, ``approx_pseudo_inverse``) are
-the fast ones in :mod:`inertial_dr.inverses.dispatch`, which return these values and raise
+the fast ones in [`inertial_dr.inverses.dispatch`][inertial_dr.inverses.dispatch], which return these values and raise
 these errors.
 """
 
@@ -71,7 +71,7 @@ def inverse(J) -> np.ndarray:
         J is not a finite real (batch of) square matrix.
     SingularMatrixError
         Some J is singular: its smallest singular value fails the keep rule of
-        :func:`inertial_dr.core.linalg.keep_singular_values` (σ_min = 0).
+        [`inertial_dr.core.linalg.keep_singular_values`][inertial_dr.core.linalg.keep_singular_values] (σ_min = 0).
     """
     J = _as_matrices(J)
     if J.shape[-1] != J.shape[-2]:
@@ -89,7 +89,7 @@ def pseudo_inverse(J, sigma_min: float = 0.0) -> np.ndarray:
     """J† = V Σ† Uᵀ (Eq. 2.22) with singular values below ``sigma_min`` treated as zero.
 
     With ``sigma_min = 0`` only values at machine-precision zero are dropped (the keep rule of
-    :func:`inertial_dr.core.linalg.keep_singular_values`).
+    [`inertial_dr.core.linalg.keep_singular_values`][inertial_dr.core.linalg.keep_singular_values]).
 
     Parameters
     ----------
@@ -159,7 +159,7 @@ def approx_pseudo_inverse(J, sigma_min: float = 0.0) -> np.ndarray:
     Parameters
     ----------
     J : array_like, shape (..., 6, n), n ≥ 6
-        Block lower-triangular ``[[B, 0], [D, E]]`` (see :func:`wrist_blocks`).
+        Block lower-triangular ``[[B, 0], [D, E]]`` (see [`wrist_blocks`][inertial_dr.inverses.reference.wrist_blocks]).
     sigma_min : float
         Threshold σ_min ≥ 0 applied to B and E separately.
 
@@ -170,7 +170,7 @@ def approx_pseudo_inverse(J, sigma_min: float = 0.0) -> np.ndarray:
     Raises
     ------
     ShapeError, NotSphericalWristError
-        As :func:`wrist_blocks`.
+        As [`wrist_blocks`][inertial_dr.inverses.reference.wrist_blocks].
     ConfigurationError
         ``sigma_min`` is not a finite number ≥ 0.
     """
@@ -227,7 +227,7 @@ def approximation_error_bound(J, sigma_min: float = 0.0) -> np.ndarray:
     ShapeError
         J is not a finite (batch of) 6×6 matrix: for n > 6, B†B ≠ I and Eq. 2.32 does not hold.
     NotSphericalWristError, ConfigurationError
-        As :func:`approx_pseudo_inverse`.
+        As [`approx_pseudo_inverse`][inertial_dr.inverses.reference.approx_pseudo_inverse].
     """
     sigma_min = check_sigma_min(sigma_min)
     B, D, E = wrist_blocks(J)
@@ -243,7 +243,7 @@ def approximation_error_bound(J, sigma_min: float = 0.0) -> np.ndarray:
 
 
 def pseudo_inverse_unchecked(J: np.ndarray, sigma_min: float) -> np.ndarray:
-    """:func:`pseudo_inverse` without its input checks, for valid float input: the lean form
+    """[`pseudo_inverse`][inertial_dr.inverses.reference.pseudo_inverse] without its input checks, for valid float input: the lean form
     that Table 2.2 and the benchmark time (the checks' cost is not the algorithm's).
 
     Parameters

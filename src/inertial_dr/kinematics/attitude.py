@@ -44,7 +44,7 @@ def small_angle_vector(dR) -> np.ndarray:
     Parameters
     ----------
     dR : array_like, shape (3, 3)
-        An attitude error ΔR (see :func:`attitude_error_matrix`).
+        An attitude error ΔR (see [`attitude_error_matrix`][inertial_dr.kinematics.attitude.attitude_error_matrix]).
 
     Returns
     -------
@@ -137,7 +137,7 @@ def inertial_error(T_0_E_desired, T_0_E) -> np.ndarray:
     -------
     numpy.ndarray, shape (6,)
         Position error p_d − p (m, frame 0) followed by the small-angle vector of
-        ΔR = R_d Rᵀ (rad, see :func:`small_angle_vector`).
+        ΔR = R_d Rᵀ (rad, see [`small_angle_vector`][inertial_dr.kinematics.attitude.small_angle_vector]).
 
     Raises
     ------
@@ -152,7 +152,7 @@ def inertial_error(T_0_E_desired, T_0_E) -> np.ndarray:
 
 
 def inertial_error_unchecked(T_0_E_desired: np.ndarray, T_0_E: np.ndarray) -> np.ndarray:
-    """:func:`inertial_error` for float 4×4 arrays known to be valid (the laws call it every period).
+    """[`inertial_error`][inertial_dr.kinematics.attitude.inertial_error] for float 4×4 arrays known to be valid (the laws call it every period).
 
     Parameters
     ----------
@@ -164,7 +164,7 @@ def inertial_error_unchecked(T_0_E_desired: np.ndarray, T_0_E: np.ndarray) -> np
     Returns
     -------
     numpy.ndarray, shape (6,)
-        [p_d − p (m); small-angle vector of ΔR (rad)], as :func:`inertial_error`.
+        [p_d − p (m); small-angle vector of ΔR (rad)], as [`inertial_error`][inertial_dr.kinematics.attitude.inertial_error].
     """
     Td, T = T_0_E_desired, T_0_E
     dR = Td[:3, :3] @ T[:3, :3].T

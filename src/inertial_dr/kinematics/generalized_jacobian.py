@@ -70,7 +70,7 @@ def generalized_jacobian_from(J: np.ndarray, base_map: np.ndarray, base_v, arm_v
     J : numpy.ndarray, shape (6, nv)
         The frame's Jacobian (any reference frame; J* comes out in the same one).
     base_map : numpy.ndarray, shape (6, n_arm)
-        :func:`zero_momentum_base_map` at the same configuration.
+        [`zero_momentum_base_map`][inertial_dr.kinematics.generalized_jacobian.zero_momentum_base_map] at the same configuration.
     base_v, arm_v : array_like of int
         Velocity indices of the bus and of the arm.
 

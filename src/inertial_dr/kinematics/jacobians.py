@@ -62,7 +62,7 @@ def jacobian(robot: Robot, q, i, j, k) -> np.ndarray:
         Configuration (rad, m for prismatic joints).
     i : str or int
         Reference frame: the Jacobian is of motion relative to it; its columns are the joints
-        after it (:func:`joints_after`).
+        after it ([`joints_after`][inertial_dr.kinematics.jacobians.joints_after]).
     j : str or int
         The moving frame.
     k : str or int

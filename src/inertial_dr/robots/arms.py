@@ -1,10 +1,10 @@
-"""``load_arm``: an example-robot-data arm as a :class:`Robot`, mounted on the report's cart or fixed.
+"""``load_arm``: an example-robot-data arm as a [`Robot`][inertial_dr.robots.robot.Robot], mounted on the report's cart or fixed.
 
-Steps (each in its own module): read the URDF with its checks (:mod:`.urdf`); lock the gripper
-fingers at neutral (:func:`.mount.lock_other_joints`); choose the pedestal height and the tool
-target (:func:`.mount.pedestal_for`, against the bundled cart + PUMA); find the nominal pose
-(:mod:`.nominal`), over a few pedestal heights; append the arm to the cart on frame 3
-(:func:`.mount.mount_on_cart`).
+Steps (each in its own module): read the URDF with its checks ([`urdf`][inertial_dr.robots.urdf]); lock the gripper
+fingers at neutral ([`mount.lock_other_joints`][inertial_dr.robots.mount.lock_other_joints]); choose the pedestal height and the tool
+target ([`mount.pedestal_for`][inertial_dr.robots.mount.pedestal_for], against the bundled cart + PUMA); find the nominal pose
+([`nominal`][inertial_dr.robots.nominal]), over a few pedestal heights; append the arm to the cart on frame 3
+([`mount.mount_on_cart`][inertial_dr.robots.mount.mount_on_cart]).
 
 The pedestal, target and nominal arm pose are the same with or without the cart (the fixed arm's
 world frame is its root frame, where the pedestal's top would be), so a fixed arm and a mounted
@@ -32,7 +32,7 @@ from inertial_dr.robots.urdf import read_urdf
 
 #: The bases a catalog arm can be mounted on: name → (mount function, base joints). A mount
 #: function takes (fixed arm model, pedestal height m, arm visual or None) and returns
-#: (model, visual or None), as :func:`.mount.mount_on_cart`.
+#: (model, visual or None), as [`mount.mount_on_cart`][inertial_dr.robots.mount.mount_on_cart].
 MOUNTS = {CART: (mount_on_cart, CART_JOINTS), "ship": (mount_on_deck, DECK_JOINTS), **SPACECRAFT_MOUNTS}
 
 
@@ -95,8 +95,8 @@ def _reference():
 @lru_cache(maxsize=None)
 def _plan(name: str) -> tuple[Pedestal, tuple[str, ...], tuple[str, ...], np.ndarray]:
     """(pedestal, arm joints, locked joints, nominal arm coordinates) of a catalog arm: the
-    pedestal of :data:`SHOULDER_FRACTIONS` whose nominal pose ranks best by
-    :func:`~inertial_dr.robots.nominal.pose_key` (first on ties)."""
+    pedestal of [`SHOULDER_FRACTIONS`][inertial_dr.robots.mount.SHOULDER_FRACTIONS] whose nominal pose ranks best by
+    [`pose_key`][inertial_dr.robots.nominal.pose_key] (first on ties)."""
     model, _, arm, locked = _fixed_arm(name, False)
     tool = arm_entry(name).tool
     arm_v, tool_id = velocity_indices(model, arm), model.getFrameId(tool)
@@ -127,7 +127,7 @@ def _model(name: str, base: str | None) -> pin.Model:
 
 
 def load_arm(name: str, base: str | None = CART, *, roles: dict | None = None) -> Robot:
-    """An example-robot-data arm (:func:`inertial_dr.robots.catalog.available_arms`) as a Robot.
+    """An example-robot-data arm ([`inertial_dr.robots.catalog.available_arms`][inertial_dr.robots.catalog.available_arms]) as a Robot.
 
     Parameters
     ----------
@@ -135,10 +135,10 @@ def load_arm(name: str, base: str | None = CART, *, roles: dict | None = None) -
         Catalog name, e.g. ``"ur5"``, ``"panda"``, ``"kinova"``.
     base : str or None
         ``"cart"``: on the report's 3-DOF cart (base joints track, pan, tilt; mount role = cart
-        frame ``"3"``); another name of :data:`MOUNTS`: on that base. None: the arm fixed at the
+        frame ``"3"``); another name of [`MOUNTS`][inertial_dr.robots.arms.MOUNTS]: on that base. None: the arm fixed at the
         world origin.
     roles : dict, optional
-        Frame roles to override (keys of :class:`FrameRoles`).
+        Frame roles to override (keys of [`FrameRoles`][inertial_dr.robots.robot.FrameRoles]).
 
     Returns
     -------

@@ -2,7 +2,7 @@
 
 The robots folder is found from the installed distribution's own file list
 (``importlib.metadata``), and ``package://example-robot-data/...`` mesh paths resolve against
-its ``share`` folder (:func:`package_dirs`, Pinocchio's ``package_dirs``).
+its ``share`` folder ([`package_dirs`][inertial_dr.robots.catalog.package_dirs], Pinocchio's ``package_dirs``).
 
 The tool of each arm is its natural end-effector frame: the SRDF's ``<end_effector>`` link where
 example-robot-data's SRDF names one (panda ``panda_hand_tcp``, kinova ``j2s6s200_end_effector``,
@@ -38,9 +38,9 @@ class ArmEntry:
     name : str
         Catalog name.
     urdf : str
-        URDF path, relative to :func:`robots_dir`.
+        URDF path, relative to [`robots_dir`][inertial_dr.robots.catalog.robots_dir].
     srdf : str or None
-        SRDF path, relative to :func:`robots_dir`; None where there is none.
+        SRDF path, relative to [`robots_dir`][inertial_dr.robots.catalog.robots_dir]; None where there is none.
     tool : str
         The tool frame (URDF link).
     dof : int
@@ -146,7 +146,7 @@ def arm_entry(name: str) -> ArmEntry:
     Raises
     ------
     ConfigurationError
-        ``name`` is not one of :func:`available_arms`.
+        ``name`` is not one of [`available_arms`][inertial_dr.robots.catalog.available_arms].
     """
     return ARMS[check_choice(name, available_arms(), "arm")]
 
@@ -165,7 +165,7 @@ def arm_urdf(name: str) -> Path:
     Raises
     ------
     ConfigurationError
-        ``name`` is not one of :func:`available_arms`.
+        ``name`` is not one of [`available_arms`][inertial_dr.robots.catalog.available_arms].
     """
     return robots_dir() / arm_entry(name).urdf
 
@@ -184,7 +184,7 @@ def arm_srdf(name: str) -> Path | None:
     Raises
     ------
     ConfigurationError
-        ``name`` is not one of :func:`available_arms`.
+        ``name`` is not one of [`available_arms`][inertial_dr.robots.catalog.available_arms].
     """
     entry = arm_entry(name)
     return None if entry.srdf is None else robots_dir() / entry.srdf

@@ -2,7 +2,7 @@
 urdfdom take a mass of ``nan`` as 0 and a negative mass or a lower limit above the upper one
 without a word).
 
-Rules, each refused with a :class:`URDFError` naming the link or joint:
+Rules, each refused with a [`URDFError`][inertial_dr.core.errors.URDFError] naming the link or joint:
 
 * no numeric attribute is NaN (positions, axes, masses, inertias, limits, dynamics, shapes);
 * a mass is finite and >= 0;

@@ -5,7 +5,7 @@ prismatic joints (x, y, z, m) and three revolute ones (yaw ψ, pitch θ, roll φ
 order along the chain, so the rotation is the Z-Y-X (yaw-pitch-roll) Euler product of ship motion
 (x forward, y to port, z up). At q = 0 the deck frame is the world frame. The joints carry the
 *deck point* (where the arm stands), not the ship's motion centre: the lever arm from the centre
-is the base's business (:class:`inertial_dr.bases.ship.ShipBase`), so one mount model serves any
+is the base's business ([`inertial_dr.bases.ship.ShipBase`][inertial_dr.bases.ship.ShipBase]), so one mount model serves any
 deck position.
 
 The arm's root stands on a pedestal ``height_m`` above the deck frame (``Tz(height_m)``, z up).
@@ -35,12 +35,12 @@ _JOINT_MODELS = (pin.JointModelPX, pin.JointModelPY, pin.JointModelPZ, pin.Joint
 
 
 def deck_model() -> pin.Model:
-    """The six deck joints alone, ending in the :data:`DECK_FRAME` body.
+    """The six deck joints alone, ending in the [`DECK_FRAME`][inertial_dr.robots.deck.DECK_FRAME] body.
 
     Returns
     -------
     pinocchio.Model
-        nq = nv = 6, joints :data:`DECK_JOINTS`; the deck body is a 1 t plate, the other links
+        nq = nv = 6, joints [`DECK_JOINTS`][inertial_dr.robots.deck.DECK_JOINTS]; the deck body is a 1 t plate, the other links
         1 kg points.
     """
     model = pin.Model()
@@ -62,7 +62,7 @@ def deck_plate(model: pin.Model) -> pin.GeometryObject:
     Parameters
     ----------
     model : pinocchio.Model
-        A model with the :data:`DECK_FRAME` frame.
+        A model with the [`DECK_FRAME`][inertial_dr.robots.deck.DECK_FRAME] frame.
 
     Returns
     -------

@@ -1,5 +1,5 @@
 """``load_robot``: the bundled cart + PUMA, an example-robot-data arm by name (mounted on the
-report's cart, :mod:`inertial_dr.robots.arms`), or a URDF file, as a :class:`Robot` with its roles.
+report's cart, [`inertial_dr.robots.arms`][inertial_dr.robots.arms]), or a URDF file, as a [`Robot`][inertial_dr.robots.robot.Robot] with its roles.
 
 Roles are found from the model where possible and can be given explicitly:
 
@@ -8,7 +8,7 @@ Roles are found from the model where possible and can be given explicitly:
 * world: the root link; arm root: the parent link of the first arm joint; mount: the child link
   of the last base joint (the arm root when there is no base);
 * tool: the SRDF end-effector link, else the deepest link after the last arm joint;
-* wrist centre: fitted to the last three arm axes (:mod:`inertial_dr.robots.wrist`);
+* wrist centre: fitted to the last three arm axes ([`inertial_dr.robots.wrist`][inertial_dr.robots.wrist]);
 * nominal configuration: the SRDF group state ``nominal``, else the neutral one.
 """
 
@@ -50,8 +50,8 @@ def load_robot(spec: str | Path | None = None, *, base="cart", base_joints=None,
     ----------
     spec : None, str or Path
         None or ``"cart_puma"``: the bundled cart + PUMA 560 (its SRDF's groups, tool and nominal
-        pose). A name of :func:`inertial_dr.robots.catalog.available_arms` (``"ur5"``,
-        ``"panda"``, ...): that example-robot-data arm (:func:`inertial_dr.robots.arms.load_arm`).
+        pose). A name of [`inertial_dr.robots.catalog.available_arms`][inertial_dr.robots.catalog.available_arms] (``"ur5"``,
+        ``"panda"``, ...): that example-robot-data arm ([`inertial_dr.robots.arms.load_arm`][inertial_dr.robots.arms.load_arm]).
         ``"<base>_<arm>"`` (``"cart_ur5"``, ``"microsat_ur5"``, ``"ship_cart_puma"``): the name an
         arm on a base of ``arms.MOUNTS`` has, loaded as ``load_robot(arm, base=base)``. Otherwise a URDF
         path; a ``.srdf`` file next to it with the same stem supplies groups, the tool and the
@@ -63,7 +63,7 @@ def load_robot(spec: str | Path | None = None, *, base="cart", base_joints=None,
     base_joints : sequence of str, optional
         Overrides the SRDF's base group (URDF files only).
     roles : dict, optional
-        Overrides any detected frame role (keys of :class:`FrameRoles`).
+        Overrides any detected frame role (keys of [`FrameRoles`][inertial_dr.robots.robot.FrameRoles]).
 
     Returns
     -------
@@ -159,7 +159,7 @@ def _deepest_link_after(model: pin.Model, frames: dict[str, int], joint_id: int)
 def build_robot(model: pin.Model, name: str, source: Path | None, semantic: SemanticInfo = SemanticInfo(), *,
                 base_joints=None, roles: dict | None = None, nominal_q: np.ndarray | None = None,
                 assembly: Assembly | None = None) -> Robot:
-    """A :class:`Robot` from a Pinocchio model, with roles detected (see the module note).
+    """A [`Robot`][inertial_dr.robots.robot.Robot] from a Pinocchio model, with roles detected (see the module note).
 
     Parameters
     ----------
@@ -173,7 +173,7 @@ def build_robot(model: pin.Model, name: str, source: Path | None, semantic: Sema
     base_joints : sequence of str, optional
         Overrides the ``base`` group.
     roles : dict, optional
-        Frame roles to override (keys of :class:`FrameRoles`).
+        Frame roles to override (keys of [`FrameRoles`][inertial_dr.robots.robot.FrameRoles]).
     nominal_q : numpy.ndarray, shape (nq,), optional
         Replaces the SRDF's ``nominal`` state.
     assembly : Assembly, optional
@@ -271,7 +271,7 @@ def with_roles(robot: Robot, **roles) -> Robot:
     ----------
     robot : Robot
     **roles
-        Role names (fields of :class:`FrameRoles`) and their frames.
+        Role names (fields of [`FrameRoles`][inertial_dr.robots.robot.FrameRoles]) and their frames.
 
     Returns
     -------

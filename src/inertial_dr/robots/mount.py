@@ -17,8 +17,8 @@ shoulder-to-tool distance over seeded configurations, the same estimator for bot
   height ``z_P``, pointing down: an arm as long as the PUMA or longer (ur10) holds the tool where
   the PUMA does, a smaller one nearer the axis at the same height;
 * the shoulder sits ``f s (z_S - z_P)`` above the tool target, which fixes ``h``; ``f`` is the
-  first of :data:`SHOULDER_FRACTIONS` (1: the PUMA's proportions) whose automatic nominal pose
-  ranks best (:func:`inertial_dr.robots.nominal.pose_key`), since a fixed proportion puts some arms
+  first of [`SHOULDER_FRACTIONS`][inertial_dr.robots.mount.SHOULDER_FRACTIONS] (1: the PUMA's proportions) whose automatic nominal pose
+  ranks best ([`inertial_dr.robots.nominal.pose_key`][inertial_dr.robots.nominal.pose_key]), since a fixed proportion puts some arms
   against their limits (z1's shoulder range 0..170 deg at ``f = 1``: margin 0.06).
 """
 
@@ -236,7 +236,7 @@ class Workspace:
     shoulder_height_m : float
         z_S: shoulder height above frame 3, m.
     reach_m : float
-        The arm's reach (:func:`reach`), m.
+        The arm's reach ([`reach`][inertial_dr.robots.mount.reach]), m.
     """
 
     tool_radius_m: float  # r_P: tool distance from the pan axis
@@ -271,7 +271,7 @@ class Pedestal:
 
 
 def reference_workspace(model: pin.Model, q: np.ndarray, arm: tuple[str, ...], tool: str) -> Workspace:
-    """The :class:`Workspace` of a cart-mounted arm at ``q`` (the bundled PUMA at its nominal pose).
+    """The [`Workspace`][inertial_dr.robots.mount.Workspace] of a cart-mounted arm at ``q`` (the bundled PUMA at its nominal pose).
 
     Parameters
     ----------
@@ -397,7 +397,7 @@ def append_arm(root: pin.Model, frame: str, placement: pin.SE3, arm_model: pin.M
 
 def mount_on_cart(arm_model: pin.Model, height_m: float, arm_visual: pin.GeometryModel | None = None):
     """The cart with ``arm_model`` appended on frame 3 at ``T_3_root = Rx(90 deg) Tz(height_m)``
-    (:func:`append_arm`; the visual models too when ``arm_visual`` is given).
+    ([`append_arm`][inertial_dr.robots.mount.append_arm]; the visual models too when ``arm_visual`` is given).
 
     Parameters
     ----------

@@ -1,4 +1,4 @@
-"""The :class:`Robot`: a Pinocchio model plus the frame roles and joint groups the loop needs.
+"""The [`Robot`][inertial_dr.robots.robot.Robot]: a Pinocchio model plus the frame roles and joint groups the loop needs.
 
 Frame roles (names in ``Robot.frames``):
 
@@ -80,7 +80,7 @@ class WristGeometry:
 
 @dataclass(frozen=True)
 class Assembly:
-    """How a catalog arm was put together (:mod:`inertial_dr.robots.arms`): enough to rebuild
+    """How a catalog arm was put together ([`inertial_dr.robots.arms`][inertial_dr.robots.arms]): enough to rebuild
     its visual geometry the same way.
 
     Parameters
@@ -130,7 +130,7 @@ class Robot:
     nominal_q : numpy.ndarray, shape (nq,)
         The configuration scenarios start from unless they say otherwise: the SRDF's
         ``nominal`` state for the bundled cart + PUMA, the automatic pose of
-        :mod:`inertial_dr.robots.nominal` (base at 0) for a catalog arm.
+        [`inertial_dr.robots.nominal`][inertial_dr.robots.nominal] (base at 0) for a catalog arm.
     wrist : WristGeometry or None
         None for an arm of fewer than three joints.
     data : pinocchio.Data
@@ -157,7 +157,7 @@ class Robot:
     data: pin.Data = field(repr=False, compare=False)
     #: derived, per-model lookups (e.g. the columns of J_i_j_in_k per reference frame)
     cache: dict = field(default_factory=dict, repr=False, compare=False)
-    #: set for the arms of :mod:`inertial_dr.robots.catalog`; None for a URDF read as it is
+    #: set for the arms of [`inertial_dr.robots.catalog`][inertial_dr.robots.catalog]; None for a URDF read as it is
     assembly: Assembly | None = None
 
     @property
@@ -293,7 +293,7 @@ class Robot:
 
     def random_configuration(self, rng: np.random.Generator) -> np.ndarray:
         """Uniform within the joint limits (seeded by the caller's generator); joints on a manifold
-        as :func:`sample_configuration`.
+        as [`sample_configuration`][inertial_dr.robots.robot.sample_configuration].
 
         Parameters
         ----------

@@ -1,13 +1,13 @@
 """Mounting an arm on a spacecraft: an unactuated free-flyer root joint (``pin.JointModelFreeFlyer``)
 carrying a rigid bus, the arm's root fixed on the bus's top face.
 
-The bus is a uniform box (:class:`SpacecraftBody`). The default, :data:`ETS_VII`, has the mass of
+The bus is a uniform box ([`SpacecraftBody`][inertial_dr.robots.spacecraft.SpacecraftBody]). The default, [`ETS_VII`][inertial_dr.robots.spacecraft.ETS_VII], has the mass of
 the chaser satellite of NASDA's ETS-VII (Hikoboshi, 2,540 kg: M. Oda, "Summary of NASDA's ETS-VII
 robot satellite mission", J. Robotics and Mechatronics 12(4), 2000), the first free-flying
 satellite to carry a robot arm; its bus is taken as a 2 m cube, an assumption of ours (no inertia
 is published there), giving ≈ 1,690 kg·m² about each axis: ``load_robot(ARM, base="spacecraft")``.
-:data:`MICROSAT` (``base="microsat"``) is a light bus (60 kg, 0.6 m cube, assumed) on which a
-catalog arm's reaction is large. :func:`with_inertia` sets another mass and inertia.
+[`MICROSAT`][inertial_dr.robots.spacecraft.MICROSAT] (``base="microsat"``) is a light bus (60 kg, 0.6 m cube, assumed) on which a
+catalog arm's reaction is large. [`with_inertia`][inertial_dr.robots.spacecraft.with_inertia] sets another mass and inertia.
 
 The arm's root sits on the top face (+z) at its +x edge, ``height_m`` up on a pedestal, so the
 nominal tool, held out along +x, is clear of the bus. The base joint's configuration is
@@ -144,7 +144,7 @@ def bus_geometry(model: pin.Model, body: SpacecraftBody) -> pin.GeometryObject:
     Parameters
     ----------
     model : pinocchio.Model
-        Has the frame :data:`BUS_FRAME`.
+        Has the frame [`BUS_FRAME`][inertial_dr.robots.spacecraft.BUS_FRAME].
     body : SpacecraftBody
 
     Returns
@@ -183,7 +183,7 @@ def with_bus_geometry(robot: Robot, visual: pin.GeometryModel) -> pin.GeometryMo
 
 def mount_on_spacecraft(arm_model: pin.Model, height_m: float, arm_visual: pin.GeometryModel | None = None,
                         body: SpacecraftBody = ETS_VII):
-    """A spacecraft bus carrying ``arm_model`` (:func:`~inertial_dr.robots.mount.append_arm`; the
+    """A spacecraft bus carrying ``arm_model`` ([`append_arm`][inertial_dr.robots.mount.append_arm]; the
     visual models too, the bus a box, when ``arm_visual`` is given). The mount function of
     ``arms.MOUNTS["spacecraft"]``.
 
@@ -196,7 +196,7 @@ def mount_on_spacecraft(arm_model: pin.Model, height_m: float, arm_visual: pin.G
     arm_visual : pinocchio.GeometryModel, optional
         The arm's visual geometry.
     body : SpacecraftBody
-        The bus (default :data:`ETS_VII`).
+        The bus (default [`ETS_VII`][inertial_dr.robots.spacecraft.ETS_VII]).
 
     Returns
     -------
@@ -228,7 +228,7 @@ def with_inertia(robot: Robot, mass_kg: float, inertia_kgm2) -> Robot:
     Parameters
     ----------
     robot : Robot
-        Its base joint is :data:`SPACECRAFT_JOINT`, loaded with ``base="spacecraft"`` or
+        Its base joint is [`SPACECRAFT_JOINT`][inertial_dr.robots.spacecraft.SPACECRAFT_JOINT], loaded with ``base="spacecraft"`` or
         ``base="microsat"``.
     mass_kg : float
         The bus's mass, kg (> 0).
@@ -277,8 +277,8 @@ def bus_inertia(robot: Robot) -> pin.Inertia:
 
 
 def bus_body(robot: Robot) -> SpacecraftBody:
-    """The bus (of :data:`BODIES`) a robot was mounted on: its geometry, and its mass and inertia
-    unless :func:`with_inertia` changed them.
+    """The bus (of [`BODIES`][inertial_dr.robots.spacecraft.BODIES]) a robot was mounted on: its geometry, and its mass and inertia
+    unless [`with_inertia`][inertial_dr.robots.spacecraft.with_inertia] changed them.
 
     Parameters
     ----------

@@ -1,5 +1,5 @@
 """Reading a URDF into a Pinocchio model: structure checks urdfdom would reject without saying
-why, physical consistency (:mod:`inertial_dr.robots.consistency`), and reflected rotor inertia
+why, physical consistency ([`inertial_dr.robots.consistency`][inertial_dr.robots.consistency]), and reflected rotor inertia
 (Jm·G²) from ``<transmission>`` elements as armature."""
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 The centre is the least-squares point of the three axis lines, fixed in the link before them
 (the forearm) and fitted over several configurations at once, so for a non-spherical wrist it
 is the single forearm-fixed point of least offset. A spherical wrist misses by 0 (to rounding),
-and so does its per-configuration axes offset (:func:`fit_wrist_centre`).
+and so does its per-configuration axes offset ([`fit_wrist_centre`][inertial_dr.robots.wrist.fit_wrist_centre]).
 """
 
 from __future__ import annotations

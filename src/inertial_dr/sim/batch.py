@@ -1,15 +1,15 @@
-"""Many scenarios of one robot in lockstep: :func:`simulate_batch`.
+"""Many scenarios of one robot in lockstep: [`simulate_batch`][inertial_dr.sim.batch.simulate_batch].
 
-A batch is another :class:`~inertial_dr.sim.schedule.Tasks` driven by the same
-:meth:`Schedule.walk` as a single run, so every member sees the events of its own
-:func:`~inertial_dr.sim.loop.simulate` in the same order. Each member is set up exactly as a
-single run (:class:`~inertial_dr.sim.loop.SingleRun`: start pose, servo, bound law, sensor,
+A batch is another [`Tasks`][inertial_dr.sim.schedule.Tasks] driven by the same
+[`Schedule.walk`][inertial_dr.sim.schedule.Schedule.walk] as a single run, so every member sees the events of its own
+[`simulate`][inertial_dr.sim.loop.simulate] in the same order. Each member is set up exactly as a
+single run ([`SingleRun`][inertial_dr.sim.loop.SingleRun]: start pose, servo, bound law, sensor,
 log); what runs every tick or event is vectorised over the members:
 
 * plant: Pinocchio's batched ABA with the integration on (N, nq)/(N, nv) stacks
-  (:class:`~inertial_dr.sim.batch_plant.BatchPlant`);
+  ([`BatchPlant`][inertial_dr.sim.batch_plant.BatchPlant]);
 * servo: one PID step over the stack and one batched gravity call
-  (:class:`~inertial_dr.control.joint_servo.BatchJointServo`; per member on robots whose
+  ([`BatchJointServo`][inertial_dr.control.joint_servo.BatchJointServo]; per member on robots whose
   configuration is not a plain vector);
 * law: the members' Jacobians, then the J‡ algebra in one compiled batch call
   (``BoundLaw.delta_theta_batch``); setpoint ramps and logging on the stacks;
@@ -40,8 +40,8 @@ SHARED_FIELDS = ("robot", "schedule", "duration_s", "integrator", "gravity", "lo
 
 
 def batch_key(scenario: Scenario) -> tuple:
-    """What scenarios must share to run in one batch: the :data:`SHARED_FIELDS` and the law's
-    class (or no law). Scenarios with equal keys can go to :func:`simulate_batch` together.
+    """What scenarios must share to run in one batch: the [`SHARED_FIELDS`][inertial_dr.sim.batch.SHARED_FIELDS] and the law's
+    class (or no law). Scenarios with equal keys can go to [`simulate_batch`][inertial_dr.sim.batch.simulate_batch] together.
 
     Parameters
     ----------
@@ -58,18 +58,18 @@ def batch_key(scenario: Scenario) -> tuple:
 def simulate_batch(scenarios: Sequence[Scenario], robot: Robot | None = None, *,
                    threads: int = 1) -> list[SimResult | SimulationDivergedError]:
     """Run N scenarios of one robot in lockstep; each member's result is its
-    :func:`~inertial_dr.sim.loop.simulate` result (to rounding, ~1e-12: the batched ABA sums
+    [`simulate`][inertial_dr.sim.loop.simulate] result (to rounding, ~1e-12: the batched ABA sums
     in another order).
 
     The members share the robot, the schedule, the duration, the integrator, gravity,
-    ``log_every`` and the law's class (:func:`batch_key`); they may differ in disturbance, base
+    ``log_every`` and the law's class ([`batch_key`][inertial_dr.sim.batch.batch_key]); they may differ in disturbance, base
     nominal η0, start pose, law gains and threshold, servo gains and inertia scaling, torque
     limits and sensor noise, delay and seed.
 
     Parameters
     ----------
     scenarios : sequence of Scenario
-        N >= 1 scenarios with one :func:`batch_key`.
+        N >= 1 scenarios with one [`batch_key`][inertial_dr.sim.batch.batch_key].
     robot : Robot, optional
         Default: ``load_robot(scenarios[0].robot)`` (cached per process).
     threads : int
@@ -79,7 +79,7 @@ def simulate_batch(scenarios: Sequence[Scenario], robot: Robot | None = None, *,
     -------
     list of SimResult or SimulationDivergedError
         One entry per scenario, in order: its result, or, for a member that diverged, the
-        :class:`SimulationDivergedError` that ``simulate`` would raise (partial result in
+        [`SimulationDivergedError`][inertial_dr.core.errors.SimulationDivergedError] that ``simulate`` would raise (partial result in
         ``.partial``). A diverged member is frozen; it does not stop the others.
 
     Raises
@@ -122,7 +122,7 @@ class _AllDiverged(Exception):
 
 
 class BatchRun:
-    """N runs' parts and stacked state, driven by :meth:`~inertial_dr.sim.schedule.Schedule.walk`.
+    """N runs' parts and stacked state, driven by [`walk`][inertial_dr.sim.schedule.Schedule.walk].
 
     ``self.live`` lists the members still running (indices into the scenarios); row j of every
     stack (``Q``, ``V``, ``TAU``, ...) is member ``live[j]``.
@@ -131,7 +131,7 @@ class BatchRun:
     ----------
     robot : Robot
     scenarios : list of Scenario
-        Members with one :func:`batch_key` (not checked here: :func:`simulate_batch` does).
+        Members with one [`batch_key`][inertial_dr.sim.batch.batch_key] (not checked here: [`simulate_batch`][inertial_dr.sim.batch.simulate_batch] does).
     threads : int
         Threads for Pinocchio's batched ABA and gravity.
 

@@ -4,7 +4,7 @@
 States are stacked row-wise, ``Q`` (N, nq) and ``V`` (N, nv), C-contiguous; their transposes
 are the (nq, N) column stacks Pinocchio's parallel routines read, without a copy. On a
 vector-space robot integration is an elementwise update of the whole stack (the same arithmetic
-as :class:`~inertial_dr.sim.plant.RigidBodyPlant`); on others each member goes through
+as [`RigidBodyPlant`][inertial_dr.sim.plant.RigidBodyPlant]); on others each member goes through
 ``pin.integrate``.
 
 ``abaInParallel`` evaluates ABA in Pinocchio's WORLD convention, ``pin.aba`` (the single run's
@@ -49,7 +49,7 @@ class BatchPlant:
     ----------
     robot : Robot
     integrator : str
-        ``"semi_implicit_euler"`` or ``"rk4"`` (as :class:`~inertial_dr.sim.plant.RigidBodyPlant`).
+        ``"semi_implicit_euler"`` or ``"rk4"`` (as [`RigidBodyPlant`][inertial_dr.sim.plant.RigidBodyPlant]).
     gravity : bool
         False: the model with zero gravity.
     threads : int

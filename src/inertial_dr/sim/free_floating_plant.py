@@ -2,13 +2,13 @@
 integrated on the configuration manifold (``pin.integrate``), in zero gravity.
 
 The plant counts its own time (ticks × h since it was made), because the actuators' wrench
-(:meth:`~inertial_dr.bases.spacecraft.FreeFloatingBase.wrench`) is a function of time and each
+([`wrench`][inertial_dr.bases.spacecraft.FreeFloatingBase.wrench]) is a function of time and each
 integrator stage needs it at its own instant. Pinocchio's ``fext`` is per joint, in the joint's
 frame: the wrench is given in bus coordinates about the bus's centre, the free-flyer joint's
 origin, so it enters as it is.
 
 Without actuators the system's momentum about its centre of mass is conserved
-(:func:`~inertial_dr.kinematics.generalized_jacobian.centroidal_momentum`); how well each
+([`centroidal_momentum`][inertial_dr.kinematics.generalized_jacobian.centroidal_momentum]); how well each
 integrator keeps it is in the README (``inertial-dr space``).
 """
 
@@ -32,7 +32,7 @@ class FreeFloatingPlant(Plant):
     base : FreeFloatingBase
         Supplies the actuators' wrench ``base.wrench(t)``.
     integrator : {"semi_implicit_euler", "rk4"}
-        As :class:`~inertial_dr.sim.plant.RigidBodyPlant` (the symplectic default; RK4 on the
+        As [`RigidBodyPlant`][inertial_dr.sim.plant.RigidBodyPlant] (the symplectic default; RK4 on the
         manifold for accuracy).
 
     Raises

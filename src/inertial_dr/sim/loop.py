@@ -1,5 +1,5 @@
 """The closed loop, assembled from parts: sensor → law → setpoint interpolation → joint servo →
-plant, each at its own rate on one :class:`~inertial_dr.sim.schedule.Schedule`.
+plant, each at its own rate on one [`Schedule`][inertial_dr.sim.schedule.Schedule].
 
 Within a tick that several tasks share, the order is sensor → law → servo, so each reads the
 freshest data, as on the testbed. The loop walks the schedule's precomputed event pattern one
@@ -175,15 +175,15 @@ def simulate(
     robot : Robot, optional
         Default: ``load_robot(scenario.robot)`` (cached per process).
     plant : Plant, optional
-        Default: the base's plant (:func:`~inertial_dr.sim.plant.plant_for`; for the cart a
-        :class:`~inertial_dr.sim.plant.RigidBodyPlant`) with the scenario's integrator.
+        Default: the base's plant ([`plant_for`][inertial_dr.sim.plant.plant_for]; for the cart a
+        [`RigidBodyPlant`][inertial_dr.sim.plant.RigidBodyPlant]) with the scenario's integrator.
     progress : bool
         Show a progress bar.
     on_log : callable, optional
         ``on_log(t, q, T_0_E)`` at each logged sample (the live viewer).
     run_type : callable, optional
-        Makes the run's parts, ``run_type(robot, scenario, plant, on_log)``: a :class:`SingleRun`
-        subclass such as the testbed's (:mod:`inertial_dr.sim.testbed`). Default SingleRun.
+        Makes the run's parts, ``run_type(robot, scenario, plant, on_log)``: a [`SingleRun`][inertial_dr.sim.loop.SingleRun]
+        subclass such as the testbed's ([`inertial_dr.sim.testbed`][inertial_dr.sim.testbed]). Default SingleRun.
 
     Returns
     -------
@@ -220,15 +220,15 @@ def simulate(
 
 
 class SingleRun:
-    """One run's parts and state, driven by :meth:`~inertial_dr.sim.schedule.Schedule.walk`
-    (the :class:`~inertial_dr.sim.schedule.Tasks` of :func:`simulate`).
+    """One run's parts and state, driven by [`walk`][inertial_dr.sim.schedule.Schedule.walk]
+    (the [`Tasks`][inertial_dr.sim.schedule.Tasks] of [`simulate`][inertial_dr.sim.loop.simulate]).
 
     Parameters
     ----------
     robot : Robot
     scenario : Scenario
     plant : Plant or None
-        None: the base's plant (:func:`~inertial_dr.sim.plant.plant_for`) with the scenario's integrator.
+        None: the base's plant ([`plant_for`][inertial_dr.sim.plant.plant_for]) with the scenario's integrator.
     on_log : callable, optional
         ``on_log(t, q, T_0_E)`` at each logged sample.
 

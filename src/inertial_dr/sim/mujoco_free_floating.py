@@ -1,16 +1,16 @@
 """MuJoCo as the peer plant of a free-floating arm: the same rigid-body tree with a free joint at
 its root and gravity off, integrated by MuJoCo's own dynamics.
 
-A spacecraft-mounted arm is composed in memory (:mod:`inertial_dr.robots.spacecraft`), so there
-is no URDF file to hand MuJoCo as :class:`~inertial_dr.sim.mujoco_plant.MujocoPlant` does;
-:func:`mjcf_from_model` writes the Pinocchio model's tree as MJCF instead — body placements,
+A spacecraft-mounted arm is composed in memory ([`inertial_dr.robots.spacecraft`][inertial_dr.robots.spacecraft]), so there
+is no URDF file to hand MuJoCo as [`MujocoPlant`][inertial_dr.sim.mujoco_plant.MujocoPlant] does;
+[`mjcf_from_model`][inertial_dr.sim.mujoco_free_floating.mjcf_from_model] writes the Pinocchio model's tree as MJCF instead — body placements,
 masses, centres of mass and full inertias, hinge and slide axes, rotor armature — with contacts,
 limits, damping and friction off, as ``mujoco_plant`` does for a URDF.
 
 Coordinates differ at the root: Pinocchio's free-flyer is ``[x, y, z, qx, qy, qz, qw]`` with the
 twist ``[v; ω]`` in body coordinates; MuJoCo's free joint is ``[x, y, z, qw, qx, qy, qz]`` with
 the linear velocity in world coordinates and ω in body coordinates. An unbounded revolute joint is
-(cos, sin) in Pinocchio and an angle in MuJoCo. :class:`MujocoFreeFloatingPlant` converts both
+(cos, sin) in Pinocchio and an angle in MuJoCo. [`MujocoFreeFloatingPlant`][inertial_dr.sim.mujoco_free_floating.MujocoFreeFloatingPlant] converts both
 ways at each call.
 """
 
@@ -100,7 +100,7 @@ def _vec(x) -> str:
 
 
 class MujocoFreeFloatingPlant(Plant):
-    """MuJoCo's forward dynamics of a free-floating arm (:func:`mjcf_from_model`), stepped
+    """MuJoCo's forward dynamics of a free-floating arm ([`mjcf_from_model`][inertial_dr.sim.mujoco_free_floating.mjcf_from_model]), stepped
     ``count`` times with τ held; the state converted from and to Pinocchio's coordinates.
 
     Parameters
@@ -119,7 +119,7 @@ class MujocoFreeFloatingPlant(Plant):
     Raises
     ------
     ConfigurationError
-        As :func:`mjcf_from_model`, an unknown ``integrator``, or MuJoCo not installed.
+        As [`mjcf_from_model`][inertial_dr.sim.mujoco_free_floating.mjcf_from_model], an unknown ``integrator``, or MuJoCo not installed.
     """
 
     def __init__(self, robot: Robot, integrator: str = "semi_implicit_euler"):

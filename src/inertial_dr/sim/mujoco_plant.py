@@ -1,4 +1,4 @@
-"""A :class:`~inertial_dr.sim.plant.Plant` on MuJoCo: the same URDF, MuJoCo's dynamics and integrator.
+"""A [`Plant`][inertial_dr.sim.plant.Plant] on MuJoCo: the same URDF, MuJoCo's dynamics and integrator.
 
 ``simulate(scenario, robot, plant=MujocoPlant(robot))`` runs the toolkit's loop (schedule, sensor,
 law, servos) unchanged with MuJoCo in place of Pinocchio's ABA; only the plant differs. MuJoCo is
@@ -11,13 +11,13 @@ What MuJoCo is given, so that its dynamics are the ones Pinocchio integrates:
 * joint-limit constraints, contacts, joint damping and friction off (Pinocchio's ABA has none);
 * the reflected rotor inertia as ``dof_armature`` (MuJoCo ignores URDF transmissions);
 * the model's gravity, or none;
-* Euler (semi-implicit, as :class:`~inertial_dr.sim.plant.RigidBodyPlant`'s default) or RK4.
+* Euler (semi-implicit, as [`RigidBodyPlant`][inertial_dr.sim.plant.RigidBodyPlant]'s default) or RK4.
 
 MuJoCo refuses non-physical rigid bodies, which Pinocchio accepts: AKB's PUMA link 1 (mass 0,
-Ixx = Iyy = 0, Izz = 0.35 kg·m²) is one. :func:`mujoco_urdf` makes each such body the nearest
+Ixx = Iyy = 0, Izz = 0.35 kg·m²) is one. [`mujoco_urdf`][inertial_dr.sim.mujoco_plant.mujoco_urdf] makes each such body the nearest
 physical one — mass at least 1e-6 kg, and the two smaller principal moments raised equally until
 they sum to the largest (link 1: Ixx = Iyy = Izz/2) — and lists what it changed. The same adjusted
-URDF loaded with :func:`inertial_dr.robots.load_robot` is Pinocchio's twin of the MuJoCo model.
+URDF loaded with [`inertial_dr.robots.load_robot`][inertial_dr.robots.loading.load_robot] is Pinocchio's twin of the MuJoCo model.
 """
 
 from __future__ import annotations
@@ -114,7 +114,7 @@ def mujoco_urdf(robot: Robot) -> tuple[str, list[str]]:
 
 
 def pinocchio_twin(robot: Robot) -> Robot:
-    """``robot`` loaded by Pinocchio from the URDF MuJoCo reads (:func:`mujoco_urdf`), with its SRDF.
+    """``robot`` loaded by Pinocchio from the URDF MuJoCo reads ([`mujoco_urdf`][inertial_dr.sim.mujoco_plant.mujoco_urdf]), with its SRDF.
 
     Parameters
     ----------
@@ -124,13 +124,13 @@ def pinocchio_twin(robot: Robot) -> Robot:
     Returns
     -------
     Robot
-        The same robot with MuJoCo's physical inertials: the oracle for :class:`MujocoPlant`.
+        The same robot with MuJoCo's physical inertials: the oracle for [`MujocoPlant`][inertial_dr.sim.mujoco_plant.MujocoPlant].
         Its ``source`` is None (the adjusted file was temporary).
 
     Raises
     ------
     ConfigurationError, URDFError
-        As :func:`mujoco_urdf`.
+        As [`mujoco_urdf`][inertial_dr.sim.mujoco_plant.mujoco_urdf].
     """
     text, _ = mujoco_urdf(robot)
     srdf = robot.source.with_suffix(".srdf")
@@ -159,9 +159,9 @@ class MujocoPlant(Plant):
     model, data : mujoco.MjModel, mujoco.MjData
         The MuJoCo model and its state (read them, e.g. ``mj_fullM``, for comparisons).
     urdf_text : str
-        The URDF MuJoCo read (:func:`mujoco_urdf`).
+        The URDF MuJoCo read ([`mujoco_urdf`][inertial_dr.sim.mujoco_plant.mujoco_urdf]).
     adjustments : list of str
-        The inertials :func:`mujoco_urdf` made physical.
+        The inertials [`mujoco_urdf`][inertial_dr.sim.mujoco_plant.mujoco_urdf] made physical.
 
     Raises
     ------

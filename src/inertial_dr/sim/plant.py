@@ -1,11 +1,11 @@
 """The plant: the robot's rigid-body dynamics integrated over base ticks with the torque held.
 
-A :class:`Plant` advances ``(q, v)`` in place by ``count`` ticks of length ``h`` under a held
-torque. :class:`RigidBodyPlant` is Pinocchio's ABA with an integrator on the configuration
+A [`Plant`][inertial_dr.sim.plant.Plant] advances ``(q, v)`` in place by ``count`` ticks of length ``h`` under a held
+torque. [`RigidBodyPlant`][inertial_dr.sim.plant.RigidBodyPlant] is Pinocchio's ABA with an integrator on the configuration
 manifold (``pin.integrate``); for a model whose configuration is a plain vector (revolute and
 prismatic joints only) the manifold is Rⁿ and integration is addition, done in place. Peers (the
-MuJoCo plant of ``inertial-dr bench``) implement the same interface. :class:`FrictionPlant` adds
-joint friction (:mod:`inertial_dr.sim.friction`) to the rigid bodies.
+MuJoCo plant of ``inertial-dr bench``) implement the same interface. [`FrictionPlant`][inertial_dr.sim.plant.FrictionPlant] adds
+joint friction ([`inertial_dr.sim.friction`][inertial_dr.sim.friction]) to the rigid bodies.
 """
 
 from __future__ import annotations
@@ -134,7 +134,7 @@ class RigidBodyPlant(Plant):
 
 
 class FrictionPlant(RigidBodyPlant):
-    """:class:`RigidBodyPlant` with joint friction on some joints: each tick the ABA sees
+    """[`RigidBodyPlant`][inertial_dr.sim.plant.RigidBodyPlant] with joint friction on some joints: each tick the ABA sees
     τ + τ_f(v) (semi-implicit Euler; the friction is evaluated at the tick's start velocity).
 
     Parameters
@@ -177,7 +177,7 @@ class FrictionPlant(RigidBodyPlant):
 
 def plant_for(robot: Robot, base, integrator: str = "semi_implicit_euler", gravity: bool = True) -> Plant:
     """The plant a run on ``base`` integrates by default: one rule per base motion (see
-    :mod:`inertial_dr.bases.base`). A servoed base's joints are ordinary joints of the rigid-body
+    [`inertial_dr.bases.base`][inertial_dr.bases.base]). A servoed base's joints are ordinary joints of the rigid-body
     model.
 
     Parameters

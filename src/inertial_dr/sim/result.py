@@ -1,4 +1,4 @@
-"""A closed-loop run as arrays (:class:`SimResult`), saved and loaded atomically as ``.npz``."""
+"""A closed-loop run as arrays ([`SimResult`][inertial_dr.sim.result.SimResult]), saved and loaded atomically as ``.npz``."""
 
 from __future__ import annotations
 
@@ -79,7 +79,7 @@ class SimResult:
         return cols
 
     def to_dataframe(self):
-        """The run as a pandas DataFrame, one row per logged sample (:meth:`columns`).
+        """The run as a pandas DataFrame, one row per logged sample ([`columns`][inertial_dr.sim.result.SimResult.columns]).
 
         Returns
         -------
@@ -93,7 +93,7 @@ class SimResult:
         return dataframe(self.columns())
 
     def to_csv(self, path: str | Path) -> Path:
-        """Write :meth:`columns` as CSV (atomically), with the provenance and the scenario as '#'
+        """Write [`columns`][inertial_dr.sim.result.SimResult.columns] as CSV (atomically), with the provenance and the scenario as '#'
         comment lines above (``pandas.read_csv(path, comment="#")`` reads it).
 
         Parameters
@@ -156,7 +156,7 @@ class SimResult:
 
     @classmethod
     def load(cls, path: str | Path) -> "SimResult":
-        """Read a run written by :meth:`save`.
+        """Read a run written by [`save`][inertial_dr.sim.result.SimResult.save].
 
         Parameters
         ----------

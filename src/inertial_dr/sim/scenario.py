@@ -40,13 +40,13 @@ class Scenario:
         The kinematic law (default J‡ with K_c = I, σ_min = 0.1); None: no rejection, the arm
         holds its initial setpoint.
     robot : str
-        What :func:`~inertial_dr.robots.load_robot` loads when ``simulate`` is given no robot.
+        What [`load_robot`][inertial_dr.robots.loading.load_robot] loads when ``simulate`` is given no robot.
     base : Base
-        The base and its nominal configuration η0 (default the report's cart, :class:`CartBase`).
+        The base and its nominal configuration η0 (default the report's cart, [`CartBase`][inertial_dr.bases.cart.CartBase]).
     theta0 : array_like, optional
         Initial arm configuration (arm configuration coordinates); default the robot's nominal.
     arm_gains : PIDGains, optional
-        Arm servo gains (default :func:`~inertial_dr.control.joint_servo.default_arm_gains`).
+        Arm servo gains (default [`default_arm_gains`][inertial_dr.control.joint_servo.default_arm_gains]).
     servo_inertia : str
         The arm servo scales its command by ``"diagonal"`` M (the report's Eq. 4.1) or the
         ``"full"`` arm inertia (computed torque).
@@ -144,7 +144,7 @@ class Scenario:
 
     def describe(self) -> dict:
         """The scenario as plain data, stored with saved runs: ``scenario_file.scenario_from_dict``
-        reads it back (see :mod:`inertial_dr.sim.scenario_file`).
+        reads it back (see [`inertial_dr.sim.scenario_file`][inertial_dr.sim.scenario_file]).
 
         Returns
         -------

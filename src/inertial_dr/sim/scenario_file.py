@@ -1,4 +1,4 @@
-"""Scenario files: a :class:`~inertial_dr.sim.scenario.Scenario` (its robot, base, disturbance,
+"""Scenario files: a [`Scenario`][inertial_dr.sim.scenario.Scenario] (its robot, base, disturbance,
 law, servo gains, sensor and schedule) as plain data, and as TOML.
 
 Every part is a frozen dataclass; it is written as a table with its class under ``kind`` and its
@@ -64,7 +64,7 @@ def part_to_dict(part, strict: bool = True) -> dict:
     Parameters
     ----------
     part : dataclass instance
-        A disturbance, law, estimator, base, gains, schedule or sensor model (:data:`KINDS`).
+        A disturbance, law, estimator, base, gains, schedule or sensor model ([`KINDS`][inertial_dr.sim.scenario_file.KINDS]).
     strict : bool
         False: describe an unregistered part as ``{"kind": ..., "repr": ...}`` (for the record
         of a run; it cannot be read back).
@@ -92,7 +92,7 @@ def part_to_dict(part, strict: bool = True) -> dict:
 
 
 def part_from_dict(data: dict, where: str = "part"):
-    """The part a dict of :func:`part_to_dict` describes.
+    """The part a dict of [`part_to_dict`][inertial_dr.sim.scenario_file.part_to_dict] describes.
 
     Parameters
     ----------
@@ -169,7 +169,7 @@ def scenario_to_dict(scenario: Scenario, strict: bool = True) -> dict:
 
 
 def scenario_from_dict(data: dict) -> Scenario:
-    """The Scenario a dict of :func:`scenario_to_dict` describes (validated as any Scenario).
+    """The Scenario a dict of [`scenario_to_dict`][inertial_dr.sim.scenario_file.scenario_to_dict] describes (validated as any Scenario).
 
     Parameters
     ----------

@@ -45,7 +45,7 @@ class Event:
 
 
 class Tasks(Protocol):
-    """What :meth:`Schedule.walk` drives (a single run, or a batch of runs in lockstep)."""
+    """What [`Schedule.walk`][inertial_dr.sim.schedule.Schedule.walk] drives (a single run, or a batch of runs in lockstep)."""
 
     def block(self, start: int, stop: int) -> None:
         """Prepare a hyperperiod's block of ticks.

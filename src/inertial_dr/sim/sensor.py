@@ -9,14 +9,14 @@ Three sources (the report's future-research item 1, "implement direct inertial e
 * ``"direct"`` — an inertial end-point sensor that measures the tool itself and does not know the
   base (a laser tracker, a camera): its own sample rate ``rate_hz`` (each sensor tick sees the
   newest sample taken by then; a sample is taken at the first sensor tick at or after its time),
-  its latency ``delay_s`` and its white noise. Presets :meth:`SensorModel.laser_tracker` and
-  :meth:`SensorModel.camera`.
+  its latency ``delay_s`` and its white noise. Presets [`SensorModel.laser_tracker`][inertial_dr.sim.sensor.SensorModel.laser_tracker] and
+  [`SensorModel.camera`][inertial_dr.sim.sensor.SensorModel.camera].
 * ``"base_imu"`` — an IMU on the base plus the arm encoders: T̂_0_E = T̂_0_m · T_m_E, where the arm
   part T_m_E is exact (encoders) and the base's pose T̂_0_m carries the IMU's strapdown errors,
   growing from zero at the start: attitude δφ = b_g t + ∫ white gyro noise (bias drift and angle
   random walk), position δp = ½ b_a t² + ∬ white accelerometer noise (bias and velocity random
   walk). Biases are drawn once per run (seeded), N(0, bias²) per axis. Preset
-  :meth:`SensorModel.base_imu_tactical`. It needs the mount pose at each reading (``read``'s
+  [`SensorModel.base_imu_tactical`][inertial_dr.sim.sensor.SensorModel.base_imu_tactical]. It needs the mount pose at each reading (``read``'s
   ``T_0_m``).
 """
 

@@ -8,7 +8,7 @@
   readings of the last servo tick, not the true state at the sensor tick.
 * **Setpoint latency** — a J‡ result computed from the data of law tick t reaches the servo's
   interpolator at t + ``latency_s`` (Table 2.2: ³J‡ alone takes 6.11 ms on the 68030, more than
-  the 5.1 ms period); :class:`DelayedSetpoint`.
+  the 5.1 ms period); [`DelayedSetpoint`][inertial_dr.sim.testbed.DelayedSetpoint].
 * **Overrun** — with ``overrun``, a law tick is skipped while the previous one's result is still
   being computed (t < its start + ``latency_s``): a J‡ that takes 6.11 ms cannot start every 5.1 ms,
   so it runs every second period.
@@ -16,8 +16,8 @@
   previous sample instead of its newest (asynchronous CTOS messages and shared memory,
   Section 4.2.2); seeded.
 
-Friction and the payload belong to the plant and the model (:class:`~inertial_dr.sim.plant.FrictionPlant`,
-:mod:`inertial_dr.sim.payload`); the servo's gains to the scenario.
+Friction and the payload belong to the plant and the model ([`FrictionPlant`][inertial_dr.sim.plant.FrictionPlant],
+[`inertial_dr.sim.payload`][inertial_dr.sim.payload]); the servo's gains to the scenario.
 """
 
 from __future__ import annotations
@@ -59,7 +59,7 @@ def quantise(q: np.ndarray, resolution: np.ndarray) -> np.ndarray:
 
 
 class DelayedSetpoint:
-    """A :class:`~inertial_dr.control.interpolation.LinearInterpolator` whose targets arrive
+    """A [`LinearInterpolator`][inertial_dr.control.interpolation.LinearInterpolator] whose targets arrive
     ``latency_s`` after they are set: a target set at t starts its ramp at t + latency.
 
     Parameters
@@ -166,7 +166,7 @@ class TestbedEffects:
 
 
 class TestbedRun(SingleRun):
-    """A :class:`~inertial_dr.sim.loop.SingleRun` with the :class:`TestbedEffects`.
+    """A [`SingleRun`][inertial_dr.sim.loop.SingleRun] with the [`TestbedEffects`][inertial_dr.sim.testbed.TestbedEffects].
 
     Parameters
     ----------
@@ -255,7 +255,7 @@ class TestbedRun(SingleRun):
 
 
 def testbed_run_type(effects: TestbedEffects):
-    """What :func:`~inertial_dr.sim.loop.simulate` takes as ``run_type`` for these effects.
+    """What [`simulate`][inertial_dr.sim.loop.simulate] takes as ``run_type`` for these effects.
 
     Parameters
     ----------

@@ -1,8 +1,8 @@
-"""Stability of the J‡ closed loop: the kinematic loop's closed forms (:mod:`.kinematic`), the
-map table (:mod:`.maps`), the linearised multi-rate loop (:mod:`.linear_loop`) and its
-single-rate approximation (:mod:`.single_rate`), full-loop maps and boundaries
-(:mod:`.dynamic`), validation by simulation (:mod:`.validation`) and the whole analysis
-(:mod:`.analysis`)."""
+"""Stability of the J‡ closed loop: the kinematic loop's closed forms ([`kinematic`][inertial_dr.stability.kinematic]), the
+map table ([`maps`][inertial_dr.stability.maps]), the linearised multi-rate loop ([`linear_loop`][inertial_dr.stability.linear_loop]) and its
+single-rate approximation ([`single_rate`][inertial_dr.stability.single_rate]), full-loop maps and boundaries
+([`dynamic`][inertial_dr.stability.dynamic]), validation by simulation ([`validation`][inertial_dr.stability.validation]) and the whole analysis
+([`analysis`][inertial_dr.stability.analysis])."""
 
 from inertial_dr.stability.analysis import StabilityResults, analyse, save_results
 from inertial_dr.stability.dynamic import boundary_cause, dynamic_boundary, dynamic_map

@@ -122,7 +122,7 @@ def dynamic_boundary(robot: Robot, scenario, axis: str, kc: float = 1.0, *, sign
     step_deg, max_deg : float
         The search grid: 0 to ``max_deg`` in steps of ``step_deg``, degrees.
     method : {"lifted", "single_rate"}
-        As in :func:`dynamic_map`.
+        As in [`dynamic_map`][inertial_dr.stability.dynamic.dynamic_map].
 
     Returns
     -------

@@ -11,7 +11,7 @@ is stable when every eigenvalue λ of M lies in the disc |λ − 1| ≤ 1 (3.11�
 
 Erratum/precision: Eq. 3.19 is only meaningful for |α| < 90°. Its literal value
 2/√(tan²α + 1) = 2|cos α| stays positive beyond 90°, but an eigenvalue with Re λ < 0 lies
-outside the disc for every gain k_c > 0, so :func:`rho` returns 0 there.
+outside the disc for every gain k_c > 0, so [`rho`][inertial_dr.stability.kinematic.rho] returns 0 there.
 """
 
 from __future__ import annotations
@@ -66,7 +66,7 @@ def axis_offset(axis: str, d: float) -> np.ndarray:
     Parameters
     ----------
     axis : str
-        "pan" or "tilt" (:data:`~inertial_dr.bases.cart.CART_ROTATION_AXES`).
+        "pan" or "tilt" ([`CART_ROTATION_AXES`][inertial_dr.bases.cart.CART_ROTATION_AXES]).
     d : float
         Offset, rad.
 
@@ -186,7 +186,7 @@ def closed_loop_system(M, dt: float = T_LAW_S) -> control.StateSpace:
     Parameters
     ----------
     M : array_like, shape (6, 6)
-        M_{k,k−1} (:func:`closed_loop_matrix`).
+        M_{k,k−1} ([`closed_loop_matrix`][inertial_dr.stability.kinematic.closed_loop_matrix]).
     dt : float
         Sample period, s (default: the law period).
 
@@ -330,7 +330,7 @@ def choose_gain(robot: Robot, eta0, delta_max) -> GainChoice:
 
 def check_gain(Kc, robot: Robot, eta0, delta_max) -> bool:
     """True if K_c meets Eq. 3.36 for disturbances up to δ̄; otherwise warn
-    (:class:`UnstableGainWarning`, with the bound) and return False.
+    ([`UnstableGainWarning`][inertial_dr.core.errors.UnstableGainWarning], with the bound) and return False.
 
     Parameters
     ----------
@@ -348,7 +348,7 @@ def check_gain(Kc, robot: Robot, eta0, delta_max) -> bool:
     Raises
     ------
     ConfigurationError
-        ``Kc`` is not a valid gain (:func:`~inertial_dr.control.laws.check_gain_matrix`).
+        ``Kc`` is not a valid gain ([`check_gain_matrix`][inertial_dr.control.laws.base.check_gain_matrix]).
     """
     Kc = check_gain_matrix(Kc)
     choice = choose_gain(robot, eta0, delta_max)

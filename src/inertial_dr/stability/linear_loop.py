@@ -1,13 +1,13 @@
 """The linearised sampled-data loop, built from the simulation's own parts.
 
-Linearisation of the loop that :func:`inertial_dr.sim.simulate` runs: the plant (Pinocchio's
+Linearisation of the loop that [`inertial_dr.sim.simulate`][inertial_dr.sim.loop.simulate] runs: the plant (Pinocchio's
 analytic ABA derivatives, sampled with zero-order hold by python-control), the joint servo's
-PID recurrence (:func:`~inertial_dr.control.servo.pid_step`, the very function the simulation
+PID recurrence ([`pid_step`][inertial_dr.control.servo.pid_step], the very function the simulation
 calls, applied to deviation states), its model-based torque (diag M and g, differentiated), the
 end-point sensor with its delay line (``SensorModel.delay_samples``), the law's linearisation
-(:meth:`~inertial_dr.control.laws.BoundLaw.linearization`) and the setpoint ramp
-(:meth:`~inertial_dr.control.interpolation.LinearInterpolator.blend`), on the scenario's
-:class:`~inertial_dr.sim.schedule.Schedule` event pattern, about the equilibrium where the base
+([`linearization`][inertial_dr.control.laws.base.BoundLaw.linearization]) and the setpoint ramp
+([`blend`][inertial_dr.control.interpolation.LinearInterpolator.blend]), on the scenario's
+[`Schedule`][inertial_dr.sim.schedule.Schedule] event pattern, about the equilibrium where the base
 sits at η0 + δ and the tool at its desired pose.
 
 Multi-rate handling: exact lifting. The loop is periodic with the schedule's hyperperiod
@@ -117,7 +117,7 @@ def equilibrium_arm_pose(robot: Robot, eta, theta_start, T_0_E_desired, *, tol: 
 @dataclass(frozen=True, eq=False)
 class LinearLoop:
     """The linearised sampled-data loop at one base offset δ (see the module note); made by
-    :func:`linearize_loop`.
+    [`linearize_loop`][inertial_dr.stability.linear_loop.linearize_loop].
 
     Stacked state (deviations from the equilibrium): Q, V plant (tangent, nv each); TAU torques
     held since the last servo tick; SP, SF, SI the joint servo's previous sample, filtered
@@ -135,7 +135,7 @@ class LinearLoop:
     tau_eq : numpy.ndarray, shape (nv,)
         g(q_eq), N·m (N).
     plant : control.StateSpace
-        The continuous plant, 2 nv states (:func:`linearize_plant`).
+        The continuous plant, 2 nv states ([`linearize_plant`][inertial_dr.stability.linear_loop.linearize_plant]).
     J_pose : numpy.ndarray, shape (6, nv)
         d[p; φ] of the tool in the world per dq (the sensor).
     G1 : numpy.ndarray, shape (n_arm, 6)
@@ -298,7 +298,7 @@ class LinearLoop:
         Parameters
         ----------
         z0 : array_like, shape (n_states,)
-            Initial deviation (:meth:`initial_deviation`).
+            Initial deviation ([`initial_deviation`][inertial_dr.stability.linear_loop.LinearLoop.initial_deviation]).
         kc : float
             Scalar gain.
         n_hyperperiods : int
@@ -395,7 +395,7 @@ def linearize_loop(robot: Robot, scenario: Scenario, delta, *, servo_gain: float
     ----------
     robot : Robot
     scenario : Scenario
-        Its law (K_c is not used: the loop is linear in k_c, see :meth:`LinearLoop.radius`),
+        Its law (K_c is not used: the loop is linear in k_c, see [`LinearLoop.radius`][inertial_dr.stability.linear_loop.LinearLoop.radius]),
         base η0, start pose, gains, schedule and sensor delay.
     delta : array_like, shape (3,)
         The base offset, [track m, pan rad, tilt rad].

@@ -37,7 +37,7 @@ class StabilityMap:
         Servo gain scale.
     spectral_radius : numpy.ndarray, shape (N,)
         Per J‡ period (for the dynamic loop: the per-period equivalent of the lifted
-        monodromy matrix, see :func:`inertial_dr.stability.dynamic.dynamic_map`); NaN where
+        monodromy matrix, see [`inertial_dr.stability.dynamic.dynamic_map`][inertial_dr.stability.dynamic.dynamic_map]); NaN where
         there is no equilibrium.
     stable : numpy.ndarray of bool, shape (N,)
     """
@@ -86,7 +86,7 @@ class StabilityMap:
         return kc, dd, radius
 
     def csv_text(self) -> str:
-        """The map as CSV, a header of :attr:`COLUMNS` and one line per row.
+        """The map as CSV, a header of [`COLUMNS`][inertial_dr.stability.maps.StabilityMap.COLUMNS] and one line per row.
 
         Returns
         -------
@@ -98,7 +98,7 @@ class StabilityMap:
         return "\n".join(lines) + "\n"
 
     def save_csv(self, path):
-        """Write :meth:`csv_text` to ``path`` atomically.
+        """Write [`csv_text`][inertial_dr.stability.maps.StabilityMap.csv_text] to ``path`` atomically.
 
         Parameters
         ----------
@@ -182,7 +182,7 @@ def stable_kc_range(smap: StabilityMap, axis: str, delta_deg: float) -> list[flo
 
 def first_crossing(radius_of, grid, *, xtol: float = 1e-6) -> float:
     """The smallest x on ``grid`` where ``radius_of(x)`` stops being stable (reaches
-    :data:`STABLE_BELOW`), refined by bisection in the bracketing cell.
+    [`STABLE_BELOW`][inertial_dr.stability.maps.STABLE_BELOW]), refined by bisection in the bracketing cell.
 
     Parameters
     ----------

@@ -85,7 +85,7 @@ def single_rate_loop(loop: LinearLoop, kc: float, period_s: float | None = None)
 
 
 def single_rate_radius(loop: LinearLoop, kc, period_s: float | None = None) -> np.ndarray:
-    """Spectral radius of :func:`single_rate_loop` for each k_c, converted to one law period.
+    """Spectral radius of [`single_rate_loop`][inertial_dr.stability.single_rate.single_rate_loop] for each k_c, converted to one law period.
 
     The closed-loop matrix is affine in k_c (the law has no feedthrough), so two
     interconnections give A(k_c) = A(0) + k_c (A(1) − A(0)) and one batched eig does the rest.

@@ -21,7 +21,7 @@ from inertial_dr.stability.maps import STABLE_BELOW
 VALIDATION_DURATION_S = 10.0
 VALIDATION_RAMP_S = 2.0
 
-#: Classification of a nonlinear run (see :func:`classify_run`).
+#: Classification of a nonlinear run (see [`classify_run`][inertial_dr.stability.validation.classify_run]).
 CLASSIFICATION_RULE = (
     "a run converged if simulate() raised no SimulationDivergedError and the end-effector error "
     "E(t) = |p − p_d| + 0.1 m·φ_e has max over the last 20 % of the run at most 0.9 × its max over "
@@ -30,12 +30,12 @@ CLASSIFICATION_RULE = (
 
 
 def classify_run(result=None, error: Exception | None = None) -> tuple[bool, str]:
-    """Classify a run by :data:`CLASSIFICATION_RULE`.
+    """Classify a run by [`CLASSIFICATION_RULE`][inertial_dr.stability.validation.CLASSIFICATION_RULE].
 
     Parameters
     ----------
     result : SimResult, optional
-        The run (:class:`~inertial_dr.sim.result.SimResult`).
+        The run ([`SimResult`][inertial_dr.sim.result.SimResult]).
     error : Exception, optional
         Its divergence, if it diverged.
 
@@ -99,7 +99,7 @@ class ValidationRuns:
     dynamic_radius : numpy.ndarray
         The full loop's spectral radius per law period (NaN: no equilibrium).
     converged : numpy.ndarray of bool
-        The outcome (:func:`classify_run`).
+        The outcome ([`classify_run`][inertial_dr.stability.validation.classify_run]).
     reason : numpy.ndarray of str
         Why.
     """
@@ -137,7 +137,7 @@ class ValidationRuns:
         return float(100.0 * np.mean(pred[m] == self.converged[m])) if np.any(m) else math.nan
 
     def csv_text(self) -> str:
-        """The runs as CSV, a header of :attr:`COLUMNS` and one line per run.
+        """The runs as CSV, a header of [`COLUMNS`][inertial_dr.stability.validation.ValidationRuns.COLUMNS] and one line per run.
 
         Returns
         -------
@@ -156,7 +156,7 @@ BATCH = 10
 
 def validate_by_simulation(robot: Robot, scenario, points, *, duration_s: float = VALIDATION_DURATION_S,
                            ramp_s: float = VALIDATION_RAMP_S, progress=None) -> ValidationRuns:
-    """Simulate each (axis, δ, k_c) of ``points`` (in lockstep batches of :data:`BATCH`,
+    """Simulate each (axis, δ, k_c) of ``points`` (in lockstep batches of [`BATCH`][inertial_dr.stability.validation.BATCH],
     ``simulate_batch``) and classify it.
 
     The platform offset is ramped in smoothly over ``ramp_s`` (a raised cosine) and then held,

@@ -275,11 +275,11 @@ def compare(robot: str = "cart_puma", laws=None, cases=None, *, quick: bool = Fa
     Parameters
     ----------
     robot : str
-        What :func:`~inertial_dr.robots.load_robot` loads (the sweeps need the cart + PUMA).
+        What [`load_robot`][inertial_dr.robots.loading.load_robot] loads (the sweeps need the cart + PUMA).
     laws : sequence of str, optional
         Law names (default ``DEFAULT_LAWS``).
     cases : sequence of str, optional
-        Case names of :func:`~inertial_dr.studies.compare_cases.compare_cases` (default all).
+        Case names of [`compare_cases`][inertial_dr.studies.compare_cases.compare_cases] (default all).
     quick : bool
         Short runs and coarse sweeps.
     with_variants : bool

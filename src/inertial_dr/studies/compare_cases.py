@@ -1,6 +1,6 @@
 """The cases ``inertial-dr compare`` runs every law on.
 
-* the report's Chapter 5 cases (:func:`~inertial_dr.studies.cirsse130.cases.chapter5_cases`),
+* the report's Chapter 5 cases ([`chapter5_cases`][inertial_dr.studies.cirsse130.cases.chapter5_cases]),
   each also run without rejection as the baseline of A_MSE and efficiency;
 * a joint-limit case: the arm's first joint starts 10° inside its lower limit (−150° on the
   PUMA, limit −160°) and a +20° pan step asks it to turn −20°, past the limit;

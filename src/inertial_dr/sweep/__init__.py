@@ -11,11 +11,11 @@ on a fresh worker (``max_retries``) and otherwise reported as ``lost``; when no 
 for ``stall_timeout_s`` (default 600 s), or a Dask cluster has no worker for
 ``connect_timeout_s`` (default 30 s), the unfinished runs are reported as ``lost``. Local
 workers die with the sweep's process (even on SIGKILL); SIGTERM and Ctrl-C stop them and
-raise :class:`SweepInterrupted` with the table so far. With ``journal=PATH`` each row is
-appended to PATH as it finishes (JSON lines, :func:`read_journal`).
+raise [`SweepInterrupted`][inertial_dr.sweep.interrupt.SweepInterrupted] with the table so far. With ``journal=PATH`` each row is
+appended to PATH as it finishes (JSON lines, [`read_journal`][inertial_dr.sweep.progress.read_journal]).
 
-Build grids with :func:`grid` (a Cartesian product over Scenario fields) and
-:func:`sine_disturbances` / :func:`seeded` for the disturbance and random-seed axes.
+Build grids with [`grid`][inertial_dr.sweep.grids.grid] (a Cartesian product over Scenario fields) and
+[`sine_disturbances`][inertial_dr.sweep.grids.sine_disturbances] / [`seeded`][inertial_dr.sweep.grids.seeded] for the disturbance and random-seed axes.
 """
 
 from __future__ import annotations
@@ -61,12 +61,12 @@ def sweep(
     journal: str | Path | None = None,
     batch_size: int = BATCH_SIZE,
 ) -> SweepTable:
-    """Run every scenario and gather one :class:`SweepTable` (rows in the input order).
+    """Run every scenario and gather one [`SweepTable`][inertial_dr.sweep.table.SweepTable] (rows in the input order).
 
     Parameters
     ----------
     scenarios : sequence of Scenario
-        The runs (e.g. from :func:`grid`).
+        The runs (e.g. from [`grid`][inertial_dr.sweep.grids.grid]).
     executor : None, Executor, dask.distributed.Client or str
         None: a local process pool of ``workers`` processes (default: the CPU count) that
         die with the sweep's process; a ``concurrent.futures.Executor`` (yours; it is not
@@ -77,7 +77,7 @@ def sweep(
     progress : bool
         Show a progress bar.
     run : callable
-        A picklable top-level function returning a row (default :func:`run_one`).
+        A picklable top-level function returning a row (default [`run_one`][inertial_dr.sweep.runs.run_one]).
     connect_timeout_s : float
         Bounds the wait for a scheduler given by address, for its first worker, and how long
         a Dask sweep goes on with no worker at all before its unfinished runs are ``lost``.
@@ -89,13 +89,13 @@ def sweep(
         times, then reported as ``lost``. Runs on the other workers are not affected.
         A batch (see ``batch_size``) is retried, or lost, as a whole.
     journal : str or Path, optional
-        Append every row here as it finishes (JSON lines, see :func:`read_journal`; the file
+        Append every row here as it finishes (JSON lines, see [`read_journal`][inertial_dr.sweep.progress.read_journal]; the file
         is started afresh), so an interrupted or killed sweep keeps its finished work.
     batch_size : int
         The local pool and Dask send scenarios that share a robot, schedule and duration
-        (:func:`~inertial_dr.sim.batch.batch_key`) as batches of up to this many, each run by
-        :func:`~inertial_dr.sim.batch.simulate_batch` (rows as :func:`run_one`'s, metrics
-        equal to rounding); see :func:`jobs`. 1, or a ``run`` of your own, sends single runs.
+        ([`batch_key`][inertial_dr.sim.batch.batch_key]) as batches of up to this many, each run by
+        [`simulate_batch`][inertial_dr.sim.batch.simulate_batch] (rows as [`run_one`][inertial_dr.sweep.runs.run_one]'s, metrics
+        equal to rounding); see [`jobs`][inertial_dr.sweep.runs.jobs]. 1, or a ``run`` of your own, sends single runs.
 
     Returns
     -------

@@ -1,9 +1,9 @@
 """Sweep grids: lists of scenarios over Scenario fields, law gains, disturbances and seeds.
 
-:func:`grid` is the Cartesian product over Scenario fields and law gains (a rejected
-combination becomes an :class:`InvalidScenario`, a failed row of the sweep);
-:func:`sine_disturbances` and :func:`seeded` build the disturbance and random-seed axes;
-:func:`sine_grid` and :func:`monte_carlo` are the ready-made grids of the command line.
+[`grid`][inertial_dr.sweep.grids.grid] is the Cartesian product over Scenario fields and law gains (a rejected
+combination becomes an [`InvalidScenario`][inertial_dr.sweep.grids.InvalidScenario], a failed row of the sweep);
+[`sine_disturbances`][inertial_dr.sweep.grids.sine_disturbances] and [`seeded`][inertial_dr.sweep.grids.seeded] build the disturbance and random-seed axes;
+[`sine_grid`][inertial_dr.sweep.grids.sine_grid] and [`monte_carlo`][inertial_dr.sweep.grids.monte_carlo] are the ready-made grids of the command line.
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ def grid(base: Scenario, **axes: Sequence) -> list[Scenario | InvalidScenario]:
 
     An axis named after a field of the base's law (``Kc``, ``sigma_min``) varies the law's gain.
     Each scenario is named after its grid point (``base.name[Kc=0.5,disturbance=2]``). A
-    combination that Scenario or the law rejects becomes an :class:`InvalidScenario`, so one bad
+    combination that Scenario or the law rejects becomes an [`InvalidScenario`][inertial_dr.sweep.grids.InvalidScenario], so one bad
     value shows up as a failed row of the sweep instead of stopping it.
     """
     names = {f.name for f in fields(Scenario)}

@@ -1,5 +1,5 @@
 """Stopping a sweep on SIGINT or SIGTERM: the signals raise KeyboardInterrupt while it runs,
-and :class:`SweepInterrupted` carries the table so far."""
+and [`SweepInterrupted`][inertial_dr.sweep.interrupt.SweepInterrupted] carries the table so far."""
 
 from __future__ import annotations
 

@@ -101,7 +101,7 @@ class _LocalWorker:
 
     def assign(self, unit: tuple[int, ...], scenarios: list) -> str:
         """Send a unit of work; returns why it cannot be sent ("" when sent). A worker that died
-        meanwhile shows up as dead in :meth:`receive`, and the unit goes back to the queue."""
+        meanwhile shows up as dead in `receive`, and the unit goes back to the queue."""
         try:
             data = pickle.dumps((unit, scenarios), protocol=pickle.HIGHEST_PROTOCOL)
         except (pickle.PicklingError, TypeError, AttributeError) as exc:

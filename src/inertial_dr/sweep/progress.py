@@ -1,4 +1,4 @@
-"""A running sweep's rows as they finish: the journal (and :func:`read_journal` to read it
+"""A running sweep's rows as they finish: the journal (and [`read_journal`][inertial_dr.sweep.progress.read_journal] to read it
 back), the progress bar and the no-progress clock that every backend polls."""
 
 from __future__ import annotations

@@ -1,8 +1,8 @@
 """A sweep's units of work: one run or one batch of runs, each giving rows of metrics.
 
-:func:`run_one` and :func:`run_batch` never raise for a failed run: a failure is a row with
-its status and message. :func:`jobs` splits a sweep's scenarios into units (batches of
-scenarios that share a :func:`~inertial_dr.sim.batch.batch_key`, or single runs).
+[`run_one`][inertial_dr.sweep.runs.run_one] and [`run_batch`][inertial_dr.sweep.runs.run_batch] never raise for a failed run: a failure is a row with
+its status and message. [`jobs`][inertial_dr.sweep.runs.jobs] splits a sweep's scenarios into units (batches of
+scenarios that share a [`batch_key`][inertial_dr.sim.batch.batch_key], or single runs).
 """
 
 from __future__ import annotations
@@ -51,9 +51,9 @@ def _fill_metrics(row: dict, result) -> None:
 
 
 def run_batch(scenarios: Sequence[Scenario]) -> list[dict]:
-    """Run scenarios that share a :func:`~inertial_dr.sim.batch.batch_key` in one
-    :func:`~inertial_dr.sim.batch.simulate_batch`; never raises for a failed run: one row per
-    scenario, as :func:`run_one` gives it (a diverged member is a ``diverged`` row; the wall
+    """Run scenarios that share a [`batch_key`][inertial_dr.sim.batch.batch_key] in one
+    [`simulate_batch`][inertial_dr.sim.batch.simulate_batch]; never raises for a failed run: one row per
+    scenario, as [`run_one`][inertial_dr.sweep.runs.run_one] gives it (a diverged member is a ``diverged`` row; the wall
     time is the batch's shared out). A batch that cannot be set up (a member the robot refuses)
     runs its members one by one, so each gets its own row and error.
     """
@@ -77,7 +77,7 @@ def run_batch(scenarios: Sequence[Scenario]) -> list[dict]:
 
 
 def run_job(scenarios: Sequence[Scenario], run: Callable[[Scenario], dict] = run_one) -> list[dict]:
-    """The rows of one unit of a sweep's work: a batch (:func:`run_batch`) or one run."""
+    """The rows of one unit of a sweep's work: a batch ([`run_batch`][inertial_dr.sweep.runs.run_batch]) or one run."""
     return run_batch(scenarios) if len(scenarios) > 1 else [run(scenarios[0])]
 
 
@@ -93,7 +93,7 @@ def jobs(scenarios: Sequence, n_workers: int, batch_size: int = BATCH_SIZE) -> l
 
     Scenarios with one batch key are cut into batches of up to ``batch_size``, at least four per
     worker so the workers stay busy to the end and a lost worker costs a small share; batches
-    that would be smaller than :data:`MIN_BATCH`, and invalid grid points, go one by one.
+    that would be smaller than [`MIN_BATCH`][inertial_dr.sweep.runs.MIN_BATCH], and invalid grid points, go one by one.
 
     Parameters
     ----------

@@ -1,8 +1,8 @@
 """Operability maps run as a sweep: one sea-state cell per (law, Hs, Tp, heading), locally or on a
-Dask cluster, with the sweep's progress bar, retries and journal (:func:`inertial_dr.sweep.sweep`).
+Dask cluster, with the sweep's progress bar, retries and journal ([`inertial_dr.sweep.sweep`][inertial_dr.sweep.sweep]).
 
 The cells' scores travel in their rows (``"seastate"``), which the sweep's journal keeps whole;
-:func:`operability_map` reads them back from it in the input order.
+[`operability_map`][inertial_dr.sweep.seastate.operability_map] reads them back from it in the input order.
 """
 
 from __future__ import annotations
@@ -43,7 +43,7 @@ def operability_map(robot: str, laws: Sequence[str], hs_m: Sequence[float], tp_s
     setup : SeaStateSetup
         What every cell shares (duration, sea model, vessel, deck position, tolerance).
     executor : None, Executor, dask.distributed.Client or str
-        As :func:`inertial_dr.sweep.sweep` (None: local processes).
+        As [`inertial_dr.sweep.sweep`][inertial_dr.sweep.sweep] (None: local processes).
     workers : int, optional
         Local worker processes.
     progress : bool
@@ -51,7 +51,7 @@ def operability_map(robot: str, laws: Sequence[str], hs_m: Sequence[float], tp_s
     journal : str or pathlib.Path, optional
         Keep the rows here as they finish (default: a temporary file, removed after).
     stall_timeout_s : float
-        As :func:`inertial_dr.sweep.sweep`.
+        As [`inertial_dr.sweep.sweep`][inertial_dr.sweep.sweep].
 
     Returns
     -------

@@ -1,4 +1,4 @@
-"""The sweep's result: :class:`SweepTable`, one row per scenario, and its text, CSV, JSON
+"""The sweep's result: [`SweepTable`][inertial_dr.sweep.table.SweepTable], one row per scenario, and its text, CSV, JSON
 and pandas outputs."""
 
 from __future__ import annotations
@@ -99,7 +99,7 @@ class SweepTable:
         return cols
 
     def to_dataframe(self):
-        """The table as a pandas DataFrame (:meth:`columns`).
+        """The table as a pandas DataFrame ([`columns`][inertial_dr.sweep.table.SweepTable.columns]).
 
         Raises
         ------
@@ -109,7 +109,7 @@ class SweepTable:
         return dataframe(self.columns())
 
     def to_csv(self, path: str | Path) -> Path:
-        """Write :meth:`columns` as CSV (atomically), the provenance as '#' lines above the header."""
+        """Write [`columns`][inertial_dr.sweep.table.SweepTable.columns] as CSV (atomically), the provenance as '#' lines above the header."""
         cols = self.columns()
         buf = io.StringIO()
         for line in provenance_comment_lines(provenance()):

@@ -1,4 +1,4 @@
-"""Kinematic laws behind one interface (:class:`KinematicLaw`), selectable by name."""
+"""Kinematic laws behind one interface ([`KinematicLaw`][inertial_dr.control.laws.base.KinematicLaw]), selectable by name."""
 
 from inertial_dr.control.laws.base import DEFAULT_SIGMA_MIN, BoundLaw, KinematicLaw, check_gain_matrix
 from inertial_dr.control.laws.clamped import ClampedLaw
@@ -27,7 +27,7 @@ def law_by_name(name: str, **gains) -> KinematicLaw | None:
     Parameters
     ----------
     name : str
-        A key of :data:`LAWS`, or ``"none"``: no law (the arm holds its setpoint).
+        A key of [`LAWS`][inertial_dr.control.laws.LAWS], or ``"none"``: no law (the arm holds its setpoint).
     **gains
         The law's fields (``Kc``, ``sigma_min``, ...).
 
@@ -60,7 +60,7 @@ def default_law(robot, **gains) -> KinematicLaw:
     Returns
     -------
     KinematicLaw
-        A :class:`JddagLaw` or a :class:`JdaggerLaw`.
+        A [`JddagLaw`][inertial_dr.control.laws.jddag.JddagLaw] or a [`JdaggerLaw`][inertial_dr.control.laws.jdagger.JdaggerLaw].
     """
     spherical = robot.wrist is not None and robot.wrist.spherical
     return (JddagLaw if spherical else JdaggerLaw)(**gains)

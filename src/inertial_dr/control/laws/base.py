@@ -8,7 +8,7 @@ where m is the mount frame, J⁻ is the law's inverse of the arm Jacobian in mou
 the tool, and the inertial error ⁰u_d − ⁰u_k is [p_d − p; vee(R_d Rᵀ)] (Eq. 3.37–3.40). The law
 sees only the arm encoders, the *nominal* base configuration and the measured tool pose, never
 the true base. G(θ) is also the law's linearisation (e* = 0 at equilibrium, so the derivative of
-G drops out): the stability analysis takes it from :meth:`BoundLaw.linearization`.
+G drops out): the stability analysis takes it from [`BoundLaw.linearization`][inertial_dr.control.laws.base.BoundLaw.linearization].
 """
 
 from __future__ import annotations
@@ -32,8 +32,8 @@ from inertial_dr.robots import Robot
 DEFAULT_SIGMA_MIN = 0.1
 #: Which Jacobian of the arm a bound law inverts: ``"fixed"`` (the base holds still while the arm
 #: moves: the arm columns of the frame Jacobian) or ``"generalized"`` (a free-floating base at zero
-#: momentum: J*, :mod:`inertial_dr.kinematics.generalized_jacobian`). The loop picks it from the
-#: base's motion (:meth:`BoundLaw.use_jacobian`).
+#: momentum: J*, [`inertial_dr.kinematics.generalized_jacobian`][inertial_dr.kinematics.generalized_jacobian]). The loop picks it from the
+#: base's motion ([`BoundLaw.use_jacobian`][inertial_dr.control.laws.base.BoundLaw.use_jacobian]).
 JACOBIANS = ("fixed", "generalized")
 
 
@@ -164,7 +164,7 @@ class BoundLaw(ABC):
         ``q_nominal`` is not a finite vector of shape (nq,).
     """
 
-    #: whether :meth:`use_jacobian` may switch this law to J* (laws built on :meth:`frame_jacobian`)
+    #: whether [`use_jacobian`][inertial_dr.control.laws.base.BoundLaw.use_jacobian] may switch this law to J* (laws built on [`frame_jacobian`][inertial_dr.control.laws.base.BoundLaw.frame_jacobian])
     takes_generalized_jacobian: ClassVar[bool] = False
 
     def __init__(self, law: KinematicLaw, robot: Robot, q_nominal, T_0_E_desired):
@@ -189,8 +189,8 @@ class BoundLaw(ABC):
         self._base_map = None  # −A_b⁻¹ A_m at the last (η0, θ), for the generalized Jacobian
 
     def use_jacobian(self, kind: str) -> None:
-        """Invert the fixed-base or the generalized Jacobian (see :data:`JACOBIANS`). Laws that
-        only invert a frame Jacobian (:meth:`frame_jacobian`) take either; others refuse
+        """Invert the fixed-base or the generalized Jacobian (see [`JACOBIANS`][inertial_dr.control.laws.base.JACOBIANS]). Laws that
+        only invert a frame Jacobian ([`frame_jacobian`][inertial_dr.control.laws.base.BoundLaw.frame_jacobian]) take either; others refuse
         ``"generalized"``.
 
         Parameters
@@ -225,7 +225,7 @@ class BoundLaw(ABC):
         return d
 
     def frame_jacobian(self, frame_id: int) -> np.ndarray:
-        """The arm's Jacobian of a frame at the last :meth:`_kinematics_at`, world-aligned at the
+        """The arm's Jacobian of a frame at the last `_kinematics_at`, world-aligned at the
         frame: the arm columns of the frame Jacobian, or J* for ``jacobian == "generalized"``.
 
         Parameters
@@ -276,7 +276,7 @@ class BoundLaw(ABC):
     @classmethod
     def delta_theta_batch(cls, laws: "list[BoundLaw]", theta: np.ndarray, T_0_E: np.ndarray) -> np.ndarray:
         """Δθ_d of N bound laws of this class at once (a batch of runs); each row is what that
-        law's :meth:`delta_theta` gives. This default evaluates them in turn; laws with a
+        law's [`delta_theta`][inertial_dr.control.laws.base.BoundLaw.delta_theta] gives. This default evaluates them in turn; laws with a
         vectorised form override it.
 
         Parameters

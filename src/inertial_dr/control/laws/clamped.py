@@ -1,7 +1,7 @@
 """Eq. 3.6 with J† and joint clamping: the simpler joint-limit variant (no QP).
 
 The J† step is computed; every joint it would carry past its bound (position limits shrunk by a
-margin, the target's speed limit over the law period, as :class:`~.limits.StepBounds`) is clamped onto that
+margin, the target's speed limit over the law period, as [`StepBounds`][inertial_dr.control.laws.limits.StepBounds]) is clamped onto that
 bound and its column removed; the remaining error e − J_c Δθ_c is re-solved with J† of the
 remaining columns, until no free joint leaves its bounds (at most n_arm rounds). This is the
 clamping loop of Baerlocher & Boulic's task-priority IK; with a square arm Jacobian a weighted
@@ -63,9 +63,9 @@ class ClampedLaw(KinematicLaw):
     Parameters
     ----------
     Kc, sigma_min
-        As :class:`KinematicLaw`.
+        As [`KinematicLaw`][inertial_dr.control.laws.base.KinematicLaw].
     margin_rad, period_s, velocity_scale
-        As :class:`~inertial_dr.control.laws.qp.QpLaw`.
+        As [`QpLaw`][inertial_dr.control.laws.qp.QpLaw].
     """
 
     margin_rad: float = float(np.radians(2.0))
@@ -88,14 +88,14 @@ class ClampedLaw(KinematicLaw):
 
 
 class BoundClamped(MountJacobianLaw):
-    """:class:`ClampedLaw` bound to a robot (made by its ``bind``). It keeps
+    """[`ClampedLaw`][inertial_dr.control.laws.clamped.ClampedLaw] bound to a robot (made by its ``bind``). It keeps
     the previous target for the speed bounds, so one bound law serves one run.
 
     Parameters
     ----------
     law : ClampedLaw
     robot, q_nominal, T_0_E_desired
-        As :class:`~inertial_dr.control.laws.base.BoundLaw`.
+        As [`BoundLaw`][inertial_dr.control.laws.base.BoundLaw].
     """
 
     def __init__(self, law, robot, q_nominal, T_0_E_desired):
@@ -117,7 +117,7 @@ class BoundClamped(MountJacobianLaw):
         return pseudo_inverse(self.mount_jacobian(theta), self.sigma_min)
 
     def delta_theta(self, theta, T_0_E):
-        """The J† step with joints clamped to their bounds (:func:`clamped_step`); the target
+        """The J† step with joints clamped to their bounds ([`clamped_step`][inertial_dr.control.laws.clamped.clamped_step]); the target
         θ + Δθ is committed to the bounds.
 
         Parameters

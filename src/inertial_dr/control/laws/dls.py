@@ -49,7 +49,7 @@ class DlsLaw(KinematicLaw):
     Parameters
     ----------
     Kc, sigma_min
-        As :class:`KinematicLaw` (σ_min is not used).
+        As [`KinematicLaw`][inertial_dr.control.laws.base.KinematicLaw] (σ_min is not used).
     damping : float
         λ ≥ 0 (units of J's singular values: m/rad for the position rows, 1 for rotation).
     """
@@ -69,13 +69,13 @@ class DlsLaw(KinematicLaw):
 
 
 class BoundDls(MountJacobianLaw):
-    """:class:`DlsLaw` bound to a robot (made by its ``bind``).
+    """[`DlsLaw`][inertial_dr.control.laws.dls.DlsLaw] bound to a robot (made by its ``bind``).
 
     Parameters
     ----------
     law : DlsLaw
     robot, q_nominal, T_0_E_desired
-        As :class:`~inertial_dr.control.laws.base.BoundLaw`.
+        As [`BoundLaw`][inertial_dr.control.laws.base.BoundLaw].
     """
 
     def jacobian_inverse(self, theta):

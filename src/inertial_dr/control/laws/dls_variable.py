@@ -53,7 +53,7 @@ class VariableDlsLaw(KinematicLaw):
     Parameters
     ----------
     Kc, sigma_min
-        As :class:`KinematicLaw` (σ_min is not used).
+        As [`KinematicLaw`][inertial_dr.control.laws.base.KinematicLaw] (σ_min is not used).
     epsilon : float
         Width of the damped region ε > 0 (σₙ below it is damped).
     damping_max : float
@@ -77,13 +77,13 @@ class VariableDlsLaw(KinematicLaw):
 
 
 class BoundVariableDls(MountJacobianLaw):
-    """:class:`VariableDlsLaw` bound to a robot (made by its ``bind``).
+    """[`VariableDlsLaw`][inertial_dr.control.laws.dls_variable.VariableDlsLaw] bound to a robot (made by its ``bind``).
 
     Parameters
     ----------
     law : VariableDlsLaw
     robot, q_nominal, T_0_E_desired
-        As :class:`~inertial_dr.control.laws.base.BoundLaw`.
+        As [`BoundLaw`][inertial_dr.control.laws.base.BoundLaw].
     """
 
     def jacobian_inverse(self, theta):

@@ -85,14 +85,14 @@ class FeedforwardLaw(KinematicLaw):
 
 
 class BoundFeedforward(BoundLaw):
-    """:class:`FeedforwardLaw` bound to a robot (made by its ``bind``), its feedback law bound
+    """[`FeedforwardLaw`][inertial_dr.control.laws.feedforward.FeedforwardLaw] bound to a robot (made by its ``bind``), its feedback law bound
     alongside.
 
     Parameters
     ----------
     law : FeedforwardLaw
     robot, q_nominal, T_0_E_desired
-        As :class:`~inertial_dr.control.laws.base.BoundLaw`.
+        As [`BoundLaw`][inertial_dr.control.laws.base.BoundLaw].
     """
 
     def __init__(self, law, robot, q_nominal, T_0_E_desired):
@@ -154,7 +154,7 @@ class BoundFeedforward(BoundLaw):
         return -self.law.horizon_s * (self.feedback.linearization(theta) @ twist)
 
     def delta_theta(self, theta, T_0_E, base_velocity=None):
-        """The feedback law's Δθ_d plus :meth:`feedforward` when the base rate is given.
+        """The feedback law's Δθ_d plus [`feedforward`][inertial_dr.control.laws.feedforward.BoundFeedforward.feedforward] when the base rate is given.
 
         Parameters
         ----------

@@ -14,7 +14,7 @@ error is corrected in one period; the rotation part uses the rotation vector log
 skew part of Eq. 3.40) so that with K_c = I it lands exactly. To first order in e it equals
 J⁺ e: its linearisation is the plain pseudoinverse (``sigma_min`` unused). Pink's QP
 differential IK was the alternative; plain CLIK needs no extra dependency, and joint limits are
-the QP law's job (:mod:`inertial_dr.control.laws.qp`).
+the QP law's job ([`inertial_dr.control.laws.qp`][inertial_dr.control.laws.qp]).
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ class IkLaw(KinematicLaw):
     Parameters
     ----------
     Kc, sigma_min
-        As :class:`KinematicLaw` (σ_min is not used).
+        As [`KinematicLaw`][inertial_dr.control.laws.base.KinematicLaw] (σ_min is not used).
     damping : float
         λ of the damped Newton steps (keeps the iterations bounded near singularities).
     max_iterations : int
@@ -70,14 +70,14 @@ class IkLaw(KinematicLaw):
 
 
 class BoundIk(MountJacobianLaw):
-    """:class:`IkLaw` bound to a robot (made by its ``bind``). ``converged``
+    """[`IkLaw`][inertial_dr.control.laws.ik.IkLaw] bound to a robot (made by its ``bind``). ``converged``
     says whether the last call met the tolerance; ``failures`` counts the calls that did not.
 
     Parameters
     ----------
     law : IkLaw
     robot, q_nominal, T_0_E_desired
-        As :class:`~inertial_dr.control.laws.base.BoundLaw`.
+        As [`BoundLaw`][inertial_dr.control.laws.base.BoundLaw].
     """
 
     # Its Newton iterations solve the pose on the nominal base's kinematics, which a free bus does
@@ -126,7 +126,7 @@ class BoundIk(MountJacobianLaw):
         return out
 
     def delta_theta(self, theta, T_0_E):
-        """θ_d ⊖ θ, θ_d from damped Newton iterations (CLIK) from θ to :meth:`target_pose`; sets
+        """θ_d ⊖ θ, θ_d from damped Newton iterations (CLIK) from θ to [`target_pose`][inertial_dr.control.laws.ik.BoundIk.target_pose]; sets
         ``converged`` and counts a miss of the tolerance in ``failures``.
 
         Parameters

@@ -23,7 +23,7 @@ class JdaggerLaw(KinematicLaw):
     Parameters
     ----------
     Kc, sigma_min
-        As :class:`~inertial_dr.control.laws.base.KinematicLaw`.
+        As [`KinematicLaw`][inertial_dr.control.laws.base.KinematicLaw].
     """
 
     name: ClassVar[str] = "jdagger"
@@ -33,13 +33,13 @@ class JdaggerLaw(KinematicLaw):
 
 
 class BoundJdagger(MountJacobianLaw):
-    """:class:`JdaggerLaw` bound to a robot (made by its ``bind``).
+    """[`JdaggerLaw`][inertial_dr.control.laws.jdagger.JdaggerLaw] bound to a robot (made by its ``bind``).
 
     Parameters
     ----------
     law : JdaggerLaw
     robot, q_nominal, T_0_E_desired
-        As :class:`~inertial_dr.control.laws.base.BoundLaw`.
+        As [`BoundLaw`][inertial_dr.control.laws.base.BoundLaw].
     """
 
     def jacobian_inverse(self, theta):

@@ -5,9 +5,9 @@ J‡ is computed where the arm Jacobian is block lower-triangular, about the wri
 coordinates of the forearm (the report's ⁶J_{3,9}), then moved to the tool and to mount
 coordinates (Section 2.4.3): ᵐJ‡_{m,E} = ᶠJ‡_{m,w} (ᶠΦ_{w,E})⁻¹ ᶠₘR. On a wrist whose axes do
 not meet, the upper-right block is not zero and J‡ does not apply: binding the law raises
-:class:`~inertial_dr.core.errors.NotSphericalWristError` naming J† (``JdaggerLaw``) instead.
+[`NotSphericalWristError`][inertial_dr.core.errors.NotSphericalWristError] naming J† (``JdaggerLaw``) instead.
 
-On a free-floating base (the generalized Jacobian J*, :meth:`BoundLaw.use_jacobian`) the wrist
+On a free-floating base (the generalized Jacobian J*, [`BoundLaw.use_jacobian`][inertial_dr.control.laws.base.BoundLaw.use_jacobian]) the wrist
 joints move the wrist centre through the bus's reaction, so J*'s upper-right block C* is not zero
 even for a spherical wrist. J‡ there is the report's block formula on J*'s blocks B*, D*, E* with
 C* dropped: an approximation of J*'s inverse that is exact as the bus's mass grows (C* → 0), in
@@ -37,7 +37,7 @@ class JddagLaw(KinematicLaw):
     Parameters
     ----------
     Kc, sigma_min
-        As :class:`~inertial_dr.control.laws.base.KinematicLaw`.
+        As [`KinematicLaw`][inertial_dr.control.laws.base.KinematicLaw].
     """
 
     name: ClassVar[str] = "jddag"
@@ -47,14 +47,14 @@ class JddagLaw(KinematicLaw):
 
 
 class BoundJddag(BoundLaw):
-    """:class:`JddagLaw` bound to a robot (made by its ``bind``). With numba
+    """[`JddagLaw`][inertial_dr.control.laws.jddag.JddagLaw] bound to a robot (made by its ``bind``). With numba
     and a 6-joint arm each step is one compiled call.
 
     Parameters
     ----------
     law : JddagLaw
     robot, q_nominal, T_0_E_desired
-        As :class:`~inertial_dr.control.laws.base.BoundLaw`.
+        As [`BoundLaw`][inertial_dr.control.laws.base.BoundLaw].
 
     Raises
     ------
@@ -144,9 +144,9 @@ class BoundJddag(BoundLaw):
 
     @classmethod
     def delta_theta_batch(cls, laws, theta, T_0_E):
-        """As :meth:`BoundLaw.delta_theta_batch`, the law's algebra vectorised over the members
-        (:func:`~inertial_dr.inverses.fast.jddag_law_batch`) when all run the compiled kernel;
-        a member the kernel declines takes its own :meth:`delta_theta`.
+        """As [`BoundLaw.delta_theta_batch`][inertial_dr.control.laws.base.BoundLaw.delta_theta_batch], the law's algebra vectorised over the members
+        ([`jddag_law_batch`][inertial_dr.inverses.fast.jddag_law_batch]) when all run the compiled kernel;
+        a member the kernel declines takes its own [`delta_theta`][inertial_dr.control.laws.jddag.BoundJddag.delta_theta].
 
         Parameters
         ----------

@@ -49,7 +49,7 @@ class StepBounds:
 
     def __call__(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(lower, upper) on Δθ at ``theta`` (n_arm,), each (n_arm,), lower ≤ upper. The first
-        call takes ``theta`` as the previous target; call :meth:`commit` with each target chosen."""
+        call takes ``theta`` as the previous target; call [`commit`][inertial_dr.control.laws.limits.StepBounds.commit] with each target chosen."""
         prev = theta if self.previous_target is None else self.previous_target
         s = self.max_step
         lo, hi = np.clip(self.lower, prev - s, prev + s), np.clip(self.upper, prev - s, prev + s)

@@ -11,12 +11,12 @@ from inertial_dr.kinematics.attitude import inertial_error_unchecked
 
 class MountJacobianLaw(BoundLaw):
     """A bound law whose inverse is computed from ᵐJ_{m,tool}(η0, θ) (6, n_arm): the fixed-base
-    Jacobian, or J* on a free-floating base (:meth:`BoundLaw.use_jacobian`).
+    Jacobian, or J* on a free-floating base ([`BoundLaw.use_jacobian`][inertial_dr.control.laws.base.BoundLaw.use_jacobian]).
 
     Parameters
     ----------
     law, robot, q_nominal, T_0_E_desired
-        As :class:`~inertial_dr.control.laws.base.BoundLaw`.
+        As [`BoundLaw`][inertial_dr.control.laws.base.BoundLaw].
     """
 
     takes_generalized_jacobian = True

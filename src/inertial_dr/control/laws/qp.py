@@ -6,7 +6,7 @@ future-research item 2: "augmenting the kinematic control law with joint limit c
 
 with J = ᵐJ_{m,tool}(η0, θ), e = ᵐ₀R K_c (⁰u_d − ⁰u_k), m the margin kept from each limit,
 v the joint speed limits and T the law period, applied to the target's motion from the previous
-target (:class:`~.limits.StepBounds`). λ regularises
+target ([`StepBounds`][inertial_dr.control.laws.limits.StepBounds]). λ regularises
 the Hessian JᵀJ + λ²I so that it stays positive definite at singularities. Solved by a
 maintained QP solver through qpsolvers (default ProxQP, from proxsuite; install the ``laws``
 extra). Away from the bounds the solution is the damped least-squares step (JᵀJ + λ²I)⁻¹Jᵀ e,
@@ -82,7 +82,7 @@ class QpLaw(KinematicLaw):
     Parameters
     ----------
     Kc, sigma_min
-        As :class:`KinematicLaw` (σ_min is not used).
+        As [`KinematicLaw`][inertial_dr.control.laws.base.KinematicLaw] (σ_min is not used).
     damping : float
         λ > 0 of the regularisation.
     margin_rad : float
@@ -121,14 +121,14 @@ class QpLaw(KinematicLaw):
 
 
 class BoundQp(MountJacobianLaw):
-    """:class:`QpLaw` bound to a robot (made by its ``bind``). It keeps
+    """[`QpLaw`][inertial_dr.control.laws.qp.QpLaw] bound to a robot (made by its ``bind``). It keeps
     the previous target for the speed bounds, so one bound law serves one run.
 
     Parameters
     ----------
     law : QpLaw
     robot, q_nominal, T_0_E_desired
-        As :class:`~inertial_dr.control.laws.base.BoundLaw`.
+        As [`BoundLaw`][inertial_dr.control.laws.base.BoundLaw].
     """
 
     def __init__(self, law, robot, q_nominal, T_0_E_desired):
@@ -152,7 +152,7 @@ class BoundQp(MountJacobianLaw):
         return damped_inverse(self.mount_jacobian(theta), self.law.damping)
 
     def delta_theta(self, theta, T_0_E):
-        """The QP step within the joint bounds, polished on its active set (:func:`polish`); the
+        """The QP step within the joint bounds, polished on its active set ([`polish`][inertial_dr.control.laws.qp.polish]); the
         target θ + Δθ is committed to the bounds.
 
         Parameters

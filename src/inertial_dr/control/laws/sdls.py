@@ -87,7 +87,7 @@ class SdlsLaw(KinematicLaw):
     Parameters
     ----------
     Kc, sigma_min
-        As :class:`KinematicLaw` (σ_min is not used).
+        As [`KinematicLaw`][inertial_dr.control.laws.base.KinematicLaw] (σ_min is not used).
     gamma_max : float
         Largest joint change per law call, rad (Buss & Kim: π/4).
     """
@@ -107,13 +107,13 @@ class SdlsLaw(KinematicLaw):
 
 
 class BoundSdls(MountJacobianLaw):
-    """:class:`SdlsLaw` bound to a robot (made by its ``bind``).
+    """[`SdlsLaw`][inertial_dr.control.laws.sdls.SdlsLaw] bound to a robot (made by its ``bind``).
 
     Parameters
     ----------
     law : SdlsLaw
     robot, q_nominal, T_0_E_desired
-        As :class:`~inertial_dr.control.laws.base.BoundLaw`.
+        As [`BoundLaw`][inertial_dr.control.laws.base.BoundLaw].
     """
 
     def jacobian_inverse(self, theta):
@@ -131,7 +131,7 @@ class BoundSdls(MountJacobianLaw):
         return pseudo_inverse(self.mount_jacobian(theta))
 
     def delta_theta(self, theta, T_0_E):
-        """The SDLS step (:func:`sdls_step`) on ᵐJ_{m,E} and the mount-frame error.
+        """The SDLS step ([`sdls_step`][inertial_dr.control.laws.sdls.sdls_step]) on ᵐJ_{m,E} and the mount-frame error.
 
         Parameters
         ----------

@@ -32,7 +32,7 @@ class TransposeLaw(KinematicLaw):
     Parameters
     ----------
     Kc, sigma_min
-        As :class:`KinematicLaw` (σ_min is not used).
+        As [`KinematicLaw`][inertial_dr.control.laws.base.KinematicLaw] (σ_min is not used).
     alpha : float, optional
         Gain α > 0 (rad per unit of Jᵀe); None: 1/σ_max(ᵐJ)² at the pose the law is bound at.
     """
@@ -53,14 +53,14 @@ class TransposeLaw(KinematicLaw):
 
 
 class BoundTranspose(MountJacobianLaw):
-    """:class:`TransposeLaw` bound to a robot (made by its ``bind``). α is fixed
+    """[`TransposeLaw`][inertial_dr.control.laws.transpose.TransposeLaw] bound to a robot (made by its ``bind``). α is fixed
     at binding: ``law.alpha``, or 1/σ_max² of ᵐJ at the nominal pose.
 
     Parameters
     ----------
     law : TransposeLaw
     robot, q_nominal, T_0_E_desired
-        As :class:`~inertial_dr.control.laws.base.BoundLaw`.
+        As [`BoundLaw`][inertial_dr.control.laws.base.BoundLaw].
     """
 
     def __init__(self, law, robot, q_nominal, T_0_E_desired):

@@ -131,7 +131,7 @@ def loss(values: np.ndarray, names: tuple, cases: tuple, reference: list[dict], 
 
 def calibrate(seed: int = 130, maxiter: int = DEFAULT_MAXITER, popsize: int = DEFAULT_POPSIZE, workers: int = 1,
               names: tuple | None = None, cases: tuple = TRAINING_CASES, overrides: dict | None = None) -> dict:
-    """Fit ``names`` (default :func:`calibrated_names`) on ``cases``.
+    """Fit ``names`` (default [`calibrated_names`][inertial_dr.studies.cirsse130.calibrate.calibrated_names]) on ``cases``.
 
     Parameters
     ----------
@@ -208,7 +208,7 @@ def save_calibration(result: dict, path: str | Path) -> Path:
     Parameters
     ----------
     result : dict
-        :func:`calibrate`'s result.
+        [`calibrate`][inertial_dr.studies.cirsse130.calibrate.calibrate]'s result.
     path : str or Path
 
     Returns

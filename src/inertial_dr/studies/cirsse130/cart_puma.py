@@ -345,7 +345,7 @@ N_PLATFORM = len(PLATFORM_JOINTS)
 def generate_cart_urdf() -> str:
     """The report's 3-DOF cart alone (Table 2.1 rows 1-3 and the platform inertials), as text.
 
-    Any arm is mounted on its frame 3 (``link_3``) by :func:`inertial_dr.robots.mount.mount_on_cart`,
+    Any arm is mounted on its frame 3 (``link_3``) by [`inertial_dr.robots.mount.mount_on_cart`][inertial_dr.robots.mount.mount_on_cart],
     on a pedestal whose height suits the arm; the pedestal is drawn there, not here.
     """
     rows = CART_PUMA_MDH[:N_PLATFORM]

@@ -85,7 +85,7 @@ def well_edges(angle, sigma, sigma_min: float, center: float) -> tuple[float, fl
 
 
 def well_width(angle, sigma, sigma_min: float, center: float) -> float:
-    """Width of the well of :func:`well_edges` (NaN if wider than the sweep, 0 if absent)."""
+    """Width of the well of [`well_edges`][inertial_dr.studies.cirsse130.chapter2.well_edges] (NaN if wider than the sweep, 0 if absent)."""
     lo, hi = well_edges(angle, sigma, sigma_min, center)
     return hi - lo
 
@@ -149,6 +149,6 @@ def norm_sweep(
 
 
 def chapter2_sweeps(robot: Robot | None = None, **kwargs) -> dict[str, NormSweep]:
-    """The three sweeps of Figures 2.2–2.4, keyed by singularity (options as :func:`norm_sweep`)."""
+    """The three sweeps of Figures 2.2–2.4, keyed by singularity (options as [`norm_sweep`][inertial_dr.studies.cirsse130.chapter2.norm_sweep])."""
     robot = load_robot() if robot is None else robot
     return {kind: norm_sweep(robot, kind, **kwargs) for kind in FIGURES}

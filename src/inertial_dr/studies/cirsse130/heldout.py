@@ -170,7 +170,7 @@ def scores_markdown(table: dict[tuple[str, str], GroupScore]) -> list[str]:
     Parameters
     ----------
     table : dict
-        :func:`scores`' result.
+        [`scores`][inertial_dr.studies.cirsse130.heldout.scores]' result.
 
     Returns
     -------

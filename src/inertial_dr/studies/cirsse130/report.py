@@ -163,7 +163,7 @@ def reproduce(out_dir: str | Path, robot: Robot | None = None, cases: list[str] 
     Chapter 5 cases (default: all); ``extra_sections`` are callables ``(out_dir) -> markdown``.
 
     ``plant="testbed"`` runs the cases on the calibrated testbed configuration
-    (:mod:`~inertial_dr.studies.cirsse130.testbed`; metrics.csv holds its rows), and also on the
+    ([`testbed`][inertial_dr.studies.cirsse130.testbed]; metrics.csv holds its rows), and also on the
     ideal plant for REPORT.md's third column, under the metrics' other reading, and, with
     ``ablation``, once per effect switched off."""
     from inertial_dr.core.checks import check_choice

@@ -28,7 +28,7 @@ def report_section(out_dir) -> str:
     Parameters
     ----------
     out_dir : str or Path
-        Folder holding ``stability_summary.json`` and, optionally, the figures of :data:`FIGURES`.
+        Folder holding ``stability_summary.json`` and, optionally, the figures of [`FIGURES`][inertial_dr.studies.cirsse130.stability_section.FIGURES].
 
     Returns
     -------

@@ -2,7 +2,7 @@
 
 Each effect, its source and the range a parameter may take (``PARAMETERS``); ``docs/reproduction.md``
 gives the reasoning. The calibrated values (``inertial-dr calibrate``) are stored in
-``inertial_dr/data/testbed_calibration.json`` and loaded by :func:`testbed_config`.
+``inertial_dr/data/testbed_calibration.json`` and loaded by [`testbed_config`][inertial_dr.studies.cirsse130.testbed.testbed_config].
 
 * **encoders** — PUMA joints: 250-line incremental encoders on the motors read in quadrature
   (1000 counts per motor turn) through the gear ratios G of Armstrong, Khatib & Burdick (1986):
@@ -270,7 +270,7 @@ def run_case(case: X.Case | str, rejection: bool, config: TestbedConfig, robot: 
         With the report's law (True) or none.
     config : TestbedConfig
     robot : Robot, optional
-        The cart + PUMA with its payload (:func:`testbed_robot`); default built from ``config``.
+        The cart + PUMA with its payload ([`testbed_robot`][inertial_dr.studies.cirsse130.testbed.testbed_robot]); default built from ``config``.
     **overrides
         Scenario fields (e.g. ``duration_s``).
 

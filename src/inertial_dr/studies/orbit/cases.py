@@ -15,11 +15,11 @@ force is ``a M`` with M the system's mass.
 * ``thruster``: a thruster on the bus's −y face fires along +x for 0.2 s at a = 0.1 m/s² (an
   impulse that leaves the system drifting and turning);
 * ``reach``: no actuator; the law carries the tool 10 cm along inertial y in 2 s
-  (:mod:`~inertial_dr.studies.orbit.reach`): the bus reacts to the arm, the law compensates, and
+  ([`reach`][inertial_dr.studies.orbit.reach]): the bus reacts to the arm, the law compensates, and
   the tool's error is taken against the moving target.
 
-Each case is a :class:`~inertial_dr.sim.scenario.Scenario` on a
-:class:`~inertial_dr.bases.spacecraft.FreeFloatingBase`, zero gravity, and the actuators stop
+Each case is a [`Scenario`][inertial_dr.sim.scenario.Scenario] on a
+[`FreeFloatingBase`][inertial_dr.bases.spacecraft.FreeFloatingBase], zero gravity, and the actuators stop
 before the run ends so that the momentum drift can be measured on the free tail.
 """
 
@@ -77,7 +77,7 @@ def orbit_scenario(robot: Robot, case: str, law, duration_s: float, law_jacobian
     robot : Robot
         An arm on a spacecraft bus (``load_robot(..., base="spacecraft")`` or ``"microsat"``).
     case : str
-        A key of :data:`CASES`.
+        A key of [`CASES`][inertial_dr.studies.orbit.cases.CASES].
     law : KinematicLaw or None
         None: no rejection.
     duration_s : float

@@ -71,7 +71,7 @@ def planar_robot(p: PlanarFreeFloater = PlanarFreeFloater()) -> Robot:
     Returns
     -------
     Robot
-        Base joint :data:`~inertial_dr.robots.spacecraft.SPACECRAFT_JOINT`, arm joints
+        Base joint [`SPACECRAFT_JOINT`][inertial_dr.robots.spacecraft.SPACECRAFT_JOINT], arm joints
         ``joint_1``, ``joint_2``, tool frame ``tool``.
     """
     model = pin.Model()
@@ -100,7 +100,7 @@ def planar_configuration(robot: Robot, q1: float, q2: float, phi0: float = 0.0) 
     Parameters
     ----------
     robot : Robot
-        :func:`planar_robot`'s.
+        [`planar_robot`][inertial_dr.studies.orbit.planar.planar_robot]'s.
     q1, q2, phi0 : float
         rad.
 

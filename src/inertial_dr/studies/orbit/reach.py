@@ -5,7 +5,7 @@ The loop holds a fixed desired pose, so the motion is a law that wraps another: 
 the inner law's desired pose along the path (``displacement_m`` in inertial coordinates, a
 half-cosine in time over ``duration_s``), the call count times the law period being the time
 (the schedule calls a bound law once a law period from t = 0). The tool's error is then taken
-against the same path (:func:`reach_errors`).
+against the same path ([`reach_errors`][inertial_dr.studies.orbit.reach.reach_errors]).
 """
 
 from __future__ import annotations
@@ -82,7 +82,7 @@ class ReachLaw(KinematicLaw):
         return BoundReach(self, robot, q_nominal, T_0_E_desired)
 
     def describe(self) -> dict:
-        """As :meth:`KinematicLaw.describe`, with the inner law and the path.
+        """As [`KinematicLaw.describe`][inertial_dr.control.laws.base.KinematicLaw.describe], with the inner law and the path.
 
         Returns
         -------
@@ -93,13 +93,13 @@ class ReachLaw(KinematicLaw):
 
 
 class BoundReach(BoundLaw):
-    """:class:`ReachLaw` bound to a robot: the inner law bound, its desired pose moved each call.
+    """[`ReachLaw`][inertial_dr.studies.orbit.reach.ReachLaw] bound to a robot: the inner law bound, its desired pose moved each call.
 
     Parameters
     ----------
     law : ReachLaw
     robot, q_nominal, T_0_E_desired
-        As :class:`~inertial_dr.control.laws.base.BoundLaw`; ``T_0_E_desired`` is the path's start.
+        As [`BoundLaw`][inertial_dr.control.laws.base.BoundLaw]; ``T_0_E_desired`` is the path's start.
     """
 
     takes_generalized_jacobian = True
@@ -110,7 +110,7 @@ class BoundReach(BoundLaw):
         self.calls = 0
 
     def use_jacobian(self, kind: str) -> None:
-        """As :meth:`BoundLaw.use_jacobian`, passed to the inner law.
+        """As [`BoundLaw.use_jacobian`][inertial_dr.control.laws.base.BoundLaw.use_jacobian], passed to the inner law.
 
         Parameters
         ----------

@@ -44,7 +44,7 @@ def space_robot(name: str, bus: str = "microsat", bus_mass_kg: float | None = No
     name : str
         ``"cart_puma"`` (the bundled PUMA on its locked cart) or a catalog arm.
     bus : str
-        A key of :data:`~inertial_dr.robots.spacecraft.BODIES`.
+        A key of [`BODIES`][inertial_dr.robots.spacecraft.BODIES].
     bus_mass_kg : float, optional
         The bus's mass, kg; its inertia that of a uniform box of the bus's size.
 
@@ -166,21 +166,21 @@ def space_study(robot_name: str, law_name: str, case: str, duration_s: float, ou
     law_name : str
         A law name, or ``"auto"`` (J‡ for a spherical wrist, J† otherwise).
     case : str
-        A key of :data:`~inertial_dr.studies.orbit.cases.CASES`.
+        A key of [`CASES`][inertial_dr.studies.orbit.cases.CASES].
     duration_s : float
         s.
     out : str or pathlib.Path
         Output folder.
     bus : str
-        The bus (:data:`~inertial_dr.robots.spacecraft.BODIES`).
+        The bus ([`BODIES`][inertial_dr.robots.spacecraft.BODIES]).
     bus_mass_kg : float, optional
-        Another bus mass (:func:`space_robot`).
+        Another bus mass ([`space_robot`][inertial_dr.studies.orbit.report.space_robot]).
     integrator : {"rk4", "semi_implicit_euler"}
         The runs' integrator.
     kc, sigma_min : float, optional
         The law's gain and threshold (defaults: the law's).
     strength : float
-        Scales the actuators (:func:`~inertial_dr.studies.orbit.cases.orbit_scenario`).
+        Scales the actuators ([`orbit_scenario`][inertial_dr.studies.orbit.cases.orbit_scenario]).
     servo_inertia : {"diagonal", "full"}
         The arm servo's inertia scaling (``"full"`` for arms such as the Panda whose diagonal
         servo is unstable).

@@ -1,11 +1,11 @@
 """The cells of an operability map: one closed-loop run of an arm on the ship's deck per
 (law, Hs, Tp, heading), and the row it scores.
 
-A cell's scenario is the arm at its nominal pose on the deck of :class:`~inertial_dr.bases.ship.ShipBase`
+A cell's scenario is the arm at its nominal pose on the deck of [`ShipBase`][inertial_dr.bases.ship.ShipBase]
 (long-crested JONSWAP seas unless spread, the bundled supply vessel unless another RAO table is
 named), holding its start pose in inertial space with the law, on the report's schedule and servo.
-:func:`run_cell` runs one and never raises for a failed run: its row has a status, as the sweep
-package's rows do, and the scores of :mod:`.metrics` under ``"seastate"``.
+[`run_cell`][inertial_dr.studies.seastate.cells.run_cell] runs one and never raises for a failed run: its row has a status, as the sweep
+package's rows do, and the scores of [`metrics`][inertial_dr.studies.seastate.metrics] under ``"seastate"``.
 """
 
 from __future__ import annotations
@@ -119,7 +119,7 @@ def cell_scenario(robot: Robot, law: str, hs_m: float, tp_s: float, heading_deg:
     Parameters
     ----------
     robot : Robot
-        On the deck (:func:`ship_robot`).
+        On the deck ([`ship_robot`][inertial_dr.studies.seastate.cells.ship_robot]).
     law : str
         A law name (``control.laws.LAWS``), ``"auto"`` (by the wrist) or ``"none"``.
     hs_m, tp_s, heading_deg : float
@@ -152,14 +152,14 @@ def run_cell(scenario: Scenario, tolerance: Tolerance = Tolerance()) -> dict:
     Parameters
     ----------
     scenario : Scenario
-        From :func:`cell_scenario` (its robot named ``ship_<robot>``).
+        From [`cell_scenario`][inertial_dr.studies.seastate.cells.cell_scenario] (its robot named ``ship_<robot>``).
     tolerance : Tolerance
 
     Returns
     -------
     dict
         A sweep row (``status``, ``message``, ``max_error``, ``mse``, ``samples``, ``params``,
-        ``name``, ``wall_s``) and ``"seastate"``: the :class:`~.metrics.SeaStateMetrics` as a dict
+        ``name``, ``wall_s``) and ``"seastate"``: the [`SeaStateMetrics`][inertial_dr.studies.seastate.metrics.SeaStateMetrics] as a dict
         (None when the run could not start).
     """
     t0 = time.perf_counter()

@@ -7,7 +7,7 @@ All over the samples after the base's ramp (the sea at full height):
   its vertical error alone, the heave figure), where "without" is the tool carried by the deck
   with the arm held at its start configuration (the deck's rigid-body transform of the start pose);
 * **A_MSE** per axis (X, Y, Z, φ_e) in both conventions: the report's 20·log10 of the MSE ratio
-  (its Eq. 5.2, :func:`inertial_dr.metrics.a_mse_db`) and the conventional 10·log10;
+  (its Eq. 5.2, [`inertial_dr.metrics.a_mse_db`][inertial_dr.metrics.a_mse_db]) and the conventional 10·log10;
 * the **95th percentiles** of the tool's position error norm and of its angle φ_e;
 * the **fraction of time within tolerance** (both the position and the angle within theirs), over
   the whole post-ramp interval the scenario asked for, so a run that diverged early counts its
@@ -62,7 +62,7 @@ class SeaStateMetrics:
     ----------
     hs_realised_m : float
         4·std of the sea's elevation at the motion centre over the scored interval (the whole
-        interval the run was to cover, sampled every :data:`HS_SAMPLE_S`), m.
+        interval the run was to cover, sampled every [`HS_SAMPLE_S`][inertial_dr.studies.seastate.metrics.HS_SAMPLE_S]), m.
     efficiency_pct, heave_efficiency_pct : float
         1 − RMS_with / RMS_without of the position error norm, and of its Z component, %.
     rms_with_m, rms_without_m : float
@@ -141,7 +141,7 @@ def _efficiency(with_, without) -> float:
 
 def seastate_metrics(robot: Robot, result: SimResult, base, duration_s: float, log_dt_s: float,
                      tolerance: Tolerance = Tolerance()) -> SeaStateMetrics:
-    """Score a run on a :class:`~inertial_dr.bases.ship.ShipBase` (see the module note).
+    """Score a run on a [`ShipBase`][inertial_dr.bases.ship.ShipBase] (see the module note).
 
     Parameters
     ----------

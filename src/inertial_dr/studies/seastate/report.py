@@ -1,5 +1,5 @@
 """The outputs of an operability study: ``operability.csv`` (one row per cell, the columns of
-:data:`COLUMNS`), ``metrics.csv`` (every score of every cell), ``operability.png`` (heat maps of
+[`COLUMNS`][inertial_dr.studies.seastate.report.COLUMNS]), ``metrics.csv`` (every score of every cell), ``operability.png`` (heat maps of
 the time within tolerance) and ``SEASTATE.md`` (the vessel, the RAO source, the maps, the scatter
 table, the yearly operability per law and what limited the arm). Every file is written atomically.
 """
@@ -37,7 +37,7 @@ class Cell:
     robot, law : str
     hs_m, tp_s, heading_deg : float
     row : dict
-        :func:`~inertial_dr.studies.seastate.cells.run_cell`'s row (or a sweep's failure row).
+        [`run_cell`][inertial_dr.studies.seastate.cells.run_cell]'s row (or a sweep's failure row).
     """
 
     robot: str
@@ -76,7 +76,7 @@ def _num(value, scale: float = 1.0, digits: int = 4) -> str:
 
 
 def operability_csv(cells: list[Cell]) -> str:
-    """operability.csv's text (header :data:`COLUMNS`).
+    """operability.csv's text (header [`COLUMNS`][inertial_dr.studies.seastate.report.COLUMNS]).
 
     Parameters
     ----------
@@ -105,7 +105,7 @@ def metrics_csv(cells: list[Cell], prov: dict) -> str:
     ----------
     cells : list of Cell
     prov : dict
-        :func:`~inertial_dr.core.provenance.provenance`.
+        [`provenance`][inertial_dr.core.provenance.provenance].
 
     Returns
     -------

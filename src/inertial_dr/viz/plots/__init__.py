@@ -1,7 +1,7 @@
 """Matplotlib figures. This subpackage is the only place that imports matplotlib;
 nothing else in the library imports it. One module per topic (chapter2, chapter5, stability).
 
-Every plot function returns a :class:`matplotlib.figure.Figure` built without pyplot, so
+Every plot function returns a `matplotlib.figure.Figure` built without pyplot, so
 importing this package leaves matplotlib's backend alone (a notebook's inline plots keep
 working: a returned figure displays as the cell's value) and a script on a machine without
 a display draws and saves figures all the same. Pass ``path`` to also write the figure.
@@ -50,7 +50,7 @@ def finish(fig: Figure, path: str | Path | None) -> Figure:
     fig : matplotlib.figure.Figure
         The finished figure.
     path : str, pathlib.Path or None
-        Where to write it (see :func:`save_figure`), or None to only return it.
+        Where to write it (see [`save_figure`][inertial_dr.viz.plots.save_figure]), or None to only return it.
 
     Returns
     -------

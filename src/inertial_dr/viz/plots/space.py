@@ -58,7 +58,7 @@ def singularity_map(smap, threshold: float = 0.02, path: str | Path | None = Non
     Parameters
     ----------
     smap : SingularityMap
-        From :func:`inertial_dr.studies.orbit.singularities.singularity_map` (read by attribute).
+        From [`inertial_dr.studies.orbit.singularities.singularity_map`][inertial_dr.studies.orbit.singularities.singularity_map] (read by attribute).
     threshold : float
         The σ level that counts as rank loss.
     path : str, pathlib.Path or None, optional

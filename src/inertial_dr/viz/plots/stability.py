@@ -275,7 +275,7 @@ def write_figures(results, out_dir) -> list[Path]:
     Parameters
     ----------
     results : inertial_dr.stability.StabilityResults
-        What :func:`inertial_dr.stability.analyse` returns.
+        What [`inertial_dr.stability.analyse`][inertial_dr.stability.analysis.analyse] returns.
     out_dir : str or pathlib.Path
         Output folder (created if missing).
 

@@ -1,8 +1,8 @@
 """Browser 3-D view of any robot: live, replayed, or exported to one HTML file (meshcat).
 
-The robot is drawn from its visual geometry (:func:`inertial_dr.robots.geometry.load_visual_model`)
+The robot is drawn from its visual geometry ([`inertial_dr.robots.geometry.load_visual_model`][inertial_dr.robots.geometry.load_visual_model])
 through Pinocchio's ``MeshcatVisualizer``; markers follow the robot's frame roles (tool, base),
-see :mod:`inertial_dr.viz.viewer.scene`. Ways to use it::
+see [`inertial_dr.viz.viewer.scene`][inertial_dr.viz.viewer.scene]. Ways to use it::
 
     with Viewer(robot) as viewer:                # a meshcat server on 127.0.0.1
         print(viewer.url)                        # open it in a browser
@@ -16,7 +16,7 @@ see :mod:`inertial_dr.viz.viewer.scene`. Ways to use it::
     result, robot = load_run("run.npz")          # a run saved by `simulate --save`, with its robot
 
 A script ends, and with it the server, as soon as its last line has run. To keep the page up,
-end the script with :meth:`Viewer.wait` (or :meth:`Viewer.serve_forever`), which blocks until
+end the script with [`Viewer.wait`][inertial_dr.viz.viewer.scene.Viewer.wait] (or [`Viewer.serve_forever`][inertial_dr.viz.viewer.scene.Viewer.serve_forever]), which blocks until
 Ctrl-C and then closes the viewer::
 
     from inertial_dr.studies.cirsse130 import cases
@@ -28,12 +28,12 @@ Ctrl-C and then closes the viewer::
         viewer.watch(cases.scenario("step_30deg", duration_s=2.0))
     viewer.serve_forever()                       # until Ctrl-C
 
-The meshcat server runs as a child process (:mod:`~inertial_dr.viz.viewer.server`; started as
+The meshcat server runs as a child process ([`server`][inertial_dr.viz.viewer.server]; started as
 ``python -m inertial_dr.viz.viewer --serve HOST PORT``). Its page listens on ``host``; its command
-channel is always on 127.0.0.1. It ends with :meth:`Viewer.close` (or the ``with`` block,
-:meth:`Viewer.wait`, interpreter exit), and by itself when this process dies, even by SIGKILL.
-Headless-Chromium screenshots of an exported page: :func:`render_png`
-(:mod:`~inertial_dr.viz.viewer.browser`).
+channel is always on 127.0.0.1. It ends with [`Viewer.close`][inertial_dr.viz.viewer.scene.Viewer.close] (or the ``with`` block,
+[`Viewer.wait`][inertial_dr.viz.viewer.scene.Viewer.wait], interpreter exit), and by itself when this process dies, even by SIGKILL.
+Headless-Chromium screenshots of an exported page: [`render_png`][inertial_dr.viz.viewer.browser.render_png]
+([`browser`][inertial_dr.viz.viewer.browser]).
 
 This package is the only part of inertial_dr that imports meshcat.
 """

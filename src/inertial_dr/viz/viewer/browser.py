@@ -1,5 +1,5 @@
-"""Headless Chromium on software WebGL: screenshots of exported pages (:func:`render_png`) and a
-selenium driver for the live page (:func:`chromium`)."""
+"""Headless Chromium on software WebGL: screenshots of exported pages ([`render_png`][inertial_dr.viz.viewer.browser.render_png]) and a
+selenium driver for the live page ([`chromium`][inertial_dr.viz.viewer.browser.chromium])."""
 
 from __future__ import annotations
 
@@ -108,7 +108,7 @@ def render_png(
     Parameters
     ----------
     html_path : path
-        A page written by :meth:`Viewer.save_html` or :func:`export_html`.
+        A page written by [`Viewer.save_html`][inertial_dr.viz.viewer.scene.Viewer.save_html] or [`export_html`][inertial_dr.viz.viewer.scene.export_html].
     times_s : sequence of float
         Seconds of the page's animation (simulated time / speed), one shot each.
     size : (int, int)

@@ -81,7 +81,7 @@ def default_camera(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
     Returns
     -------
     target, position : ndarray, shape (3,)
-        Orbit target and eye (frame 0, m), for :meth:`Viewer.set_camera`.
+        Orbit target and eye (frame 0, m), for [`Viewer.set_camera`][inertial_dr.viz.viewer.scene.Viewer.set_camera].
     """
     centre, size = robot_size(robot)
     R_0_w = frame_pose(robot, robot.nominal_q, robot.roles.world)[:3, :3]

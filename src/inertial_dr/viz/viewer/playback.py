@@ -58,8 +58,8 @@ def check_playback(duration_s: float, speed: float, fps: float, n_samples: int |
     Raises
     ------
     ConfigurationError
-        A rate is not positive, the playback would last longer than :data:`MAX_PLAYBACK_S`, or
-        it would draw more than :data:`MAX_ANIMATION_FRAMES` frames.
+        A rate is not positive, the playback would last longer than [`MAX_PLAYBACK_S`][inertial_dr.viz.viewer.playback.MAX_PLAYBACK_S], or
+        it would draw more than [`MAX_ANIMATION_FRAMES`][inertial_dr.viz.viewer.playback.MAX_ANIMATION_FRAMES] frames.
     """
     speed, fps = check_rate(speed, "speed"), check_rate(fps, "fps")
     duration_s = check_number(duration_s, "duration_s", minimum=0.0)
@@ -88,7 +88,7 @@ def keyframes(t: np.ndarray, speed: float, fps: float) -> tuple[np.ndarray, np.n
     Parameters
     ----------
     t : ndarray, shape (N,)
-        Non-decreasing sample times (s), checked by the caller with :func:`check_playback`.
+        Non-decreasing sample times (s), checked by the caller with [`check_playback`][inertial_dr.viz.viewer.playback.check_playback].
     speed, fps : float
         Playback speed (× real time) and frames per second of playback.
 
@@ -111,13 +111,13 @@ def keyframes(t: np.ndarray, speed: float, fps: float) -> tuple[np.ndarray, np.n
 
 
 class LiveDrawer:
-    """The ``on_log(t, q, T_0_E)`` callback of :meth:`Viewer.live`.
+    """The ``on_log(t, q, T_0_E)`` callback of [`Viewer.live`][inertial_dr.viz.viewer.scene.Viewer.live].
 
     Draws the first sample at or after each multiple of ``speed``/``fps`` s of simulated time
     (counted from the first sample) and returns at once for the others, so a run slows down
     only by the time spent drawing. With ``speed`` given, it also holds the run back to
     ``speed`` × real time (a person can follow it); with ``speed=None`` it never waits.
-    :meth:`flush` draws the last sample if it was skipped.
+    [`flush`][inertial_dr.viz.viewer.playback.LiveDrawer.flush] draws the last sample if it was skipped.
 
     Parameters
     ----------

@@ -136,7 +136,7 @@ class Viewer:
 
     @property
     def closed(self) -> bool:
-        """True once :meth:`close` has run."""
+        """True once [`close`][inertial_dr.viz.viewer.scene.Viewer.close] has run."""
         return not self._finalizer.alive
 
     def _configure_socket(self) -> None:
@@ -216,7 +216,7 @@ class Viewer:
             self.close()
 
     def serve_forever(self) -> None:
-        """:meth:`wait` with no timeout: keep the page up until Ctrl-C, then close the viewer."""
+        """[`wait`][inertial_dr.viz.viewer.scene.Viewer.wait] with no timeout: keep the page up until Ctrl-C, then close the viewer."""
         self.wait(None)
 
     def open(self) -> Viewer:
@@ -316,7 +316,7 @@ class Viewer:
         """Where the tool would be at ``q`` with the arm held at the reference configuration.
 
         The tool position (3,) in frame 0 (m) with the base coordinates of ``q`` and every other
-        coordinate of the reference (see :meth:`reset`).
+        coordinate of the reference (see [`reset`][inertial_dr.viz.viewer.scene.Viewer.reset]).
         """
         held = self._reference.copy()
         held[self.robot.base_q] = np.asarray(q)[self.robot.base_q]
@@ -359,10 +359,10 @@ class Viewer:
     # -- live, replay, animation -------------------------------------------------------
 
     def live(self, desired=None, fps: float = DEFAULT_FPS, speed: float | None = None) -> LiveDrawer:
-        """An ``on_log(t, q, T_0_E)`` callback for ``simulate`` (see :class:`LiveDrawer`).
+        """An ``on_log(t, q, T_0_E)`` callback for ``simulate`` (see [`LiveDrawer`][inertial_dr.viz.viewer.playback.LiveDrawer]).
 
         Draws ``fps`` frames per second of simulated time (per wall-clock second when paced at
-        ``speed``), skipping the samples in between; ``desired`` is shown as in :meth:`reset`.
+        ``speed``), skipping the samples in between; ``desired`` is shown as in [`reset`][inertial_dr.viz.viewer.scene.Viewer.reset].
         """
         self.reset(desired)
         return LiveDrawer(self, fps, speed)
@@ -386,7 +386,7 @@ class Viewer:
         Raises
         ------
         ConfigurationError
-            The paced playback would be too long (see :func:`check_playback`).
+            The paced playback would be too long (see [`check_playback`][inertial_dr.viz.viewer.playback.check_playback]).
         """
         from inertial_dr.sim.loop import initial_configuration, simulate
 
@@ -423,7 +423,7 @@ class Viewer:
         ShapeError
             The result does not fit this viewer's robot.
         ConfigurationError
-            A rate is bad or the playback too long (see :func:`check_playback`).
+            A rate is bad or the playback too long (see [`check_playback`][inertial_dr.viz.viewer.playback.check_playback]).
         """
         t, q, T = check_result(result, self.robot)
         check_playback(t[-1] - t[0], speed, fps, len(t))
@@ -446,7 +446,7 @@ class Viewer:
         """Load ``result`` as a meshcat animation (played and scrubbed in the page).
 
         Frame k of the animation (1/``fps`` s of playback each) shows the last sample at or
-        before ``speed`` × k/``fps`` s (see :func:`keyframes`). The trails are drawn whole.
+        before ``speed`` × k/``fps`` s (see [`keyframes`][inertial_dr.viz.viewer.playback.keyframes]). The trails are drawn whole.
 
         Returns
         -------
@@ -458,7 +458,7 @@ class Viewer:
         ShapeError
             The result does not fit this viewer's robot.
         ConfigurationError
-            A rate is bad or the animation too long (see :func:`check_playback`).
+            A rate is bad or the animation too long (see [`check_playback`][inertial_dr.viz.viewer.playback.check_playback]).
         """
         t, q, T = check_result(result, self.robot)
         check_playback(t[-1] - t[0], speed, fps, len(t))
@@ -483,7 +483,7 @@ class Viewer:
         return self._send(self._vis.static_html)
 
     def save_html(self, path: str | Path) -> Path:
-        """Write :meth:`static_html` to ``path`` atomically; it opens from disk, no server.
+        """Write [`static_html`][inertial_dr.viz.viewer.scene.Viewer.static_html] to ``path`` atomically; it opens from disk, no server.
 
         Returns
         -------

@@ -3,7 +3,7 @@
 The child (``python -m inertial_dr.viz.viewer --serve HOST PORT``) runs meshcat's
 ``ZMQWebSocketBridge``. Its web page listens on ``host``; its zmq command channel is always
 bound to 127.0.0.1 because it accepts unauthenticated scene commands. The child ends with
-:meth:`Server.close`, and also by itself when the parent dies, even by SIGKILL: it watches the
+[`Server.close`][inertial_dr.viz.viewer.server.Server.close], and also by itself when the parent dies, even by SIGKILL: it watches the
 pipe on its stdin.
 
 Hosts: a name or address of this machine; ``""``, ``"0.0.0.0"`` and ``"::"`` mean every
@@ -87,7 +87,7 @@ class Server:
     Parameters
     ----------
     host : str
-        Address the web page listens on (checked with :func:`check_host` by the caller).
+        Address the web page listens on (checked with [`check_host`][inertial_dr.viz.viewer.server.check_host] by the caller).
     port : int or None
         Web port; None takes the first free one from 7000 (meshcat's rule).
 
@@ -128,7 +128,7 @@ class Server:
 
     @property
     def web_url(self) -> str:
-        """The page's URL (see :func:`page_url`)."""
+        """The page's URL (see [`page_url`][inertial_dr.viz.viewer.server.page_url])."""
         return page_url(self.host, self.port)
 
     def _read_startup(self) -> dict[str, str]:
@@ -234,7 +234,7 @@ def serve(host: str, port: int | None) -> int:
 
 
 def main(argv: list[str]) -> int:
-    """``python -m inertial_dr.viz.viewer --serve HOST PORT|''``: run :func:`serve`."""
+    """``python -m inertial_dr.viz.viewer --serve HOST PORT|''``: run [`serve`][inertial_dr.viz.viewer.server.serve]."""
     if len(argv) == 3 and argv[0] == "--serve":
         return serve(argv[1], int(argv[2]) if argv[2] else None)
     print("usage: python -m inertial_dr.viz.viewer --serve HOST PORT|''", file=sys.stderr)

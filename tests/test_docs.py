@@ -8,6 +8,7 @@ import ast
 import importlib
 import importlib.util
 import re
+import sys
 from pathlib import Path
 
 import pytest
@@ -136,3 +137,59 @@ def test_the_examples_hook_splits_percent_cells():
 @pytest.mark.parametrize("heading", INCLUDED)
 def test_included_readme_section_exists(heading):
     assert f"## {heading}" in (ROOT / "README.md").read_text().splitlines()
+
+
+def _tool(name: str):
+    spec = importlib.util.spec_from_file_location(name, DOCS / "tools" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module  # dataclasses look their module up
+    spec.loader.exec_module(module)
+    return module
+
+
+pytest.importorskip("griffe")
+XREFS = _tool("convert_xrefs")
+
+
+def test_no_sphinx_cross_reference_is_left_in_the_package():
+    """mkdocstrings shows ``:func:`x` `` as raw text: after a merge that brings new docstrings,
+    ``python docs/tools/convert_xrefs.py`` rewrites them."""
+    left = [f"{p.relative_to(ROOT)}: {m.group(0)}" for p in sorted(PACKAGE.rglob("*.py"))
+            for m in XREFS.ROLE.finditer(p.read_text(encoding="utf-8"))]
+    assert left == []
+
+
+@pytest.fixture(scope="module")
+def resolver():
+    return XREFS.load_resolver()
+
+
+@pytest.mark.parametrize("role, expected", [
+    (":func:`load_robot`", "[`load_robot`][inertial_dr.robots.loading.load_robot]"),  # imported by the module
+    (":class:`~inertial_dr.sim.plant.RigidBodyPlant`", "[`RigidBodyPlant`][inertial_dr.sim.plant.RigidBodyPlant]"),
+    (":class:`inertial_dr.robots.Robot`", "[`inertial_dr.robots.Robot`][inertial_dr.robots.robot.Robot]"),  # re-export
+    (":mod:`.mount`", "[`mount`][inertial_dr.robots.mount]"),  # relative to the module's package
+    (":func:`~.mount.mount_on_cart`", "[`mount_on_cart`][inertial_dr.robots.mount.mount_on_cart]"),
+    (":meth:`Schedule.walk`", "[`Schedule.walk`][inertial_dr.sim.schedule.Schedule.walk]"),  # unique in the package
+    (":class:`numpy.ndarray`", "`numpy.ndarray`"),  # not the package's: plain text
+    (":func:`_no_such_thing`", "`_no_such_thing`"),
+])
+def test_convert_xrefs_resolves_names_as_sphinx_does(resolver, role, expected):
+    source = f'"""{role}"""\nfrom inertial_dr.robots.loading import load_robot\n'
+    problems = []
+    text, count = XREFS.convert_text(source, "inertial_dr.robots.arms", False, resolver, problems)
+    assert count == 1 and text.split('"""')[1] == expected
+    assert bool(problems) == (not expected.startswith("[")), problems
+
+
+def test_convert_xrefs_uses_the_enclosing_class_for_a_method(resolver):
+    source = "class SimResult:\n    def f(self):\n        \"\"\"See :meth:`save`.\"\"\"\n"
+    text, _ = XREFS.convert_text(source, "inertial_dr.sim.result", False, resolver, [])
+    assert "[`save`][inertial_dr.sim.result.SimResult.save]" in text
+
+
+def test_a_constants_sphinx_comment_is_its_docstring():
+    comments = _tool("sphinx_comments")
+    lines = ["x = 1", "#: The first line,", "#: the second.", "LIMIT = 3", "y = 2  #: trailing", "z = 3"]
+    assert comments.comment_above(lines, 4) == "The first line,\nthe second."
+    assert comments.comment_above(lines, 5) == "trailing" and comments.comment_above(lines, 6) is None

@@ -128,14 +128,12 @@ def scopes(source: str, module: str, is_package: bool) -> list[tuple[int, int, S
     return found
 
 
-def convert_file(path: Path, resolver: Resolver, problems: list[str]) -> tuple[str, int]:
-    """The file's text with its roles rewritten, and how many were rewritten."""
-    source = path.read_text(encoding="utf-8")
+def convert_text(source: str, module: str, is_package: bool, resolver: Resolver, problems: list[str],
+                 label: str = "") -> tuple[str, int]:
+    """``source`` (the text of module ``module``) with its roles rewritten, and how many there were;
+    each role that becomes plain text adds a line to ``problems``."""
     if not ROLE.search(source):
         return source, 0
-    parts = (path.relative_to(SRC).with_suffix("")).parts
-    is_package = parts[-1] == "__init__"
-    module = ".".join(parts[:-1] if is_package else parts)
     classes = scopes(source, module, is_package)
     line_starts = [0] + [m.end() for m in re.finditer("\n", source)]
     count = 0
@@ -156,11 +154,27 @@ def convert_file(path: Path, resolver: Resolver, problems: list[str]) -> tuple[s
         full = resolver.resolve(name, scope)
         if full is None or not resolver.rendered(full):
             why = f"not rendered: {full}" if full else "not the package's, or not found"
-            problems.append(f"{path.relative_to(ROOT)}:{line}: :{role}:`{name}` -> plain text ({why})")
+            problems.append(f"{label}:{line}: :{role}:`{name}` -> plain text ({why})")
             return f"`{shown}`"
         return f"[`{shown}`][{full}]"
 
     return ROLE.sub(replace, source), count
+
+
+def convert_file(path: Path, resolver: Resolver, problems: list[str]) -> tuple[str, int]:
+    """The file's text with its roles rewritten, and how many were rewritten."""
+    parts = (path.relative_to(SRC).with_suffix("")).parts
+    is_package = parts[-1] == "__init__"
+    module = ".".join(parts[:-1] if is_package else parts)
+    return convert_text(path.read_text(encoding="utf-8"), module, is_package, resolver, problems,
+                        str(path.relative_to(ROOT)))
+
+
+def load_resolver() -> Resolver:
+    """A resolver over the package in ``src/``, read statically."""
+    package = griffe.load(PACKAGE, search_paths=[str(SRC)], resolve_aliases=True, resolve_external=False,
+                          extensions=griffe.load_extensions(SphinxComments))
+    return Resolver(package)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -168,9 +182,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--check", action="store_true", help="rewrite nothing; exit 1 if any role is left")
     parser.add_argument("paths", nargs="*", type=Path, help="files to convert (default: every file of the package)")
     args = parser.parse_args(argv)
-    package = griffe.load(PACKAGE, search_paths=[str(SRC)], resolve_aliases=True, resolve_external=False,
-                          extensions=griffe.load_extensions(SphinxComments))
-    resolver = Resolver(package)
+    resolver = load_resolver()
     files = [p.resolve() for p in args.paths] or sorted((SRC / PACKAGE).rglob("*.py"))
     problems: list[str] = []
     total = 0

@@ -13,6 +13,8 @@ theme:
 hooks:
   - docs/hooks/readme_sections.py
   - docs/hooks/examples.py
+  - docs/hooks/cli_reference.py
+  - docs/hooks/public_api.py
   - docs/hooks/xrefs.py
 
 # strict turns these into failures: a link to a missing page or anchor
@@ -66,6 +68,7 @@ nav:
       - Reproducing the report: reproduction.md
       - Layout: layout.md
   - API reference:
+      - inertial_dr (public API): api/public.md
       - core: api/core.md
       - robots: api/robots.md
       - kinematics: api/kinematics.md

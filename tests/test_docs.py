@@ -4,10 +4,12 @@ so a renamed module or heading fails here, before the site build."""
 
 from __future__ import annotations
 
+import argparse
 import ast
 import importlib
 import importlib.util
 import re
+import subprocess
 import sys
 from pathlib import Path
 
@@ -127,9 +129,7 @@ def test_every_example_notebook_is_shown_on_the_examples_page():
 
 
 def test_the_examples_hook_splits_percent_cells():
-    spec = importlib.util.spec_from_file_location("examples_hook", DOCS / "hooks" / "examples.py")
-    hook = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(hook)
+    hook = _hook("examples")
     source = "# ---\n# jupyter: {}\n# ---\n\n# %% [markdown]\n# # Title\n#\n# Text.\n\n# %%\nx = 1  # %% not a cell\n\n# %%\n"
     assert hook.cells(source) == [("markdown", "# Title\n\nText."), ("code", "x = 1  # %% not a cell")]
 
@@ -193,3 +193,51 @@ def test_a_constants_sphinx_comment_is_its_docstring():
     lines = ["x = 1", "#: The first line,", "#: the second.", "LIMIT = 3", "y = 2  #: trailing", "z = 3"]
     assert comments.comment_above(lines, 4) == "The first line,\nthe second."
     assert comments.comment_above(lines, 5) == "trailing" and comments.comment_above(lines, 6) is None
+
+
+def _hook(name: str):
+    spec = importlib.util.spec_from_file_location(f"{name}_hook", DOCS / "hooks" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_gallery_shows_each_cells_output_and_files(tmp_path):
+    """The executed gallery runs a notebook as a script and tells its cells' outputs apart."""
+    hook = _hook("examples")
+    source = ("# ---\n# jupyter: {}\n# ---\n\n# %% [markdown]\n# # Title\n\n# %%\nprint('one')\n"
+              "open('a.png', 'wb').close()\n\n# %%\nif __name__ == '__main__':\n    print('two')\n")
+    script = tmp_path / "nb.py"
+    script.write_text(hook.instrumented(source))
+    (tmp_path / "run").mkdir()
+    out = subprocess.run([sys.executable, str(script)], cwd=tmp_path / "run", capture_output=True, text=True,
+                         check=True).stdout
+    assert hook.split_output(out) == [hook.CellOutput("one", ["a.png"]), hook.CellOutput("two", [])]
+    page = hook.render("01_simulate_plot_view.py", [hook.CellOutput("printed", ["step_10deg.png"])])
+    assert "```text\nprinted\n```" in page and "(gallery/01_simulate_plot_view/step_10deg.png)" in page
+
+
+def test_the_cli_reference_is_generated_from_the_parser_with_the_real_version():
+    from inertial_dr.cli import build_parser
+
+    hook = _hook("cli_reference")
+    parser = build_parser()
+    text = hook.commands_markdown(parser)
+    subs = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction)).choices
+    for name, sub in subs.items():
+        assert f"\n### inertial-dr {name}\n" in text and f"](#inertial-dr-{name})" in text
+        for option in (o for a in sub._actions for o in a.option_strings if o not in ("-h", "--help")):
+            assert f"`{option}" in text, (name, option)
+    assert f"inertial-dr {inertial_dr.__version__}" in hook.version_markdown()
+    page = (DOCS / "cli.md").read_text()
+    assert "<!-- CLI: version -->" in page and "<!-- CLI: commands -->" in page and "0.1.0" not in page
+
+
+def test_the_public_api_page_lists_every_exported_name():
+    hook = _hook("public_api")
+    text = hook.public_api_markdown()
+    for name in inertial_dr.__all__:
+        obj = getattr(inertial_dr, name)
+        assert f"[`idr.{name}`][{obj.__module__}.{obj.__qualname__}]" in text
+    assert "<!-- PUBLIC API -->" in (DOCS / "api" / "public.md").read_text() and "api/public.md" in PAGES

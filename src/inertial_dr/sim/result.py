@@ -92,6 +92,45 @@ class SimResult:
         """
         return dataframe(self.columns())
 
+    def to_time_response(self, outputs: str = "error"):
+        """The run as python-control's ``TimeResponseData``, for its plotting and analysis tools
+        (``response.plot()``, ``response.to_pandas()``).
+
+        Parameters
+        ----------
+        outputs : {"error", "q"}
+            The outputs: ``"error"`` the tool's pose error X, Y, Z (m) and φ_e (rad), as
+            [`error`][inertial_dr.sim.result.SimResult]; ``"q"`` the configuration.
+
+        Returns
+        -------
+        control.TimeResponseData
+            ``time`` is [`t`][inertial_dr.sim.result.SimResult]; ``outputs`` as chosen (one row per
+            output); ``inputs`` the joint torques τ (one row per velocity coordinate); ``states``
+            q stacked over v. Labels are the columns' names of
+            [`columns`][inertial_dr.sim.result.SimResult.columns]; ``sysname`` the scenario's name.
+
+        Raises
+        ------
+        ConfigurationError
+            ``outputs`` is neither ``"error"`` nor ``"q"``.
+        """
+        import control
+
+        if outputs not in ("error", "q"):
+            raise ConfigurationError(f'to_time_response: outputs must be "error" or "q", got {outputs!r}')
+        q_names = self.meta.get("q_names") or [f"{i}" for i in range(self.q.shape[1])]
+        v_names = self.meta.get("v_names") or [f"{i}" for i in range(self.v.shape[1])]
+        if outputs == "error":
+            y, y_labels = self.error.T, ["error_x_m", "error_y_m", "error_z_m", "error_phi_rad"]
+        else:
+            y, y_labels = self.q.T, [f"q_{n}" for n in q_names]
+        return control.TimeResponseData(
+            self.t, y, states=np.vstack([self.q.T, self.v.T]), inputs=self.tau.T,
+            output_labels=y_labels, state_labels=[f"q_{n}" for n in q_names] + [f"v_{n}" for n in v_names],
+            input_labels=[f"tau_{n}" for n in v_names], sysname=self.meta.get("scenario", {}).get("name"),
+            title=f"closed-loop run: {outputs}", issiso=False)
+
     def to_csv(self, path: str | Path) -> Path:
         """Write [`columns`][inertial_dr.sim.result.SimResult.columns] as CSV (atomically), with the provenance and the scenario as '#'
         comment lines above (``pandas.read_csv(path, comment="#")`` reads it).

@@ -130,3 +130,42 @@ def test_sweep_table_to_csv_and_dataframe_carry_every_run(tmp_path):
     pytest.importorskip("pandas", reason="pandas is the optional 'data' extra")
     frame = table.to_dataframe()
     assert list(frame["status"]) == ["ok", "ok"] and np.array_equal(frame["mse_phi_rad2"], table.mse[:, 3])
+
+
+UNGUARDED_SCRIPT = """
+from inertial_dr.sim import Scenario
+from inertial_dr.sweep import sweep
+
+table = sweep([Scenario(duration_s=0.05), Scenario(duration_s=0.05)], workers=2, progress=False)
+print("rows:", len(table))
+"""
+
+
+def test_a_script_without_the_main_guard_stops_with_one_line_that_names_it(tmp_path):
+    """Spawned workers import the script and would start the sweep again: rather than their
+    tracebacks and rows marked lost, the script stops with one line naming the guard."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    import inertial_dr
+    from inertial_dr.sweep.pool import UNGUARDED_MESSAGE
+
+    script = tmp_path / "unguarded.py"
+    script.write_text(UNGUARDED_SCRIPT)
+    env = dict(os.environ, PYTHONPATH=str(Path(inertial_dr.__file__).resolve().parents[1]))
+    proc = subprocess.run([sys.executable, str(script)], cwd=tmp_path, env=env, capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 1 and proc.stdout == ""
+    assert proc.stderr.splitlines() == [UNGUARDED_MESSAGE]
+    assert 'if __name__ == "__main__":' in UNGUARDED_MESSAGE
+
+
+def test_the_guard_check_does_nothing_outside_a_workers_import(monkeypatch):
+    from inertial_dr.core.errors import InertialDRError, MainGuardError
+    from inertial_dr.sweep.pool import exit_if_importing_main
+
+    exit_if_importing_main()  # the test process is not a spawned worker: it returns
+    error = MainGuardError("one line")
+    assert isinstance(error, InertialDRError) and isinstance(error, SystemExit) and error.code == "one line"

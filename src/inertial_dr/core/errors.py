@@ -77,5 +77,23 @@ class MissingDependencyError(InertialDRError, ImportError):
     """An optional dependency a function needs is not installed (the message says how to add it)."""
 
 
+class MainGuardError(InertialDRError, SystemExit):
+    """A script started worker processes at import time, without ``if __name__ == "__main__":``.
+
+    Each spawned worker imports the script and would run it again, so the program cannot go
+    on: the error is also a ``SystemExit``, and a script stops with its one-line message rather
+    than a traceback (``except InertialDRError`` still catches it).
+
+    Parameters
+    ----------
+    message : str
+        What happened and where the guard goes.
+    """
+
+    def __init__(self, message: str):
+        super().__init__(message)
+        self.code = message  # what the interpreter prints, on its own line, when it exits
+
+
 class UnstableGainWarning(UserWarning):
     """A control gain violates a stability bound (the run still proceeds)."""

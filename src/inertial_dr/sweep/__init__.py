@@ -32,7 +32,7 @@ from inertial_dr.sweep.cluster import _run_dask, check_scheduler_address
 from inertial_dr.sweep.futures import _run_executor
 from inertial_dr.sweep.grids import InvalidScenario, grid, monte_carlo, seeded, sine_disturbances, sine_grid
 from inertial_dr.sweep.interrupt import SweepInterrupted, _signals_interrupt
-from inertial_dr.sweep.pool import _run_local
+from inertial_dr.sweep.pool import _run_local, exit_if_importing_main
 from inertial_dr.sweep.progress import _bar, _Rows, read_journal
 from inertial_dr.sweep.runs import BATCH_SIZE, MIN_BATCH, jobs, run_batch, run_job, run_one
 from inertial_dr.sweep.table import AXES, STATUSES, SweepTable
@@ -108,7 +108,11 @@ def sweep(
         SIGINT or SIGTERM arrived (the workers are stopped; the exception holds the table).
     ConfigurationError
         A bad option, or a Dask scheduler that cannot be reached.
+    MainGuardError
+        The script calls ``sweep`` outside ``if __name__ == "__main__":``, so each local worker
+        would start the sweep again as it imports the script; a script stops with one line.
     """
+    exit_if_importing_main()
     scenarios = list(scenarios)
     if workers is not None:
         workers = check_int(workers, "workers", minimum=1)

@@ -15,7 +15,7 @@ import sys
 import threading
 import time
 
-from inertial_dr.core.errors import InertialDRError
+from inertial_dr.core.errors import InertialDRError, MainGuardError
 from inertial_dr.sweep.grids import sine_grid
 from inertial_dr.sweep.progress import _POLL_S, _Rows
 from inertial_dr.sweep.runs import _failure_row, run_batch, run_job, run_one
@@ -56,6 +56,8 @@ def _run_local(rows: _Rows, run, n_workers: int, max_retries: int, units: list[t
                         rows.done(i, row)
                 elif w.index is None:  # died idle or starting: nothing of ours was on it
                     w.stop(grace_s=1.0)  # its pipe is closed; let it exit with its own code
+                    if not w.ready and w.process.exitcode == _UNGUARDED_EXIT:
+                        raise MainGuardError(UNGUARDED_MESSAGE)
                     if not w.ready and w.process.exitcode not in _KILLED:
                         startup_deaths, startup_exit = startup_deaths + 1, w.process.exitcode
                     pool[k] = _LocalWorker(ctx, run)
@@ -83,6 +85,23 @@ def _run_local(rows: _Rows, run, n_workers: int, max_retries: int, units: list[t
 
 
 _READY = "ready"
+#: The exit code of a worker that found, while importing the script, that the script starts a
+#: sweep (``exit_if_importing_main``): the sweep stops with ``UNGUARDED_MESSAGE``.
+_UNGUARDED_EXIT = 86
+UNGUARDED_MESSAGE = ('inertial_dr: this script starts a sweep when it is imported; put the code that calls sweep() '
+                     'under `if __name__ == "__main__":` (each worker process imports the script, and without '
+                     'the guard would start the sweep again)')
+
+
+def exit_if_importing_main() -> None:
+    """In a worker process that is importing the user's script (spawn runs the script's top
+    level again, as ``__mp_main__``), exit at once, silently, with ``_UNGUARDED_EXIT``: the
+    script calls sweep() outside ``if __name__ == "__main__":``, and the sweep's own process
+    reports it in one line. Anywhere else, do nothing."""
+    # multiprocessing's own test (its "bootstrapping phase" RuntimeError): a spawned process is
+    # "inheriting" until it has imported the parent's __main__ as __mp_main__.
+    if "__mp_main__" in sys.modules and getattr(multiprocessing.current_process(), "_inheriting", False):
+        os._exit(_UNGUARDED_EXIT)
 _KILLED = (-signal.SIGKILL, -signal.SIGTERM)  # exit codes of a process killed from outside
 
 

@@ -90,3 +90,19 @@ def test_latency_sweep_starts_at_the_stand_in_and_degrades_with_latency(monkeypa
     expected = metrics.a_mse_db(metrics.mse(with_law.error), metrics.mse(without.error))[1]
     assert y["direct_0ms"] == pytest.approx(expected, abs=1e-9)
     assert y["direct_0ms"] < y["direct_10ms"] < y["direct_30ms"] < 0
+
+
+def test_a_law_that_refuses_the_arm_is_one_line_and_a_row_with_its_status(tmp_path):
+    """J‡ on a UR5 (no spherical wrist): not `jddag nan dB` on screen, but one line with the reason,
+    and in compare.csv a row per case with status ``refused`` and no value."""
+    from inertial_dr.studies.compare import answers, write
+
+    comparison = compare(robot="ur5", laws=["jddag"], cases=["sine_10deg_4s"], quick=True, with_variants=False)
+    lines = answers(comparison)
+    refused = [line for line in lines if line.startswith("jddag")]
+    assert len(refused) == 1 and refused[0].startswith("jddag: not run on ur5 (1 case): the J‡ law needs a spherical wrist")
+    assert not any("nan" in line for line in lines)
+    _, table = write(comparison, tmp_path)
+    rows = [r for r in csv.DictReader(open(table)) if r["law"] == "jddag"]
+    assert [(r["case"], r["metric"], r["value"], r["status"]) for r in rows] == [("sine_10deg_4s", "run", "", "refused")]
+    assert rows[0]["message"].startswith("the J‡ law needs a spherical wrist") and "--law jdagger" in rows[0]["message"]

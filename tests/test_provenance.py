@@ -111,20 +111,12 @@ def test_kernels_in_use_only_after_a_compiled_jddag():
     assert _run_python(code).stdout.split() == ["False", "True"]
 
 
-def test_markdown_table_and_comment_lines_carry_every_key_on_one_line():
+def test_the_markdown_table_carries_every_key_on_one_line():
     p = {"numpy": "2.0", "numba": None, "platform": "a|b", "note": "two\nlines"}
     rows = P.provenance_markdown(p).splitlines()
     assert rows[:2] == ["| provenance | value |", "|---|---|"]
     assert [[c.strip() for c in r.strip("|").split("|")] for r in rows[2:]] == [
         ["numpy", "2.0"], ["numba", "none"], ["platform", "a∣b"], ["note", "two lines"]]
-    assert P.provenance_comment_lines(p) == ["# numpy: 2.0", "# numba: none", "# platform: a|b", "# note: two lines"]
-
-
-def test_comment_lines_are_skipped_by_a_csv_reader(tmp_path):
-    path = tmp_path / "m.csv"
-    path.write_text("\n".join(P.provenance_comment_lines(P.provenance())) + "\na,b\n1,2\n")
-    np.testing.assert_array_equal(np.genfromtxt(path, delimiter=",", comments="#", dtype=str),
-                                  [["a", "b"], ["1", "2"]])
 
 
 # ------------------------------------------------------------ the default install is the fast one
@@ -179,5 +171,8 @@ def test_a_saved_run_and_its_csv_record_the_versions_and_the_seeds(tmp_path):
     assert record["inertial_dr"] == inertial_dr.__version__ and record["wall_time_s"] >= 0
     assert back.meta["scenario"]["disturbance"]["seed"] == X.RANDOM_SEED
     assert back.meta["scenario"]["sensor"]["seed"] == 0
-    header = [line for line in result.to_csv(tmp_path / "run.csv").read_text().splitlines() if line.startswith("#")]
-    assert f"# numpy: {metadata.version('numpy')}" in header
+    from inertial_dr.core.csv_files import read_sidecar
+
+    side = read_sidecar(result.to_csv(tmp_path / "run.csv"))  # the CSV's record: run.csv.json
+    assert side["provenance"]["numpy"] == metadata.version("numpy")
+    assert side["scenario"]["disturbance"]["seed"] == X.RANDOM_SEED

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import json
 
 import pytest
 
@@ -19,11 +20,9 @@ def reproduction(tmp_path_factory, robot):
 
 def test_metrics_csv_has_the_reference_columns_and_joins_row_by_row(reproduction):
     path = reproduction.out_dir / "metrics.csv"
-    with open(path) as f:
-        lines = f.read().splitlines()
-    header = [line for line in lines if line.startswith("#")]
-    assert any(line.startswith("# inertial_dr: ") for line in header) and any("# numpy: " in h for h in header)
-    reader = csv.DictReader(line for line in lines if not line.startswith("#"))
+    record = json.loads((reproduction.out_dir / "metrics.csv.json").read_text())["provenance"]
+    assert record["inertial_dr"] and record["numpy"]  # the provenance beside the file, not in it
+    reader = csv.DictReader(open(path))  # a plain CSV: the header is the first line
     assert tuple(reader.fieldnames) == COLUMNS
     rows = list(reader)
     ref = {tuple(r[c] for c in COLUMNS[:5]): r["unit"] for r in reference_rows()}

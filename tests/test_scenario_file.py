@@ -95,7 +95,8 @@ def test_simulate_command_runs_a_scenario_file_with_a_seed_and_writes_csv(tmp_pa
     csv = tmp_path / "run.csv"
     assert main(["simulate", "--scenario", str(EXAMPLES / "random_uniform_0.5deg_with.toml"), "--duration", "0.2",
                  "--seed", "3", "--quiet", "--csv", str(csv)]) == 0
-    lines = [line for line in csv.read_text().splitlines() if not line.startswith("#")]
+    lines = csv.read_text().splitlines()  # a plain CSV: the header first, the provenance in run.csv.json
+    assert (tmp_path / "run.csv.json").is_file()
     header = lines[0].split(",")
     assert header[:5] == ["t_s", "error_x_m", "error_y_m", "error_z_m", "error_phi_rad"]
     assert "q_joint_2" in header and "tau_joint_9" in header and len(lines) - 1 == 56

@@ -121,9 +121,10 @@ def test_sweep_table_to_csv_and_dataframe_carry_every_run(tmp_path):
     table = SweepTable.from_rows(rows)
     text = table.to_csv(tmp_path / "t.csv").read_text().splitlines()
     import csv
+    import json
 
-    body = list(csv.reader(line for line in text if not line.startswith("#")))
-    assert any(line.startswith("# numpy: ") for line in text)
+    body = list(csv.reader(text))  # a plain CSV: the header first
+    assert json.loads((tmp_path / "t.csv.json").read_text())["provenance"]["numpy"]
     assert body[0][:4] == ["name", "status", "message", "max_error_X_m"] and len(body) == 3
     assert [row[0] for row in body[1:]] == list(table.name)
     np.testing.assert_allclose([float(row[3]) for row in body[1:]], table.max_error[:, 0], rtol=1e-15)

@@ -11,6 +11,7 @@ import numpy as np
 
 from inertial_dr.cli.options import (add_robot_law_arguments, add_scenario_arguments, law_from_args, positive_float,
                                      scenario_from_args)
+from inertial_dr.core.csv_files import sidecar_path
 
 
 def add_commands(sub) -> None:
@@ -116,7 +117,8 @@ def _cmd_simulate(args) -> int:
     if args.save:
         print(f"saved {result.save(args.save)}")
     if args.csv:
-        print(f"saved {result.to_csv(args.csv)}")
+        path = result.to_csv(args.csv)
+        print(f"saved {path} (its provenance and scenario: {sidecar_path(path)})")
     return 0
 
 

@@ -1,6 +1,7 @@
 """Where a result came from: package versions, the git commit of a checkout, the compiled
 kernels, the host, and when and how long it ran. One flat JSON-safe dict, for saved runs,
-CSV/JSON headers and REPORT.md ([`provenance_markdown`][inertial_dr.core.provenance.provenance_markdown], [`provenance_comment_lines`][inertial_dr.core.provenance.provenance_comment_lines]).
+JSON files, the sidecars of CSV files ([`csv_files`][inertial_dr.core.csv_files]) and REPORT.md
+([`provenance_markdown`][inertial_dr.core.provenance.provenance_markdown]).
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from pathlib import Path
 
 from inertial_dr.core.checks import check_number
 
-__all__ = ["PACKAGES", "Provenance", "package_version", "provenance", "provenance_comment_lines", "provenance_markdown"]
+__all__ = ["PACKAGES", "Provenance", "package_version", "provenance", "provenance_markdown"]
 
 #: Distributions whose versions are recorded (None when one is not installed).
 PACKAGES = ("inertial_dr", "pin", "numpy", "control", "numba", "scipy")
@@ -170,20 +171,3 @@ def provenance_markdown(p: dict) -> str:
     rows = ["| provenance | value |", "|---|---|"]
     rows += [f"| {key} | {_text(value).replace('|', '∣')} |" for key, value in p.items()]
     return "\n".join(rows) + "\n"
-
-
-def provenance_comment_lines(p: dict) -> list[str]:
-    """``# key: value`` lines of a provenance record, for the header of a CSV file.
-
-    Parameters
-    ----------
-    p : dict
-        A record from [`provenance`][inertial_dr.core.provenance.provenance] (any flat dict of str keys works).
-
-    Returns
-    -------
-    list of str
-        One line per key in order (no newline characters); None reads "none". Readers skip them
-        with e.g. ``numpy.genfromtxt(..., comments="#")`` or ``pandas.read_csv(..., comment="#")``.
-    """
-    return [f"# {key}: {_text(value)}" for key, value in p.items()]

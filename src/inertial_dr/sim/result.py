@@ -12,7 +12,7 @@ import numpy as np
 from inertial_dr.core.errors import ConfigurationError, ResultFileNotFoundError
 from inertial_dr.core.tables import dataframe
 from inertial_dr.core.files import atomic_write
-from inertial_dr.core.provenance import provenance_comment_lines
+from inertial_dr.core.csv_files import write_sidecar
 from inertial_dr.kinematics.attitude import rotation_angles
 
 _ARRAYS = ("t", "q", "v", "tau", "q_setpoint", "T_0_E", "T_0_E_desired", "error", "delta_theta_d")
@@ -132,8 +132,9 @@ class SimResult:
             title=f"closed-loop run: {outputs}", issiso=False)
 
     def to_csv(self, path: str | Path) -> Path:
-        """Write [`columns`][inertial_dr.sim.result.SimResult.columns] as CSV (atomically), with the provenance and the scenario as '#'
-        comment lines above (``pandas.read_csv(path, comment="#")`` reads it).
+        """Write [`columns`][inertial_dr.sim.result.SimResult.columns] as a plain CSV (atomically), the header first, so
+        ``pandas.read_csv(path)`` reads it; the provenance and the scenario go beside it in
+        ``PATH.json`` ([`sidecar_path`][inertial_dr.core.csv_files.sidecar_path]).
 
         Parameters
         ----------
@@ -145,14 +146,13 @@ class SimResult:
             The file written.
         """
         cols = self.columns()
-        header = "".join(f"{line}\n" for line in provenance_comment_lines(self.meta.get("provenance", {})))
-        header += "".join(f"# scenario: {line}\n" for line in json.dumps(self.meta.get("scenario", {})).splitlines())
         data = np.column_stack(list(cols.values()))
 
         def write(f):
-            f.write((header + ",".join(cols) + "\n").encode())
+            f.write((",".join(cols) + "\n").encode())
             np.savetxt(f, data, delimiter=",", fmt="%.17g")
 
+        write_sidecar(path, provenance=self.meta.get("provenance", {}), scenario=self.meta.get("scenario", {}))
         return atomic_write(path, write)
 
     def scenario(self):

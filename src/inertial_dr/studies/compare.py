@@ -1,8 +1,11 @@
 """``inertial-dr compare``: every kinematic law (and the servo and sensor variants on the default
 law) on the same cases, in one table (the report's future-research items 1–4).
 
-Rows ``law,servo,sensor,case,metric,axis,value,unit`` (``compare.csv``), and ``COMPARE.md``
-with the tables and the answers they give. Metrics:
+Rows ``law,servo,sensor,case,metric,axis,value,unit,status,message`` (``compare.csv``, its
+provenance in ``compare.csv.json``), and ``COMPARE.md`` with the tables and the answers they
+give. A measured row has status ``ok``; a law that refuses the arm (J‡ without a spherical
+wrist) gets one row per case, metric ``run``, status ``refused``, no value and the reason as its
+message, and one line on screen. Metrics:
 
 * ``a_mse_db`` — the report's A_MSE, 20·log10(MSE with / MSE without) (Eq. 5.2, as the report
   computes it); ``a_mse_db_10log`` the conventional 10·log10 of the same ratio;
@@ -41,7 +44,9 @@ from inertial_dr.bases.disturbances import Step
 from inertial_dr.control.laws import LAWS, default_law, law_by_name
 from inertial_dr.control.velocity import BackwardDifference, KalmanVelocity, Tachometer, noise_and_lag
 from inertial_dr.core.errors import ConfigurationError, InertialDRError, SimulationDivergedError
+from inertial_dr.core.csv_files import write_csv_text
 from inertial_dr.core.files import atomic_write_text
+from inertial_dr.core.provenance import provenance
 from inertial_dr.metrics import a_mse_db, mse
 from inertial_dr.robots import Robot
 from inertial_dr.sim import Scenario, SimResult, simulate
@@ -52,7 +57,7 @@ from inertial_dr.studies.cirsse130.chapter2 import norm_sweep
 from inertial_dr.studies.compare_cases import (QUICK_DURATION_S, QUICK_SWEEP_POINTS, SWEEP_HALF_WIDTH_DEG,
                                                SWEEP_RATE_DEG_S, CompareCase, select_cases, start_angles)
 
-COLUMNS = ("law", "servo", "sensor", "case", "metric", "axis", "value", "unit")
+COLUMNS = ("law", "servo", "sensor", "case", "metric", "axis", "value", "unit", "status", "message")
 AXES = ("X", "Y", "Z", "phi")
 #: "converged": the tool within this of its pose over the last second of a run.
 HOLD_POSITION_M = 0.01
@@ -113,9 +118,10 @@ def variants(laws, robot: Robot, with_variants: bool = True) -> list[Variant]:
     return out
 
 
-def _row(v: Variant, case: str, metric: str, axis: str, value: float, unit: str) -> dict:
+def _row(v: Variant, case: str, metric: str, axis: str, value: float, unit: str, status: str = "ok",
+         message: str = "") -> dict:
     return dict(law=v.law, servo=v.servo, sensor=v.sensor, case=case, metric=metric, axis=axis,
-                value=float(value), unit=unit)
+                value=float(value), unit=unit, status=status, message=message)
 
 
 class _NotRunnable(Exception):
@@ -325,7 +331,9 @@ def compare(robot: str = "cart_puma", laws=None, cases=None, *, quick: bool = Fa
             except _NotRunnable as exc:
                 out.skipped[v.label] = str(exc)
             except InertialDRError as exc:  # e.g. J‡ on an arm without a spherical wrist
-                out.skipped[f"{v.label} on {case.name}"] = str(exc).split("\n")[0]
+                reason = str(exc).split("\n")[0]
+                out.skipped[f"{v.label} on {case.name}"] = reason
+                out.rows.append(_row(v, case.name, "run", "all", math.nan, "", status="refused", message=reason))
         if progress is not None:
             progress(f"{case.name} done")
     if with_variants:
@@ -340,12 +348,24 @@ def compare(robot: str = "cart_puma", laws=None, cases=None, *, quick: bool = Fa
 
 
 def write_csv(comparison: Comparison, path) -> Path:
+    """compare.csv (a refused run's value is empty) and its sidecar compare.csv.json."""
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=COLUMNS, lineterminator="\n")
     w.writeheader()
     for r in comparison.rows:
-        w.writerow({**r, "value": repr(r["value"])})
-    return atomic_write_text(path, buf.getvalue())
+        w.writerow({**r, "value": "" if r["status"] != "ok" else repr(r["value"])})
+    return write_csv_text(path, buf.getvalue(), provenance=provenance(), robot=comparison.robot,
+                          quick=comparison.quick)
+
+
+def refusals(comparison: Comparison) -> dict[str, tuple[str, list[str]]]:
+    """Variant label → (the reason it was refused, the cases it was refused on)."""
+    out: dict[str, tuple[str, list[str]]] = {}
+    for r in comparison.rows:
+        if r["status"] == "refused":
+            label = Variant(r["law"], r["servo"], r["sensor"]).label
+            out.setdefault(label, (r["message"], []))[1].append(r["case"])
+    return out
 
 
 def _fmt(x, digits: int = 3) -> str:
@@ -385,7 +405,8 @@ def _labels(comparison: Comparison) -> list[Variant]:
 def answers(comparison: Comparison) -> list[str]:
     """The comparison's main answers, as sentences computed from its rows."""
     c = comparison
-    out = []
+    out = [f"{label}: not run on {c.robot} ({len(cases)} case{'s' if len(cases) > 1 else ''}): {reason}"
+           for label, (reason, cases) in refusals(c).items()]
     laws = [v for v in _labels(c) if v.servo == "report" and v.sensor == "standin"]
     mean_db = lambda law, case: (np.mean([c.value(law.law, case, "a_mse_db", a) for a in AXES])  # noqa: E731
                                  if c.value(law.law, case, "a_mse_db", "X") is not None else None)
@@ -393,8 +414,8 @@ def answers(comparison: Comparison) -> list[str]:
         scores = {v.law: mean_db(v, case) for v in laws if mean_db(v, case) is not None}
         if scores:
             best = min(scores, key=scores.get)
-            out.append(f"{case}: best rejection {best} ({scores[best]:.1f} dB mean A_MSE over X, Y, Z, φ; "
-                       f"jddag {scores.get('jddag', math.nan):.1f} dB)")
+            reference = f"; jddag {scores['jddag']:.1f} dB" if "jddag" in scores and best != "jddag" else ""
+            out.append(f"{case}: best rejection {best} ({scores[best]:.1f} dB mean A_MSE over X, Y, Z, φ{reference})")
     for dls in ("dls", "dls_variable"):
         within = [case for case in _cases_with(c, "a_mse_db")
                   if c.value(dls, case, "a_mse_db", "X") is not None and c.value("jddag", case, "a_mse_db", "X") is not None

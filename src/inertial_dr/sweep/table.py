@@ -15,7 +15,8 @@ import numpy as np
 
 from inertial_dr.core.tables import dataframe
 from inertial_dr.core.files import atomic_write_text
-from inertial_dr.core.provenance import provenance, provenance_comment_lines
+from inertial_dr.core.csv_files import write_csv_text
+from inertial_dr.core.provenance import provenance
 
 AXES = ("X", "Y", "Z", "phi")
 STATUSES = ("ok", "diverged", "error", "lost")
@@ -109,15 +110,14 @@ class SweepTable:
         return dataframe(self.columns())
 
     def to_csv(self, path: str | Path) -> Path:
-        """Write [`columns`][inertial_dr.sweep.table.SweepTable.columns] as CSV (atomically), the provenance as '#' lines above the header."""
+        """Write [`columns`][inertial_dr.sweep.table.SweepTable.columns] as a plain CSV (atomically), the header first; the
+        provenance goes beside it in ``PATH.json`` ([`sidecar_path`][inertial_dr.core.csv_files.sidecar_path])."""
         cols = self.columns()
         buf = io.StringIO()
-        for line in provenance_comment_lines(provenance()):
-            buf.write(line + "\n")
         writer = csv.writer(buf, lineterminator="\n")
         writer.writerow(cols)
         writer.writerows(zip(*cols.values()))
-        return atomic_write_text(path, buf.getvalue())
+        return write_csv_text(path, buf.getvalue(), provenance=provenance())
 
     def save_json(self, path: str | Path) -> Path:
         return atomic_write_text(path, json.dumps({"provenance": provenance(), "rows": self.rows()}, indent=1,

@@ -20,7 +20,8 @@ from inertial_dr.studies.cirsse130 import cases as X
 from inertial_dr.studies.cirsse130.chapter2 import FIGURES as CHAPTER2_FIGURES
 from inertial_dr.studies.cirsse130.chapter2 import REPORT_HALF_WIDTH_DEG, chapter2_sweeps
 from inertial_dr.control.laws import DEFAULT_SIGMA_MIN
-from inertial_dr.core.provenance import provenance, provenance_comment_lines, provenance_markdown
+from inertial_dr.core.csv_files import write_csv_text
+from inertial_dr.core.provenance import provenance, provenance_markdown
 from inertial_dr.core.errors import ConfigurationError, SimulationDivergedError
 from inertial_dr.core.files import atomic_write_text
 from inertial_dr.studies.cirsse130.closed_forms import SINGULARITIES
@@ -48,16 +49,33 @@ def _key(row) -> tuple:
     return tuple(row[c] for c in COLUMNS[:5])
 
 
-def rows_to_csv(rows: list[dict], record: dict | None = None) -> str:
-    """The rows as CSV, with the provenance ``record`` as '#' comment lines above the header."""
+def rows_to_csv(rows: list[dict]) -> str:
+    """The rows as a plain CSV, the header first (the provenance goes in metrics.csv.json and
+    REPORT.md)."""
     buf = io.StringIO()
-    for line in provenance_comment_lines(record or {}):
-        buf.write(line + "\n")
     w = csv.DictWriter(buf, fieldnames=COLUMNS, lineterminator="\n")
     w.writeheader()
     for r in rows:
         w.writerow({**r, "value": f"{r['value']:.6g}"})
     return buf.getvalue()
+
+
+def write_metrics(path: str | Path, rows: list[dict], record: dict) -> Path:
+    """Write metrics.csv (plain, the header first) and its sidecar metrics.csv.json (``record``).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+    rows : list of dict
+        Rows in the reference table's layout.
+    record : dict
+        [`provenance`][inertial_dr.core.provenance.provenance].
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    return write_csv_text(path, rows_to_csv(rows), provenance=record)
 
 
 TABLE_2_2_QUANTITIES = {"inverse": "inverse_time", "pseudo_inverse": "pseudoinverse_time",
@@ -225,7 +243,7 @@ def reproduce(out_dir: str | Path, robot: Robot | None = None, cases: list[str] 
         rep.extra_sections.append(section(out))
 
     rep.provenance = provenance(started)
-    atomic_write_text(out / "metrics.csv", rows_to_csv(rep.rows, rep.provenance))
+    write_metrics(out / "metrics.csv", rep.rows, rep.provenance)
     atomic_write_text(out / "REPORT.md", render_markdown(rep))
     return rep
 

@@ -15,8 +15,9 @@ from pathlib import Path
 import numpy as np
 
 from inertial_dr.bases.rao import load_rao
+from inertial_dr.core.csv_files import write_csv_text
 from inertial_dr.core.files import atomic_write_text
-from inertial_dr.core.provenance import provenance_comment_lines, provenance_markdown
+from inertial_dr.core.provenance import provenance_markdown
 from inertial_dr.studies.seastate.cells import SeaStateSetup
 from inertial_dr.studies.seastate.scatter import ScatterDiagram, tz_over_tp, yearly_operability
 from inertial_dr.viz.plots.operability import operability_heatmaps
@@ -98,14 +99,13 @@ def operability_csv(cells: list[Cell]) -> str:
     return out.getvalue()
 
 
-def metrics_csv(cells: list[Cell], prov: dict) -> str:
-    """metrics.csv's text: every score of every cell, provenance as ``#`` lines.
+def metrics_csv(cells: list[Cell]) -> str:
+    """metrics.csv's text: every score of every cell, the header first (the provenance goes in
+    metrics.csv.json and SEASTATE.md).
 
     Parameters
     ----------
     cells : list of Cell
-    prov : dict
-        [`provenance`][inertial_dr.core.provenance.provenance].
 
     Returns
     -------
@@ -118,7 +118,6 @@ def metrics_csv(cells: list[Cell], prov: dict) -> str:
               "p95_position_m", "p95_angle_rad", "within_tolerance_pct", "joint_limit_hits", "speed_limit_hits",
               "torque_limit_hits", "limit_hits", "samples", "wall_s", "message"]
     out = io.StringIO()
-    out.writelines(f"{line}\n" for line in provenance_comment_lines(prov))
     w = csv.writer(out, lineterminator="\n")
     w.writerow(header)
     for c in cells:
@@ -327,8 +326,8 @@ def write_outputs(cells: list[Cell], out_dir: str | Path, scatter: ScatterDiagra
         The files written.
     """
     out = Path(out_dir)
-    return [atomic_write_text(out / "operability.csv", operability_csv(cells)),
-            atomic_write_text(out / "metrics.csv", metrics_csv(cells, prov)),
+    return [write_csv_text(out / "operability.csv", operability_csv(cells), provenance=prov),
+            write_csv_text(out / "metrics.csv", metrics_csv(cells), provenance=prov),
             _png(cells, out / "operability.png"),
             atomic_write_text(out / "SEASTATE.md", seastate_markdown(cells, scatter, setup, required_pct, prov))]
 

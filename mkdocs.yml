@@ -59,8 +59,12 @@ nav:
       - Examples: examples.md
       - Notebooks, plots and provenance: notebooks.md
       - Command line: cli.md
+      - Any arm: arms.md
+      - Scenario files and data frames: scenarios.md
       - Viewing a run: viewer.md
       - Stability: stability.md
+      - Laws, servos and sensors: laws.md
+      - Sweeps: sweeps.md
       - An arm in orbit: space.md
       - An arm on a ship: seastate.md
       - Performance: performance.md

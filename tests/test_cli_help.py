@@ -1,6 +1,7 @@
 """The command line and the README say the same things: every subcommand is in the README's
-command table with its options, every `inertial-dr X` the README shows exists, and each
-subcommand's help has a description and an example."""
+command table with its options, every `inertial-dr X` the README or a page of the docs site
+(where the README's studies are told in full) shows exists, and each subcommand's help has a
+description and an example."""
 
 from __future__ import annotations
 
@@ -12,7 +13,10 @@ import pytest
 
 from inertial_dr.cli import build_parser
 
-README = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+ROOT = Path(__file__).resolve().parents[1]
+README = (ROOT / "README.md").read_text()
+#: The README and the docs pages: what a reader is shown.
+SHOWN = README + "".join(p.read_text() for p in sorted((ROOT / "docs").glob("*.md")))
 
 
 def _subparsers() -> dict[str, argparse.ArgumentParser]:
@@ -29,13 +33,13 @@ def test_every_subcommand_is_in_the_readme_command_table():
 
 def test_every_command_the_readme_shows_exists_with_the_options_it_uses():
     subs = _subparsers()
-    for line in re.findall(r"inertial-dr ([a-z]+)((?: --?[a-z][a-z-]*)*)", README):
+    for line in re.findall(r"inertial-dr ([a-z]+)((?: --?[a-z][a-z-]*)*)", SHOWN):
         command, _ = line
         assert command in subs or command in ("reproduce",), command
-    for command, flags in re.findall(r"`inertial-dr ([a-z]+) ([^`]*)`", README):
+    for command, flags in re.findall(r"`inertial-dr ([a-z]+) ([^`]*)`", SHOWN):
         options = {o for a in subs[command]._actions for o in a.option_strings}
         for flag in re.findall(r"(--[a-z][a-z-]*)", flags):
-            assert flag in options, f"README shows `inertial-dr {command} {flag}`, which --help does not know"
+            assert flag in options, f"the docs show `inertial-dr {command} {flag}`, which --help does not know"
 
 
 @pytest.mark.parametrize("name", sorted(_subparsers()))
@@ -46,10 +50,10 @@ def test_each_subcommand_has_a_description_and_an_example(name):
 
 
 def test_help_does_not_contradict_the_readme_on_quick_timings():
-    """Where --help quotes how long a --quick run takes, the README's figure is the same."""
+    """Where --help quotes how long a --quick run takes, the README's (or its docs pages') figure is the same."""
     subs = _subparsers()
     for name in ("stability", "bench"):
         quick = next(a for a in subs[name]._actions if "--quick" in a.option_strings)
         quoted = re.search(r"about ([0-9]+ (?:s|min))", quick.help)
         if quoted:
-            assert quoted.group(1) in README, f"{name} --help says {quoted.group(0)}; the README does not"
+            assert quoted.group(1) in SHOWN, f"{name} --help says {quoted.group(0)}; the docs do not"

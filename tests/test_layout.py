@@ -1,5 +1,5 @@
 """The import graph flows one way: each package imports only packages below it in the layout
-(README, "Layout"); the report's study is the only place that knows the report."""
+(docs/layout.md); the report's study is the only place that knows the report."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "inertial_dr"
-#: The layers, bottom first (README's layout). A module may import its own layer and those below.
+#: The layers, bottom first (docs/layout.md). A module may import its own layer and those below.
 LAYERS = ["core", "robots", "kinematics", "inverses", "control", "bases", "sim", "stability", "viz", "studies",
           "sweep", "bench", "cli"]
 

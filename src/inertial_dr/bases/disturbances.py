@@ -198,7 +198,7 @@ class RandomSteps(Disturbance):
     """Seeded random disturbance sampled every ``sample_period_s`` and held in between.
 
     ``distribution`` is ``"uniform"`` (Unif(−scale, +scale)) or ``"normal"`` (N(0, scale)).
-    With ``accumulate=True`` (our reading of the report's random runs, see README) each
+    With ``accumulate=True`` (our reading of the report's random runs, see docs/reproduction.md) each
     sample is an *increment* of the platform position, a random walk; with ``False`` each
     sample is the position itself.
 

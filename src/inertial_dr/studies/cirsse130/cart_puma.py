@@ -6,7 +6,7 @@ Each URDF link ``link_i`` *is* the report's frame i, so Pinocchio frame placemen
 and Jacobians map one-to-one onto the report's notation.
 
 Platform inertials are not in the report; the values below are our documented
-choice for a heavy cart on a 12 ft track (see README, "The model").
+choice for a heavy cart on a 12 ft track (see docs/model.md, "The model").
 """
 
 from __future__ import annotations
@@ -101,7 +101,7 @@ def _box_inertia(mass: float, sx: float, sy: float, sz: float) -> tuple[float, f
     )
 
 
-#: Platform links (our choice, documented in the README): a 450 kg carriage on the
+#: Platform links (our choice, documented in docs/model.md): a 450 kg carriage on the
 #: track (frame 1: z_1 along the track, -y_1 up), a 120 kg pan turntable (frame 2,
 #: z_2 vertical) and an 80 kg tilt head carrying the 0.828 m PUMA pedestal (frame 3,
 #: pedestal along -y_3).

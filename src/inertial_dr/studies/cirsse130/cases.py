@@ -1,6 +1,6 @@
 """The report's Chapter 5 experiments as data, and their metrics in the reference-table layout.
 
-Choices the report leaves open (documented in the README):
+Choices the report leaves open (documented in docs/reproduction.md):
 
 * the platform rotation is the pan joint (joint 2, about the vertical Z0);
 * the nominal pose is ``mdh.NOMINAL_THETA_DEG`` with the platform at η0 = 0;

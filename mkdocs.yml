@@ -13,6 +13,9 @@ theme:
 hooks:
   - docs/hooks/readme_sections.py
   - docs/hooks/examples.py
+  - docs/hooks/cli_reference.py
+  - docs/hooks/public_api.py
+  - docs/hooks/xrefs.py
 
 # strict turns these into failures: a link to a missing page or anchor
 validation:
@@ -20,6 +23,7 @@ validation:
 
 exclude_docs: |
   hooks/
+  tools/
 
 plugins:
   - search
@@ -38,6 +42,8 @@ plugins:
             filters: ["!^_"]
             show_signature_annotations: true
             heading_level: 2
+            # a constant's `#:` comment is its docstring
+            extensions: [docs/tools/sphinx_comments.py:SphinxComments]
 
 markdown_extensions:
   - admonition
@@ -53,8 +59,12 @@ nav:
       - Examples: examples.md
       - Notebooks, plots and provenance: notebooks.md
       - Command line: cli.md
+      - Any arm: arms.md
+      - Scenario files and data frames: scenarios.md
       - Viewing a run: viewer.md
       - Stability: stability.md
+      - Laws, servos and sensors: laws.md
+      - Sweeps: sweeps.md
       - An arm in orbit: space.md
       - An arm on a ship: seastate.md
       - Performance: performance.md
@@ -62,6 +72,7 @@ nav:
       - Reproducing the report: reproduction.md
       - Layout: layout.md
   - API reference:
+      - inertial_dr (public API): api/public.md
       - core: api/core.md
       - robots: api/robots.md
       - kinematics: api/kinematics.md

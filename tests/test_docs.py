@@ -4,10 +4,13 @@ so a renamed module or heading fails here, before the site build."""
 
 from __future__ import annotations
 
+import argparse
 import ast
 import importlib
 import importlib.util
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -126,9 +129,7 @@ def test_every_example_notebook_is_shown_on_the_examples_page():
 
 
 def test_the_examples_hook_splits_percent_cells():
-    spec = importlib.util.spec_from_file_location("examples_hook", DOCS / "hooks" / "examples.py")
-    hook = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(hook)
+    hook = _hook("examples")
     source = "# ---\n# jupyter: {}\n# ---\n\n# %% [markdown]\n# # Title\n#\n# Text.\n\n# %%\nx = 1  # %% not a cell\n\n# %%\n"
     assert hook.cells(source) == [("markdown", "# Title\n\nText."), ("code", "x = 1  # %% not a cell")]
 
@@ -136,3 +137,107 @@ def test_the_examples_hook_splits_percent_cells():
 @pytest.mark.parametrize("heading", INCLUDED)
 def test_included_readme_section_exists(heading):
     assert f"## {heading}" in (ROOT / "README.md").read_text().splitlines()
+
+
+def _tool(name: str):
+    spec = importlib.util.spec_from_file_location(name, DOCS / "tools" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module  # dataclasses look their module up
+    spec.loader.exec_module(module)
+    return module
+
+
+pytest.importorskip("griffe")
+XREFS = _tool("convert_xrefs")
+
+
+def test_no_sphinx_cross_reference_is_left_in_the_package():
+    """mkdocstrings shows ``:func:`x` `` as raw text: after a merge that brings new docstrings,
+    ``python docs/tools/convert_xrefs.py`` rewrites them."""
+    left = [f"{p.relative_to(ROOT)}: {m.group(0)}" for p in sorted(PACKAGE.rglob("*.py"))
+            for m in XREFS.ROLE.finditer(p.read_text(encoding="utf-8"))]
+    assert left == []
+
+
+@pytest.fixture(scope="module")
+def resolver():
+    return XREFS.load_resolver()
+
+
+@pytest.mark.parametrize("role, expected", [
+    (":func:`load_robot`", "[`load_robot`][inertial_dr.robots.loading.load_robot]"),  # imported by the module
+    (":class:`~inertial_dr.sim.plant.RigidBodyPlant`", "[`RigidBodyPlant`][inertial_dr.sim.plant.RigidBodyPlant]"),
+    (":class:`inertial_dr.robots.Robot`", "[`inertial_dr.robots.Robot`][inertial_dr.robots.robot.Robot]"),  # re-export
+    (":mod:`.mount`", "[`mount`][inertial_dr.robots.mount]"),  # relative to the module's package
+    (":func:`~.mount.mount_on_cart`", "[`mount_on_cart`][inertial_dr.robots.mount.mount_on_cart]"),
+    (":meth:`Schedule.walk`", "[`Schedule.walk`][inertial_dr.sim.schedule.Schedule.walk]"),  # unique in the package
+    (":class:`numpy.ndarray`", "`numpy.ndarray`"),  # not the package's: plain text
+    (":func:`_no_such_thing`", "`_no_such_thing`"),
+])
+def test_convert_xrefs_resolves_names_as_sphinx_does(resolver, role, expected):
+    source = f'"""{role}"""\nfrom inertial_dr.robots.loading import load_robot\n'
+    problems = []
+    text, count = XREFS.convert_text(source, "inertial_dr.robots.arms", False, resolver, problems)
+    assert count == 1 and text.split('"""')[1] == expected
+    assert bool(problems) == (not expected.startswith("[")), problems
+
+
+def test_convert_xrefs_uses_the_enclosing_class_for_a_method(resolver):
+    source = "class SimResult:\n    def f(self):\n        \"\"\"See :meth:`save`.\"\"\"\n"
+    text, _ = XREFS.convert_text(source, "inertial_dr.sim.result", False, resolver, [])
+    assert "[`save`][inertial_dr.sim.result.SimResult.save]" in text
+
+
+def test_a_constants_sphinx_comment_is_its_docstring():
+    comments = _tool("sphinx_comments")
+    lines = ["x = 1", "#: The first line,", "#: the second.", "LIMIT = 3", "y = 2  #: trailing", "z = 3"]
+    assert comments.comment_above(lines, 4) == "The first line,\nthe second."
+    assert comments.comment_above(lines, 5) == "trailing" and comments.comment_above(lines, 6) is None
+
+
+def _hook(name: str):
+    spec = importlib.util.spec_from_file_location(f"{name}_hook", DOCS / "hooks" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_gallery_shows_each_cells_output_and_files(tmp_path):
+    """The executed gallery runs a notebook as a script and tells its cells' outputs apart."""
+    hook = _hook("examples")
+    source = ("# ---\n# jupyter: {}\n# ---\n\n# %% [markdown]\n# # Title\n\n# %%\nprint('one')\n"
+              "open('a.png', 'wb').close()\n\n# %%\nif __name__ == '__main__':\n    print('two')\n")
+    script = tmp_path / "nb.py"
+    script.write_text(hook.instrumented(source))
+    (tmp_path / "run").mkdir()
+    out = subprocess.run([sys.executable, str(script)], cwd=tmp_path / "run", capture_output=True, text=True,
+                         check=True).stdout
+    assert hook.split_output(out) == [hook.CellOutput("one", ["a.png"]), hook.CellOutput("two", [])]
+    page = hook.render("01_simulate_plot_view.py", [hook.CellOutput("printed", ["step_10deg.png"])])
+    assert "```text\nprinted\n```" in page and "(gallery/01_simulate_plot_view/step_10deg.png)" in page
+
+
+def test_the_cli_reference_is_generated_from_the_parser_with_the_real_version():
+    from inertial_dr.cli import build_parser
+
+    hook = _hook("cli_reference")
+    parser = build_parser()
+    text = hook.commands_markdown(parser)
+    subs = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction)).choices
+    for name, sub in subs.items():
+        assert f"\n### inertial-dr {name}\n" in text and f"](#inertial-dr-{name})" in text
+        for option in (o for a in sub._actions for o in a.option_strings if o not in ("-h", "--help")):
+            assert f"`{option}" in text, (name, option)
+    assert f"inertial-dr {inertial_dr.__version__}" in hook.version_markdown()
+    page = (DOCS / "cli.md").read_text()
+    assert "<!-- CLI: version -->" in page and "<!-- CLI: commands -->" in page and "0.1.0" not in page
+
+
+def test_the_public_api_page_lists_every_exported_name():
+    hook = _hook("public_api")
+    text = hook.public_api_markdown()
+    for name in inertial_dr.__all__:
+        obj = getattr(inertial_dr, name)
+        assert f"[`idr.{name}`][{obj.__module__}.{obj.__qualname__}]" in text
+    assert "<!-- PUBLIC API -->" in (DOCS / "api" / "public.md").read_text() and "api/public.md" in PAGES

@@ -26,7 +26,7 @@ about the centreline: heading 360° − β gives the motions of heading β with 
 of the other sign (the bundled table, tabulated all round, obeys this to 1e-8). The table then
 covers the whole circle when the gap from its last heading round to its first is no wider than
 its widest gap between neighbours; otherwise it spans its first to its last heading only, and a
-heading outside that span is refused (:class:`~inertial_dr.core.errors.ConfigurationError`),
+heading outside that span is refused ([`ConfigurationError`][inertial_dr.core.errors.ConfigurationError]),
 never taken from the nearest or the wrapped-around values. The bundled ``supply`` table is
 the Marine Systems Simulator's supply vessel (``data/rao_supply.csv``; see its header).
 """
@@ -66,7 +66,7 @@ class RAOTable:
     heading : numpy.ndarray, shape (H,)
         Increasing headings in [0, 2π), rad.
     values : numpy.ndarray, shape (F, H, 6), complex
-        amp · e^{i phase} per degree of freedom (:data:`DOFS`).
+        amp · e^{i phase} per degree of freedom ([`DOFS`][inertial_dr.bases.rao.DOFS]).
     meta : dict
         The file's ``# key: value`` lines (``headings`` says which were made by the mirror).
     source : str
@@ -121,7 +121,7 @@ class RAOTable:
         Raises
         ------
         ConfigurationError
-            A heading outside the table's span (:meth:`check_headings`).
+            A heading outside the table's span ([`check_headings`][inertial_dr.bases.rao.RAOTable.check_headings]).
         """
         self.check_headings(heading)
         w = np.clip(np.asarray(omega, dtype=float), self.omega[0], self.omega[-1])
@@ -142,7 +142,7 @@ class RAOTable:
 
 
 def rao_path(vessel: str | Path) -> Path:
-    """The CSV file of a bundled vessel name (:data:`BUNDLED`) or a path.
+    """The CSV file of a bundled vessel name ([`BUNDLED`][inertial_dr.bases.rao.BUNDLED]) or a path.
 
     Parameters
     ----------
@@ -271,7 +271,7 @@ def write_rao_csv(path: str | Path, omega, heading_rad, values, header: list[str
     ----------
     path : str or pathlib.Path
     omega, heading_rad, values, header
-        As :func:`format_rao_csv`.
+        As [`format_rao_csv`][inertial_dr.bases.rao.format_rao_csv].
 
     Returns
     -------

@@ -9,7 +9,7 @@ The log is a CSV with a header row and one sample a row::
 the motion of the log's reference point (the motion centre) in its own axes (x forward, y port,
 z up; roll, pitch, yaw about x, y, z, applied as yaw · pitch · roll, the ship base's convention).
 The arm stands at ``deck_position_m`` from that point, so the deck joints follow as for a ship
-(:func:`~inertial_dr.bases.ship.deck_coordinates`).
+([`deck_coordinates`][inertial_dr.bases.ship.deck_coordinates]).
 
 Between samples the motion is a cubic spline (``scipy.interpolate.CubicSpline``): positions,
 rates and accelerations are continuous, as the hybrid dynamics need (a linear interpolation
@@ -119,7 +119,7 @@ class MotionLog:
         ------
         ConfigurationError
             No such file, one too large, not UTF-8 text, a header without the columns, a row
-            that is not numbers, or a log :class:`MotionLog` refuses.
+            that is not numbers, or a log [`MotionLog`][inertial_dr.bases.recorded.MotionLog] refuses.
         """
         path = Path(path)
         if not path.is_file():
@@ -179,7 +179,7 @@ class RecordedMotionBase(Base):
     start_s : float
         The log time at the run's t = 0, s.
     max_gap_s, max_angle_step_rad : float
-        The log's checks (:class:`MotionLog`).
+        The log's checks ([`MotionLog`][inertial_dr.bases.recorded.MotionLog]).
 
     Raises
     ------
@@ -247,7 +247,7 @@ class RecordedMotionBase(Base):
         Returns
         -------
         q, v, a : numpy.ndarray, shape (T, 6)
-            In the order of :data:`inertial_dr.robots.deck.DECK_JOINTS`.
+            In the order of [`inertial_dr.robots.deck.DECK_JOINTS`][inertial_dr.robots.deck.DECK_JOINTS].
         """
         return deck_coordinates(*self.platform_motion(t), self.deck_position_m)
 
@@ -261,7 +261,7 @@ class RecordedMotionBase(Base):
         Raises
         ------
         ConfigurationError
-            ``robot``'s base joints are not :data:`~inertial_dr.robots.deck.DECK_JOINTS`.
+            ``robot``'s base joints are not [`DECK_JOINTS`][inertial_dr.robots.deck.DECK_JOINTS].
         """
         check_on_deck(robot, "a recorded-motion base")
 

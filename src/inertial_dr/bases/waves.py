@@ -64,10 +64,10 @@ class SeaState:
     Parameters
     ----------
     hs_m : float
-        Significant wave height Hs = 4√m0, m (> 0, at most :data:`MAX_HS_M`, and no steeper than
-        :func:`limiting_steepness` allows at ``tp_s``).
+        Significant wave height Hs = 4√m0, m (> 0, at most [`MAX_HS_M`][inertial_dr.bases.waves.MAX_HS_M], and no steeper than
+        [`limiting_steepness`][inertial_dr.bases.waves.limiting_steepness] allows at ``tp_s``).
     tp_s : float
-        Spectral peak period Tp, s (> 0, at most :data:`MAX_TP_S`).
+        Spectral peak period Tp, s (> 0, at most [`MAX_TP_S`][inertial_dr.bases.waves.MAX_TP_S]).
     gamma : float
         JONSWAP peak enhancement γ ≥ 1 (3.3: the North Sea mean; 1: Pierson–Moskowitz).
     heading_rad : float

@@ -1,10 +1,10 @@
-"""Section 2c, batches on every base: :func:`~inertial_dr.sim.batch.simulate_batch` against the
+"""Section 2c, batches on every base: [`simulate_batch`][inertial_dr.sim.batch.simulate_batch] against the
 same runs one after another, a UR5 on the ship's deck and on the microsat's bus, and a sea-state
 map's cells batched against cell by cell [batch_over_single_throughput_ship,
 batch_over_single_throughput_space, seastate_map_speedup].
 
 Throughput is robot-ticks per wall second, timed in interleaved rounds
-(:func:`~inertial_dr.core.timing.interleaved`), set-up inside the timed calls for both sides.
+([`interleaved`][inertial_dr.core.timing.interleaved]), set-up inside the timed calls for both sides.
 The full bench runs the issue's settings (N = 64, 30 s ship runs); ``--quick`` shorter runs.
 """
 

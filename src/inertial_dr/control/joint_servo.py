@@ -10,7 +10,7 @@ its gain multiplied by an eigenvalue of M⁻¹ diag M, and with equal gains on e
 servo is unstable past ≈ 14 (a Panda at a tool-down pose reaches 17–57, see ``robots.nominal``).
 
 The velocity estimate is the report's filtered backward difference, run inside
-:func:`~inertial_dr.control.servo.pid_step`, unless a :class:`~inertial_dr.control.velocity.VelocityEstimator`
+[`pid_step`][inertial_dr.control.servo.pid_step], unless a [`VelocityEstimator`][inertial_dr.control.velocity.VelocityEstimator]
 is given: then the estimator's output is the velocity pid_step uses (its own filter bypassed:
 memory 0, raw gain 1), and the rest of Eq. 4.1 is unchanged.
 
@@ -113,7 +113,7 @@ class JointServo:
 
     Each member keeps its own gains, nominal base, inertia scaling, torque limits and velocity
     estimator; the PID bracket runs on the (N, nv) stacks in one
-    :func:`~inertial_dr.control.servo.pid_step`. M is evaluated per member; g per member for a
+    [`pid_step`][inertial_dr.control.servo.pid_step]. M is evaluated per member; g per member for a
     batch of one and in one ``pin.rneaInParallel`` call for more (the same values to rounding).
 
     Parameters

@@ -1,6 +1,6 @@
 """One exception hierarchy for the toolkit.
 
-Every error subclasses :class:`InertialDRError` *and* the builtin a caller would
+Every error subclasses [`InertialDRError`][inertial_dr.core.errors.InertialDRError] *and* the builtin a caller would
 naturally catch (``ValueError`` for bad values and shapes, ``KeyError`` for
 unknown names, ``FileNotFoundError`` for missing files), so both
 ``except InertialDRError`` and ``except ValueError`` work.
@@ -75,6 +75,24 @@ class ViewerError(InertialDRError, RuntimeError):
 
 class MissingDependencyError(InertialDRError, ImportError):
     """An optional dependency a function needs is not installed (the message says how to add it)."""
+
+
+class MainGuardError(InertialDRError, SystemExit):
+    """A script started worker processes at import time, without ``if __name__ == "__main__":``.
+
+    Each spawned worker imports the script and would run it again, so the program cannot go
+    on: the error is also a ``SystemExit``, and a script stops with its one-line message rather
+    than a traceback (``except InertialDRError`` still catches it).
+
+    Parameters
+    ----------
+    message : str
+        What happened and where the guard goes.
+    """
+
+    def __init__(self, message: str):
+        super().__init__(message)
+        self.code = message  # what the interpreter prints, on its own line, when it exits
 
 
 class UnstableGainWarning(UserWarning):

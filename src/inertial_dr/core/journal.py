@@ -1,8 +1,8 @@
 """Append-only journals: one JSON object a line, flushed as each record is known, under a first
 line (the header) that says what the records belong to, so a rerun can resume from them.
 
-A kill can cut the last line short: reading skips it, and :func:`append_to` drops it before
-appending, so the next record starts a line of its own. The sweeps (:mod:`inertial_dr.sweep.journal`)
+A kill can cut the last line short: reading skips it, and [`append_to`][inertial_dr.core.journal.append_to] drops it before
+appending, so the next record starts a line of its own. The sweeps ([`inertial_dr.sweep.journal`][inertial_dr.sweep.journal])
 and the calibration keep their finished work in such files.
 """
 
@@ -92,7 +92,7 @@ def write_record(f: TextIO, record: dict) -> None:
     Parameters
     ----------
     f : text file
-        From :func:`start` or :func:`append_to`.
+        From [`start`][inertial_dr.core.journal.start] or [`append_to`][inertial_dr.core.journal.append_to].
     record : dict
         JSON-safe.
     """

@@ -1,10 +1,10 @@
 """Worker processes that go with their parent, and signals that stop the main thread's work
 cleanly: what the sweep's local pool and the calibration's pool share.
 
-A worker calls :func:`worker_init` first (or is a ``multiprocessing`` pool's ``initializer``):
+A worker calls [`worker_init`][inertial_dr.core.processes.worker_init] first (or is a ``multiprocessing`` pool's ``initializer``):
 it then dies with its parent, even on the parent's SIGKILL, and leaves Ctrl-C to the parent.
-Workers started inside :func:`ignoring_sigint` are also safe from a Ctrl-C while they import.
-The parent runs its work inside :func:`signals_interrupt`, where SIGTERM raises
+Workers started inside [`ignoring_sigint`][inertial_dr.core.processes.ignoring_sigint] are also safe from a Ctrl-C while they import.
+The parent runs its work inside [`signals_interrupt`][inertial_dr.core.processes.signals_interrupt], where SIGTERM raises
 KeyboardInterrupt as SIGINT does, so its ``finally`` blocks stop the workers and keep what
 was done.
 """

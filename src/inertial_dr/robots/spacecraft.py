@@ -1,13 +1,13 @@
 """Mounting an arm on a spacecraft: an unactuated free-flyer root joint (``pin.JointModelFreeFlyer``)
 carrying a rigid bus, the arm's root fixed on the bus's top face.
 
-The bus is a uniform box (:class:`SpacecraftBody`). The default, :data:`ETS_VII`, has the mass of
+The bus is a uniform box ([`SpacecraftBody`][inertial_dr.robots.spacecraft.SpacecraftBody]). The default, [`ETS_VII`][inertial_dr.robots.spacecraft.ETS_VII], has the mass of
 the chaser satellite of NASDA's ETS-VII (Hikoboshi, 2,540 kg: M. Oda, "Summary of NASDA's ETS-VII
 robot satellite mission", J. Robotics and Mechatronics 12(4), 2000), the first free-flying
 satellite to carry a robot arm; its bus is taken as a 2 m cube, an assumption of ours (no inertia
 is published there), giving ≈ 1,690 kg·m² about each axis: ``load_robot(ARM, base="spacecraft")``.
-:data:`MICROSAT` (``base="microsat"``) is a light bus (60 kg, 0.6 m cube, assumed) on which a
-catalog arm's reaction is large. :func:`with_inertia` sets another mass and inertia.
+[`MICROSAT`][inertial_dr.robots.spacecraft.MICROSAT] (``base="microsat"``) is a light bus (60 kg, 0.6 m cube, assumed) on which a
+catalog arm's reaction is large. [`with_inertia`][inertial_dr.robots.spacecraft.with_inertia] sets another mass and inertia.
 
 The arm's root sits on the top face (+z) at its +x edge, ``height_m`` up on a pedestal, so the
 nominal tool, held out along +x, is clear of the bus. The base joint's configuration is
@@ -30,6 +30,7 @@ from inertial_dr.robots.robot import Robot
 
 #: The free-flyer root joint (the base joint of a spacecraft-mounted arm) and the bus's frame.
 SPACECRAFT_JOINT = "spacecraft"
+#: The bus's frame (the free-flyer joint's child).
 BUS_FRAME = "bus"
 
 
@@ -40,7 +41,7 @@ MAX_BUS_MASS_KG = 1e6
 
 
 def check_bus_mass(value, name: str = "mass_kg") -> float:
-    """A bus mass, kg: a finite number in (0, :data:`MAX_BUS_MASS_KG`].
+    """A bus mass, kg: a finite number in (0, [`MAX_BUS_MASS_KG`][inertial_dr.robots.spacecraft.MAX_BUS_MASS_KG]].
 
     Parameters
     ----------
@@ -56,7 +57,7 @@ def check_bus_mass(value, name: str = "mass_kg") -> float:
     Raises
     ------
     ConfigurationError
-        Not a number, not positive, or heavier than :data:`MAX_BUS_MASS_KG`.
+        Not a number, not positive, or heavier than [`MAX_BUS_MASS_KG`][inertial_dr.robots.spacecraft.MAX_BUS_MASS_KG].
     """
     mass = check_number(value, name, positive=True)
     if mass > MAX_BUS_MASS_KG:
@@ -72,7 +73,7 @@ class SpacecraftBody:
     Parameters
     ----------
     mass_kg : float
-        Bus mass, kg (> 0, at most :data:`MAX_BUS_MASS_KG`).
+        Bus mass, kg (> 0, at most [`MAX_BUS_MASS_KG`][inertial_dr.robots.spacecraft.MAX_BUS_MASS_KG]).
     size_m : array_like, shape (3,)
         Box edges along the bus's x, y, z, m (> 0).
     source : str
@@ -118,7 +119,9 @@ class SpacecraftBody:
         return {"mass_kg": self.mass_kg, "size_m": list(self.size_m), "source": self.source}
 
 
+#: The ETS-VII chaser: 2540 kg (Oda 2000) on an assumed 2 m cubic bus.
 ETS_VII = SpacecraftBody(2540.0, (2.0, 2.0, 2.0), "ETS-VII chaser mass (Oda 2000); 2 m cubic bus assumed")
+#: A light bus, assumed: 60 kg, a 0.6 m cube.
 MICROSAT = SpacecraftBody(60.0, (0.6, 0.6, 0.6), "a light bus, assumed (60 kg, 0.6 m cube)")
 #: The buses by the base name ``load_robot(..., base=NAME)`` takes (``arms.MOUNTS``).
 BODIES = {"spacecraft": ETS_VII, "microsat": MICROSAT}
@@ -173,7 +176,7 @@ def bus_geometry(model: pin.Model, body: SpacecraftBody) -> pin.GeometryObject:
     Parameters
     ----------
     model : pinocchio.Model
-        Has the frame :data:`BUS_FRAME`.
+        Has the frame [`BUS_FRAME`][inertial_dr.robots.spacecraft.BUS_FRAME].
     body : SpacecraftBody
 
     Returns
@@ -212,7 +215,7 @@ def with_bus_geometry(robot: Robot, visual: pin.GeometryModel) -> pin.GeometryMo
 
 def mount_on_spacecraft(arm_model: pin.Model, height_m: float, arm_visual: pin.GeometryModel | None = None,
                         body: SpacecraftBody = ETS_VII):
-    """A spacecraft bus carrying ``arm_model`` (:func:`~inertial_dr.robots.mount.append_arm`; the
+    """A spacecraft bus carrying ``arm_model`` ([`append_arm`][inertial_dr.robots.mount.append_arm]; the
     visual models too, the bus a box, when ``arm_visual`` is given). The mount function of
     ``arms.MOUNTS["spacecraft"]``.
 
@@ -225,7 +228,7 @@ def mount_on_spacecraft(arm_model: pin.Model, height_m: float, arm_visual: pin.G
     arm_visual : pinocchio.GeometryModel, optional
         The arm's visual geometry.
     body : SpacecraftBody
-        The bus (default :data:`ETS_VII`).
+        The bus (default [`ETS_VII`][inertial_dr.robots.spacecraft.ETS_VII]).
 
     Returns
     -------
@@ -257,7 +260,7 @@ def with_inertia(robot: Robot, mass_kg: float, inertia_kgm2) -> Robot:
     Parameters
     ----------
     robot : Robot
-        Its base joint is :data:`SPACECRAFT_JOINT`, loaded with ``base="spacecraft"`` or
+        Its base joint is [`SPACECRAFT_JOINT`][inertial_dr.robots.spacecraft.SPACECRAFT_JOINT], loaded with ``base="spacecraft"`` or
         ``base="microsat"``.
     mass_kg : float
         The bus's mass, kg (> 0).
@@ -306,8 +309,8 @@ def bus_inertia(robot: Robot) -> pin.Inertia:
 
 
 def bus_body(robot: Robot) -> SpacecraftBody:
-    """The bus (of :data:`BODIES`) a robot was mounted on: its geometry, and its mass and inertia
-    unless :func:`with_inertia` changed them.
+    """The bus (of [`BODIES`][inertial_dr.robots.spacecraft.BODIES]) a robot was mounted on: its geometry, and its mass and inertia
+    unless [`with_inertia`][inertial_dr.robots.spacecraft.with_inertia] changed them.
 
     Parameters
     ----------

@@ -1,5 +1,5 @@
-"""Many scenarios of one robot in lockstep: :func:`simulate_batch`, the loop's one body
-(:class:`~inertial_dr.sim.engine.Run`) over N members, as :func:`~inertial_dr.sim.loop.simulate`
+"""Many scenarios of one robot in lockstep: [`simulate_batch`][inertial_dr.sim.batch.simulate_batch], the loop's one body
+([`Run`][inertial_dr.sim.engine.Run]) over N members, as [`simulate`][inertial_dr.sim.loop.simulate]
 is over one. A member's result equals its own ``simulate`` run to rounding (~1e-12: a batch of
 more than one evaluates the dynamics and gravity with Pinocchio's batched routines, which sum in
 another order).
@@ -7,7 +7,7 @@ another order).
 Members may differ in every part that need not be shared: disturbance, base (of one motion),
 nominal η0, start pose, law (class, gains, threshold), servo gains, inertia scaling and velocity
 estimator, torque limits, sensor (source, noise, rate, delay, seed), testbed effects and friction.
-:data:`SHARED_FIELDS` fix the event pattern, the plant and the log; :func:`batch_key` groups
+[`SHARED_FIELDS`][inertial_dr.sim.batch.SHARED_FIELDS] fix the event pattern, the plant and the log; [`batch_key`][inertial_dr.sim.batch.batch_key] groups
 scenarios into batches by them.
 """
 
@@ -38,8 +38,8 @@ SHARED_FIELDS = {
 
 
 def batch_key(scenario: Scenario) -> tuple:
-    """What scenarios must share to run in one batch (:data:`SHARED_FIELDS`). Scenarios with
-    equal keys can go to :func:`simulate_batch` together.
+    """What scenarios must share to run in one batch ([`SHARED_FIELDS`][inertial_dr.sim.batch.SHARED_FIELDS]). Scenarios with
+    equal keys can go to [`simulate_batch`][inertial_dr.sim.batch.simulate_batch] together.
 
     Parameters
     ----------
@@ -56,12 +56,12 @@ def batch_key(scenario: Scenario) -> tuple:
 def simulate_batch(scenarios: Sequence[Scenario], robot: Robot | None = None, *,
                    threads: int = 1) -> list[SimResult | SimulationDivergedError]:
     """Run N scenarios of one robot in lockstep; each member's result is its
-    :func:`~inertial_dr.sim.loop.simulate` result (to rounding, ~1e-12).
+    [`simulate`][inertial_dr.sim.loop.simulate] result (to rounding, ~1e-12).
 
     Parameters
     ----------
     scenarios : sequence of Scenario
-        N >= 1 scenarios with one :func:`batch_key`.
+        N >= 1 scenarios with one [`batch_key`][inertial_dr.sim.batch.batch_key].
     robot : Robot, optional
         Default: the robot ``scenarios[0].robot`` names (cached per process).
     threads : int
@@ -71,7 +71,7 @@ def simulate_batch(scenarios: Sequence[Scenario], robot: Robot | None = None, *,
     -------
     list of SimResult or SimulationDivergedError
         One entry per scenario, in order: its result, or, for a member that diverged, the
-        :class:`SimulationDivergedError` that ``simulate`` would raise (partial result in
+        [`SimulationDivergedError`][inertial_dr.core.errors.SimulationDivergedError] that ``simulate`` would raise (partial result in
         ``.partial``). A diverged member is frozen; it does not stop the others.
 
     Raises

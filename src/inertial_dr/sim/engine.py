@@ -1,16 +1,16 @@
 """The closed loop's one body: N ≥ 1 runs of one robot in lockstep, driven by
-:meth:`~inertial_dr.sim.schedule.Schedule.walk`.
+[`walk`][inertial_dr.sim.schedule.Schedule.walk].
 
-:func:`~inertial_dr.sim.loop.simulate` is a batch of one through this code and
-:func:`~inertial_dr.sim.batch.simulate_batch` a batch of many, so a member's result is its single
-run's. Each member is set up from its own scenario (:class:`Member`: start pose, law, sensor,
+[`simulate`][inertial_dr.sim.loop.simulate] is a batch of one through this code and
+[`simulate_batch`][inertial_dr.sim.batch.simulate_batch] a batch of many, so a member's result is its single
+run's. Each member is set up from its own scenario ([`Member`][inertial_dr.sim.engine.Member]: start pose, law, sensor,
 setpoint ramp, testbed effects, log); the state and what acts on it every tick are stacks with a
 leading member axis:
 
-* plant: the scenario's plant over the (N, nq)/(N, nv) stacks (:mod:`inertial_dr.sim.plant`);
-* servo: one :class:`~inertial_dr.control.joint_servo.JointServo` over the stacks;
+* plant: the scenario's plant over the (N, nq)/(N, nv) stacks ([`inertial_dr.sim.plant`][inertial_dr.sim.plant]);
+* servo: one [`JointServo`][inertial_dr.control.joint_servo.JointServo] over the stacks;
 * law: one ``delta_theta_batch`` call per law class among the members, with the inputs each
-  class declares (:attr:`~inertial_dr.control.laws.base.BoundLaw.inputs`);
+  class declares ([`inputs`][inertial_dr.control.laws.base.BoundLaw.inputs]);
 * sensor: forward kinematics and each member's own sensor model (its own generator and rate).
 
 Within a tick the order is sensor → law → servo, so each reads the freshest data, as on the
@@ -93,8 +93,8 @@ class Member:
 
 
 class Run:
-    """N runs' parts and stacked state, driven by :meth:`~inertial_dr.sim.schedule.Schedule.walk`
-    (its :class:`~inertial_dr.sim.schedule.Tasks`).
+    """N runs' parts and stacked state, driven by [`walk`][inertial_dr.sim.schedule.Schedule.walk]
+    (its [`Tasks`][inertial_dr.sim.schedule.Tasks]).
 
     ``self.live`` lists the members still running (indices into the scenarios); row j of every
     stack (``Q``, ``V``, ``TAU``, ...) is member ``live[j]``.
@@ -103,9 +103,9 @@ class Run:
     ----------
     robot : Robot
     scenarios : list of Scenario
-        Members that share the fields :func:`~inertial_dr.sim.batch.shared_field_mismatch` checks.
+        Members that share the fields `shared_field_mismatch` checks.
     plant : Plant, optional
-        Default: the scenarios' own (:func:`~inertial_dr.sim.plant.plant_for`).
+        Default: the scenarios' own ([`plant_for`][inertial_dr.sim.plant.plant_for]).
     threads : int
         Threads for the batched dynamics.
     on_log : callable, optional

@@ -1,13 +1,13 @@
 """The plant of a free-floating base: ABA with the bus's actuator wrench as an external force,
 integrated on the configuration manifold (``pin.integrate``), in zero gravity.
 
-The actuators' wrench (:meth:`~inertial_dr.bases.spacecraft.FreeFloatingBase.wrench`) is a
+The actuators' wrench ([`wrench`][inertial_dr.bases.spacecraft.FreeFloatingBase.wrench]) is a
 function of time: each integrator stage evaluates it at its own instant of the run's clock. Pinocchio's ``fext`` is per joint, in the joint's
 frame: the wrench is given in bus coordinates about the bus's centre, the free-flyer joint's
 origin, so it enters as it is.
 
 Without actuators the system's momentum about its centre of mass is conserved
-(:func:`~inertial_dr.kinematics.generalized_jacobian.centroidal_momentum`); how well each
+([`centroidal_momentum`][inertial_dr.kinematics.generalized_jacobian.centroidal_momentum]); how well each
 integrator keeps it is in the README (``inertial-dr space``).
 """
 
@@ -33,7 +33,7 @@ class FreeFloatingPlant(Plant):
     bases : FreeFloatingBase or sequence of FreeFloatingBase
         Supply the actuators' wrench ``base.wrench(t)``, one per member.
     integrator : {"semi_implicit_euler", "rk4"}
-        As :class:`~inertial_dr.sim.plant.RigidBodyPlant` (the symplectic default; RK4 on the
+        As [`RigidBodyPlant`][inertial_dr.sim.plant.RigidBodyPlant] (the symplectic default; RK4 on the
         manifold for accuracy).
 
     Raises
@@ -55,7 +55,7 @@ class FreeFloatingPlant(Plant):
         self._interval = None  # the (sub)step being taken, for the actuators' one-sided values
 
     def advance(self, Q, V, TAU, t0, h, count):
-        """As :meth:`Plant.advance`, with the steps split at the actuators' switching instants: a
+        """As [`Plant.advance`][inertial_dr.sim.plant.Plant.advance], with the steps split at the actuators' switching instants: a
         pulse that starts or ends inside a step would put a jump inside an RK4 step (an O(h)
         error). Each (sub)step's stages see the actuators as they are inside it (their one-sided
         value at its ends).

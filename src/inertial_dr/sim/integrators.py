@@ -1,7 +1,7 @@
 """The integrators every plant calls: semi-implicit Euler and classical RK4 on the configuration
 manifold, over a batch of states with the torques held.
 
-A plant supplies its dynamics as :class:`Dynamics`: the accelerations of a stack of states at a
+A plant supplies its dynamics as [`Dynamics`][inertial_dr.sim.integrators.Dynamics]: the accelerations of a stack of states at a
 time, the manifold's ⊕, and a projection that puts prescribed coordinates (a ship's deck) on
 their values at a time. The integrators here are the only place a step is written; the plants
 differ only in their accelerations.

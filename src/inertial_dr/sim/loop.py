@@ -1,5 +1,5 @@
-"""One closed-loop run: :func:`simulate`, the batch of one through the loop's one body
-(:class:`~inertial_dr.sim.engine.Run`), on the scenario's schedule: sensor → law → setpoint
+"""One closed-loop run: [`simulate`][inertial_dr.sim.loop.simulate], the batch of one through the loop's one body
+([`Run`][inertial_dr.sim.engine.Run]), on the scenario's schedule: sensor → law → setpoint
 interpolation → joint servo → plant, each at its own rate.
 
 The loop walks the schedule's precomputed event pattern one hyperperiod at a time and integrates
@@ -84,8 +84,8 @@ def simulate(
         Default: the robot ``scenario.robot`` names (loaded once per process); one given must be
         that robot.
     plant : Plant, optional
-        A peer plant (e.g. :class:`~inertial_dr.sim.mujoco_plant.MujocoPlant`) in place of the
-        scenario's own (:func:`~inertial_dr.sim.plant.plant_for`).
+        A peer plant (e.g. [`MujocoPlant`][inertial_dr.sim.mujoco_plant.MujocoPlant]) in place of the
+        scenario's own ([`plant_for`][inertial_dr.sim.plant.plant_for]).
     progress : bool
         Show a progress bar.
     on_log : callable, optional

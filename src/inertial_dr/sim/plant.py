@@ -1,11 +1,11 @@
 """The plant: the robot's rigid-body dynamics integrated over base ticks with the torque held.
 
-A :class:`Plant` advances ``(q, v)`` in place by ``count`` ticks of length ``h`` under a held
-torque. :class:`RigidBodyPlant` is Pinocchio's ABA with an integrator on the configuration
+A [`Plant`][inertial_dr.sim.plant.Plant] advances ``(q, v)`` in place by ``count`` ticks of length ``h`` under a held
+torque. [`RigidBodyPlant`][inertial_dr.sim.plant.RigidBodyPlant] is Pinocchio's ABA with an integrator on the configuration
 manifold (``pin.integrate``); for a model whose configuration is a plain vector (revolute and
 prismatic joints only) the manifold is Rⁿ and integration is addition, done in place. Peers (the
-MuJoCo plant of ``inertial-dr bench``) implement the same interface. :class:`FrictionPlant` adds
-joint friction (:mod:`inertial_dr.sim.friction`) to the rigid bodies.
+MuJoCo plant of ``inertial-dr bench``) implement the same interface. [`FrictionPlant`][inertial_dr.sim.plant.FrictionPlant] adds
+joint friction ([`inertial_dr.sim.friction`][inertial_dr.sim.friction]) to the rigid bodies.
 """
 
 from __future__ import annotations
@@ -41,25 +41,25 @@ def without_gravity(model: pin.Model) -> pin.Model:
 class Plant(ABC):
     """What the closed loop needs of a plant: advance a batch of states, torques held.
 
-    A plant of Pinocchio's dynamics implements :meth:`acceleration` (and, with prescribed
-    coordinates, :meth:`constrain`); :meth:`advance` then runs the scenario's integrator
-    (:mod:`inertial_dr.sim.integrators`). A peer that integrates itself (MuJoCo) overrides
-    :meth:`advance`.
+    A plant of Pinocchio's dynamics implements [`acceleration`][inertial_dr.sim.plant.Plant.acceleration] (and, with prescribed
+    coordinates, [`constrain`][inertial_dr.sim.plant.Plant.constrain]); [`advance`][inertial_dr.sim.plant.Plant.advance] then runs the scenario's integrator
+    ([`inertial_dr.sim.integrators`][inertial_dr.sim.integrators]). A peer that integrates itself (MuJoCo) overrides
+    [`advance`][inertial_dr.sim.plant.Plant.advance].
 
     Attributes
     ----------
     model : pinocchio.Model
         The model integrated (gravity as the scenario has it).
     integrator : str
-        One of :data:`~inertial_dr.sim.integrators.INTEGRATORS`.
+        One of `INTEGRATORS`.
     vector_space : bool
         The configuration is a plain vector (revolute and prismatic joints only).
     max_members : int or None
         The most members one call may advance (None: any number).
     constrained : bool
-        Some coordinates are prescribed (:meth:`constrain` puts them on their values).
+        Some coordinates are prescribed ([`constrain`][inertial_dr.sim.plant.Plant.constrain] puts them on their values).
     clock_s : float
-        The time of the state :meth:`step` advances, s (from 0 at the plant's making).
+        The time of the state [`step`][inertial_dr.sim.plant.Plant.step] advances, s (from 0 at the plant's making).
     """
 
     clock_s: float = 0.0
@@ -146,7 +146,7 @@ class Plant(ABC):
         """
 
     def step(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, h: float, count: int) -> None:
-        """One state advanced in place by ``count`` steps of ``h`` s, τ held: :meth:`advance` on a
+        """One state advanced in place by ``count`` steps of ``h`` s, τ held: [`advance`][inertial_dr.sim.plant.Plant.advance] on a
         batch of one, the plant keeping its own clock from t = 0 (so one instance serves one run).
 
         Parameters
@@ -173,12 +173,12 @@ class Plant(ABC):
 
 class PeerPlant(Plant):
     """A plant that integrates one state itself (another library's dynamics, e.g. MuJoCo's): it
-    implements :meth:`step`, and runs a batch of one."""
+    implements `step`, and runs a batch of one."""
 
     max_members = 1
 
     def advance(self, Q, V, TAU, t0, h, count):
-        """:meth:`step` on the batch's one row, in place (``t0`` is the peer's own clock's).
+        """`step` on the batch's one row, in place (``t0`` is the peer's own clock's).
 
         Parameters
         ----------
@@ -231,7 +231,7 @@ class RigidBodyPlant(Plant):
         self._a = np.empty((0, model.nv))
 
     def advance(self, Q, V, TAU, t0, h, count):
-        """As :meth:`Plant.advance`; a batch of one steps its row (the same arithmetic, without
+        """As [`Plant.advance`][inertial_dr.sim.plant.Plant.advance]; a batch of one steps its row (the same arithmetic, without
         the batch axis's per-tick cost).
 
         Parameters
@@ -254,7 +254,7 @@ class RigidBodyPlant(Plant):
         STEPPERS[self.integrator](self, Q, V, TAU, t0, h, count, self.vector_space)
 
     def integrate(self, Q, dQ):
-        """As :meth:`Plant.integrate`, also on one member's row (nq,).
+        """As [`Plant.integrate`][inertial_dr.sim.plant.Plant.integrate], also on one member's row (nq,).
 
         Parameters
         ----------
@@ -299,7 +299,7 @@ class RigidBodyPlant(Plant):
 
 
 class FrictionPlant(RigidBodyPlant):
-    """:class:`RigidBodyPlant` with joint friction on some joints: the ABA sees τ + τ_f(v).
+    """[`RigidBodyPlant`][inertial_dr.sim.plant.RigidBodyPlant] with joint friction on some joints: the ABA sees τ + τ_f(v).
 
     Parameters
     ----------
@@ -338,7 +338,7 @@ class FrictionPlant(RigidBodyPlant):
         self._tau = np.zeros((0, robot.nv))
 
     def keep(self, rows):
-        """As :meth:`Plant.keep`: each member's own friction.
+        """As [`Plant.keep`][inertial_dr.sim.plant.Plant.keep]: each member's own friction.
 
         Parameters
         ----------
@@ -379,7 +379,7 @@ class FrictionPlant(RigidBodyPlant):
 def plant_for(robot: Robot, bases, integrator: str = "semi_implicit_euler", gravity: bool = True, *,
               friction=None, threads: int = 1) -> Plant:
     """The plant a run (or a batch of runs) on ``bases`` integrates: one rule per base motion (see
-    :mod:`inertial_dr.bases.base`). A servoed base's joints are ordinary joints of the rigid-body
+    [`inertial_dr.bases.base`][inertial_dr.bases.base]). A servoed base's joints are ordinary joints of the rigid-body
     model.
 
     Parameters

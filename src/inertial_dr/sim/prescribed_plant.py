@@ -94,7 +94,7 @@ class PrescribedBasePlant(Plant):
 
     def constrain(self, Q, V, t):
         """Each member's base joints on its trajectory at ``t`` (and its acceleration kept for
-        :meth:`acceleration` at the same ``t``).
+        [`acceleration`][inertial_dr.sim.prescribed_plant.PrescribedBasePlant.acceleration] at the same ``t``).
 
         Parameters
         ----------
@@ -108,7 +108,7 @@ class PrescribedBasePlant(Plant):
 
     def acceleration(self, Q, V, TAU, t):
         """The base's prescribed accelerations and the arm's response, per member (the base part
-        of ``Q``, ``V`` already on the trajectory at ``t``: :meth:`constrain`).
+        of ``Q``, ``V`` already on the trajectory at ``t``: [`constrain`][inertial_dr.sim.prescribed_plant.PrescribedBasePlant.constrain]).
 
         Parameters
         ----------
@@ -133,7 +133,7 @@ class PrescribedBasePlant(Plant):
         return out
 
     def advance(self, Q, V, TAU, t0, h, count):
-        """As :meth:`Plant.advance`, the bases' trajectories sampled on the steps' grid.
+        """As [`Plant.advance`][inertial_dr.sim.plant.Plant.advance], the bases' trajectories sampled on the steps' grid.
 
         Parameters
         ----------

@@ -1,4 +1,4 @@
-"""A closed-loop run as arrays (:class:`SimResult`), saved and loaded atomically as ``.npz``."""
+"""A closed-loop run as arrays ([`SimResult`][inertial_dr.sim.result.SimResult]), saved and loaded atomically as ``.npz``."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ import numpy as np
 from inertial_dr.core.errors import ConfigurationError, ResultFileNotFoundError
 from inertial_dr.core.tables import dataframe
 from inertial_dr.core.files import atomic_write
-from inertial_dr.core.provenance import provenance_comment_lines
+from inertial_dr.core.csv_files import write_sidecar
 from inertial_dr.kinematics.attitude import rotation_angles
 
 _ARRAYS = ("t", "q", "v", "tau", "q_setpoint", "T_0_E", "T_0_E_desired", "error", "delta_theta_d")
@@ -79,7 +79,7 @@ class SimResult:
         return cols
 
     def to_dataframe(self):
-        """The run as a pandas DataFrame, one row per logged sample (:meth:`columns`).
+        """The run as a pandas DataFrame, one row per logged sample ([`columns`][inertial_dr.sim.result.SimResult.columns]).
 
         Returns
         -------
@@ -92,9 +92,49 @@ class SimResult:
         """
         return dataframe(self.columns())
 
+    def to_time_response(self, outputs: str = "error"):
+        """The run as python-control's ``TimeResponseData``, for its plotting and analysis tools
+        (``response.plot()``, ``response.to_pandas()``).
+
+        Parameters
+        ----------
+        outputs : {"error", "q"}
+            The outputs: ``"error"`` the tool's pose error X, Y, Z (m) and φ_e (rad), as
+            [`error`][inertial_dr.sim.result.SimResult]; ``"q"`` the configuration.
+
+        Returns
+        -------
+        control.TimeResponseData
+            ``time`` is [`t`][inertial_dr.sim.result.SimResult]; ``outputs`` as chosen (one row per
+            output); ``inputs`` the joint torques τ (one row per velocity coordinate); ``states``
+            q stacked over v. Labels are the columns' names of
+            [`columns`][inertial_dr.sim.result.SimResult.columns]; ``sysname`` the scenario's name.
+
+        Raises
+        ------
+        ConfigurationError
+            ``outputs`` is neither ``"error"`` nor ``"q"``.
+        """
+        import control
+
+        if outputs not in ("error", "q"):
+            raise ConfigurationError(f'to_time_response: outputs must be "error" or "q", got {outputs!r}')
+        q_names = self.meta.get("q_names") or [f"{i}" for i in range(self.q.shape[1])]
+        v_names = self.meta.get("v_names") or [f"{i}" for i in range(self.v.shape[1])]
+        if outputs == "error":
+            y, y_labels = self.error.T, ["error_x_m", "error_y_m", "error_z_m", "error_phi_rad"]
+        else:
+            y, y_labels = self.q.T, [f"q_{n}" for n in q_names]
+        return control.TimeResponseData(
+            self.t, y, states=np.vstack([self.q.T, self.v.T]), inputs=self.tau.T,
+            output_labels=y_labels, state_labels=[f"q_{n}" for n in q_names] + [f"v_{n}" for n in v_names],
+            input_labels=[f"tau_{n}" for n in v_names], sysname=self.meta.get("scenario", {}).get("name"),
+            title=f"closed-loop run: {outputs}", issiso=False)
+
     def to_csv(self, path: str | Path) -> Path:
-        """Write :meth:`columns` as CSV (atomically), with the provenance and the scenario as '#'
-        comment lines above (``pandas.read_csv(path, comment="#")`` reads it).
+        """Write [`columns`][inertial_dr.sim.result.SimResult.columns] as a plain CSV (atomically), the header first, so
+        ``pandas.read_csv(path)`` reads it; the provenance and the scenario go beside it in
+        ``PATH.json`` ([`sidecar_path`][inertial_dr.core.csv_files.sidecar_path]).
 
         Parameters
         ----------
@@ -106,14 +146,13 @@ class SimResult:
             The file written.
         """
         cols = self.columns()
-        header = "".join(f"{line}\n" for line in provenance_comment_lines(self.meta.get("provenance", {})))
-        header += "".join(f"# scenario: {line}\n" for line in json.dumps(self.meta.get("scenario", {})).splitlines())
         data = np.column_stack(list(cols.values()))
 
         def write(f):
-            f.write((header + ",".join(cols) + "\n").encode())
+            f.write((",".join(cols) + "\n").encode())
             np.savetxt(f, data, delimiter=",", fmt="%.17g")
 
+        write_sidecar(path, provenance=self.meta.get("provenance", {}), scenario=self.meta.get("scenario", {}))
         return atomic_write(path, write)
 
     def scenario(self):
@@ -156,7 +195,7 @@ class SimResult:
 
     @classmethod
     def load(cls, path: str | Path) -> "SimResult":
-        """Read a run written by :meth:`save`.
+        """Read a run written by [`save`][inertial_dr.sim.result.SimResult.save].
 
         Parameters
         ----------

@@ -37,7 +37,7 @@ class StabilityMap:
         Servo gain scale.
     spectral_radius : numpy.ndarray, shape (N,)
         Per J‡ period (for the dynamic loop: the per-period equivalent of the lifted
-        monodromy matrix, see :func:`inertial_dr.stability.dynamic.dynamic_map`); NaN where
+        monodromy matrix, see [`inertial_dr.stability.dynamic.dynamic_map`][inertial_dr.stability.dynamic.dynamic_map]); NaN where
         there is no equilibrium.
     stable : numpy.ndarray of bool, shape (N,)
     """
@@ -49,6 +49,7 @@ class StabilityMap:
     spectral_radius: np.ndarray
     stable: np.ndarray
 
+    #: The CSV's columns, in order.
     COLUMNS = ("axis", "kc", "delta_deg", "servo_gain", "spectral_radius", "stable")
 
     def __len__(self) -> int:
@@ -85,7 +86,7 @@ class StabilityMap:
         return kc, dd, radius
 
     def csv_text(self) -> str:
-        """The map as CSV, a header of :attr:`COLUMNS` and one line per row.
+        """The map as CSV, a header of [`COLUMNS`][inertial_dr.stability.maps.StabilityMap.COLUMNS] and one line per row.
 
         Returns
         -------
@@ -97,7 +98,7 @@ class StabilityMap:
         return "\n".join(lines) + "\n"
 
     def save_csv(self, path):
-        """Write :meth:`csv_text` to ``path`` atomically.
+        """Write [`csv_text`][inertial_dr.stability.maps.StabilityMap.csv_text] to ``path`` atomically.
 
         Parameters
         ----------
@@ -181,7 +182,7 @@ def stable_kc_range(smap: StabilityMap, axis: str, delta_deg: float) -> list[flo
 
 def first_crossing(radius_of, grid, *, xtol: float = 1e-6) -> float:
     """The smallest x on ``grid`` where ``radius_of(x)`` stops being stable (reaches
-    :data:`STABLE_BELOW`), refined by bisection in the bracketing cell.
+    [`STABLE_BELOW`][inertial_dr.stability.maps.STABLE_BELOW]), refined by bisection in the bracketing cell.
 
     Parameters
     ----------

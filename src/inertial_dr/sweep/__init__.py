@@ -11,12 +11,12 @@ on a fresh worker (``max_retries``) and otherwise reported as ``lost``; when no 
 for ``stall_timeout_s`` (default 600 s), or a Dask cluster has no worker for
 ``connect_timeout_s`` (default 30 s), the unfinished runs are reported as ``lost``. Local
 workers die with the sweep's process (even on SIGKILL); SIGTERM and Ctrl-C stop them and
-raise :class:`SweepInterrupted` with the table so far. With ``journal=PATH`` each row is
-appended to PATH as it finishes (JSON lines, :func:`read_journal`), and with ``resume=True`` a
+raise [`SweepInterrupted`][inertial_dr.sweep.interrupt.SweepInterrupted] with the table so far. With ``journal=PATH`` each row is
+appended to PATH as it finishes (JSON lines, [`read_journal`][inertial_dr.sweep.journal.read_journal]), and with ``resume=True`` a
 rerun of the same grid keeps the rows its journal holds and runs only the others.
 
-Build grids with :func:`grid` (a Cartesian product over Scenario fields) and
-:func:`sine_disturbances` / :func:`seeded` for the disturbance and random-seed axes.
+Build grids with [`grid`][inertial_dr.sweep.grids.grid] (a Cartesian product over Scenario fields) and
+[`sine_disturbances`][inertial_dr.sweep.grids.sine_disturbances] / [`seeded`][inertial_dr.sweep.grids.seeded] for the disturbance and random-seed axes.
 """
 
 from __future__ import annotations
@@ -34,8 +34,8 @@ from inertial_dr.sweep.futures import _run_executor
 from inertial_dr.sweep.grids import InvalidScenario, grid, monte_carlo, seeded, sine_disturbances, sine_grid
 from inertial_dr.core.processes import signals_interrupt
 from inertial_dr.sweep.interrupt import SweepInterrupted
-from inertial_dr.sweep.pool import _run_local
 from inertial_dr.sweep.journal import read_journal
+from inertial_dr.sweep.pool import _run_local, exit_if_importing_main
 from inertial_dr.sweep.progress import _bar, _Rows
 from inertial_dr.sweep.runs import BATCH_SIZE, MIN_BATCH, Runner, jobs, run_batch, run_job, run_one
 from inertial_dr.sweep.table import AXES, STATUSES, SweepTable
@@ -66,12 +66,12 @@ def sweep(
     units_per_worker: int = 4,
     resume: bool = False,
 ) -> SweepTable:
-    """Run every scenario and gather one :class:`SweepTable` (rows in the input order).
+    """Run every scenario and gather one [`SweepTable`][inertial_dr.sweep.table.SweepTable] (rows in the input order).
 
     Parameters
     ----------
     scenarios : sequence of Scenario
-        The runs (e.g. from :func:`grid`).
+        The runs (e.g. from [`grid`][inertial_dr.sweep.grids.grid]).
     executor : None, Executor, dask.distributed.Client or str
         None: a local process pool of ``workers`` processes (default: the CPU count) that
         die with the sweep's process; a ``concurrent.futures.Executor`` (yours; it is not
@@ -82,7 +82,7 @@ def sweep(
     progress : bool
         Show a progress bar.
     run : Runner or callable
-        A :class:`~inertial_dr.sweep.runs.Runner` (default :data:`run_one`: a row of metrics per
+        A [`Runner`][inertial_dr.sweep.runs.Runner] (default [`run_one`][inertial_dr.sweep.runs.run_one]: a row of metrics per
         run), which also runs batches, or a picklable top-level function returning a row.
     connect_timeout_s : float
         Bounds the wait for a scheduler given by address, for its first worker, and how long
@@ -95,15 +95,15 @@ def sweep(
         times, then reported as ``lost``. Runs on the other workers are not affected.
         A batch (see ``batch_size``) is retried, or lost, as a whole.
     journal : str or Path, optional
-        Append every row here as it finishes (JSON lines, see :func:`read_journal`), so an
+        Append every row here as it finishes (JSON lines, see [`read_journal`][inertial_dr.sweep.journal.read_journal]), so an
         interrupted or killed sweep keeps its finished work.
     batch_size : int
         The local pool and Dask send scenarios that share a robot, schedule and duration
-        (:func:`~inertial_dr.sim.batch.batch_key`) as batches of up to this many, each run by
-        :func:`~inertial_dr.sim.batch.simulate_batch` (rows as :func:`run_one`'s, metrics
-        equal to rounding); see :func:`jobs`. 1, or a ``run`` that is not a Runner, sends single runs.
+        ([`batch_key`][inertial_dr.sim.batch.batch_key]) as batches of up to this many, each run by
+        [`simulate_batch`][inertial_dr.sim.batch.simulate_batch] (rows as [`run_one`][inertial_dr.sweep.runs.run_one]'s, metrics
+        equal to rounding); see [`jobs`][inertial_dr.sweep.runs.jobs]. 1, or a ``run`` that is not a Runner, sends single runs.
     units_per_worker : int
-        The fewest units of work each local worker gets (:func:`jobs`; 1: its share of the runs
+        The fewest units of work each local worker gets ([`jobs`][inertial_dr.sweep.runs.jobs]; 1: its share of the runs
         in lockstep).
     resume : bool
         With a ``journal`` of the same grid (same scenarios, run function and package version)
@@ -122,7 +122,11 @@ def sweep(
     ConfigurationError
         A bad option, a Dask scheduler that cannot be reached, or (resuming) a journal of
         another grid.
+    MainGuardError
+        The script calls ``sweep`` outside ``if __name__ == "__main__":``, so each local worker
+        would start the sweep again as it imports the script; a script stops with one line.
     """
+    exit_if_importing_main()
     scenarios = list(scenarios)
     if workers is not None:
         workers = check_int(workers, "workers", minimum=1)

@@ -1,5 +1,5 @@
 """Stopping a sweep on SIGINT or SIGTERM: the signals raise KeyboardInterrupt while it runs
-(:func:`inertial_dr.core.processes.signals_interrupt`), and :class:`SweepInterrupted` carries
+([`inertial_dr.core.processes.signals_interrupt`][inertial_dr.core.processes.signals_interrupt]), and [`SweepInterrupted`][inertial_dr.sweep.interrupt.SweepInterrupted] carries
 the table so far."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""A sweep's journal (a :mod:`inertial_dr.core.journal`): its rows appended as they finish, under a
+"""A sweep's journal (a [`inertial_dr.core.journal`][inertial_dr.core.journal]): its rows appended as they finish, under a
 first line that names the grid they belong to, so a rerun of the same grid can resume from them.
 
 The first line is ``{"journal": "inertial_dr sweep", "format": 1, "grid_sha256": ..., "runs": N}``;
@@ -58,7 +58,7 @@ def open_journal(path: str | Path, digest: str, runs: int, resume: bool) -> tupl
     path : str or pathlib.Path
         The journal file (its folder is created).
     digest : str
-        :func:`grid_digest` of the sweep.
+        [`grid_digest`][inertial_dr.sweep.journal.grid_digest] of the sweep.
     runs : int
         The sweep's number of runs.
     resume : bool
@@ -67,7 +67,7 @@ def open_journal(path: str | Path, digest: str, runs: int, resume: bool) -> tupl
     Returns
     -------
     file : text file
-        Open for appending (the caller closes it; rows go in with :func:`~inertial_dr.core.journal.write_record`).
+        Open for appending (the caller closes it; rows go in with [`write_record`][inertial_dr.core.journal.write_record]).
     finished : dict of int to dict
         Index → row of the runs already finished (empty unless resuming).
 

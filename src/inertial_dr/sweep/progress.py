@@ -1,4 +1,4 @@
-"""A running sweep's rows as they finish: the journal (:mod:`.journal`), the progress bar and the
+"""A running sweep's rows as they finish: the journal ([`journal`][inertial_dr.sweep.journal]), the progress bar and the
 no-progress clock that every backend polls, and the units of work still to run."""
 
 from __future__ import annotations
@@ -49,7 +49,7 @@ class _Rows:
         return [i for i, r in enumerate(self.rows) if r is None]
 
     def units(self, n_workers: int, batch_size: int, units_per_worker: int = 4) -> list[tuple[int, ...]]:
-        """The pending runs cut into units of work (:func:`~inertial_dr.sweep.runs.jobs`)."""
+        """The pending runs cut into units of work ([`jobs`][inertial_dr.sweep.runs.jobs])."""
         todo = self.pending()
         return [tuple(todo[k] for k in u)
                 for u in jobs([self.scenarios[i] for i in todo], n_workers, batch_size, units_per_worker)]

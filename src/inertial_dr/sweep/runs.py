@@ -1,8 +1,8 @@
 """A sweep's units of work: one run or one batch of runs, each giving rows of metrics.
 
-:func:`run_one` and :func:`run_batch` never raise for a failed run: a failure is a row with
-its status and message. :func:`jobs` splits a sweep's scenarios into units (batches of
-scenarios that share a :func:`~inertial_dr.sim.batch.batch_key`, or single runs).
+[`run_one`][inertial_dr.sweep.runs.run_one] and [`run_batch`][inertial_dr.sweep.runs.run_batch] never raise for a failed run: a failure is a row with
+its status and message. [`jobs`][inertial_dr.sweep.runs.jobs] splits a sweep's scenarios into units (batches of
+scenarios that share a [`batch_key`][inertial_dr.sim.batch.batch_key], or single runs).
 """
 
 from __future__ import annotations
@@ -20,12 +20,12 @@ from inertial_dr.sweep.grids import InvalidScenario
 
 class Runner:
     """How a sweep turns scenarios into rows: one run (``runner(scenario)``) or a batch of runs
-    in lockstep (:meth:`batch`), each scored by :meth:`score`. Neither raises for a failed run:
+    in lockstep ([`batch`][inertial_dr.sweep.runs.Runner.batch]), each scored by [`score`][inertial_dr.sweep.runs.Runner.score]. Neither raises for a failed run:
     a failure is a row with its status and message.
 
     The rows hold the scenario's parameters (``Scenario.describe()``), the max error and the MSE
     per axis (X, Y, Z in m, φ_e in rad, over the whole run) and the wall time; a subclass adds
-    to them in :meth:`score` (the sea-state cells' operability scores). Instances must pickle
+    to them in [`score`][inertial_dr.sweep.runs.Runner.score] (the sea-state cells' operability scores). Instances must pickle
     (they travel to worker processes).
     """
 
@@ -84,8 +84,8 @@ class Runner:
         return row
 
     def batch(self, scenarios: Sequence[Scenario]) -> list[dict]:
-        """Run scenarios that share a :func:`~inertial_dr.sim.batch.batch_key` in one
-        :func:`~inertial_dr.sim.batch.simulate_batch`, one row each as :meth:`__call__` gives it
+        """Run scenarios that share a [`batch_key`][inertial_dr.sim.batch.batch_key] in one
+        [`simulate_batch`][inertial_dr.sim.batch.simulate_batch], one row each as `__call__` gives it
         (the wall time is the batch's shared out). A batch that cannot be set up (a member the
         robot refuses) runs its members one by one, so each gets its own row and error.
 
@@ -128,12 +128,12 @@ def _fill_metrics(row: dict, result) -> None:
 
 
 def run_batch(scenarios: Sequence[Scenario]) -> list[dict]:
-    """:meth:`Runner.batch` of the default runner.
+    """[`Runner.batch`][inertial_dr.sweep.runs.Runner.batch] of the default runner.
 
     Parameters
     ----------
     scenarios : sequence of Scenario
-        Scenarios that share a :func:`~inertial_dr.sim.batch.batch_key`.
+        Scenarios that share a [`batch_key`][inertial_dr.sim.batch.batch_key].
 
     Returns
     -------
@@ -143,13 +143,13 @@ def run_batch(scenarios: Sequence[Scenario]) -> list[dict]:
 
 
 def run_job(scenarios: Sequence[Scenario], run: Callable[[Scenario], dict] = run_one) -> list[dict]:
-    """The rows of one unit of a sweep's work: a batch (:meth:`Runner.batch`) or one run.
+    """The rows of one unit of a sweep's work: a batch ([`Runner.batch`][inertial_dr.sweep.runs.Runner.batch]) or one run.
 
     Parameters
     ----------
     scenarios : sequence of Scenario
     run : Runner or callable
-        A :class:`Runner` batches; a plain function runs one scenario.
+        A [`Runner`][inertial_dr.sweep.runs.Runner] batches; a plain function runs one scenario.
 
     Returns
     -------
@@ -173,7 +173,7 @@ def jobs(scenarios: Sequence, n_workers: int, batch_size: int = BATCH_SIZE,
 
     Scenarios with one batch key are cut into batches of up to ``batch_size``, at least four per
     worker so the workers stay busy to the end and a lost worker costs a small share; batches
-    that would be smaller than :data:`MIN_BATCH`, and invalid grid points, go one by one.
+    that would be smaller than [`MIN_BATCH`][inertial_dr.sweep.runs.MIN_BATCH], and invalid grid points, go one by one.
 
     Parameters
     ----------

@@ -1,8 +1,8 @@
 """Operability maps run as a sweep: one sea-state cell per (law, Hs, Tp, heading), locally or on a
-Dask cluster, with the sweep's progress bar, retries and journal (:func:`inertial_dr.sweep.sweep`).
+Dask cluster, with the sweep's progress bar, retries and journal ([`inertial_dr.sweep.sweep`][inertial_dr.sweep.sweep]).
 
 The cells' scores travel in their rows (``"seastate"``), which the sweep's journal keeps whole;
-:func:`operability_map` reads them back from it in the input order.
+[`operability_map`][inertial_dr.sweep.seastate.operability_map] reads them back from it in the input order.
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ def _values(values: Sequence[float], name: str, positive: bool = True) -> list[f
 
 class CellRunner(Runner):
     """A sweep runner for sea-state cells: each row carries the cell's operability scores
-    (``"seastate"``, the :class:`~.metrics.SeaStateMetrics` as a dict) beside the sweep's
+    (``"seastate"``, the [`SeaStateMetrics`][inertial_dr.studies.seastate.metrics.SeaStateMetrics] as a dict) beside the sweep's
     metrics; cells of one robot and law run in lockstep as batches.
 
     Parameters
@@ -43,13 +43,13 @@ class CellRunner(Runner):
         self.tolerance = tolerance
 
     def score(self, scenario: Scenario, result) -> dict:
-        """As :meth:`Runner.score`, with the cell's scores (a diverged run's partial record counts
+        """As [`Runner.score`][inertial_dr.sweep.runs.Runner.score], with the cell's scores (a diverged run's partial record counts
         its missing time as out of tolerance).
 
         Parameters
         ----------
         scenario : Scenario
-            From :func:`cell_scenario`.
+            From [`cell_scenario`][inertial_dr.studies.seastate.cells.cell_scenario].
         result : SimResult or SimulationDivergedError
 
         Returns
@@ -68,19 +68,19 @@ class CellRunner(Runner):
 
 
 def run_cell(scenario: Scenario, tolerance: Tolerance = Tolerance()) -> dict:
-    """Run one cell; never raises for a failed run (:class:`CellRunner` on one scenario).
+    """Run one cell; never raises for a failed run ([`CellRunner`][inertial_dr.sweep.seastate.CellRunner] on one scenario).
 
     Parameters
     ----------
     scenario : Scenario
-        From :func:`cell_scenario` (its robot named ``ship_<robot>``).
+        From [`cell_scenario`][inertial_dr.studies.seastate.cells.cell_scenario] (its robot named ``ship_<robot>``).
     tolerance : Tolerance
 
     Returns
     -------
     dict
         A sweep row (``status``, ``message``, ``max_error``, ``mse``, ``samples``, ``params``,
-        ``name``, ``wall_s``) and ``"seastate"``: the :class:`~.metrics.SeaStateMetrics` as a dict
+        ``name``, ``wall_s``) and ``"seastate"``: the [`SeaStateMetrics`][inertial_dr.studies.seastate.metrics.SeaStateMetrics] as a dict
         (None when the run could not start).
     """
     row = CellRunner(tolerance)(scenario)
@@ -98,7 +98,7 @@ def grid_cells(laws: Sequence[str], hs_m: Sequence[float], tp_s: Sequence[float]
     ----------
     laws : sequence of str
     hs_m, tp_s, headings_deg : sequence of float
-        As :func:`operability_map`.
+        As [`operability_map`][inertial_dr.sweep.seastate.operability_map].
 
     Returns
     -------
@@ -135,11 +135,11 @@ def operability_map(robot: str, laws: Sequence[str], hs_m: Sequence[float], tp_s
         Law names (``"auto"``: by the wrist; ``"none"``: no rejection).
     hs_m, tp_s, headings_deg : sequence of float
         The grid: Hs (m), Tp (s), wave directions of travel relative to the bow (deg; 180 head seas;
-        taken modulo 360, see :func:`grid_cells`).
+        taken modulo 360, see [`grid_cells`][inertial_dr.sweep.seastate.grid_cells]).
     setup : SeaStateSetup
         What every cell shares (duration, sea model, vessel, deck position, tolerance).
     executor : None, Executor, dask.distributed.Client or str
-        As :func:`inertial_dr.sweep.sweep` (None: local processes).
+        As [`inertial_dr.sweep.sweep`][inertial_dr.sweep.sweep] (None: local processes).
     workers : int, optional
         Local worker processes.
     progress : bool
@@ -147,10 +147,10 @@ def operability_map(robot: str, laws: Sequence[str], hs_m: Sequence[float], tp_s
     journal : str or pathlib.Path, optional
         Keep the rows here as they finish (default: a temporary file, removed after).
     stall_timeout_s : float
-        As :func:`inertial_dr.sweep.sweep`.
+        As [`inertial_dr.sweep.sweep`][inertial_dr.sweep.sweep].
     resume : bool
         Keep the cells a ``journal`` of the same map already holds, and run only the others
-        (:func:`inertial_dr.sweep.sweep`).
+        ([`inertial_dr.sweep.sweep`][inertial_dr.sweep.sweep]).
 
     Returns
     -------

@@ -11,8 +11,8 @@ costs ``RESIDUAL_CAP``. The result, with its residuals and the ranges, is stored
 
 Interrupts (the sweep's guarantees): the worker processes die with the calibration's process,
 even on SIGKILL, and leave Ctrl-C to it; SIGINT or SIGTERM stop the fit at once (the workers are
-terminated) with :class:`CalibrationInterrupted`. With ``journal=PATH`` each evaluation is appended
-to PATH as it finishes (a :mod:`inertial_dr.core.journal`: the point and its loss), and with
+terminated) with [`CalibrationInterrupted`][inertial_dr.studies.cirsse130.calibrate.CalibrationInterrupted]. With ``journal=PATH`` each evaluation is appended
+to PATH as it finishes (a [`inertial_dr.core.journal`][inertial_dr.core.journal]: the point and its loss), and with
 ``resume=True`` a rerun takes the loss of every point the journal holds instead of running it
 again: the fit is seeded and deferred, so it asks for the same points and ends where an
 uninterrupted one would.
@@ -207,7 +207,7 @@ def _key(x) -> tuple[float, ...]:
 def calibrate(seed: int = 130, maxiter: int = DEFAULT_MAXITER, popsize: int = DEFAULT_POPSIZE, workers: int = 1,
               names: tuple | None = None, cases: tuple = TRAINING_CASES, overrides: dict | None = None,
               journal: str | Path | None = None, resume: bool = False) -> dict:
-    """Fit ``names`` (default :func:`calibrated_names`) on ``cases``.
+    """Fit ``names`` (default [`calibrated_names`][inertial_dr.studies.cirsse130.calibrate.calibrated_names]) on ``cases``.
 
     Parameters
     ----------
@@ -310,7 +310,7 @@ def save_calibration(result: dict, path: str | Path) -> Path:
     Parameters
     ----------
     result : dict
-        :func:`calibrate`'s result.
+        [`calibrate`][inertial_dr.studies.cirsse130.calibrate.calibrate]'s result.
     path : str or Path
 
     Returns

@@ -1,6 +1,6 @@
 """The report's Chapter 5 experiments as data, and their metrics in the reference-table layout.
 
-Choices the report leaves open (documented in the README):
+Choices the report leaves open (documented in docs/reproduction.md):
 
 * the platform rotation is the pan joint (joint 2, about the vertical Z0);
 * the nominal pose is ``mdh.NOMINAL_THETA_DEG`` with the platform at η0 = 0;
@@ -55,6 +55,8 @@ class Case:
 
 
 def chapter5_cases() -> dict[str, Case]:
+    """The report's Chapter 5 experiments by name: the 10°, 20° and 30° steps, the 16, 8 and 4 s
+    sinusoids and the two random disturbances, each with its table and run length."""
     cases = [
         Case(f"step_{a}deg", "step", t, None, Step("pan", a * DEG, STEP_ONSET_S), 5.0,
              f"{a}° step in platform rotation")

@@ -1,11 +1,11 @@
 """The cells of an operability map: one closed-loop run of an arm on the ship's deck per
 (law, Hs, Tp, heading), and the row it scores.
 
-A cell's scenario is the arm at its nominal pose on the deck of :class:`~inertial_dr.bases.ship.ShipBase`
+A cell's scenario is the arm at its nominal pose on the deck of [`ShipBase`][inertial_dr.bases.ship.ShipBase]
 (long-crested JONSWAP seas unless spread, the bundled supply vessel unless another RAO table is
 named), holding its start pose in inertial space with the law, on the report's schedule and servo.
-:class:`~inertial_dr.sweep.seastate.CellRunner` runs them and never raises for a failed run: its row has a status, as the sweep
-package's rows do, and the scores of :mod:`.metrics` under ``"seastate"``.
+[`CellRunner`][inertial_dr.sweep.seastate.CellRunner] runs them and never raises for a failed run: its row has a status, as the sweep
+package's rows do, and the scores of [`metrics`][inertial_dr.studies.seastate.metrics] under ``"seastate"``.
 """
 
 from __future__ import annotations
@@ -117,7 +117,7 @@ def cell_scenario(robot: Robot, law: str, hs_m: float, tp_s: float, heading_deg:
     Parameters
     ----------
     robot : Robot
-        On the deck (:func:`ship_robot`).
+        On the deck ([`ship_robot`][inertial_dr.studies.seastate.cells.ship_robot]).
     law : str
         A law name (``control.laws.LAWS``), ``"auto"`` (by the wrist) or ``"none"``.
     hs_m, tp_s, heading_deg : float
@@ -132,7 +132,7 @@ def cell_scenario(robot: Robot, law: str, hs_m: float, tp_s: float, heading_deg:
     Raises
     ------
     ConfigurationError
-        A bad law name, a sea state no sea has (:class:`~inertial_dr.bases.waves.SeaState`), a deck
+        A bad law name, a sea state no sea has ([`SeaState`][inertial_dr.bases.waves.SeaState]), a deck
         position on no ship, or a wave direction the vessel's RAO table does not span.
     """
     sea = SeaState(hs_m=float(hs_m), tp_s=float(tp_s), gamma=setup.gamma, heading_rad=math.radians(heading_deg),

@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
 
-from inertial_dr.bases.disturbances import FromCallable, RandomSteps, Sampled, Sine, Step, Zero, platform_index
+from inertial_dr.bases.disturbances import (FromCallable, RandomSteps, Sampled, Sine, Step, Sum, Zero, as_disturbance,
+                                            platform_index)
 from inertial_dr.core.errors import ConfigurationError
 
 
@@ -75,3 +77,25 @@ def test_callables_returning_garbage_are_refused():
 
 def test_platform_index_accepts_roles_names_and_indices():
     assert [platform_index(x) for x in ("track", "PAN", "joint_3", 1)] == [0, 1, 2, 1]
+
+
+@pytest.mark.parametrize("make, message", [
+    (lambda: RandomSteps("pan", "normal", 0.01, 0.1, 1.0, seed=-5), "seed must be >= 0, got -5"),
+    (lambda: RandomSteps("pan", "normal", 0.01, 1e-300, 1e300),
+     "a RandomSteps of 1e+300 s every 1e-300 s draws inf samples; at most 10000000 are allowed"),
+    (lambda: RandomSteps("pan", "normal", "big", 0.1, 1.0), "scale must be a number, got 'big'"),
+    (lambda: Step("pan", [1.0, 2.0]), "amplitude must be a number, got [1.0, 2.0]"),
+    (lambda: Sum(()), "a Sum needs at least one term"),
+    (lambda: Sum((Step("pan", 0.1), 3)), "Sum terms must be Disturbances, got int"),
+    (lambda: Sampled(["a", "b"], [0.0, 1.0], joint="pan"), "t_s must be an array of real numbers"),
+    (lambda: Sampled([0.0, 1.0, 2.0], [[0.0], [1.0, 2.0]]), "values must be an array of real numbers"),
+])
+def test_hostile_disturbance_values_are_configuration_errors(make, message):
+    with pytest.raises(ConfigurationError, match=re.escape(message)):
+        make()
+
+
+@pytest.mark.parametrize("returned", ["abc", [1.0, 2.0], None, [1.0, float("nan"), 0.0]])
+def test_a_callable_returning_garbage_is_a_configuration_error(returned):
+    with pytest.raises(ConfigurationError, match="a disturbance callable must return 3 finite platform offsets"):
+        as_disturbance(lambda t: returned)(0.5)

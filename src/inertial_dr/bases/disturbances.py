@@ -14,7 +14,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from inertial_dr.core.checks import check_bool, check_choice, check_int, check_number
 from inertial_dr.core.errors import ConfigurationError
+
+#: A RandomSteps drawing more samples than this (duration / sample period) is refused.
+MAX_RANDOM_SAMPLES = 10_000_000
 
 #: Platform joints by role. "pan" (joint 2, about the vertical Z0) is the report's
 #: "platform rotation" of Chapter 5: Table 2.1 makes z_2 vertical, and the report's sine
@@ -54,17 +58,21 @@ def platform_index(joint: str | int) -> int:
 
 
 def _positive(value: float, name: str) -> float:
-    v = float(value)
-    if not math.isfinite(v) or v <= 0.0:
-        raise ConfigurationError(f"{name} must be a positive finite number, got {value!r}")
-    return v
+    return check_number(value, name, positive=True)
 
 
 def _finite(value: float, name: str) -> float:
-    v = float(value)
-    if not math.isfinite(v):
-        raise ConfigurationError(f"{name} must be a finite number, got {value!r}")
-    return v
+    return check_number(value, name)
+
+
+def _float_array(value, name: str) -> np.ndarray:
+    """``value`` as a float array, or a ConfigurationError (strings, ragged lists, objects)."""
+    try:
+        if not np.iscomplexobj(value):
+            return np.asarray(value, dtype=float)
+    except (TypeError, ValueError, OverflowError):
+        pass
+    raise ConfigurationError(f"{name} must be an array of real numbers, got {value!r:.80}")
 
 
 class Disturbance:
@@ -224,7 +232,8 @@ class RandomSteps(Disturbance):
     Raises
     ------
     ConfigurationError
-        Unknown joint or distribution, or a scale or period that is not positive.
+        Unknown joint or distribution, a scale or period that is not positive, a negative
+        seed, or more than :data:`MAX_RANDOM_SAMPLES` samples to draw.
     """
 
     joint: str | int
@@ -239,14 +248,19 @@ class RandomSteps(Disturbance):
 
     def __post_init__(self):
         platform_index(self.joint)
-        if self.distribution not in ("uniform", "normal"):
-            raise ConfigurationError(
-                f"distribution must be 'uniform' or 'normal', got {self.distribution!r}"
-            )
+        check_choice(self.distribution, ("uniform", "normal"), "distribution")
         _positive(self.scale, "scale")
         _positive(self.sample_period_s, "sample_period_s")
         _positive(self.duration_s, "duration_s")
-        n = int(math.ceil(self.duration_s / self.sample_period_s)) + 1
+        check_int(self.seed, "seed", minimum=0)
+        check_bool(self.accumulate, "accumulate")
+        _finite(self.t0_s, "t0_s")
+        draws = self.duration_s / self.sample_period_s  # inf when the ratio overflows
+        if not draws < MAX_RANDOM_SAMPLES:
+            raise ConfigurationError(
+                f"a RandomSteps of {self.duration_s:g} s every {self.sample_period_s:g} s draws {draws:.3g} samples; "
+                f"at most {MAX_RANDOM_SAMPLES} are allowed")
+        n = int(math.ceil(draws)) + 1
         rng = np.random.default_rng(self.seed)
         if self.distribution == "uniform":
             draws = rng.uniform(-self.scale, self.scale, n)
@@ -285,8 +299,8 @@ class Sampled(Disturbance):
     joint: str | int | None = None
 
     def __post_init__(self):
-        t = np.asarray(self.t_s, dtype=float)
-        v = np.asarray(self.values, dtype=float)
+        t = _float_array(self.t_s, "t_s")
+        v = _float_array(self.values, "values")
         if t.ndim != 1 or t.size < 2 or np.any(np.diff(t) <= 0) or not np.all(np.isfinite(t)):
             raise ConfigurationError("t_s must be a strictly increasing 1-D array of at least 2 times")
         expected = (t.size,) if self.joint is not None else (t.size, 3)
@@ -319,7 +333,10 @@ class FromCallable(Disturbance):
     fn: Callable[[float], np.ndarray]
 
     def _offsets(self, t):
-        out = np.array([np.asarray(self.fn(float(ti)), dtype=float) for ti in t])
+        try:
+            out = np.array([np.asarray(self.fn(float(ti)), dtype=float) for ti in t])
+        except (TypeError, ValueError, OverflowError) as exc:  # a string, a ragged list, None, ...
+            raise ConfigurationError(f"a disturbance callable must return 3 finite platform offsets: {exc}") from None
         if out.shape != (t.shape[0], 3) or not np.all(np.isfinite(out)):
             raise ConfigurationError("a disturbance callable must return 3 finite platform offsets")
         return out
@@ -332,10 +349,23 @@ class Sum(Disturbance):
     Parameters
     ----------
     terms : tuple of Disturbance
-        The summands.
+        The summands (at least one).
+
+    Raises
+    ------
+    ConfigurationError
+        No term, or a term that is not a Disturbance.
     """
 
     terms: tuple[Disturbance, ...]
+
+    def __post_init__(self):
+        if not isinstance(self.terms, (tuple, list)) or not self.terms:
+            raise ConfigurationError(f"a Sum needs at least one term, got {self.terms!r:.80}")
+        for term in self.terms:
+            if not isinstance(term, Disturbance):
+                raise ConfigurationError(f"Sum terms must be Disturbances, got {type(term).__name__}")
+        object.__setattr__(self, "terms", tuple(self.terms))
 
     def _offsets(self, t):
         return sum(term._offsets(t) for term in self.terms)

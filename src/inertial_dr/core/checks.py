@@ -33,12 +33,13 @@ def check_vector(x, n: int, name: str) -> np.ndarray:
     ShapeError
         ``x`` is complex, not numeric, not of shape (n,), or has NaN/inf.
     """
-    if np.iscomplexobj(x):
-        raise ShapeError(f"{name} must be real, got complex values")
     try:
-        arr = np.asarray(x, dtype=float)
-    except (TypeError, ValueError) as exc:
+        complex_values = np.iscomplexobj(x)
+        arr = None if complex_values else np.asarray(x, dtype=float)
+    except (TypeError, ValueError, OverflowError) as exc:  # strings, ragged lists, huge integers
         raise ShapeError(f"{name} must be a numeric vector of length {n}: {exc}") from None
+    if complex_values:
+        raise ShapeError(f"{name} must be real, got complex values")
     if arr.shape != (n,):
         raise ShapeError(f"{name} must have shape ({n},), got {arr.shape}")
     if not np.all(np.isfinite(arr)):
@@ -74,8 +75,11 @@ def check_number(value, name: str, *, minimum: float | None = None, positive: bo
         ``value`` is not a real number, not finite, or out of bounds.
     """
     if isinstance(value, bool) or not isinstance(value, (Real, np.floating, np.integer)):
-        raise ConfigurationError(f"{name} must be a number, got {value!r}")
-    v = float(value)
+        raise ConfigurationError(f"{name} must be a number, got {value!r:.80}")
+    try:
+        v = float(value)
+    except OverflowError:  # an integer beyond float range
+        v = math.inf
     if not math.isfinite(v):
         raise ConfigurationError(f"{name} must be finite, got {value!r}")
     if positive and v <= 0:
@@ -112,7 +116,7 @@ def check_int(value, name: str, *, minimum: int | None = None, maximum: int | No
         ``value`` is not an integer or is out of bounds.
     """
     if isinstance(value, bool) or not isinstance(value, (Integral, np.integer)):
-        raise ConfigurationError(f"{name} must be an integer, got {value!r}")
+        raise ConfigurationError(f"{name} must be an integer, got {value!r:.80}")
     v = int(value)
     if minimum is not None and v < minimum:
         raise ConfigurationError(f"{name} must be >= {minimum}, got {value!r}")

@@ -121,3 +121,17 @@ def test_base_imu_without_the_mount_pose_is_refused():
 def test_bad_sensor_settings_are_refused(kwargs, message):
     with pytest.raises(ConfigurationError, match=message):
         SensorModel(**kwargs)
+
+
+def test_a_delay_longer_than_the_run_is_refused_and_the_line_holds_only_readings_taken():
+    from inertial_dr.sim.scenario import Scenario
+
+    with pytest.raises(ConfigurationError, match=r"sensor delay_s \(100000 s\) must be at most the run's "
+                                                 r"duration_s \(2 s\)"):
+        Scenario(duration_s=2.0, sensor=SensorModel(delay_s=1e5))
+    # Used alone, a sensor with a 100 s delay (27 778 readings in flight) holds only what it has read.
+    T0 = np.eye(4)
+    sensor = EndPointSensor(SensorModel(delay_s=100.0), T0, 0.0003, 12)
+    poses = [np.diag([1.0, 1.0, 1.0, 1.0]) + k for k in range(3)]
+    seen = [sensor.read(T) for T in poses]
+    assert all(np.array_equal(s, T0) for s in seen) and len(sensor._line) == 3

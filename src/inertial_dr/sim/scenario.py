@@ -55,13 +55,13 @@ class Scenario:
     schedule : Schedule
         Base tick and task periods.
     sensor : SensorModel
-        End-point sensor noise and delay.
+        End-point sensor noise and delay (at most ``duration_s``).
     integrator : str
         ``"semi_implicit_euler"`` or ``"rk4"``.
     gravity, torque_limits : bool
         Plant with gravity; servo torques clipped to the effort limits.
     log_every : int
-        Log one sensor sample in this many.
+        Log one sensor sample in this many (the run must log at least two).
     name : str
         A label for tables and plots.
     """
@@ -115,6 +115,17 @@ class Scenario:
         check_bool(self.gravity, "gravity")
         check_bool(self.torque_limits, "torque_limits")
         check_int(self.log_every, "log_every", minimum=1)
+        sensor_period_s = self.schedule.sensor_ticks * self.schedule.base_dt_s
+        most = (self.n_ticks - 1) // self.schedule.sensor_ticks  # the largest log_every that logs two samples
+        if most < 1:
+            raise ConfigurationError(f"duration_s must be longer than one sensor period ({sensor_period_s:g} s) for "
+                                     f"the run to log at least 2 samples, got {self.duration_s!r}")
+        if self.log_every > most:
+            raise ConfigurationError(f"log_every must be at most {most} for a {d:g} s run to log at least 2 samples, "
+                                     f"got {self.log_every!r}")
+        if self.sensor.delay_s > d:  # the delay line holds every reading in flight: bounded by the run
+            raise ConfigurationError(f"sensor delay_s ({self.sensor.delay_s:g} s) must be at most the run's "
+                                     f"duration_s ({d:g} s)")
         if not isinstance(self.name, str):
             raise ConfigurationError(f"name must be a string, got {self.name!r}")
 

@@ -22,6 +22,7 @@ Three sources (the report's future-research item 1, "implement direct inertial e
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -224,9 +225,11 @@ class EndPointSensor:
     def __init__(self, model: SensorModel, T_initial: np.ndarray, base_dt_s: float, sensor_ticks: int):
         self.model = model
         self._rng = np.random.default_rng(model.seed)
-        m = model.delay_samples(base_dt_s, sensor_ticks)
-        # readings in flight, oldest first; until the first reading arrives the law sees T_initial
-        self._line = [T_initial.copy() for _ in range(m)]
+        self._delay = model.delay_samples(base_dt_s, sensor_ticks)
+        # readings in flight, oldest first: only those taken so far (memory grows with the run, not
+        # with the delay); until the first reading arrives the law sees T_initial
+        self._line: deque[np.ndarray] = deque()
+        self._initial = T_initial.copy()
         self._period_s = base_dt_s * sensor_ticks
         self._k = 0  # readings so far
         self._last_sample = -1  # "direct": index of the sensor's own newest sample so far
@@ -261,10 +264,10 @@ class EndPointSensor:
         else:
             reading = self._base_imu(T_true, T_0_m)
         self._k += 1
-        if not self._line:
+        if not self._delay:
             return reading
         self._line.append(reading.copy())
-        return self._line.pop(0)
+        return self._line.popleft() if len(self._line) > self._delay else self._initial.copy()
 
     def _direct(self, T_true: np.ndarray) -> np.ndarray:
         rate = self.model.rate_hz

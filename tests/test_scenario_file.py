@@ -3,6 +3,7 @@ the report's cases."""
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -117,3 +118,97 @@ def test_to_dataframe_has_the_columns_or_names_the_missing_extra(robot, monkeypa
     monkeypatch.setitem(__import__("sys").modules, "pandas", None)
     with pytest.raises(MissingDependencyError, match=r"inertial_dr\[data\]"):
         result.to_dataframe()
+
+
+LAW = "duration_s = 1.0\n[law]\n"
+SUM = "duration_s = 1.0\n[disturbance]\nkind = 'Sum'\n"
+STEPS = "duration_s = 1.0\n[disturbance]\nkind = 'RandomSteps'\njoint = 'pan'\ndistribution = 'normal'\nscale = 0.01\n"
+
+
+@pytest.mark.parametrize("text, message", [
+    (LAW + "kind = 'JddagLaw'\nKc = ['a', 'b']", "law.Kc: expected a number or an array of numbers, got ['a', 'b']"),
+    (LAW + "kind = 'JddagLaw'\nKc = [[1.0, 0.0], [1.0]]", "law.Kc: rows of unequal lengths, got [[1.0, 0.0], [1.0]]"),
+    (LAW + "kind = 'JddagLaw'\nKc = [[[1.0]]]", "law.Kc: at most 2 nested lists (a matrix), got [[[1.0]]]"),
+    (LAW + "kind = 'JddagLaw'\nKc = [1.0, nan]", "law.Kc: values must be finite, got [1.0, nan]"),
+    (LAW + "kind = 'JddagLaw'\nsigma_min = 'x'", "law.sigma_min: expected a number, got 'x'"),
+    (LAW + "kind = ['JddagLaw']", "law: kind must be the name of a part, got ['JddagLaw']"),
+    ("duration_s = 1.0\ntheta0 = ['x', 'y']", "theta0: expected an array of numbers, got ['x', 'y']"),
+    ("duration_s = 1.0\ntheta0 = 3.0", "theta0: expected an array of numbers, got 3.0"),
+    ("duration_s = 1.0\nname = 3", "name: expected a string, got 3"),
+    ("duration_s = 1.0\ngravity = 1", "gravity: expected true or false, got 1"),
+    ("duration_s = 1.0\n[sensor]\nkind = 'Schedule'", "sensor: expected a SensorModel table, got a Schedule"),
+    (SUM + "terms = [{kind = 'Step', joint = 'pan', amplitude = 0.1}, 3]",
+     "disturbance.terms: expected a list of Disturbance tables, got [{'kind': 'Step', 'joint': 'pan', 'amplitude': 0.1}, 3]"),
+    (SUM + "terms = []", "disturbance: a Sum needs at least one term"),
+    (STEPS + "sample_period_s = 0.1\nduration_s = 1.0\nseed = -5", "disturbance: seed must be >= 0, got -5"),
+    (STEPS + "sample_period_s = 1e-300\nduration_s = 1e300",
+     "disturbance: a RandomSteps of 1e+300 s every 1e-300 s draws inf samples; at most 10000000 are allowed"),
+    ("duration_s = 2.0\nlog_every = 100000000000",
+     "log_every must be at most 555 for a 2 s run to log at least 2 samples, got 100000000000"),
+    ("duration_s = 2.0\n[sensor]\nkind = 'SensorModel'\ndelay_s = 1e12",
+     "sensor delay_s (1e+12 s) must be at most the run's duration_s (2 s)"),
+    ("duration_s = 1e400", "duration_s: expected a finite number, got inf"),
+    ("duration_s = 1.0\nlog_every = 100000000000000000000000000000000000000", "log_every must be at most "),
+])
+def test_hostile_values_in_a_scenario_file_are_one_line_errors_naming_the_field(tmp_path, text, message):
+    path = tmp_path / "T.toml"
+    path.write_text(text)
+    with pytest.raises(ConfigurationError) as info:
+        load_scenario(path)
+    assert message in str(info.value) and "\n" not in str(info.value)
+
+
+def _nested_sums(n: int) -> str:
+    """n Sums, each the only term of the one above, written with table headers."""
+    header, lines = "disturbance", ["duration_s = 1.0"]
+    for _ in range(n):
+        lines += [f"[{header}]" if header == "disturbance" else f"[[{header}]]", "kind = 'Sum'"]
+        header += ".terms"
+    return "\n".join(lines) + "\n"
+
+
+@pytest.mark.parametrize("text, message", [
+    (LAW + "kind = 'JddagLaw'\nKc = " + "[" * 5000 + "1.0" + "]" * 5000, "nested too deeply"),
+    ("duration_s = 1.0\ndisturbance = " + "{kind = 'Sum', terms = [" * 3000 + "{kind = 'Zero'}" + "]}" * 3000,
+     "nested too deeply"),
+    (_nested_sums(3000), "nested too deeply"),  # tomllib alone would take most of a minute on these headers
+    (_nested_sums(40), "disturbance.terms[0].terms[0]"),
+    (_nested_sums(40), "parts nested deeper than 16"),
+])
+def test_deeply_nested_arrays_and_sums_are_refused_not_a_recursion_error(tmp_path, text, message):
+    path = tmp_path / "T.toml"
+    path.write_text(text)
+    with pytest.raises(ConfigurationError, match=re.escape(message)):
+        load_scenario(path)
+
+
+def test_the_cli_shows_a_scenario_files_error_in_one_line(tmp_path, capsys):
+    path = tmp_path / "T.toml"
+    path.write_text(LAW + "kind = 'JddagLaw'\nKc = [[1.0, 0.0], [1.0]]\n")
+    assert main(["simulate", "--scenario", str(path), "--quiet"]) == 2
+    assert capsys.readouterr().err == (
+        "inertial-dr: error: law.Kc: rows of unequal lengths, got [[1.0, 0.0], [1.0]]\n")
+
+
+@pytest.mark.parametrize("name", ["run\u0000\r1", "tab\there", "bell\u0007 del\u007f", "quote\" back\\slash", "é ü ∞"])
+def test_a_name_with_control_characters_round_trips_through_the_file(tmp_path, name):
+    sc = Scenario(duration_s=0.1, name=name)
+    assert load_scenario(save_scenario(sc, tmp_path / "s.toml")).name == name
+
+
+def test_a_name_that_is_not_unicode_text_is_refused_when_saving(tmp_path):
+    with pytest.raises(ConfigurationError, match="lone surrogate"):
+        save_scenario(Scenario(duration_s=0.1, name="bad \ud800"), tmp_path / "s.toml")
+    assert not (tmp_path / "s.toml").exists()
+
+
+def test_a_scenario_file_that_is_not_utf8_or_too_large_is_refused(tmp_path, monkeypatch):
+    from inertial_dr.core import inputs
+
+    path = tmp_path / "T.toml"
+    path.write_bytes(b"duration_s = 1.0\nname = '\xff'\n")
+    with pytest.raises(ConfigurationError, match=rf"scenario file {path} is not UTF-8 text: byte 0xff at offset 25"):
+        load_scenario(path)
+    monkeypatch.setattr(inputs, "MAX_TEXT_BYTES", 8)
+    with pytest.raises(ConfigurationError, match=rf"scenario file {path} is larger than 8 bytes"):
+        load_scenario(path)

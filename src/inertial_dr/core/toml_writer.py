@@ -11,11 +11,19 @@ from inertial_dr.core.errors import ConfigurationError
 
 
 def _key(k: str) -> str:
-    return k if k and all(c.isalnum() or c in "_-" for c in k) else '"' + _escape(k) + '"'
+    bare = k and all(c.isascii() and (c.isalnum() or c in "_-") for c in k)  # TOML's bare keys are ASCII
+    return k if bare else '"' + _escape(k) + '"'
+
+
+_SHORT_ESCAPES = {"\\": "\\\\", '"': '\\"', "\b": "\\b", "\t": "\\t", "\n": "\\n", "\f": "\\f", "\r": "\\r"}
 
 
 def _escape(s: str) -> str:
-    return s.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n").replace("\t", "\\t")
+    """``s`` for a TOML basic string: quotes and backslashes escaped, and every control character
+    (which TOML forbids raw) as a short or ``\\uXXXX`` escape."""
+    if any("\ud800" <= c <= "\udfff" for c in s):
+        raise ConfigurationError(f"cannot write {s!r:.80} to TOML: it holds a lone surrogate (not Unicode text)")
+    return "".join(_SHORT_ESCAPES.get(c) or (f"\\u{ord(c):04x}" if c < " " or c == "\x7f" else c) for c in s)
 
 
 def _value(v) -> str:

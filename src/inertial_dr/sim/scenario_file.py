@@ -5,12 +5,24 @@ Every part is a frozen dataclass; it is written as a table with its class under 
 fields, arrays as (nested) lists of floats, so a file read back gives the same scenario bit for
 bit. ``law = "none"`` is a run without a law. Only the kinds registered here can be read back
 (a disturbance wrapping a Python callable cannot be written).
+
+Reading checks every value against its field's annotated type before a part sees it (a number,
+an integer, a string, a bool, a vector or matrix of finite numbers, a table of a part of the
+right kind, a list of such tables), so a hostile file gives one line naming the field, never
+an error from numpy or a part's internals. Files are read through :mod:`inertial_dr.core.inputs`
+(size, UTF-8); parts nest at most :data:`MAX_PART_DEPTH` deep and arrays are at most matrices.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
+import math
+import re
 import sys
+import types
+import typing
+from numbers import Integral, Real
 from pathlib import Path
 
 import numpy as np
@@ -23,8 +35,9 @@ from inertial_dr.bases.spacecraft import FreeFloatingBase, ThrusterPulse, WheelT
 from inertial_dr.control.laws import LAWS
 from inertial_dr.control.servo import PIDGains
 from inertial_dr.control.velocity import BackwardDifference, KalmanVelocity, Tachometer
-from inertial_dr.core.errors import ConfigurationError, ResultFileNotFoundError
+from inertial_dr.core.errors import ConfigurationError, ShapeError
 from inertial_dr.core.files import atomic_write_text
+from inertial_dr.core.inputs import read_input_text
 from inertial_dr.core.toml_writer import dumps
 from inertial_dr.sim.scenario import Scenario
 from inertial_dr.sim.schedule import Schedule
@@ -44,6 +57,16 @@ KINDS: dict[str, type] = {
     "SensorModel": SensorModel,
     **{cls.__name__: cls for cls in (FreeFloatingBase, ThrusterPulse, WheelTorque)},
 }
+
+#: Parts nest at most this deep in a file (a Sum's terms, a law's feedback law, a base's sea).
+MAX_PART_DEPTH = 16
+#: An array in a file is a list of numbers or a list of such lists (a vector or a matrix).
+MAX_ARRAY_NDIM = 2
+#: A table header with more dotted keys than this is refused before TOML parsing (a parser
+#: takes time quadratic in them).
+MAX_HEADER_KEYS = 4 * MAX_PART_DEPTH
+
+_HEADER = re.compile(r"^[ \t]*\[\[?([^\]\[,\n]*)\]", re.MULTILINE)  # a table header's keys
 
 
 def _plain(value, strict: bool = True):
@@ -91,16 +114,18 @@ def part_to_dict(part, strict: bool = True) -> dict:
     return out
 
 
-def part_from_dict(data: dict, where: str = "part"):
+def part_from_dict(data: dict, where: str = "part", depth: int = 0):
     """The part a dict of :func:`part_to_dict` describes.
 
     Parameters
     ----------
     data : dict
-        ``{"kind": ..., field: value, ...}``; lists of numbers become float arrays, nested
-        tables parts.
+        ``{"kind": ..., field: value, ...}``; each value is checked against the field's type
+        (lists of numbers become float arrays, nested tables parts).
     where : str
         Where ``data`` sits in the file, for error messages.
+    depth : int
+        How deep ``data`` sits among parts (at most :data:`MAX_PART_DEPTH`).
 
     Returns
     -------
@@ -110,33 +135,153 @@ def part_from_dict(data: dict, where: str = "part"):
     Raises
     ------
     ConfigurationError
-        No ``kind``, an unknown kind or field, or values the part refuses.
+        No ``kind``, an unknown kind or field, a value of the wrong type or shape, parts
+        nested too deeply, or values the part refuses (the message starts with ``where``).
     """
+    if depth > MAX_PART_DEPTH:
+        raise ConfigurationError(f"{where}: parts nested deeper than {MAX_PART_DEPTH}")
     if not isinstance(data, dict) or "kind" not in data:
-        raise ConfigurationError(f"{where} must be a table with a 'kind'; got {data!r}")
+        raise ConfigurationError(f"{where} must be a table with a 'kind'; got {_shown(data)}")
     kind = data["kind"]
+    if not isinstance(kind, str):
+        raise ConfigurationError(f"{where}: kind must be the name of a part, got {_shown(kind)}")
     if kind not in KINDS:
         raise ConfigurationError(f"{where}: unknown kind {kind!r}; kinds: {', '.join(KINDS)}")
     cls = KINDS[kind]
-    names = {f.name for f in dataclasses.fields(cls) if f.init}
-    unknown = set(data) - names - {"kind"}
+    hints = _field_types(cls)
+    unknown = set(data) - set(hints) - {"kind"}
     if unknown:
-        raise ConfigurationError(f"{where}: {kind} has no field(s) {sorted(unknown)}; fields: {sorted(names)}")
-    fields = {}
-    for k, v in data.items():
-        if k == "kind":
-            continue
-        if isinstance(v, dict):
-            v = part_from_dict(v, f"{where}.{k}")
-        elif isinstance(v, list) and v and all(isinstance(x, dict) for x in v):
-            v = tuple(part_from_dict(x, f"{where}.{k}") for x in v)
-        elif isinstance(v, list):
-            v = np.array(v, dtype=float)
-        fields[k] = v
+        raise ConfigurationError(f"{where}: {kind} has no field(s) {sorted(map(str, unknown))}; "
+                                 f"fields: {sorted(hints)}")
+    fields = {k: _typed(v, hints[k], f"{where}.{k}", depth) for k, v in data.items() if k != "kind"}
     try:
         return cls(**fields)
     except TypeError as exc:
         raise ConfigurationError(f"{where}: {exc}") from None
+    except (ConfigurationError, ShapeError) as exc:
+        raise ConfigurationError(f"{where}: {exc}") from None
+
+
+@functools.cache
+def _field_types(cls) -> dict:
+    """Field name → annotated type, of the fields a constructor takes."""
+    hints = typing.get_type_hints(cls)
+    return {f.name: hints[f.name] for f in dataclasses.fields(cls) if f.init}
+
+
+def _shown(value) -> str:
+    text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+def _options(hint) -> list:
+    """The alternatives of a type hint (a union's members), None left out."""
+    if typing.get_origin(hint) in (typing.Union, types.UnionType):
+        return [h for h in typing.get_args(hint) if h is not type(None)]
+    return [hint]
+
+
+def _is_part_type(hint) -> bool:
+    return isinstance(hint, type) and any(issubclass(k, hint) for k in KINDS.values())
+
+
+def _is_parts_tuple(hint) -> bool:
+    return hint is tuple or typing.get_origin(hint) is tuple
+
+
+def _describe(options: list) -> str:
+    names = []
+    for h in options:
+        if h is bool:
+            names.append("true or false")
+        elif h is int:
+            names.append("an integer")
+        elif h is float:
+            names.append("a number")
+        elif h is str:
+            names.append("a string")
+        elif h is np.ndarray:
+            names.append("an array of numbers")
+        elif _is_parts_tuple(h):
+            args = [a for a in typing.get_args(h) if a is not Ellipsis]
+            names.append(f"a list of {args[0].__name__ if args else 'part'} tables")
+        elif isinstance(h, type):
+            names.append(f"a {h.__name__} table")
+        else:
+            names.append(str(h))
+    return " or ".join(names)
+
+
+def _typed(value, hint, where: str, depth: int):
+    """``value`` (plain data read from a file) as the field's type ``hint`` wants it."""
+    options = _options(hint)
+    expected = f"{where}: expected {_describe(options)}, got {_shown(value)}"
+    if isinstance(value, dict):
+        parts = [h for h in options if _is_part_type(h)]
+        if not parts:
+            raise ConfigurationError(expected)
+        part = part_from_dict(value, where, depth + 1)
+        if not isinstance(part, tuple(parts)):
+            raise ConfigurationError(f"{where}: expected {_describe(parts)}, got a {type(part).__name__}")
+        return part
+    if isinstance(value, list):
+        tuples = [h for h in options if _is_parts_tuple(h)]
+        if tuples and all(isinstance(x, dict) for x in value):
+            args = [a for a in typing.get_args(tuples[0]) if a is not Ellipsis]
+            term = args[0] if args else object
+            out = tuple(part_from_dict(x, f"{where}[{i}]", depth + 1) for i, x in enumerate(value))
+            wrong = [type(p).__name__ for p in out if not isinstance(p, term)]
+            if wrong:
+                raise ConfigurationError(f"{where}: expected {_describe(tuples)}, got a {wrong[0]}")
+            return out
+        if np.ndarray in options:
+            return _numeric_array(value, where, expected)
+        raise ConfigurationError(expected)
+    if isinstance(value, bool):
+        if bool in options:
+            return value
+        raise ConfigurationError(expected)
+    if isinstance(value, Integral) and int in options:
+        return int(value)
+    if isinstance(value, Real) and float in options:
+        try:
+            v = float(value)
+        except OverflowError:
+            v = math.inf
+        if not math.isfinite(v):
+            raise ConfigurationError(f"{where}: expected a finite number, got {_shown(value)}")
+        return v
+    if isinstance(value, str) and str in options:
+        return value
+    raise ConfigurationError(expected)
+
+
+def _numeric_array(value: list, where: str, expected: str) -> np.ndarray:
+    """A list of numbers, or of equally long lists of numbers, as a finite float array."""
+    ndim, probe = 0, value
+    while isinstance(probe, list):
+        ndim += 1
+        if ndim > MAX_ARRAY_NDIM:
+            raise ConfigurationError(f"{where}: at most {MAX_ARRAY_NDIM} nested lists (a matrix), got {_shown(value)}")
+        if not probe:
+            break
+        probe = probe[0]
+    rows = value if ndim == 2 else [value]
+    if ndim == 2:
+        if not all(isinstance(r, list) for r in rows):
+            raise ConfigurationError(expected)
+        if len({len(r) for r in rows}) > 1:
+            raise ConfigurationError(f"{where}: rows of unequal lengths, got {_shown(value)}")
+    flat = [x for r in rows for x in r]
+    if not all(isinstance(x, Real) and not isinstance(x, bool) for x in flat):
+        raise ConfigurationError(expected)
+    try:
+        arr = np.array(value, dtype=float)
+    except OverflowError:  # an integer beyond float range
+        arr = np.array([math.inf])
+    if not np.all(np.isfinite(arr)):
+        raise ConfigurationError(f"{where}: values must be finite, got {_shown(value)}")
+    return arr
 
 
 def scenario_to_dict(scenario: Scenario, strict: bool = True) -> dict:
@@ -182,7 +327,8 @@ def scenario_from_dict(data: dict) -> Scenario:
     Raises
     ------
     ConfigurationError
-        Not a dict, unknown fields, no ``duration_s``, or an invalid part or field.
+        Not a dict, unknown fields, no ``duration_s``, a value of the wrong type, or an
+        invalid part or field.
     """
     if not isinstance(data, dict):
         raise ConfigurationError(f"a scenario must be a table, got {type(data).__name__}")
@@ -192,15 +338,15 @@ def scenario_from_dict(data: dict) -> Scenario:
         raise ConfigurationError(f"a scenario has no field(s) {sorted(unknown)}; fields: {sorted(names)}")
     if "duration_s" not in data:
         raise ConfigurationError("a scenario needs duration_s")
+    hints = _field_types(Scenario)
     fields = {}
     for k, v in data.items():
         if k == "law" and v == "none":
-            v = None
-        elif isinstance(v, dict):
-            v = part_from_dict(v, k)
-        elif k == "theta0":
-            v = np.array(v, dtype=float)
-        fields[k] = v
+            fields[k] = None
+        elif k == "law" and not isinstance(v, dict):
+            raise ConfigurationError(f"law: expected a KinematicLaw table or \"none\", got {_shown(v)}")
+        else:
+            fields[k] = _typed(v, hints[k], k, 0)
     return Scenario(**fields)
 
 
@@ -241,15 +387,21 @@ def load_scenario(path: str | Path) -> Scenario:
     ResultFileNotFoundError
         No such file.
     ConfigurationError
-        Not TOML, or not a valid scenario (the message names the field).
+        Not a file, too large or not UTF-8 (:mod:`inertial_dr.core.inputs`), not TOML, nested
+        too deeply, or not a valid scenario (the message names the field).
     """
     path = Path(path)
-    if not path.is_file():
-        raise ResultFileNotFoundError(f"no scenario file at {path}")
+    text = read_input_text(path, "scenario file")
+    deepest = max((m.group(1).count(".") for m in _HEADER.finditer(text)), default=0)
+    if deepest > MAX_HEADER_KEYS:
+        raise ConfigurationError(f"{path} is nested too deeply: a table header of {deepest + 1} keys "
+                                 f"(at most {MAX_HEADER_KEYS + 1})")
     try:
-        data = tomllib.loads(path.read_text())
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
         raise ConfigurationError(f"{path} is not a TOML file: {exc}") from None
+    except RecursionError:  # the parser recurses once per nested array or inline table
+        raise ConfigurationError(f"{path} is nested too deeply to read (arrays or inline tables)") from None
     return scenario_from_dict(data)
 
 
@@ -279,5 +431,5 @@ def with_seed(scenario: Scenario, seed: int) -> Scenario:
                           sensor=dataclasses.replace(scenario.sensor, seed=seed))
 
 
-__all__ = ["KINDS", "load_scenario", "part_from_dict", "part_to_dict", "save_scenario",
+__all__ = ["KINDS", "MAX_ARRAY_NDIM", "MAX_PART_DEPTH", "load_scenario", "part_from_dict", "part_to_dict", "save_scenario",
            "scenario_from_dict", "scenario_to_dict", "with_seed"]

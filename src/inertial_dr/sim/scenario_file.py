@@ -156,10 +156,13 @@ def part_from_dict(data: dict, where: str = "part", depth: int = 0):
     fields = {k: _typed(v, hints[k], f"{where}.{k}", depth) for k, v in data.items() if k != "kind"}
     try:
         return cls(**fields)
-    except TypeError as exc:
-        raise ConfigurationError(f"{where}: {exc}") from None
-    except (ConfigurationError, ShapeError) as exc:
-        raise ConfigurationError(f"{where}: {exc}") from None
+    except (TypeError, ConfigurationError, ShapeError) as exc:
+        raise ConfigurationError(f"{where}: {_one_line(exc)}") from None
+
+
+def _one_line(exc: Exception) -> str:
+    """An error's message on one line (a part may print an array, which numpy wraps)."""
+    return " ".join(str(exc).split())
 
 
 @functools.cache
@@ -347,7 +350,10 @@ def scenario_from_dict(data: dict) -> Scenario:
             raise ConfigurationError(f"law: expected a KinematicLaw table or \"none\", got {_shown(v)}")
         else:
             fields[k] = _typed(v, hints[k], k, 0)
-    return Scenario(**fields)
+    try:
+        return Scenario(**fields)
+    except ConfigurationError as exc:
+        raise ConfigurationError(_one_line(exc)) from None
 
 
 def save_scenario(scenario: Scenario, path: str | Path) -> Path:

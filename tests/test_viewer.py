@@ -459,11 +459,12 @@ def test_view_command_refuses_bad_options_before_starting_a_server(tmp_path, cap
     text.write_text("not an archive\n")
     assert cli_main(["view", "--load", str(text)]) == 2
     assert capsys.readouterr().err == f"inertial-dr: error: {text} is not a saved run (expected an .npz written by `simulate --save`)\n"
-    for bad in (["--speed", "0"], ["--fps", "-3"], ["--speed", "nan"]):
+    for bad, message in ((["--speed", "0"], "must be a positive number"), (["--speed", "nan"], "must be a positive number"),
+                         (["--fps", "-3"], "must be between 1 and 240 frames per second, got -3")):
         with pytest.raises(SystemExit) as exc:
             cli_main(["view", *bad])
         assert exc.value.code == 2
-        assert "must be a positive number" in capsys.readouterr().err
+        assert message in capsys.readouterr().err
     # A playback of centuries (or of 1e-300 speed) is refused from the numbers, before any frame is built.
     saved = step_run.save(tmp_path / "run.npz")
     for args in (["--load", str(saved), "--speed", "1e-6", "--html", str(tmp_path / "x.html")],

@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from inertial_dr.control.laws import DEFAULT_SIGMA_MIN
-from inertial_dr.cli.options import positive_float
+from inertial_dr.cli.options import file_path, positive_float
 
 
 def add_commands(sub) -> None:
@@ -29,14 +29,14 @@ def add_commands(sub) -> None:
     p.add_argument("--heading", type=float, nargs="+", default=[180.0],
                    help="wave directions of travel relative to the bow (deg; 180 head seas, 90 beam seas to port)")
     p.add_argument("--duration", type=positive_float, default=600.0, help="each run's length (s, default 600)")
-    p.add_argument("--out", default="seastate", metavar="DIR", help="output folder (default ./seastate)")
+    p.add_argument("--out", type=file_path, default="seastate", metavar="DIR", help="output folder (default ./seastate)")
     p.add_argument("--gamma", type=float, default=3.3, help="JONSWAP peak enhancement (default 3.3; 1: Pierson-Moskowitz)")
     p.add_argument("--spreading", type=float, default=0.0, metavar="S",
                    help="cos-2s directional spreading exponent (default 0: long-crested)")
     p.add_argument("--directions", type=int, default=15, help="directions of a spread sea (odd, default 15)")
     p.add_argument("--frequencies", type=int, default=200, help="frequency components (default 200)")
     p.add_argument("--seed", type=int, default=0, help="the sea's random phases (default 0)")
-    p.add_argument("--vessel", default="supply", metavar="NAME_OR_CSV", help="RAO table (default supply: MSS supply vessel)")
+    p.add_argument("--vessel", type=file_path, default="supply", metavar="NAME_OR_CSV", help="RAO table (default supply: MSS supply vessel)")
     p.add_argument("--deck-position", type=float, nargs=3, default=[-20.0, 0.0, 4.0], metavar=("X", "Y", "Z"),
                    help="the arm's mount from the motion centre, ship axes x fwd, y port, z up (m; default -20 0 4)")
     p.add_argument("--ramp", type=positive_float, default=20.0, help="the sea's smooth start, not scored (s, default 20)")
@@ -44,7 +44,7 @@ def add_commands(sub) -> None:
     p.add_argument("--tolerance-deg", type=positive_float, default=2.0, help="angle tolerance (deg, default 2)")
     p.add_argument("--required-pct", type=float, default=90.0,
                    help="a cell is operable with at least this much time within tolerance (%%, default 90)")
-    p.add_argument("--scatter", default="north_atlantic", metavar="NAME_OR_CSV",
+    p.add_argument("--scatter", type=file_path, default="north_atlantic", metavar="NAME_OR_CSV",
                    help="wave scatter diagram for the yearly operability (default north_atlantic: DNV-RP-C205 Table C-2)")
     p.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count)")
     p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT", help="run on this Dask scheduler")
@@ -69,7 +69,7 @@ def add_commands(sub) -> None:
                    help="kinematic law (default auto: jddag for a spherical wrist, jdagger otherwise)")
     p.add_argument("--case", default="slew", choices=list(CASES), help="the disturbance (default slew)")
     p.add_argument("--duration", type=float, default=5.0, metavar="S", help="run length, s (default 5)")
-    p.add_argument("--out", default="out/space", metavar="DIR", help="output folder (default out/space)")
+    p.add_argument("--out", type=file_path, default="out/space", metavar="DIR", help="output folder (default out/space)")
     p.add_argument("--bus", default="microsat", choices=list(BODIES), help="the bus (default microsat; spacecraft: ETS-VII)")
     p.add_argument("--bus-mass", type=float, default=None, metavar="KG", help="another bus mass (a uniform box of its size)")
     p.add_argument("--integrator", default="rk4", choices=["rk4", "semi_implicit_euler"], help="default rk4")
@@ -78,7 +78,7 @@ def add_commands(sub) -> None:
                    help="the arm servo scales by diag M (Eq. 4.1, default) or the full arm inertia")
     p.add_argument("--kc", type=float, default=None, help="scalar gain k_c (default 1)")
     p.add_argument("--sigma-min", type=float, default=None, help=f"singular-value threshold (default {DEFAULT_SIGMA_MIN:g})")
-    p.add_argument("--save", default=None, metavar="FILE.npz", help="also save the J* run (q and v included)")
+    p.add_argument("--save", type=file_path, default=None, metavar="FILE.npz", help="also save the J* run (q and v included)")
     p.add_argument("--quick", action="store_true", help="a 2 s momentum check and a coarse singularity map")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.set_defaults(func=_cmd_space)

@@ -1,5 +1,5 @@
 """What the ``inertial-dr`` commands share: the robot, law and scenario options and their
-reading, a positive-number type, the version line."""
+reading, the types of path, positive-number and frame-rate options, the version line."""
 
 from __future__ import annotations
 
@@ -13,6 +13,28 @@ def positive_float(text: str) -> float:
     value = float(text)
     if not (math.isfinite(value) and value > 0):
         raise argparse.ArgumentTypeError(f"must be a positive number, got {text}")
+    return value
+
+
+def file_path(text: str) -> str:
+    """The type of every option naming a file or folder: an empty (or blank) path is refused,
+    rather than read as the current folder, or as no file at all."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError(f"expected a file path, got {text!r}")
+    return text
+
+
+def frame_rate(text: str) -> float:
+    """A playback frame rate within the viewer's bounds (frames per second)."""
+    from inertial_dr.viz.viewer.playback import FPS_RANGE
+
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not FPS_RANGE[0] <= value <= FPS_RANGE[1]:
+        raise argparse.ArgumentTypeError(
+            f"must be between {FPS_RANGE[0]:g} and {FPS_RANGE[1]:g} frames per second, got {text}")
     return value
 
 

@@ -9,8 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
-from inertial_dr.cli.options import (add_robot_law_arguments, add_scenario_arguments, law_from_args, positive_float,
-                                     scenario_from_args)
+from inertial_dr.cli.options import (add_robot_law_arguments, add_scenario_arguments, file_path, frame_rate,
+                                     law_from_args, positive_float, scenario_from_args)
 
 
 def add_commands(sub) -> None:
@@ -21,12 +21,12 @@ def add_commands(sub) -> None:
                                    "(cm, deg); optionally save the run for `view --load`.",
                        epilog="example: inertial-dr simulate --case step_10deg --save out/step.npz")
     add_scenario_arguments(p)
-    p.add_argument("--scenario", default=None, metavar="FILE.toml",
+    p.add_argument("--scenario", type=file_path, default=None, metavar="FILE.toml",
                    help="run this scenario file instead of --case/--robot/--law (--duration still applies)")
     p.add_argument("--seed", type=int, default=None, help="set every seed of the scenario (disturbance, sensor)")
-    p.add_argument("--save-scenario", default=None, metavar="FILE.toml", help="write the scenario as TOML")
-    p.add_argument("--save", default=None, help="save the run as .npz (atomic)")
-    p.add_argument("--csv", default=None, metavar="FILE.csv", help="save the run as CSV, one row per sample")
+    p.add_argument("--save-scenario", type=file_path, default=None, metavar="FILE.toml", help="write the scenario as TOML")
+    p.add_argument("--save", type=file_path, default=None, help="save the run as .npz (atomic)")
+    p.add_argument("--csv", type=file_path, default=None, metavar="FILE.csv", help="save the run as CSV, one row per sample")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_simulate)
 
@@ -35,11 +35,11 @@ def add_commands(sub) -> None:
                                    "saved .npz, or exported as one self-contained HTML file.",
                        epilog="example: inertial-dr view --load out/step.npz --open")
     add_scenario_arguments(p)
-    p.add_argument("--load", default=None, metavar="FILE.npz", help="replay a run saved by `simulate --save`")
-    p.add_argument("--html", default=None, metavar="FILE", help="write a self-contained animated HTML file and exit")
+    p.add_argument("--load", type=file_path, default=None, metavar="FILE.npz", help="replay a run saved by `simulate --save`")
+    p.add_argument("--html", type=file_path, default=None, metavar="FILE", help="write a self-contained animated HTML file and exit")
     p.add_argument("--speed", type=positive_float, default=1.0,
                    help="playback speed, x real time (default 1; a playback too long or of too many frames is refused)")
-    p.add_argument("--fps", type=positive_float, default=30.0, help="frames drawn per second (default 30)")
+    p.add_argument("--fps", type=frame_rate, default=30.0, help="frames drawn per second (default 30; 1 to 240)")
     p.add_argument("--host", default="127.0.0.1",
                    help="address the page listens on (default 127.0.0.1; 0.0.0.0, :: or '' open it to the network)")
     p.add_argument("--port", type=int, default=None, help="web port (default: first free from 7000)")
@@ -54,7 +54,7 @@ def add_commands(sub) -> None:
                        description="Time the inverses, the closed loop and the sweeps against their floors "
                                    "(bare numpy/Pinocchio calls) and peers, interleaved, as ratios.",
                        epilog="example: inertial-dr bench --quick --sections inverses --json out/bench.json")
-    p.add_argument("--json", default=None, metavar="FILE", help="also write the results as JSON (atomic)")
+    p.add_argument("--json", type=file_path, default=None, metavar="FILE", help="also write the results as JSON (atomic)")
     p.add_argument("--quick", action="store_true", help="smaller batches and shorter runs (about 1 min)")
     p.add_argument("--sections", nargs="+", choices=SECTIONS, default=None, help="only these sections")
     p.set_defaults(func=_cmd_bench)
@@ -75,7 +75,7 @@ def add_commands(sub) -> None:
     p.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count)")
     p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
                    help="run on this Dask distributed scheduler instead of local processes")
-    p.add_argument("--out", default=None, metavar="FILE.json",
+    p.add_argument("--out", type=file_path, default=None, metavar="FILE.json",
                    help="write the table as JSON (atomic); rows are appended to FILE.json.partial.jsonl as they finish")
     p.add_argument("--stall-timeout", type=positive_float, default=600.0, metavar="S",
                    help="stop when no run has finished for S seconds; unfinished runs are reported lost (default 600)")

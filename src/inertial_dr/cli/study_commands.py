@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from inertial_dr.control.laws import DEFAULT_SIGMA_MIN
-from inertial_dr.cli.options import add_robot_law_arguments, law_from_args
+from inertial_dr.cli.options import add_robot_law_arguments, file_path, law_from_args
 
 
 def add_commands(sub) -> None:
@@ -20,7 +20,7 @@ def add_commands(sub) -> None:
                        description="The model's joints and mass, and at one configuration: the end-effector pose, "
                                    "det J, the singularity factors (Eq. 2.11-2.13) and the norms of J† and J‡.",
                        epilog="example: inertial-dr summary --q-deg 0 0 0 0 -45 180 0 45 0")
-    p.add_argument("--urdf", default=None, help="URDF file (default: the bundled cart + PUMA)")
+    p.add_argument("--urdf", type=file_path, default=None, help="URDF file (default: the bundled cart + PUMA)")
     p.add_argument("--q-deg", nargs=9, type=float, default=None, metavar="Q",
                    help="configuration (q1 in m, others in deg; default: the nominal pose)")
     p.set_defaults(func=_cmd_summary)
@@ -30,7 +30,7 @@ def add_commands(sub) -> None:
                                    "singularity sweeps, Table 2.2 timings and the stability analysis; write REPORT.md "
                                    "(ours beside the report's numbers), metrics.csv and the figures.",
                        epilog="example: inertial-dr reproduce --cases step_10deg sine_10deg_16s --out out/quick")
-    p.add_argument("--out", default="out/reproduce", help="output folder (default: out/reproduce)")
+    p.add_argument("--out", type=file_path, default="out/reproduce", help="output folder (default: out/reproduce)")
     from inertial_dr.studies.cirsse130.cases import chapter5_cases
 
     p.add_argument("--cases", nargs="+", default=None, choices=list(chapter5_cases()), metavar="CASE",
@@ -55,7 +55,7 @@ def add_commands(sub) -> None:
     p.add_argument("--popsize", type=int, default=None, help="members per parameter (default: the stored budget)")
     p.add_argument("--workers", type=int, default=2, help="processes (default 2; the result does not depend on it)")
     where = p.add_mutually_exclusive_group()
-    where.add_argument("--out", default="out/calibration.json", help="JSON file (default out/calibration.json)")
+    where.add_argument("--out", type=file_path, default="out/calibration.json", help="JSON file (default out/calibration.json)")
     where.add_argument("--store", action="store_true",
                        help="replace the stored calibration (the package's testbed_calibration.json) instead")
     p.set_defaults(func=_cmd_calibrate)
@@ -65,7 +65,7 @@ def add_commands(sub) -> None:
                                    "over the disturbance offset and k_c, checked by nonlinear simulation; writes CSVs, "
                                    "a JSON summary and figures.",
                        epilog="example: inertial-dr stability --quick --out out/stability")
-    p.add_argument("--out", default="out/stability", help="output folder (default: out/stability)")
+    p.add_argument("--out", type=file_path, default="out/stability", help="output folder (default: out/stability)")
     p.add_argument("--quick", action="store_true", help="coarse grids and few simulations (about 10 s)")
     p.add_argument("--no-sim", action="store_true", help="skip the validation by nonlinear simulation")
     add_robot_law_arguments(p, with_none=False)
@@ -85,7 +85,7 @@ def add_commands(sub) -> None:
     p.add_argument("--laws", nargs="+", choices=list(LAWS), default=None,
                    help=f"laws to compare (default: {' '.join(DEFAULT_LAWS)})")
     p.add_argument("--cases", nargs="+", choices=list(compare_cases()), default=None, help="only these cases")
-    p.add_argument("--out", default="compare", metavar="DIR", help="output folder (default ./compare)")
+    p.add_argument("--out", type=file_path, default="compare", metavar="DIR", help="output folder (default ./compare)")
     p.add_argument("--quick", action="store_true", help="1.5 s runs and coarse sweeps (numbers are not the report's cases)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.set_defaults(func=_cmd_compare)
@@ -94,7 +94,7 @@ def add_commands(sub) -> None:
                        description="Write the cart + PUMA URDF generated from the report's Table 2.1 (modified DH) "
                                    "and the Armstrong-Khatib-Burdick inertial data, or check the file is up to date.",
                        epilog="example: inertial-dr urdf --check")
-    p.add_argument("--out", default="urdf/cart_puma.urdf")
+    p.add_argument("--out", type=file_path, default="urdf/cart_puma.urdf")
     p.add_argument("--check", action="store_true", help="only check that the file is up to date")
     p.set_defaults(func=_cmd_urdf)
 

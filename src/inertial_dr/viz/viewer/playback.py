@@ -17,6 +17,9 @@ DEFAULT_FPS = 30.0
 MAX_ANIMATION_FRAMES = 20_000
 #: A playback lasting longer than this (s of wall-clock time) is refused.
 MAX_PLAYBACK_S = 24 * 3600.0
+#: The frame rates a playback may have (frames per second of wall-clock time): below, one frame
+#: would hold a run for many seconds; above, no screen shows them.
+FPS_RANGE = (1.0, 240.0)
 
 _TOL = 1e-9  # in frames: a sample this close before a frame time is due at that frame
 
@@ -30,6 +33,30 @@ def check_rate(value, name: str) -> float:
         ``value`` is not a positive finite number.
     """
     return check_number(value, name, positive=True)
+
+
+def check_fps(value) -> float:
+    """A playback's frame rate, within :data:`FPS_RANGE`, as a float.
+
+    Parameters
+    ----------
+    value : float
+        Frames per second.
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ConfigurationError
+        ``value`` is not a number within :data:`FPS_RANGE`.
+    """
+    fps = check_rate(value, "fps")
+    if not FPS_RANGE[0] <= fps <= FPS_RANGE[1]:
+        raise ConfigurationError(f"fps must be between {FPS_RANGE[0]:g} and {FPS_RANGE[1]:g} frames per second, "
+                                 f"got {value!r}")
+    return fps
 
 
 def check_playback(duration_s: float, speed: float, fps: float, n_samples: int | None = None) -> int:
@@ -58,10 +85,11 @@ def check_playback(duration_s: float, speed: float, fps: float, n_samples: int |
     Raises
     ------
     ConfigurationError
-        A rate is not positive, the playback would last longer than :data:`MAX_PLAYBACK_S`, or
-        it would draw more than :data:`MAX_ANIMATION_FRAMES` frames.
+        The speed is not positive, the frame rate outside :data:`FPS_RANGE`, the playback
+        would last longer than :data:`MAX_PLAYBACK_S`, or it would draw more than
+        :data:`MAX_ANIMATION_FRAMES` frames.
     """
-    speed, fps = check_rate(speed, "speed"), check_rate(fps, "fps")
+    speed, fps = check_rate(speed, "speed"), check_fps(fps)
     duration_s = check_number(duration_s, "duration_s", minimum=0.0)
     wall_s = duration_s / speed
     if wall_s > MAX_PLAYBACK_S:

@@ -29,6 +29,9 @@ from inertial_dr.core.errors import ConfigurationError
 
 #: The band as multiples of the peak frequency.
 BAND = (1.0 / 3.0, 4.0)
+#: A sea of more components (frequencies × directions) is refused: the ship's motion is summed
+#: over times × components at once (8193 × 5000 complex values, 0.6 GiB, per chunk of a run).
+MAX_WAVE_COMPONENTS = 5000
 
 
 @dataclass(frozen=True)
@@ -49,7 +52,7 @@ class SeaState:
     spreading_s : float
         The cos-2s exponent s (> 0), or 0 for long-crested seas (one direction).
     n_frequencies : int
-        Frequency components N.
+        Frequency components N (N·M at most :data:`MAX_WAVE_COMPONENTS`).
     n_directions : int
         Directions M when spread (odd, so one lies on the mean); 1 when long-crested.
     seed : int
@@ -73,8 +76,11 @@ class SeaState:
         check_number(self.heading_rad, "heading_rad")
         if check_number(self.spreading_s, "spreading_s") < 0:
             raise ConfigurationError(f"spreading_s must be >= 0 (0: long-crested), got {self.spreading_s!r}")
-        check_int(self.n_frequencies, "n_frequencies", minimum=2)
+        n = check_int(self.n_frequencies, "n_frequencies", minimum=2)
         m = check_int(self.n_directions, "n_directions", minimum=1)
+        if n * m > MAX_WAVE_COMPONENTS:
+            raise ConfigurationError(f"a sea of n_frequencies {n} x n_directions {m} = {n * m} wave components; "
+                                     f"at most {MAX_WAVE_COMPONENTS} are allowed")
         if self.spreading_s == 0 and m != 1:
             raise ConfigurationError(f"a long-crested sea (spreading_s = 0) has n_directions = 1, got {m}")
         if self.spreading_s > 0 and (m < 3 or m % 2 == 0):

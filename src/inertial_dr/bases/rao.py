@@ -35,6 +35,7 @@ import numpy as np
 
 from inertial_dr.core.errors import ConfigurationError, ResultFileNotFoundError
 from inertial_dr.core.files import atomic_write_text
+from inertial_dr.core.inputs import input_path, read_input_text
 
 #: The degrees of freedom, in the CSV's and the motion's order.
 DOFS = ("surge", "sway", "heave", "roll", "pitch", "yaw")
@@ -110,13 +111,16 @@ def rao_path(vessel: str | Path) -> Path:
     ------
     ResultFileNotFoundError
         Neither a bundled name nor an existing file.
+    ConfigurationError
+        A path that is empty, not a regular file or unreadable.
     """
     if isinstance(vessel, str) and vessel in BUNDLED:
         return Path(str(resources.files("inertial_dr.data").joinpath(BUNDLED[vessel])))
-    path = Path(vessel)
-    if not path.is_file():
-        raise ResultFileNotFoundError(f"vessel must be one of {sorted(BUNDLED)} or an RAO CSV file; no file {path}")
-    return path
+    try:
+        return input_path(vessel, "RAO table")
+    except ResultFileNotFoundError:
+        raise ResultFileNotFoundError(f"vessel must be one of {sorted(BUNDLED)} or an RAO CSV file; "
+                                      f"no file {Path(vessel)}") from None
 
 
 def _parse(text: str, where: str) -> RAOTable:
@@ -170,10 +174,10 @@ def load_rao(vessel: str | Path = "supply") -> RAOTable:
     ResultFileNotFoundError
         No such vessel or file.
     ConfigurationError
-        The file is not in the format.
+        The file is too large, not UTF-8 text (:mod:`inertial_dr.core.inputs`) or not in the format.
     """
     path = rao_path(vessel)
-    return _parse(path.read_text(encoding="utf-8"), str(path))
+    return _parse(read_input_text(path, "RAO table"), str(path))
 
 
 def format_rao_csv(omega, heading_rad, values, header: list[str]) -> str:

@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from inertial_dr.core.errors import ConfigurationError, ResultFileNotFoundError
+from inertial_dr.core.inputs import read_input_text
 
 #: Bundled scatter diagrams: name → file.
 BUNDLED = {"north_atlantic": "scatter_north_atlantic.csv"}
@@ -87,15 +88,16 @@ def load_scatter(name: str | Path = "north_atlantic") -> ScatterDiagram:
     ResultFileNotFoundError
         No such diagram.
     ConfigurationError
-        Not in the format.
+        Too large, not UTF-8 text (:mod:`inertial_dr.core.inputs`), or not in the format.
     """
     if isinstance(name, str) and name in BUNDLED:
         text = resources.files("inertial_dr.data").joinpath(BUNDLED[name]).read_text(encoding="utf-8")
     else:
-        path = Path(name)
-        if not path.is_file():
-            raise ResultFileNotFoundError(f"scatter must be one of {sorted(BUNDLED)} or a CSV file; no file {path}")
-        text = path.read_text(encoding="utf-8")
+        try:
+            text = read_input_text(name, "scatter table")
+        except ResultFileNotFoundError:
+            raise ResultFileNotFoundError(f"scatter must be one of {sorted(BUNDLED)} or a CSV file; "
+                                          f"no file {Path(name)}") from None
     meta, lines = {}, []
     for line in text.splitlines():
         if line.startswith("#"):

@@ -145,7 +145,7 @@ def test_loading_something_else_is_a_clear_error(tmp_path):
         S.SimResult.load(bad)
     broken = tmp_path / "broken.npz"
     broken.write_bytes(b"PK\x03\x04 truncated")
-    with pytest.raises(ConfigurationError, match="cannot read"):
+    with pytest.raises(ConfigurationError, match="is not a readable .npz archive"):
         S.SimResult.load(broken)
     with pytest.raises(FileNotFoundError, match="no saved run"):
         S.SimResult.load(tmp_path / "missing.npz")
@@ -167,7 +167,7 @@ def test_saved_files_get_the_usual_permissions(tmp_path, step10):
     "make, message",
     [
         (lambda: S.Scenario(duration_s=1.0, disturbance=Step("elbow", 0.1)), "unknown platform joint"),
-        (lambda: S.Scenario(duration_s=1.0, disturbance=Sine("pan", 0.1, -4.0)), "period_s must be a positive"),
+        (lambda: S.Scenario(duration_s=1.0, disturbance=Sine("pan", 0.1, -4.0)), "period_s must be > 0, got -4.0"),
         (lambda: JddagLaw(Kc=np.eye(5)), r"shape \(6, 6\)"),
         (lambda: JddagLaw(Kc=-np.eye(6)), "negative real part"),
         (lambda: JddagLaw(Kc=np.full((6, 6), np.nan)), "NaN"),

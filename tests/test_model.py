@@ -121,7 +121,7 @@ GOOD_JOINT = (
 BROKEN_URDFS = {
     "not_xml": ("this is < not xml", "not well-formed XML"),
     "empty": ("", "not well-formed XML"),
-    "binary": (b"\xff\xfe\x00<robot", "not well-formed XML"),
+    "binary": (b"\xff\xfe\x00<robot", "is not UTF-8 text: byte 0xff at offset 0"),
     "not_a_robot": ("<?xml version='1.0'?><html><body/></html>", "expected a <robot> root element, got <html>"),
     "no_links": ('<robot name="r"></robot>', "has no <link> elements"),
     "missing_child_link": (

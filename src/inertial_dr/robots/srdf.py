@@ -7,7 +7,8 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from inertial_dr.core.errors import URDFError
+from inertial_dr.core.errors import ModelFileNotFoundError, URDFError
+from inertial_dr.core.inputs import read_input_text
 
 
 @dataclass(frozen=True)
@@ -46,9 +47,10 @@ def read_srdf(path: str | Path) -> SemanticInfo:
         Unreadable or malformed XML, or a group-state value that is not a number.
     """
     path = Path(path)
+    text = read_input_text(path, "SRDF file", missing=ModelFileNotFoundError, error=URDFError)
     try:
-        root = ET.fromstring(path.read_text())
-    except (ET.ParseError, UnicodeDecodeError, OSError) as exc:
+        root = ET.fromstring(text)
+    except ET.ParseError as exc:
         raise URDFError(f"{path} is not a readable SRDF file: {exc}") from None
     groups = {g.get("name"): tuple(j.get("name") for j in g.findall("joint")) for g in root.findall("group")}
     ee = root.find("end_effector")

@@ -10,7 +10,23 @@ from pathlib import Path
 import pinocchio as pin
 
 from inertial_dr.core.errors import ModelFileNotFoundError, URDFError
+from inertial_dr.core.inputs import read_input_text
 from inertial_dr.robots.consistency import check_physical_consistency
+
+#: A model of more movable joints, or more joints of any kind, is refused before Pinocchio
+#: builds it (the robot's analyses grow faster than the square of its size).
+MAX_MOVABLE_JOINTS = 64
+MAX_JOINTS = 1024
+
+
+def _check_size(root: ET.Element, urdf_path: Path) -> None:
+    """Refuse a model past :data:`MAX_MOVABLE_JOINTS` movable joints or :data:`MAX_JOINTS` joints."""
+    joints = root.findall("joint")
+    movable = sum(j.get("type") != "fixed" for j in joints)
+    if movable > MAX_MOVABLE_JOINTS:
+        raise URDFError(f"{urdf_path} has {movable} movable joints; a model may have at most {MAX_MOVABLE_JOINTS}")
+    if len(joints) > MAX_JOINTS:
+        raise URDFError(f"{urdf_path} has {len(joints)} joints; a model may have at most {MAX_JOINTS}")
 
 
 def _check_structure(root: ET.Element, urdf_path: Path) -> None:
@@ -72,17 +88,20 @@ def read_urdf(path: str | Path) -> tuple[pin.Model, ET.Element]:
     ModelFileNotFoundError
         No such file.
     URDFError
-        Malformed XML, a structure urdfdom would reject, physically inconsistent inertias, bad
-        transmissions, a model Pinocchio refuses, or no movable joint.
+        Not UTF-8 text or too large (:mod:`inertial_dr.core.inputs`), malformed XML, more joints
+        than :data:`MAX_MOVABLE_JOINTS` / :data:`MAX_JOINTS`, a structure urdfdom would reject,
+        physically inconsistent inertias, bad transmissions, a model Pinocchio refuses, or no
+        movable joint.
     """
     urdf_path = Path(path)
     if not urdf_path.is_file():
         raise ModelFileNotFoundError(f"URDF file not found: {urdf_path}")
+    text = read_input_text(urdf_path, "URDF", missing=ModelFileNotFoundError, error=URDFError)
     try:
-        text = urdf_path.read_text()
         root = ET.fromstring(text)
-    except (ET.ParseError, UnicodeDecodeError) as exc:
+    except ET.ParseError as exc:
         raise URDFError(f"{urdf_path} is not well-formed XML: {exc}") from None
+    _check_size(root, urdf_path)
     _check_structure(root, urdf_path)
     check_physical_consistency(root, urdf_path)
     armature = _read_armature(root)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import errno
 import json
 import os
+import re
 from pathlib import Path
 
 import numpy as np
@@ -131,3 +132,140 @@ def test_reproduce_recomputes_a_corrupt_or_foreign_stability_folder(tmp_path, fa
         monkeypatch.setattr(inertial_dr, "__version__", inertial_dr.__version__ + ".dev1")
     assert study_commands.stability_report_section(tmp_path) == FULL % 2
     assert len(fake_analysis) == 2
+
+
+# ------------------------------------------------ hostile files and numbers (every file loader)
+
+
+@pytest.fixture(scope="module")
+def saved_run(tmp_path_factory):
+    """A short real run of the bundled robot, saved as `simulate --save` saves it."""
+    from inertial_dr.sim import simulate
+    from inertial_dr.studies.cirsse130 import cases
+
+    path = tmp_path_factory.mktemp("run") / "run.npz"
+    simulate(cases.scenario("step_10deg", duration_s=0.1)).save(path)
+    return path
+
+
+def _respoiled(saved: Path, target: Path, **changes) -> Path:
+    """A copy of a saved run with some arrays (or the meta text) replaced."""
+    with np.load(saved) as z:
+        arrays = {k: z[k] for k in z.files}
+    arrays.update(changes)
+    np.savez_compressed(target, **arrays)
+    return target
+
+
+@pytest.fixture
+def no_server(monkeypatch):
+    """The viewer must not start: bad input is found first (a started one would wait for a browser)."""
+    import inertial_dr.viz.viewer as viewer
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("a viewer server started")
+
+    monkeypatch.setattr(viewer, "Viewer", refuse)
+
+
+SEASTATE = ["seastate", "--robot", "cart_puma", "--law", "jddag", "--hs", "1", "--tp", "8", "--duration", "2",
+            "--ramp", "0.5", "--frequencies", "20", "--workers", "1", "--quiet"]
+
+
+def test_empty_paths_are_refused_by_the_shared_option_parsing(tmp_path, capsys, saved_run, no_server):
+    for argv, option in ((["simulate", "--save", ""], "--save"), (["simulate", "--scenario", ""], "--scenario"),
+                         (["simulate", "--csv", " "], "--csv"), (["view", "--load", str(saved_run), "--html", ""], "--html"),
+                         (["view", "--load", ""], "--load"), (["seastate", "--out", ""], "--out"),
+                         (["seastate", "--vessel", ""], "--vessel"), (["summary", "--urdf", ""], "--urdf")):
+        assert _error_line(capsys, argv).endswith(f"error: argument {option}: expected a file path, got ''"
+                                                  if argv[-1] == "" else
+                                                  f"error: argument {option}: expected a file path, got ' '")
+
+
+@pytest.mark.parametrize("fps", ["1e-9", "1e-300", "0.5", "1e6"])
+def test_view_refuses_a_frame_rate_outside_its_bounds(capsys, saved_run, no_server, fps):
+    line = _error_line(capsys, ["view", "--load", str(saved_run), "--no-wait", "--exit", "--fps", fps])
+    assert line.endswith(f"error: argument --fps: must be between 1 and 240 frames per second, got {fps}")
+
+
+def test_seastate_refuses_more_wave_components_than_it_can_hold(tmp_path, capsys):
+    line = _error_line(capsys, SEASTATE + ["--frequencies", "100000", "--out", str(tmp_path / "ss")])
+    assert line == ("inertial-dr: error: a sea of n_frequencies 100000 x n_directions 1 = 100000 wave components; "
+                    "at most 5000 are allowed")
+
+
+@pytest.mark.parametrize("option, header", [("--vessel", "frequency_rad_s,heading_deg"), ("--scatter", "hs_m,tz_s")])
+def test_a_table_that_is_not_utf8_is_one_line(tmp_path, capsys, option, header):
+    bad = tmp_path / "table.csv"
+    bad.write_bytes(header.encode() + b"\n1,2,\xff\n")
+    line = _error_line(capsys, SEASTATE + [option, str(bad), "--out", str(tmp_path / "ss")])
+    kind = "RAO table" if option == "--vessel" else "scatter table"
+    assert line == f"inertial-dr: error: {kind} {bad} is not UTF-8 text: byte 0xff at offset {len(header) + 5}"
+
+
+def test_summary_refuses_a_model_past_the_stated_size(tmp_path, capsys):
+    links = "".join(f'<link name="l{i}"/>' for i in range(601))
+    joints = "".join(f'<joint name="j{i}" type="revolute"><parent link="l{i - 1}"/><child link="l{i}"/>'
+                     f'<axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>'
+                     for i in range(1, 601))
+    urdf = tmp_path / "chain.urdf"
+    urdf.write_text(f'<robot name="chain">{links}{joints}</robot>')
+    assert _error_line(capsys, ["summary", "--urdf", str(urdf)]) == (
+        f"inertial-dr: error: {urdf} has 600 movable joints; a model may have at most 64")
+
+
+@pytest.mark.parametrize("spoil, message", [
+    ("meta_list", "a saved SimResult's meta must be a JSON object, got list"),
+    ("robot_123", "meta robot must be a robot name or URDF path, got 123"),
+    ("reversed_t", "the run's times t must increase: sample 1 (t = "),
+    ("other_arm", "its coordinates (joint_1, joint_2, joint_3, joint_4, "),
+])
+def test_view_refuses_a_spoiled_run_in_one_line(tmp_path, capsys, saved_run, no_server, spoil, message):
+    with np.load(saved_run) as z:
+        meta, t = json.loads(str(z["meta"])), z["t"]
+    target = tmp_path / "spoiled.npz"
+    if spoil == "meta_list":
+        _respoiled(saved_run, target, meta=np.array(json.dumps([1, 2])))
+    elif spoil == "robot_123":
+        _respoiled(saved_run, target, meta=np.array(json.dumps({**meta, "robot": 123})))
+    elif spoil == "reversed_t":
+        _respoiled(saved_run, target, t=t[::-1].copy())
+    else:  # the PUMA's joint angles under the name of an arm with as many coordinates
+        _respoiled(saved_run, target, meta=np.array(json.dumps({**meta, "robot": "ur5"})))
+    line = _error_line(capsys, ["view", "--load", str(target), "--no-wait", "--exit"])
+    assert line.startswith(f"inertial-dr: error: {target}") and message in line
+
+
+def test_view_refuses_a_run_with_damaged_bytes(tmp_path, capsys, saved_run, no_server):
+    data = bytearray(saved_run.read_bytes())
+    start = data.index(b"q_setpoint.npy") + 200  # inside a compressed member's data
+    data[start:start + 64] = bytes(b ^ 0x5A for b in data[start:start + 64])
+    target = tmp_path / "flipped.npz"
+    target.write_bytes(bytes(data))
+    line = _error_line(capsys, ["view", "--load", str(target), "--no-wait", "--exit"])
+    assert re.match(rf"inertial-dr: error: (cannot read {target} as a saved SimResult|saved run {target} is not a "
+                    rf"readable \.npz archive): Error -3 while decompressing data", line)
+
+
+def test_a_run_that_would_unpack_past_the_limit_is_refused_from_its_headers(tmp_path, saved_run, monkeypatch):
+    from inertial_dr.core import inputs
+    from inertial_dr.core.errors import ConfigurationError
+    from inertial_dr.sim import SimResult
+
+    with np.load(saved_run) as z:
+        n = z["t"].size
+    big = _respoiled(saved_run, tmp_path / "big.npz", q=np.zeros((n, 9)), v=np.zeros((n, 9)),
+                     t=np.zeros(n))  # compresses to nothing; the limit is lowered below its arrays' size
+    monkeypatch.setattr(inputs, "MAX_ARCHIVE_BYTES", 4096)
+
+    def no_data(*args, **kwargs):
+        raise AssertionError("array data was read before the headers were checked")
+
+    monkeypatch.setattr(np.lib.format, "read_array", no_data)
+    with pytest.raises(ConfigurationError, match=r"its arrays would take .* in memory, more than the 4 KiB allowed"):
+        SimResult.load(big)
+    monkeypatch.undo()
+    mismatched = _respoiled(saved_run, tmp_path / "mismatched.npz", q=np.zeros((n + 1, 9)))
+    monkeypatch.setattr(np.lib.format, "read_array", no_data)
+    with pytest.raises(ConfigurationError, match=rf"; got q \({n + 1}, 9\)$"):
+        SimResult.load(mismatched)

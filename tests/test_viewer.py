@@ -433,7 +433,7 @@ def test_watch_draws_a_live_run_and_shows_the_simulators_desired_pose(viewer, ro
     [
         (dict(q=np.zeros((2, 9))), "SimResult arrays"),
         (dict(T_0_E=np.zeros((3, 3, 3))), "SimResult arrays"),
-        (dict(t=np.array([0.0, 0.2, 0.1])), "non-decreasing"),
+        (dict(t=np.array([0.0, 0.2, 0.1])), r"times t must increase: sample 2 \(t = 0.1 s\) follows t = 0.2 s"),
         (dict(q=np.full((3, 9), np.nan)), "NaN"),
     ],
 )

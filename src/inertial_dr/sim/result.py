@@ -4,14 +4,16 @@ from __future__ import annotations
 
 import json
 import zipfile
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from inertial_dr.core.errors import ConfigurationError, ResultFileNotFoundError
+from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.core.tables import dataframe
 from inertial_dr.core.files import atomic_write
+from inertial_dr.core.inputs import npz_headers
 from inertial_dr.core.provenance import provenance_comment_lines
 from inertial_dr.kinematics.attitude import rotation_angles
 
@@ -171,23 +173,57 @@ class SimResult:
         ResultFileNotFoundError
             No file at ``path``.
         ConfigurationError
-            The file is unreadable or lacks a SimResult's arrays.
+            The file is unreadable or damaged, lacks a SimResult's arrays, holds arrays of
+            inconsistent shapes or more than ``core.inputs.MAX_ARCHIVE_BYTES``, or its meta is
+            not a JSON object naming its robot and coordinates.
         """
         path = Path(path)
-        if not path.is_file():
-            raise ResultFileNotFoundError(f"no saved run at {path}")
+        _check_headers(path, npz_headers(path, "saved run"))  # shapes and sizes before any data is inflated
         try:
             with np.load(path, allow_pickle=False) as z:
-                missing = [k for k in _ARRAYS + ("meta",) if k not in z.files]
-                if missing:
-                    raise ConfigurationError(f"{path} is not a saved SimResult (missing {missing})")
                 arrays = {k: z[k] for k in _ARRAYS}
                 meta = json.loads(str(z["meta"]))
-        except ConfigurationError:
-            raise
-        except (OSError, ValueError, zipfile.BadZipFile) as exc:
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
             raise ConfigurationError(f"cannot read {path} as a saved SimResult: {exc}") from None
+        _check_meta(path, meta, arrays)
         return cls(meta=meta, **arrays)
+
+
+def _check_headers(path: Path, headers: dict) -> None:
+    """Refuse a saved run whose arrays are missing or of inconsistent shapes, from the headers."""
+    missing = [k for k in _ARRAYS + ("meta",) if k not in headers]
+    if missing:
+        raise ConfigurationError(f"{path} is not a saved SimResult (missing {missing})")
+    shape = {k: headers[k][0] for k in _ARRAYS}
+    n = shape["t"][0] if len(shape["t"]) == 1 else -1
+    sizes = {"nq": shape["q"][1:2], "nv": shape["v"][1:2], "n_arm": shape["delta_theta_d"][1:2]}
+    nq, nv, na = (s[0] if s else -1 for s in sizes.values())
+    expected = {"t": (n,), "q": (n, nq), "v": (n, nv), "tau": (n, nv), "q_setpoint": (n, nq), "T_0_E": (n, 4, 4),
+                "T_0_E_desired": (4, 4), "error": (n, 4), "delta_theta_d": (n, na)}
+    wrong = [f"{k} {shape[k]}" for k in _ARRAYS if shape[k] != expected[k] or -1 in expected[k]]
+    if wrong:
+        raise ConfigurationError(f"{path}: a saved SimResult's arrays are t (N,), q and q_setpoint (N, nq), v and tau "
+                                 f"(N, nv), T_0_E (N, 4, 4), T_0_E_desired (4, 4), error (N, 4), delta_theta_d "
+                                 f"(N, n_arm); got {', '.join(wrong)}")
+    not_float = [k for k in _ARRAYS if headers[k][1].kind != "f"]
+    if not_float or headers["meta"][0] != () or headers["meta"][1].kind != "U":
+        raise ConfigurationError(f"{path}: a saved SimResult holds float arrays and a text meta; got "
+                                 f"{', '.join(f'{k} {headers[k][1]}' for k in not_float + ['meta'])}")
+
+
+def _check_meta(path: Path, meta, arrays: dict) -> None:
+    """Refuse a meta that is not a JSON object, or that names its robot or coordinates wrongly."""
+    if not isinstance(meta, dict):
+        raise ConfigurationError(f"{path}: a saved SimResult's meta must be a JSON object, got {type(meta).__name__}")
+    robot = meta.get("robot")
+    if robot is not None and (not isinstance(robot, str) or not robot):
+        raise ConfigurationError(f"{path}: meta robot must be a robot name or URDF path, got {robot!r}")
+    for key, n in (("q_names", arrays["q"].shape[1]), ("v_names", arrays["v"].shape[1]),
+                   ("arm_v_names", arrays["delta_theta_d"].shape[1])):
+        names = meta.get(key)
+        if names is not None and not (isinstance(names, list) and len(names) == n
+                                      and all(isinstance(x, str) for x in names)):
+            raise ConfigurationError(f"{path}: meta {key} must be a list of {n} names, got {names!r:.80}")
 
 
 def errors_from_poses(T_0_E: np.ndarray, T_0_E_desired: np.ndarray) -> np.ndarray:

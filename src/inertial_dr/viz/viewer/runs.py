@@ -3,14 +3,17 @@ loaded with the robot it was computed on."""
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
 
-from inertial_dr.core.errors import ConfigurationError, ResultFileNotFoundError, ShapeError
+from inertial_dr.core.errors import ConfigurationError, ShapeError
+from inertial_dr.core.inputs import input_path
 from inertial_dr.robots import Robot, load_robot
 
 _ZIP_MAGIC = b"PK\x03\x04"  # a saved run is an .npz, i.e. a zip archive
+_INDEX = re.compile(r"\[\d+\]$")  # the "[k]" of a joint's k-th coordinate in a run's q_names
 
 
 def check_result(result, robot: Robot) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -47,8 +50,10 @@ def check_result(result, robot: Robot) -> tuple[np.ndarray, np.ndarray, np.ndarr
         )
     if not (np.all(np.isfinite(t)) and np.all(np.isfinite(q)) and np.all(np.isfinite(T))):
         raise ShapeError("SimResult contains NaN or inf (a diverged run? view its .partial up to the failure)")
-    if np.any(np.diff(t) < 0):
-        raise ShapeError("SimResult times t must be non-decreasing")
+    back = np.flatnonzero(np.diff(t) < 0)
+    if back.size:
+        k = int(back[0]) + 1
+        raise ShapeError(f"the run's times t must increase: sample {k} (t = {t[k]:.6g} s) follows t = {t[k - 1]:.6g} s")
     return t, q, T
 
 
@@ -73,16 +78,35 @@ def load_run(path: str | Path):
     ResultFileNotFoundError
         No file at ``path``.
     ConfigurationError
-        The file is not a saved run (not an .npz archive, or one without a run's arrays).
+        The file is not a saved run (not an .npz archive, one without a run's arrays or with
+        damaged ones), its coordinates are not its robot's joints, or its arrays are of the
+        wrong shape, not finite, or its times decrease.
     """
     from inertial_dr.sim.loop import SimResult
 
-    path = Path(path)
-    if not path.is_file():
-        raise ResultFileNotFoundError(f"no saved run at {path}")
+    path = input_path(path, "saved run")
     with open(path, "rb") as f:
         head = f.read(len(_ZIP_MAGIC))
     if head != _ZIP_MAGIC:
         raise ConfigurationError(f"{path} is not a saved run (expected an .npz written by `simulate --save`)")
     result = SimResult.load(path)
-    return result, load_robot(result.meta.get("robot"))
+    robot = load_robot(result.meta.get("robot"))
+    joints = [_INDEX.sub("", name) for name in result.meta.get("q_names", _coordinate_joints(robot))]
+    if joints != _coordinate_joints(robot):
+        raise ConfigurationError(f"{path}: its coordinates ({', '.join(joints)}) are not those of robot "
+                                 f"{robot.name!r} ({', '.join(_coordinate_joints(robot))})")
+    try:
+        check_result(result, robot)
+    except ShapeError as exc:
+        raise ConfigurationError(f"{path}: {exc}") from None
+    return result, robot
+
+
+def _coordinate_joints(robot: Robot) -> list[str]:
+    """The joint each configuration coordinate belongs to (as a run's ``q_names`` name them,
+    without the ``[k]`` of a joint with several)."""
+    out = [""] * robot.nq
+    for j in range(1, robot.model.njoints):
+        joint = robot.model.joints[j]
+        out[joint.idx_q:joint.idx_q + joint.nq] = [robot.model.names[j]] * joint.nq
+    return out

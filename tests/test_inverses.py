@@ -528,3 +528,28 @@ def test_J_ddag_refuses_a_non_zero_upper_right_block(impl, rng):
 def test_bad_matrices_are_refused_with_what_was_expected(impl, name, J, error, fragment):
     with pytest.raises(error, match=fragment):
         getattr(impl, name)(J)
+
+
+@pytest.mark.parametrize("invert", [inverses.inverse, reference.inverse], ids=["inverse", "reference"])
+@pytest.mark.parametrize("scale", [1e-320, 1e-310, 1e-200, 1e308, 1e200])
+def test_a_J_out_of_scale_is_refused_as_such_not_as_singular_nor_as_nan(invert, scale, robot, q_nominal):
+    J = idr.jacobian(robot, q_nominal, "3", "9", "6")
+    with pytest.raises(ShapeError, match=r"J is out of scale for an inverse: its largest \|entry\| is .*; rescale J's units"):
+        invert(J * scale)
+
+
+@pytest.mark.parametrize("invert", [inverses.inverse, reference.inverse], ids=["inverse", "reference"])
+@pytest.mark.parametrize("scale", [1e-150, 1e150])
+def test_a_well_conditioned_J_at_any_representable_scale_is_inverted(invert, scale, robot, q_nominal):
+    J = idr.jacobian(robot, q_nominal, "3", "9", "6")
+    np.testing.assert_allclose(invert(J * scale) * scale, np.linalg.inv(J), rtol=1e-10, atol=1e-10)
+
+
+def test_singularity_is_judged_on_conditioning_whatever_the_scale():
+    J = np.diag([2.0, 1.0, 0.0]) * 1e100  # in scale, and singular
+    with pytest.raises(SingularMatrixError, match=r"smallest singular value 0, 0 of the largest"):
+        reference.inverse(J)
+    with pytest.raises(SingularMatrixError, match=r"smallest singular value 0, 0 of the largest"):
+        inverses.inverse(np.stack([np.eye(3), J]))
+    with pytest.raises(SingularMatrixError, match=r"J is singular \(it is zero\)"):
+        reference.inverse(np.zeros((6, 6)))

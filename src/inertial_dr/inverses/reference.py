@@ -68,21 +68,42 @@ def inverse(J) -> np.ndarray:
     Raises
     ------
     ShapeError
-        J is not a finite real (batch of) square matrix.
+        J is not a finite real (batch of) square matrix, or is out of scale: ‖J‖_F² is not a
+        finite non-zero float (entries beyond about 1e±154), so no digit of J⁻¹ would survive.
     SingularMatrixError
-        Some J is singular: its smallest singular value fails the keep rule of
-        :func:`inertial_dr.core.linalg.keep_singular_values` (σ_min = 0).
+        Some J is singular (zero, or its smallest singular value fails the keep rule of
+        :func:`inertial_dr.core.linalg.keep_singular_values` (σ_min = 0), which is relative to
+        its largest, so scale and conditioning are judged apart).
     """
     J = _as_matrices(J)
     if J.shape[-1] != J.shape[-2]:
         raise ShapeError(f"J must be square, got shape {J.shape}")
+    _check_scale(J)
     s = np.linalg.svd(J, compute_uv=False)
-    if not np.all(keep_singular_values(s, 0.0, *J.shape[-2:])[..., -1]):
+    kept = keep_singular_values(s, 0.0, *J.shape[-2:])[..., -1]
+    if not np.all(kept):
+        worst = np.unravel_index(np.argmin(np.where(kept, np.inf, s[..., -1] / s[..., 0])), kept.shape)
+        smallest, largest = s[worst][-1], s[worst][0]
         raise SingularMatrixError(
-            f"J is singular (smallest singular value {s[..., -1].min():.3g}); "
+            f"J is singular (smallest singular value {smallest:.3g}, {smallest / largest:.3g} of the largest); "
             "use pseudo_inverse or approx_pseudo_inverse"
         )
     return np.linalg.inv(J)
+
+
+def _check_scale(J: np.ndarray) -> None:
+    """Refuse a J whose size ‖J‖_F² is not a finite, non-zero float (the compiled kernels' rule):
+    beyond it the SVD and the inverse lose every digit, or overflow, whatever J's conditioning."""
+    with np.errstate(over="ignore", under="ignore"):
+        size2 = np.einsum("...ij,...ij->...", J, J)
+    zero = ~np.any(J != 0, axis=(-2, -1))
+    if np.any(zero):
+        raise SingularMatrixError("J is singular (it is zero); use pseudo_inverse or approx_pseudo_inverse")
+    bad = ~((size2 > 0) & np.isfinite(size2))
+    if np.any(bad):
+        largest = np.abs(J[np.unravel_index(np.argmax(bad), bad.shape)]).max()
+        raise ShapeError(f"J is out of scale for an inverse: its largest |entry| is {largest:.3g}, and ||J||_F^2 "
+                         "must be a finite non-zero float (entries within about 1e-154 to 1e+154); rescale J's units")
 
 
 def pseudo_inverse(J, sigma_min: float = 0.0) -> np.ndarray:

@@ -445,6 +445,42 @@ def test_bad_results_are_refused_with_a_clear_message(viewer, change, match):
         viewer.animate(Run(**run))
 
 
+ONE_JOINT = ('<joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>'
+             '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint>')
+TRIANGLE_STL = "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid t\n"
+
+
+def _urdf_with_mesh(folder, mesh: str):
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / "r.urdf"
+    path.write_text(f'<robot name="r"><link name="a"/><link name="b"><visual><geometry><mesh filename="{mesh}"/>'
+                    f'</geometry></visual></link>{ONE_JOINT}</robot>')
+    return load_robot(path)
+
+
+@pytest.mark.parametrize("mesh", ["../../../../../../etc/passwd", "/etc/passwd", "file:///etc/passwd",
+                                  "package://r/../../../../../../etc/passwd", "meshes/../../outside.stl"])
+def test_a_mesh_outside_the_urdfs_folder_is_refused_before_it_is_opened(tmp_path, mesh):
+    from inertial_dr.core.errors import URDFError
+
+    before = server_children(os.getpid())
+    robot = _urdf_with_mesh(tmp_path / "robot", mesh)
+    with pytest.raises(URDFError, match=rf"^{re.escape(str(robot.source))}: the mesh {re.escape(mesh)} of link 'b' "
+                                        r"resolves to .*, outside the URDF's folder"):
+        V.Viewer(robot)
+    assert server_children(os.getpid()) == before
+
+
+def test_a_mesh_inside_the_urdfs_folder_is_read(tmp_path):
+    from inertial_dr.robots.geometry import load_visual_model
+
+    (tmp_path / "robot" / "meshes").mkdir(parents=True)
+    (tmp_path / "robot" / "meshes" / "tri.stl").write_text(TRIANGLE_STL)
+    for mesh in ("meshes/tri.stl", "package://meshes/tri.stl"):
+        robot = _urdf_with_mesh(tmp_path / "robot", mesh)
+        assert load_visual_model(robot).ngeoms == 1
+
+
 def test_notebook_display_embeds_the_live_page(viewer):
     html = viewer._repr_html_()
     assert f'src="{viewer.url}"' in html and "<iframe" in html

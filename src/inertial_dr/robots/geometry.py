@@ -6,6 +6,7 @@ import pinocchio as pin
 
 from inertial_dr.core.errors import URDFError
 from inertial_dr.robots.robot import Robot
+from inertial_dr.robots.urdf import check_mesh_paths
 
 
 def load_visual_model(robot: Robot) -> pin.GeometryModel:
@@ -26,7 +27,8 @@ def load_visual_model(robot: Robot) -> pin.GeometryModel:
     Raises
     ------
     URDFError
-        The robot has no URDF source, or its visual geometry cannot be read.
+        The robot has no URDF source, a mesh outside the URDF's folder
+        (:func:`~inertial_dr.robots.urdf.check_mesh_paths`), or its visual geometry cannot be read.
     """
     if robot.assembly is not None:
         from inertial_dr.robots.arms import assembled_visual_model
@@ -34,8 +36,9 @@ def load_visual_model(robot: Robot) -> pin.GeometryModel:
         return assembled_visual_model(robot)
     if robot.source is None:
         raise URDFError(f"robot {robot.name!r} has no URDF file to read visual geometry from")
+    package_dirs = [str(robot.source.parent)]
+    check_mesh_paths(robot.source, package_dirs)  # no mesh is opened outside the URDF's folder
     try:
-        return pin.buildGeomFromUrdf(robot.model, str(robot.source), pin.GeometryType.VISUAL,
-                                     package_dirs=[str(robot.source.parent)])
-    except (RuntimeError, ValueError) as exc:
-        raise URDFError(f"cannot read the visual geometry of {robot.source}: {exc}") from None
+        return pin.buildGeomFromUrdf(robot.model, str(robot.source), pin.GeometryType.VISUAL, package_dirs=package_dirs)
+    except (RuntimeError, ValueError) as exc:  # coal's message spans several lines
+        raise URDFError(f"cannot read the visual geometry of {robot.source}: {' '.join(str(exc).split())}") from None

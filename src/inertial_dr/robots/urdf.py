@@ -47,6 +47,45 @@ def _check_structure(root: ET.Element, urdf_path: Path) -> None:
                 )
 
 
+def check_mesh_paths(urdf_path: str | Path, package_dirs) -> None:
+    """Refuse a URDF whose meshes resolve outside its folder and the package folders given,
+    before any mesh file is opened (a ``../../etc/passwd``, an absolute path, a ``file://`` URL).
+
+    Parameters
+    ----------
+    urdf_path : str or pathlib.Path
+        The URDF file.
+    package_dirs : sequence of str or pathlib.Path
+        The folders ``package://NAME/...`` resolves in (``DIR/NAME/...``), as given to Pinocchio.
+
+    Raises
+    ------
+    URDFError
+        A mesh resolves (symbolic links followed) outside the URDF's folder and ``package_dirs``,
+        or the file is not readable XML.
+    """
+    urdf_path = Path(urdf_path)
+    text = read_input_text(urdf_path, "URDF", missing=ModelFileNotFoundError, error=URDFError)
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as exc:
+        raise URDFError(f"{urdf_path} is not well-formed XML: {exc}") from None
+    folders = [Path(d) for d in package_dirs]
+    allowed = [urdf_path.parent.resolve(), *(d.resolve() for d in folders)]
+    for link in root.iter("link"):
+        for mesh in link.iter("mesh"):
+            name = mesh.get("filename") or ""
+            if name.startswith("package://"):
+                targets = [d / name.removeprefix("package://") for d in folders]  # wherever Pinocchio may look
+            else:
+                target = Path(name.removeprefix("file://"))
+                targets = [target if target.is_absolute() else urdf_path.parent / target]
+            for target in (t.resolve() for t in targets):
+                if not any(target.is_relative_to(a) for a in allowed):
+                    raise URDFError(f"{urdf_path}: the mesh {name} of link {link.get('name')!r} resolves to {target}, "
+                                    f"outside the URDF's folder {urdf_path.parent}")
+
+
 def _read_armature(root: ET.Element) -> dict[str, float]:
     """Reflected rotor inertia Jm·G² per joint from ``<transmission>`` elements.
 

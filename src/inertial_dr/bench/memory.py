@@ -29,7 +29,7 @@ def status_kb(field):
 duration, log_every = float(sys.argv[1]), int(sys.argv[2])
 robot = load_robot()
 sc = bench_scenario(duration).with_(log_every=log_every)
-simulate(sc.with_(duration_s=0.1), robot)
+simulate(sc.with_(duration_s=0.2), robot)  # warm-up; long enough to log two samples
 base = status_kb("VmRSS")
 t0 = time.perf_counter()
 res = simulate(sc, robot)

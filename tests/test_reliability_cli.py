@@ -219,6 +219,7 @@ def test_summary_refuses_a_model_past_the_stated_size(tmp_path, capsys):
     ("robot_123", "meta robot must be a robot name or URDF path, got 123"),
     ("reversed_t", "the run's times t must increase: sample 1 (t = "),
     ("other_arm", "its coordinates (joint_1, joint_2, joint_3, joint_4, "),
+    ("deep_meta", "its meta is nested too deeply"),
 ])
 def test_view_refuses_a_spoiled_run_in_one_line(tmp_path, capsys, saved_run, no_server, spoil, message):
     with np.load(saved_run) as z:
@@ -228,12 +229,14 @@ def test_view_refuses_a_spoiled_run_in_one_line(tmp_path, capsys, saved_run, no_
         _respoiled(saved_run, target, meta=np.array(json.dumps([1, 2])))
     elif spoil == "robot_123":
         _respoiled(saved_run, target, meta=np.array(json.dumps({**meta, "robot": 123})))
+    elif spoil == "deep_meta":
+        _respoiled(saved_run, target, meta=np.array("[" * 100_000 + "]" * 100_000))
     elif spoil == "reversed_t":
         _respoiled(saved_run, target, t=t[::-1].copy())
     else:  # the PUMA's joint angles under the name of an arm with as many coordinates
         _respoiled(saved_run, target, meta=np.array(json.dumps({**meta, "robot": "ur5"})))
     line = _error_line(capsys, ["view", "--load", str(target), "--no-wait", "--exit"])
-    assert line.startswith(f"inertial-dr: error: {target}") and message in line
+    assert line.startswith("inertial-dr: error: ") and str(target) in line and message in line
 
 
 def test_view_refuses_a_run_with_damaged_bytes(tmp_path, capsys, saved_run, no_server):

@@ -212,3 +212,13 @@ def test_a_scenario_file_that_is_not_utf8_or_too_large_is_refused(tmp_path, monk
     monkeypatch.setattr(inputs, "MAX_TEXT_BYTES", 8)
     with pytest.raises(ConfigurationError, match=rf"scenario file {path} is larger than 8 bytes"):
         load_scenario(path)
+
+
+def test_a_scenario_from_python_data_nested_thousands_deep_is_refused():
+    from inertial_dr.sim.scenario_file import scenario_from_dict
+
+    deep = 1.0
+    for _ in range(5000):
+        deep = [deep]
+    with pytest.raises(ConfigurationError, match=r"^theta0: at most 2 nested lists \(a matrix\), got a list nested too"):
+        scenario_from_dict({"duration_s": 1.0, "theta0": deep})

@@ -185,6 +185,8 @@ class SimResult:
                 meta = json.loads(str(z["meta"]))
         except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
             raise ConfigurationError(f"cannot read {path} as a saved SimResult: {exc}") from None
+        except RecursionError:  # a meta of JSON arrays nested thousands deep
+            raise ConfigurationError(f"cannot read {path} as a saved SimResult: its meta is nested too deeply") from None
         _check_meta(path, meta, arrays)
         return cls(meta=meta, **arrays)
 

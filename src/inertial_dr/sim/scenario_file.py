@@ -173,7 +173,11 @@ def _field_types(cls) -> dict:
 
 
 def _shown(value) -> str:
-    text = repr(value)
+    """``value`` for a message: its repr, cut at 80 characters."""
+    try:
+        text = repr(value)
+    except RecursionError:  # lists nested thousands deep (from Python or JSON; TOML refuses them first)
+        return f"a {type(value).__name__} nested too deeply to show"
     return text if len(text) <= 80 else text[:77] + "..."
 
 

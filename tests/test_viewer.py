@@ -433,7 +433,7 @@ def test_watch_draws_a_live_run_and_shows_the_simulators_desired_pose(viewer, ro
     [
         (dict(q=np.zeros((2, 9))), "SimResult arrays"),
         (dict(T_0_E=np.zeros((3, 3, 3))), "SimResult arrays"),
-        (dict(t=np.array([0.0, 0.2, 0.1])), "non-decreasing"),
+        (dict(t=np.array([0.0, 0.2, 0.1])), r"times t must increase: sample 2 \(t = 0.1 s\) follows t = 0.2 s"),
         (dict(q=np.full((3, 9), np.nan)), "NaN"),
     ],
 )
@@ -443,6 +443,42 @@ def test_bad_results_are_refused_with_a_clear_message(viewer, change, match):
     run.update(change)
     with pytest.raises(ShapeError, match=match):
         viewer.animate(Run(**run))
+
+
+ONE_JOINT = ('<joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>'
+             '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint>')
+TRIANGLE_STL = "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid t\n"
+
+
+def _urdf_with_mesh(folder, mesh: str):
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / "r.urdf"
+    path.write_text(f'<robot name="r"><link name="a"/><link name="b"><visual><geometry><mesh filename="{mesh}"/>'
+                    f'</geometry></visual></link>{ONE_JOINT}</robot>')
+    return load_robot(path)
+
+
+@pytest.mark.parametrize("mesh", ["../../../../../../etc/passwd", "/etc/passwd", "file:///etc/passwd",
+                                  "package://r/../../../../../../etc/passwd", "meshes/../../outside.stl"])
+def test_a_mesh_outside_the_urdfs_folder_is_refused_before_it_is_opened(tmp_path, mesh):
+    from inertial_dr.core.errors import URDFError
+
+    before = server_children(os.getpid())
+    robot = _urdf_with_mesh(tmp_path / "robot", mesh)
+    with pytest.raises(URDFError, match=rf"^{re.escape(str(robot.source))}: the mesh {re.escape(mesh)} of link 'b' "
+                                        r"resolves to .*, outside the URDF's folder"):
+        V.Viewer(robot)
+    assert server_children(os.getpid()) == before
+
+
+def test_a_mesh_inside_the_urdfs_folder_is_read(tmp_path):
+    from inertial_dr.robots.geometry import load_visual_model
+
+    (tmp_path / "robot" / "meshes").mkdir(parents=True)
+    (tmp_path / "robot" / "meshes" / "tri.stl").write_text(TRIANGLE_STL)
+    for mesh in ("meshes/tri.stl", "package://meshes/tri.stl"):
+        robot = _urdf_with_mesh(tmp_path / "robot", mesh)
+        assert load_visual_model(robot).ngeoms == 1
 
 
 def test_notebook_display_embeds_the_live_page(viewer):
@@ -459,11 +495,12 @@ def test_view_command_refuses_bad_options_before_starting_a_server(tmp_path, cap
     text.write_text("not an archive\n")
     assert cli_main(["view", "--load", str(text)]) == 2
     assert capsys.readouterr().err == f"inertial-dr: error: {text} is not a saved run (expected an .npz written by `simulate --save`)\n"
-    for bad in (["--speed", "0"], ["--fps", "-3"], ["--speed", "nan"]):
+    for bad, message in ((["--speed", "0"], "must be a positive number"), (["--speed", "nan"], "must be a positive number"),
+                         (["--fps", "-3"], "must be between 1 and 240 frames per second, got -3")):
         with pytest.raises(SystemExit) as exc:
             cli_main(["view", *bad])
         assert exc.value.code == 2
-        assert "must be a positive number" in capsys.readouterr().err
+        assert message in capsys.readouterr().err
     # A playback of centuries (or of 1e-300 speed) is refused from the numbers, before any frame is built.
     saved = step_run.save(tmp_path / "run.npz")
     for args in (["--load", str(saved), "--speed", "1e-6", "--html", str(tmp_path / "x.html")],

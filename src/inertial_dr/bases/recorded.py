@@ -30,6 +30,7 @@ from inertial_dr.bases.base import Base
 from inertial_dr.bases.ship import deck_coordinates
 from inertial_dr.core.checks import check_number, check_vector
 from inertial_dr.core.errors import ConfigurationError, ShapeError
+from inertial_dr.core.inputs import read_input_text
 from inertial_dr.robots import Robot
 from inertial_dr.robots.deck import DECK_JOINTS, check_on_deck
 
@@ -122,16 +123,8 @@ class MotionLog:
             that is not numbers, or a log [`MotionLog`][inertial_dr.bases.recorded.MotionLog] refuses.
         """
         path = Path(path)
-        if not path.is_file():
-            raise ConfigurationError(f"no motion log at {path}")
-        size = path.stat().st_size
-        if size > MAX_LOG_BYTES:
-            raise ConfigurationError(f"{path}: {size / 2**20:.0f} MiB, more than the {MAX_LOG_BYTES // 2**20} MiB "
-                                     "a motion log may have")
-        try:
-            lines = path.read_text(encoding="utf-8").splitlines()
-        except UnicodeDecodeError as exc:
-            raise ConfigurationError(f"{path}: not UTF-8 text (byte {exc.start})") from None
+        lines = read_input_text(path, "motion log", max_bytes=MAX_LOG_BYTES,
+                                missing=ConfigurationError).splitlines()
         rows = [ln for ln in lines if ln.strip() and not ln.lstrip().startswith("#")]
         if not rows:
             raise ConfigurationError(f"{path}: empty")

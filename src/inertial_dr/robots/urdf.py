@@ -10,7 +10,23 @@ from pathlib import Path
 import pinocchio as pin
 
 from inertial_dr.core.errors import ModelFileNotFoundError, URDFError
+from inertial_dr.core.inputs import read_input_text
 from inertial_dr.robots.consistency import check_physical_consistency
+
+#: A model of more movable joints, or more joints of any kind, is refused before Pinocchio
+#: builds it (the robot's analyses grow faster than the square of its size).
+MAX_MOVABLE_JOINTS = 64
+MAX_JOINTS = 1024
+
+
+def _check_size(root: ET.Element, urdf_path: Path) -> None:
+    """Refuse a model past [`MAX_MOVABLE_JOINTS`][inertial_dr.robots.urdf.MAX_MOVABLE_JOINTS] movable joints or `MAX_JOINTS` joints."""
+    joints = root.findall("joint")
+    movable = sum(j.get("type") != "fixed" for j in joints)
+    if movable > MAX_MOVABLE_JOINTS:
+        raise URDFError(f"{urdf_path} has {movable} movable joints; a model may have at most {MAX_MOVABLE_JOINTS}")
+    if len(joints) > MAX_JOINTS:
+        raise URDFError(f"{urdf_path} has {len(joints)} joints; a model may have at most {MAX_JOINTS}")
 
 
 def _check_structure(root: ET.Element, urdf_path: Path) -> None:
@@ -29,6 +45,45 @@ def _check_structure(root: ET.Element, urdf_path: Path) -> None:
                     f"{urdf_path}: joint {joint.get('name')!r} references missing {role} link "
                     f"{name!r}; links: {', '.join(sorted(links))}"
                 )
+
+
+def check_mesh_paths(urdf_path: str | Path, package_dirs) -> None:
+    """Refuse a URDF whose meshes resolve outside its folder and the package folders given,
+    before any mesh file is opened (a ``../../etc/passwd``, an absolute path, a ``file://`` URL).
+
+    Parameters
+    ----------
+    urdf_path : str or pathlib.Path
+        The URDF file.
+    package_dirs : sequence of str or pathlib.Path
+        The folders ``package://NAME/...`` resolves in (``DIR/NAME/...``), as given to Pinocchio.
+
+    Raises
+    ------
+    URDFError
+        A mesh resolves (symbolic links followed) outside the URDF's folder and ``package_dirs``,
+        or the file is not readable XML.
+    """
+    urdf_path = Path(urdf_path)
+    text = read_input_text(urdf_path, "URDF", missing=ModelFileNotFoundError, error=URDFError)
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as exc:
+        raise URDFError(f"{urdf_path} is not well-formed XML: {exc}") from None
+    folders = [Path(d) for d in package_dirs]
+    allowed = [urdf_path.parent.resolve(), *(d.resolve() for d in folders)]
+    for link in root.iter("link"):
+        for mesh in link.iter("mesh"):
+            name = mesh.get("filename") or ""
+            if name.startswith("package://"):
+                targets = [d / name.removeprefix("package://") for d in folders]  # wherever Pinocchio may look
+            else:
+                target = Path(name.removeprefix("file://"))
+                targets = [target if target.is_absolute() else urdf_path.parent / target]
+            for target in (t.resolve() for t in targets):
+                if not any(target.is_relative_to(a) for a in allowed):
+                    raise URDFError(f"{urdf_path}: the mesh {name} of link {link.get('name')!r} resolves to {target}, "
+                                    f"outside the URDF's folder {urdf_path.parent}")
 
 
 def _read_armature(root: ET.Element) -> dict[str, float]:
@@ -72,17 +127,20 @@ def read_urdf(path: str | Path) -> tuple[pin.Model, ET.Element]:
     ModelFileNotFoundError
         No such file.
     URDFError
-        Malformed XML, a structure urdfdom would reject, physically inconsistent inertias, bad
-        transmissions, a model Pinocchio refuses, or no movable joint.
+        Not UTF-8 text or too large ([`inertial_dr.core.inputs`][inertial_dr.core.inputs]), malformed XML, more joints
+        than [`MAX_MOVABLE_JOINTS`][inertial_dr.robots.urdf.MAX_MOVABLE_JOINTS] / `MAX_JOINTS`, a structure urdfdom would reject,
+        physically inconsistent inertias, bad transmissions, a model Pinocchio refuses, or no
+        movable joint.
     """
     urdf_path = Path(path)
     if not urdf_path.is_file():
         raise ModelFileNotFoundError(f"URDF file not found: {urdf_path}")
+    text = read_input_text(urdf_path, "URDF", missing=ModelFileNotFoundError, error=URDFError)
     try:
-        text = urdf_path.read_text()
         root = ET.fromstring(text)
-    except (ET.ParseError, UnicodeDecodeError) as exc:
+    except ET.ParseError as exc:
         raise URDFError(f"{urdf_path} is not well-formed XML: {exc}") from None
+    _check_size(root, urdf_path)
     _check_structure(root, urdf_path)
     check_physical_consistency(root, urdf_path)
     armature = _read_armature(root)

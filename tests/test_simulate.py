@@ -266,3 +266,20 @@ def test_a_base_motion_no_plant_integrates_is_refused_by_name(robot):
         plant_for(robot, Teleported())
     with pytest.raises(ConfigurationError, match="no plant integrates a 'teleported' base whose joints are magic"):
         simulate_batch([S.Scenario(duration_s=0.1, base=Teleported())] * 2, robot)
+
+
+def test_a_state_that_blows_up_between_checks_is_a_divergence_not_a_law_error():
+    """A plant whose state turns NaN mid-hyperperiod: the law must not see it (its kernels refuse
+    non-finite input with a ShapeError); the run is reported as diverged, with its partial log."""
+    class Exploding(RigidBodyPlant):
+        def acceleration(self, Q, V, TAU, t):
+            a = super().acceleration(Q, V, TAU, t)
+            return a * np.nan if t > 0.05 else a
+
+    from inertial_dr.robots import load_robot
+
+    robot = load_robot()
+    sc = S.Scenario(duration_s=0.3, disturbance=Sine("pan", 0.05, 1.0))
+    with pytest.raises(SimulationDivergedError, match="the state became NaN/inf") as caught:
+        S.simulate(sc, robot, plant=Exploding(robot))
+    assert 0.05 < caught.value.time_s < 0.07 and len(caught.value.partial) > 5

@@ -9,6 +9,7 @@ kind, a deep nest of arrays or Sums; keys removed or added."""
 from __future__ import annotations
 
 import math
+import os
 import tempfile
 import tomllib
 from pathlib import Path
@@ -27,7 +28,10 @@ from inertial_dr.control.laws import (ClampedLaw, DlsLaw, FeedforwardLaw, IkLaw,
 from inertial_dr.control.velocity import BackwardDifference, KalmanVelocity, Tachometer
 from inertial_dr.core.errors import InertialDRError
 from inertial_dr.core.toml_writer import dumps
+from inertial_dr.bases.recorded import RecordedMotionBase
 from inertial_dr.sim import Scenario, Schedule, SensorModel
+from inertial_dr.sim.friction import JointFriction
+from inertial_dr.sim.testbed import TestbedEffects
 from inertial_dr.sim.scenario_file import KINDS, load_scenario, part_to_dict, scenario_from_dict, scenario_to_dict
 
 hypothesis = pytest.importorskip("hypothesis")
@@ -36,6 +40,15 @@ from hypothesis import strategies as st  # noqa: E402
 
 #: Examples per run: about three seconds of CPU.
 EXAMPLES = 300
+
+
+def _motion_log() -> str:
+    """A short motion log (a slow heave), written once per session."""
+    path = Path(tempfile.gettempdir()) / f"inertial_dr_property_log_{os.getpid()}.csv"
+    t = np.arange(0.0, 2.0, 0.01)
+    rows = [f"{ti:.3f},0,0,{0.1 * np.sin(ti):.6f},0,0,0" for ti in t]
+    path.write_text("t,x,y,z,roll,pitch,yaw\n" + "\n".join(rows) + "\n", encoding="utf-8")
+    return str(path)
 
 
 def _seeds() -> list[dict]:
@@ -56,6 +69,10 @@ def _seeds() -> list[dict]:
                                                   WheelTorque(0.0, 0.5, np.array([0.0, 0.0, 0.1]), period_s=1.0))),
                  sensor=SensorModel.laser_tracker(), velocity_estimator=Tachometer(), integrator="rk4"),
         Scenario(duration_s=0.3, law=None, velocity_estimator=BackwardDifference(), gravity=False, log_every=2),
+        Scenario(duration_s=0.3, testbed=TestbedEffects(encoder_resolution=(1e-4,) * 9, latency_s=0.004, overrun=True,
+                                                        stale_probability=0.1, seed=2),
+                 friction=JointFriction([0.1] * 6, [0.2] * 6, [0.3] * 6), name="testbed"),
+        Scenario(duration_s=0.3, robot="ship_cart_puma", base=RecordedMotionBase(_motion_log()), name="recorded"),
     ]
     laws = [QpLaw(), ClampedLaw(), IkLaw(), SdlsLaw(), VariableDlsLaw(), TransposeLaw(alpha=0.5)]
     out = [scenario_to_dict(sc) for sc in scenarios]

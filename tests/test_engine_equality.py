@@ -131,3 +131,20 @@ def test_a_toml_scenario_with_the_testbed_friction_a_direct_sensor_and_a_ship_ro
         assert scenario_to_dict(back) == scenario_to_dict(sc)
         assert save_scenario(back, tmp_path / "again.toml").read_bytes() == path.read_bytes()
         _equal(simulate(back), simulate(sc), tol=0.0)
+
+
+@pytest.mark.parametrize("law", ["jddag", "jdagger", "dls", "feedforward", "qp"])
+def test_every_law_follows_a_moving_reference(law):
+    """A ToolPath moves the target 5 cm in y in 1 s with the cart still: the tool arrives (its own
+    poses say so, not the path model), the errors are taken against the moving target, and the run
+    in a batch beside a fixed-target member equals its single run."""
+    from inertial_dr.sim.reference import ToolPath
+
+    robot = idr.load_robot()
+    moving = Scenario(duration_s=2.0, robot=robot, law=LAWS[law](), reference=ToolPath([0.0, 0.05, 0.0], 1.0))
+    result = simulate(moving)
+    moved = result.T_0_E[-1, :3, 3] - result.T_0_E[0, :3, 3]
+    np.testing.assert_allclose(moved, [0.0, 0.05, 0.0], atol=1e-3)
+    assert np.abs(result.error[-1, :3]).max() < 1e-3  # against the target where it ended
+    held = Scenario(duration_s=2.0, robot=robot, law=LAWS[law]())
+    _check(robot, [moving, held, moving.with_(reference=ToolPath([0.02, 0.0, 0.0], 0.5, start_s=0.2))])

@@ -31,6 +31,7 @@ from inertial_dr.core.toml_writer import dumps
 from inertial_dr.bases.recorded import RecordedMotionBase
 from inertial_dr.sim import Scenario, Schedule, SensorModel
 from inertial_dr.sim.friction import JointFriction
+from inertial_dr.sim.reference import ToolPath
 from inertial_dr.sim.testbed import TestbedEffects
 from inertial_dr.sim.scenario_file import KINDS, load_scenario, part_to_dict, scenario_from_dict, scenario_to_dict
 
@@ -71,7 +72,8 @@ def _seeds() -> list[dict]:
         Scenario(duration_s=0.3, law=None, velocity_estimator=BackwardDifference(), gravity=False, log_every=2),
         Scenario(duration_s=0.3, testbed=TestbedEffects(encoder_resolution=(1e-4,) * 9, latency_s=0.004, overrun=True,
                                                         stale_probability=0.1, seed=2),
-                 friction=JointFriction([0.1] * 6, [0.2] * 6, [0.3] * 6), name="testbed"),
+                 friction=JointFriction([0.1] * 6, [0.2] * 6, [0.3] * 6),
+                 reference=ToolPath([0.0, 0.01, 0.0], 0.2, start_s=0.05), name="testbed"),
         Scenario(duration_s=0.3, robot="ship_cart_puma", base=RecordedMotionBase(_motion_log()), name="recorded"),
     ]
     laws = [QpLaw(), ClampedLaw(), IkLaw(), SdlsLaw(), VariableDlsLaw(), TransposeLaw(alpha=0.5)]

@@ -150,10 +150,10 @@ def test_the_loop_hands_the_law_the_jacobian_its_base_names(ur5):
 
 
 def test_the_path_is_a_half_cosine_from_zero_to_the_displacement():
-    from inertial_dr.studies.orbit.reach import path_offset
+    from inertial_dr.sim.reference import half_cosine_offset
 
     d = np.array([0.0, 0.1, 0.0])
-    np.testing.assert_allclose(path_offset(d, 2.0, [0.0, 1.0, 2.0, 3.0]), [[0, 0, 0], [0, 0.05, 0], [0, 0.1, 0], [0, 0.1, 0]],
+    np.testing.assert_allclose(half_cosine_offset(d, 2.0, [0.0, 1.0, 2.0, 3.0]), [[0, 0, 0], [0, 0.05, 0], [0, 0.1, 0], [0, 0.1, 0]],
                                atol=1e-15)
 
 

@@ -87,6 +87,7 @@ class Member:
             if self.resolution.size != robot.nq:
                 raise ConfigurationError(f"encoder_resolution has {self.resolution.size} values; "
                                          f"{robot.name} has {robot.nq} coordinates")
+        self.reference = sc.reference  # None: hold T_desired
         self.rng = np.random.default_rng(effects.seed)  # stale-message draws
         self.busy_until = -np.inf  # overrun: when the law's last computation ends
         self.log = Log(n_logs, robot.nq, robot.nv, robot.n_arm, T_des, run_meta(robot, sc))
@@ -178,6 +179,7 @@ class Run:
         self.overrun = np.array([m.effects.overrun for m in members])
         self.any_stale, self.any_overrun = bool(self.stale.any()), bool(self.overrun.any())
         self.any_from_encoders = bool(self.from_encoders.any())
+        self.moving = [i for i, m in enumerate(members) if m.reference is not None]  # moving references
         self.base_sp = None
         self.sensor_k = 0
         # the logs of all members in one set of stacks; each member's Log views its column
@@ -185,10 +187,14 @@ class Run:
         log.q, log.v, log.tau, log.sp, log.dth = (
             np.empty((n_logs, n, k)) for k in (robot.nq, robot.nv, robot.nv, robot.nq, robot.n_arm))
         log.T = np.empty((n_logs, n, 4, 4))
+        if self.moving:  # the targets at each logged instant, for the errors
+            log.T_ref = np.repeat(np.stack([m.T_desired for m in members])[None], n_logs, axis=0)
         for i, m in enumerate(members):
             m.log.t = log.t
             m.log.q, m.log.v, m.log.tau = log.q[:, i], log.v[:, i], log.tau[:, i]
             m.log.sp, m.log.T, m.log.dth = log.sp[:, i], log.T[:, i], log.dth[:, i]
+            if m.reference is not None:
+                m.log.T_ref = log.T_ref[:, i]
 
     # ------------------------------------------------------------------ the tasks
 
@@ -251,6 +257,9 @@ class Run:
         log.sp[k, cols] = self.SP
         log.T[k, cols] = T_true
         log.dth[k, cols] = self.dtheta
+        for i in self.moving:
+            m = self.members[i]
+            log.T_ref[k, i] = m.reference.poses(t, m.T_desired)[0]
         log.k += 1
         if self.on_log is not None:
             self.on_log(t, self.Q[0].copy(), T_true[0].copy())
@@ -270,6 +279,9 @@ class Run:
             return
         self._freeze_non_finite(n)
         t, members, live = n * self.h, self.members, self.live
+        for i in self.moving:  # every law follows its moving target
+            m = members[i]
+            m.law.set_target(m.reference.poses(t, m.T_desired)[0])
         rows = self._law_rows(t)
         if not isinstance(rows, slice) and not rows.size:
             return  # every member's last computation is still running

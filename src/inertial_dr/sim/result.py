@@ -274,16 +274,16 @@ def errors_from_poses(T_0_E: np.ndarray, T_0_E_desired: np.ndarray) -> np.ndarra
     ----------
     T_0_E : numpy.ndarray, shape (N, 4, 4)
         Actual tool poses.
-    T_0_E_desired : numpy.ndarray, shape (4, 4)
-        Desired tool pose.
+    T_0_E_desired : numpy.ndarray, shape (4, 4) or (N, 4, 4)
+        Desired tool pose (one, or one per pose: a moving reference).
 
     Returns
     -------
     numpy.ndarray, shape (N, 4)
         Position errors (m) and φ_e (rad).
     """
-    dp = T_0_E[:, :3, 3] - T_0_E_desired[:3, 3]
-    dR = T_0_E_desired[:3, :3] @ np.swapaxes(T_0_E[:, :3, :3], -1, -2)
+    dp = T_0_E[:, :3, 3] - T_0_E_desired[..., :3, 3]
+    dR = T_0_E_desired[..., :3, :3] @ np.swapaxes(T_0_E[:, :3, :3], -1, -2)
     return np.column_stack([dp, rotation_angles(dR)])
 
 
@@ -297,9 +297,14 @@ class Log:
     nq, nv, n_arm : int
         Configuration, velocity and arm sizes.
     T_des : numpy.ndarray, shape (4, 4)
-        Desired tool pose.
+        Desired tool pose (the start of a moving reference).
     meta : dict
         Copied into the result.
+
+    Attributes
+    ----------
+    T_ref : numpy.ndarray, shape (n, 4, 4), or None
+        The reference at each logged instant, when it moves: the errors are taken against it.
     """
 
     def __init__(self, n: int, nq: int, nv: int, n_arm: int, T_des: np.ndarray, meta: dict):
@@ -312,6 +317,7 @@ class Log:
         self.dth = np.empty((n, n_arm))
         self.k = 0
         self.T_des = T_des
+        self.T_ref = None
         self.meta = meta
 
     @staticmethod
@@ -340,6 +346,7 @@ class Log:
         T = self.T[:k]
         return SimResult(t=self.t[:k].copy(), q=self.q[:k].copy(), v=self.v[:k].copy(), tau=self.tau[:k].copy(),
                          q_setpoint=self.sp[:k].copy(), T_0_E=T.copy(), T_0_E_desired=self.T_des.copy(),
-                         error=errors_from_poses(T, self.T_des), delta_theta_d=self.dth[:k].copy(),
+                         error=errors_from_poses(T, self.T_des if self.T_ref is None else self.T_ref[:k]),
+                         delta_theta_d=self.dth[:k].copy(),
                          meta=dict(self.meta))
 

@@ -21,6 +21,7 @@ from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.robots import Robot
 from inertial_dr.sim.friction import JointFriction
 from inertial_dr.sim.integrators import INTEGRATORS
+from inertial_dr.sim.reference import ToolPath
 from inertial_dr.sim.schedule import Schedule
 from inertial_dr.sim.sensor import SensorModel
 from inertial_dr.sim.testbed import TestbedEffects
@@ -64,6 +65,9 @@ class Scenario:
         ``"semi_implicit_euler"`` or ``"rk4"``.
     gravity, torque_limits : bool
         Plant with gravity; servo torques clipped to the effort limits.
+    reference : ToolPath, optional
+        The tool's target when it moves (every law follows it; the errors are taken against it);
+        None: hold the start pose.
     testbed : TestbedEffects, optional
         A testbed's loop-side imperfections (encoders, sensor from encoders, latency, overrun,
         stale messages); None: an ideal loop. Its sensor replaces ``sensor``, which must then be
@@ -90,6 +94,7 @@ class Scenario:
     integrator: str = "semi_implicit_euler"
     gravity: bool = True
     torque_limits: bool = True
+    reference: ToolPath | None = None
     testbed: TestbedEffects | None = None
     friction: JointFriction | None = None
     log_every: int = 1
@@ -117,6 +122,8 @@ class Scenario:
             raise ConfigurationError(f"law must be a KinematicLaw or None, got {self.law!r}")
         if not (isinstance(self.robot, Robot) or (isinstance(self.robot, str) and self.robot)):
             raise ConfigurationError(f"robot must be a Robot, a robot name or a URDF path, got {self.robot!r}")
+        if self.reference is not None and not isinstance(self.reference, ToolPath):
+            raise ConfigurationError(f"reference must be a ToolPath or None, got {type(self.reference).__name__}")
         if self.testbed is not None:
             if not isinstance(self.testbed, TestbedEffects):
                 raise ConfigurationError(f"testbed must be TestbedEffects or None, got {type(self.testbed).__name__}")

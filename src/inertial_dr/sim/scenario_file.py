@@ -41,6 +41,7 @@ from inertial_dr.core.files import atomic_write_text
 from inertial_dr.core.inputs import read_input_text
 from inertial_dr.core.toml_writer import dumps
 from inertial_dr.sim.friction import JointFriction
+from inertial_dr.sim.reference import ToolPath
 from inertial_dr.sim.scenario import Scenario
 from inertial_dr.sim.schedule import Schedule
 from inertial_dr.sim.sensor import SensorModel
@@ -58,6 +59,7 @@ KINDS: dict[str, type] = {
     **{cls.__name__: cls for cls in (BackwardDifference, KalmanVelocity, Tachometer)},
     "CartBase": CartBase, "ShipBase": ShipBase, "SeaState": SeaState, "PIDGains": PIDGains, "Schedule": Schedule,
     "SensorModel": SensorModel, "TestbedEffects": TestbedEffects, "JointFriction": JointFriction,
+    "ToolPath": ToolPath,
     **{cls.__name__: cls for cls in (FreeFloatingBase, ThrusterPulse, WheelTorque, RecordedMotionBase)},
 }
 

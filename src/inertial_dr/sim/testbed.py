@@ -128,7 +128,7 @@ class TestbedEffects:
 
     __test__ = False  # not a pytest class
 
-    encoder_resolution: tuple | None = None
+    encoder_resolution: np.ndarray | None = None  # stored as a tuple (the effects are hashable)
     sensor_from_encoders: bool = False
     latency_s: float = 0.0
     stale_probability: float = 0.0

@@ -194,6 +194,16 @@ class BoundLaw(ABC):
         self.jacobian = "fixed"
         self._base_map = None  # −A_b⁻¹ A_m at the last (η0, θ), for the generalized Jacobian
 
+    def set_target(self, T_0_E_desired: np.ndarray) -> None:
+        """Follow a new target (a moving reference: the loop sets it at each law tick).
+
+        Parameters
+        ----------
+        T_0_E_desired : numpy.ndarray, shape (4, 4)
+            The tool pose to reach, in frame 0.
+        """
+        self.T_0_E_desired = np.array(T_0_E_desired, dtype=float)
+
     def use_jacobian(self, kind: str) -> None:
         """Invert the fixed-base or the generalized Jacobian (see [`JACOBIANS`][inertial_dr.control.laws.base.JACOBIANS]). Laws that
         only invert a frame Jacobian ([`frame_jacobian`][inertial_dr.control.laws.base.BoundLaw.frame_jacobian]) take either; others refuse

@@ -102,6 +102,17 @@ class BoundFeedforward(BoundLaw):
         self._base_v = as_slice(robot.base_v)
         self._n_base = robot.base_v.size
 
+    def set_target(self, T_0_E_desired):
+        """As [`BoundLaw.set_target`][inertial_dr.control.laws.base.BoundLaw.set_target], for the
+        feedback law too.
+
+        Parameters
+        ----------
+        T_0_E_desired : numpy.ndarray, shape (4, 4)
+        """
+        super().set_target(T_0_E_desired)
+        self.feedback.set_target(T_0_E_desired)
+
     def jacobian_inverse(self, theta):
         """The feedback law's inverse ᵐJ⁻(θ).
 

@@ -15,8 +15,9 @@ force is ``a M`` with M the system's mass.
 * ``thruster``: a thruster on the bus's −y face fires along +x for 0.2 s at a = 0.1 m/s² (an
   impulse that leaves the system drifting and turning);
 * ``reach``: no actuator; the law carries the tool 10 cm along inertial y in 2 s
-  ([`reach`][inertial_dr.studies.orbit.reach]): the bus reacts to the arm, the law compensates, and
-  the tool's error is taken against the moving target.
+  (the scenario's [`ToolPath`][inertial_dr.sim.reference.ToolPath] reference, which any law
+  follows): the bus reacts to the arm, the law compensates, and the tool's error is taken against
+  the moving target.
 
 Each case is a [`Scenario`][inertial_dr.sim.scenario.Scenario] on a
 [`FreeFloatingBase`][inertial_dr.bases.spacecraft.FreeFloatingBase], zero gravity, and the actuators stop
@@ -36,8 +37,7 @@ from inertial_dr.robots import Robot
 from inertial_dr.robots.spacecraft import SPACECRAFT_JOINT, bus_body
 from inertial_dr.sim.result import SimResult
 from inertial_dr.sim.scenario import Scenario
-from inertial_dr.sim.schedule import Schedule
-from inertial_dr.studies.orbit.reach import ReachLaw, reach_errors
+from inertial_dr.sim.reference import ToolPath
 
 #: The cases by name (module note), and the shortest run each needs (s).
 CASES = {"slew": 3.0, "sine": 4.5, "thruster": 1.0, "reach": 2.5}
@@ -110,11 +110,8 @@ def orbit_scenario(robot: Robot, case: str, law, duration_s: float, law_jacobian
         raise ConfigurationError(f"{robot.name} is not on a spacecraft: load it with base='spacecraft' or 'microsat'")
     base = FreeFloatingBase(eta0=robot.nominal_q[robot.base_q], actuators=_actuators(robot, case, duration_s, strength),
                             law_jacobian=law_jacobian)
-    schedule = Schedule()
-    if case == "reach" and law is not None:
-        law = ReachLaw(inner=law, displacement_m=strength * REACH_DISPLACEMENT_M, duration_s=REACH_DURATION_S,
-                       law_period_s=schedule.law_period_s)
-    return Scenario(duration_s=duration_s, base=base, law=law, robot=robot.name, gravity=False, schedule=schedule,
+    reference = ToolPath(strength * REACH_DISPLACEMENT_M, REACH_DURATION_S) if case == "reach" else None
+    return Scenario(duration_s=duration_s, base=base, law=law, robot=robot.name, gravity=False, reference=reference,
                     integrator=integrator, theta0=theta0, servo_inertia=servo_inertia, name=f"{case}/{law_jacobian}")
 
 
@@ -248,25 +245,6 @@ def kinematic_loop_eigenvalues(robot: Robot, law, jacobian: str, q=None) -> np.n
     return np.linalg.eigvals(generalized_jacobian(robot, q) @ G)
 
 
-def tool_errors(scenario: Scenario, result: SimResult) -> np.ndarray:
-    """[X, Y, Z, φ_e] per sample against what the law was asked to hold: the start pose, or the
-    moving target of the ``reach`` case.
-
-    Parameters
-    ----------
-    scenario : Scenario
-    result : SimResult
-
-    Returns
-    -------
-    numpy.ndarray, shape (N, 4)
-        m and rad.
-    """
-    if isinstance(scenario.law, ReachLaw):
-        return reach_errors(result, scenario.law)
-    return result.error
-
-
 def run_measures(robot: Robot, scenario: Scenario, result: SimResult) -> dict:
     """The keys ``space.json`` reports for one run.
 
@@ -286,7 +264,7 @@ def run_measures(robot: Robot, scenario: Scenario, result: SimResult) -> dict:
     """
     drift = momentum_drift(robot, result, actuators_end_s(scenario.base))
     attitude = base_attitude_change(robot, result)
-    err = tool_errors(scenario, result)
+    err = result.error  # against the moving target in the reach case
     return {"momentum_drift_rel": drift["drift_rel"], "jstar_residual": jstar_residual(robot, result),
             "final_position_error_m": float(np.linalg.norm(err[-1, :3])), "final_angle_error_rad": float(err[-1, 3]),
             "base_attitude_change_rad": float(attitude.max()),

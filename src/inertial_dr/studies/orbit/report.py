@@ -23,7 +23,7 @@ from inertial_dr.sim.free_floating_plant import FreeFloatingPlant
 from inertial_dr.sim.loop import simulate
 from inertial_dr.sim.plant import INTEGRATORS
 from inertial_dr.studies.orbit.cases import (CASES, base_attitude_change, kinematic_loop_eigenvalues, orbit_scenario,
-                                             run_measures, tool_errors)
+                                             run_measures)
 from inertial_dr.studies.orbit.planar import (PlanarFreeFloater, planar_configuration, planar_dynamic_singularity,
                                               planar_jacobian_closed_form, planar_robot)
 from inertial_dr.studies.orbit.singularities import singularity_map
@@ -252,7 +252,7 @@ def space_study(robot_name: str, law_name: str, case: str, duration_s: float, ou
         label = f"{law.name} on {'J*' if jacobian == 'generalized' else 'fixed-base J'}"
         if diverged is not None:
             label += f" (diverged at {diverged:.2f} s)"
-        err = tool_errors(scenario, result)
+        err = result.error
         curves[label] = (result.t, np.linalg.norm(err[:, :3], axis=1), err[:, 3], base_attitude_change(robot, result))
     plots.orbit_runs(curves, f"{robot.name}, {case}", out / "space_runs.png")
     plots.singularity_map(smap, path=out / "space_singularities.png")

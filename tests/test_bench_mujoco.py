@@ -1,55 +1,184 @@
-"""MujocoPlant against RigidBodyPlant on the same (adjusted) URDF: one tick's accelerations, a
-free-motion run, the mass matrix, and the closed loop with only the plant swapped."""
+"""The MuJoCo peers against Pinocchio's plants, the oracle, on every base kind and mounted robot:
+the MJCF of the mounted model, the accelerations at random states, and the closed loop with only
+the plant swapped, at two steps."""
 
 from __future__ import annotations
 
-import xml.etree.ElementTree as ET
+import functools
+import math
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
+import inertial_dr as idr
+from inertial_dr.bases.disturbances import Sine
+from inertial_dr.bases.recorded import RecordedMotionBase
+from inertial_dr.bases.ship import ShipBase
+from inertial_dr.bases.spacecraft import FreeFloatingBase, ThrusterPulse, WheelTorque
+from inertial_dr.bases.waves import SeaState
 from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.kinematics.dynamics import mass_matrix
-from inertial_dr.sim.loop import simulate
-from inertial_dr.sim.mujoco_plant import MIN_MASS_KG, _fix_inertial, mujoco_urdf, pinocchio_twin
+from inertial_dr.sim import Scenario, simulate
+from inertial_dr.sim.free_floating_plant import FreeFloatingPlant
+from inertial_dr.sim.friction import JointFriction
+from inertial_dr.sim.mujoco_plant import (MIN_MASS_KG, mjcf_from_model, mujoco_plant_for, physical_model,
+                                          pinocchio_twin)
 from inertial_dr.sim.plant import INTEGRATORS, RigidBodyPlant
+from inertial_dr.sim.prescribed_plant import PrescribedBasePlant
+from inertial_dr.sim.schedule import Schedule
 
 pytest.importorskip("mujoco")
-from inertial_dr.sim.mujoco_plant import MujocoPlant  # noqa: E402
+from inertial_dr.sim.mujoco_free_floating import MujocoFreeFloatingPlant  # noqa: E402
+from inertial_dr.sim.mujoco_plant import MujocoPlant, MujocoPrescribedPlant  # noqa: E402
 
 H = 0.0003  # the report's base tick, s
-#: Both evaluate the same rigid-body dynamics in double precision (MuJoCo: CRB + factorisation;
-#: Pinocchio: ABA), so they agree to rounding: 1e-14 of max |a| seen over 50 random states.
-ACC_RTOL = 1e-12
-#: 1000 ticks of either integrator: 6e-14 seen over 10 random states.
-RUN_ATOL = 1e-11
+#: Both evaluate the same rigid-body dynamics in double precision (MuJoCo: CRB and factorisation;
+#: Pinocchio: ABA, or CRBA and RNEA), so they agree to rounding: at most 4e-13 of max |a| seen
+#: over 3 random states of each robot (the Kinova's (cos, sin) joints the largest).
+ACC_RTOL = 1e-11
+SHIP = ShipBase(SeaState(hs_m=2.0, tp_s=6.0, n_frequencies=12, seed=2), ramp_s=0.1)
+BUS = FreeFloatingBase(actuators=(ThrusterPulse(0.05, 0.1, [20.0, 0, 0], [0, 0.3, 0]),
+                                  WheelTorque(0.1, 1.0, [0, 0, 2.0], 0.2, np.pi / 2)))
+#: (robot spec, load_robot's base, the base of the runs)
+CASES = {
+    "cart_puma": ("cart_puma", "cart", None),
+    "cart_ur5": ("ur5", "cart", None),
+    "cart_kinova": ("kinova", "cart", None),  # unbounded joints: (cos, sin) in Pinocchio
+    "ship_ur5": ("ur5", "ship", SHIP),
+    "ship_kinova": ("kinova", "ship", SHIP),
+    "recorded_ur5": ("ur5", "ship", "recorded"),
+    "microsat_ur5": ("ur5", "microsat", BUS),
+    "microsat_kinova": ("kinova", "microsat", BUS),
+}
 
 
 @pytest.fixture(scope="module")
-def twin(robot):
-    return pinocchio_twin(robot)
+def motion_log(tmp_path_factory):
+    """A 100 Hz log of the ship base's own motion (t, x, y, z, roll, pitch, yaw)."""
+    t = np.arange(0.0, 2.0, 0.01)
+    eta = SHIP.ship_motion(t)[0]
+    rows = ["t,x,y,z,roll,pitch,yaw"] + [",".join(repr(float(x)) for x in (ti, *row)) for ti, row in zip(t, eta)]
+    path = tmp_path_factory.mktemp("log") / "mru.csv"
+    path.write_text("\n".join(rows) + "\n", encoding="utf-8")
+    return str(path)
 
 
-def random_state(robot, rng):
-    q = robot.random_configuration(rng)
-    return q, rng.normal(size=robot.nv), rng.normal(size=robot.nv) * 20.0
+@functools.cache
+def twin(spec, mount):
+    """The robot as MuJoCo is given it (its physical twin), loaded once."""
+    return pinocchio_twin(idr.load_robot(spec, base=mount))
 
 
-def test_the_bundled_urdf_gets_only_the_documented_link_1_adjustment(robot):
-    text, changes = mujoco_urdf(robot)
-    root = ET.fromstring(text)
-    source = ET.fromstring(robot.source.read_text())
-    inertials = {link.get("name"): link.find("inertial") for link in root.findall("link")}
-    link_4 = inertials["link_4"]
-    # AKB's link 1: mass 0, Ixx = Iyy = 0, Izz = 0.35 → mass 1e-6, Ixx = Iyy = Izz / 2.
-    assert float(link_4.find("mass").get("value")) == MIN_MASS_KG
-    inertia = {k: float(v) for k, v in link_4.find("inertia").attrib.items()}
-    assert inertia == {"ixx": 0.175, "ixy": 0.0, "ixz": 0.0, "iyy": 0.175, "iyz": 0.0, "izz": 0.35}
-    assert len(changes) == 2 and all(c.startswith("link_4:") for c in changes)
-    for link in source.findall("link"):  # every other inertial is untouched
-        if link.get("name") != "link_4" and link.find("inertial") is not None:
-            assert ET.tostring(link.find("inertial")) == ET.tostring(inertials[link.get("name")])
-    assert not root.findall(".//visual") and not root.findall(".//collision")
+def case(name, motion_log):
+    """(robot the peer is given, base) of a case."""
+    spec, mount, base = CASES[name]
+    robot = twin(spec, mount)
+    if base == "recorded":
+        base = RecordedMotionBase(motion_log)
+    return robot, base if base is not None else idr.CartBase()
+
+
+def oracle_acceleration(robot, base, q, v, tau, t):
+    """Pinocchio's v̇ at the state (the prescribed base put on its trajectory at ``t`` first)."""
+    if base.motion == "free":
+        return FreeFloatingPlant(robot, base).acceleration(q[None], v[None], tau[None], t)[0].copy()
+    if base.motion == "prescribed":
+        plant = PrescribedBasePlant(robot, base)
+        Q, V = q[None].copy(), v[None].copy()
+        plant.constrain(Q, V, t)
+        return plant.acceleration(Q, V, tau[None], t)[0].copy()
+    return pin.aba(robot.model, robot.model.createData(), q, v, tau)
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_mujocos_accelerations_equal_pinocchios_at_random_states(name, motion_log, rng):
+    robot, base = case(name, motion_log)
+    peer = mujoco_plant_for(robot, base, gravity=base.motion != "free")
+    for _ in range(3):
+        q = pin.randomConfiguration(robot.model, -np.ones(robot.nq), np.ones(robot.nq))
+        v, tau, t = rng.normal(size=robot.nv), rng.normal(size=robot.nv) * 20.0, 0.08  # the thruster firing
+        want = oracle_acceleration(robot, base, q, v, tau, t)
+        if base.motion == "prescribed":
+            Q, V = q[None].copy(), v[None].copy()
+            peer.constrain(Q, V, t)
+            got = peer.acceleration(Q, V, tau[None], t)[0]
+        else:
+            got = peer.forward_acceleration(q, v, tau, t)
+        np.testing.assert_allclose(got, want, rtol=0, atol=ACC_RTOL * np.abs(want).max())
+
+
+def scenario(robot, base, integrator, halving):
+    """0.12 s of the case's disturbance with J†, at the report's tick divided by ``halving``."""
+    k = halving
+    sched = Schedule(base_dt_s=H / k, servo_ticks=15 * k, sensor_ticks=12 * k, law_ticks=17 * k)
+    extra = {"disturbance": Sine("pan", math.radians(10.0), 1.0)} if base.motion == "servoed" else {"base": base}
+    return Scenario(duration_s=0.12, robot=robot, law=idr.JdaggerLaw(), integrator=integrator, schedule=sched,
+                    gravity=base.motion != "free", **extra)
+
+
+#: The largest gap of a free-floating closed loop at the report's tick, per integrator: measured
+#: 6.1e-9 (Euler) and 6.7e-10 (RK4) over 0.12 s, halving to 3.0e-9 and quartering to 1.7e-10 at
+#: h/2. An integration difference: MuJoCo's Euler moves the free joint by world-frame translation
+#: and body-frame rotation where Pinocchio takes SE(3)'s exponential (O(h)); MuJoCo's RK4 holds the
+#: wheel's sine torque at its Simpson mean over each step where Pinocchio's stages sample it
+#: (O(h²); 1.6e-12 without the wheel).
+FREE_GAP = {"semi_implicit_euler": 2e-8, "rk4": 2e-9}
+
+
+@pytest.mark.parametrize("integrator", INTEGRATORS)
+@pytest.mark.parametrize("name", ["cart_puma", "cart_ur5", "cart_kinova", "ship_ur5", "recorded_ur5", "microsat_ur5"])
+def test_the_closed_loop_on_mujoco_agrees_with_pinocchios_and_the_gap_is_rounding_or_shrinks_with_h(
+        name, integrator, motion_log):
+    robot, base = case(name, motion_log)
+    gaps = []
+    for halving in (1, 2):
+        sc = scenario(robot, base, integrator, halving)
+        ours = simulate(sc)
+        peer = simulate(sc, plant=mujoco_plant_for(robot, sc.base, integrator, sc.gravity))
+        assert np.abs(ours.error[:, :3]).max() > 1e-4  # the base really moved the tool
+        gaps.append(max(np.abs(peer.error - ours.error).max(), np.abs(peer.q - ours.q).max()))
+    if base.motion == "free":
+        assert gaps[0] < FREE_GAP[integrator]
+        assert gaps[1] < 0.6 * gaps[0]  # an integration difference: it shrinks with h
+    else:
+        # the same integrator's arithmetic on the same dynamics: rounding (1.6e-15 seen at both
+        # steps), not an O(h^p) difference, and far below each integrator's own error
+        assert max(gaps) < 1e-12
+
+
+def test_the_mounted_model_is_written_whole_with_its_armature(robot):
+    import mujoco
+
+    plant = MujocoPlant(robot)
+    m = plant.model
+    assert m.nv == robot.nv and m.nq == robot.nq  # the cart's three joints and the arm's six
+    np.testing.assert_array_equal(m.dof_armature, robot.model.armature)
+    twin = pinocchio_twin(robot)
+    assert math.isclose(float(m.body_mass.sum()), sum(I.mass for I in twin.model.inertias), rel_tol=1e-15)
+    assert mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "joint_1") >= 0
+
+
+@pytest.mark.parametrize("spec, base", [("ur5", "cart"), ("kinova", "cart"), ("ur5", "ship")])
+def test_mass_matrix_equals_pinocchios_for_a_mounted_arm(spec, base, rng):
+    robot = idr.load_robot(spec, base=base)  # MujocoPlant read the bare arm's URDF: "nq = 6"
+    plant = MujocoPlant(robot)
+    for _ in range(2):
+        q = pin.randomConfiguration(robot.model, -np.ones(robot.nq), np.ones(robot.nq))
+        M = mass_matrix(robot, q)
+        np.testing.assert_allclose(plant.mass_matrix(q), M, rtol=0, atol=1e-12 * np.abs(M).max())
+
+
+def test_the_bundled_model_gets_only_the_documented_link_1_adjustment(robot):
+    model, changes = physical_model(robot.model)
+    j = robot.model.getJointId("joint_4")
+    # AKB's link 1: mass 0, moments 0, 0, 0.35 → mass 1e-6, moments 0.175, 0.175, 0.35.
+    assert model.inertias[j].mass == MIN_MASS_KG
+    np.testing.assert_allclose(model.inertias[j].inertia, np.diag([0.175, 0.175, 0.35]), rtol=0, atol=1e-15)
+    assert len(changes) == 2 and all(c.startswith("joint_4:") for c in changes)
+    for k in range(1, robot.model.njoints):  # every other body is untouched
+        if k != j:
+            assert model.inertias[k] == robot.model.inertias[k]
 
 
 @pytest.mark.parametrize("moments, expected", [
@@ -57,52 +186,53 @@ def test_the_bundled_urdf_gets_only_the_documented_link_1_adjustment(robot):
     ((1.0, 0.1, 0.3), (1.0, 0.4, 0.6)),  # largest on x: y and z each gain (1 - 0.4) / 2
     ((0.3, 0.4, 0.5), (0.3, 0.4, 0.5)),  # physical: unchanged
 ])
-def test_a_non_physical_diagonal_inertia_is_raised_to_the_triangle_inequality(moments, expected):
-    link = ET.fromstring(f'<link name="l"><inertial><mass value="2"/><inertia ixx="{moments[0]}" ixy="0" '
-                         f'ixz="0" iyy="{moments[1]}" iyz="0" izz="{moments[2]}"/></inertial></link>')
-    changes = _fix_inertial(link)
-    inertia = link.find("inertial/inertia")
-    got = tuple(float(inertia.get(k)) for k in ("ixx", "iyy", "izz"))
-    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-15)
-    assert float(link.find("inertial/mass").get("value")) == 2.0
+def test_a_non_physical_inertia_is_raised_to_the_triangle_inequality(moments, expected):
+    model = pin.Model()
+    j = model.addJoint(0, pin.JointModelRZ(), pin.SE3.Identity(), "j")
+    model.appendBodyToJoint(j, pin.Inertia(2.0, np.zeros(3), np.diag(moments)), pin.SE3.Identity())
+    out, changes = physical_model(model)
+    np.testing.assert_allclose(np.diag(out.inertias[j].inertia), expected, rtol=0, atol=1e-15)
+    assert out.inertias[j].mass == 2.0
     assert len(changes) == (0 if moments == expected else 1)
 
 
-@pytest.fixture(scope="module")
-def plants(robot):
-    return {integrator: MujocoPlant(robot, integrator) for integrator in INTEGRATORS}
+def test_a_peer_reused_for_a_second_run_starts_the_base_clock_again(motion_log):
+    robot, base = case("ship_ur5", motion_log)
+    sc = scenario(robot, base, "semi_implicit_euler", 1).with_(duration_s=0.05)
+    plant = mujoco_plant_for(robot, base)
+    assert isinstance(plant, MujocoPrescribedPlant)
+    first, second = simulate(sc, plant=plant), simulate(sc, plant=plant)
+    np.testing.assert_array_equal(second.q, first.q)
 
 
-def test_mass_matrix_equals_pinocchios_on_the_same_urdf(plants, twin, rng):
-    for _ in range(3):
-        q = twin.random_configuration(rng)
-        M = mass_matrix(twin, q)
-        np.testing.assert_allclose(plants["rk4"].mass_matrix(q), M, rtol=0, atol=1e-12 * np.abs(M).max())
+@pytest.mark.parametrize("name, kind", [("cart_puma", MujocoPlant), ("ship_ur5", MujocoPrescribedPlant),
+                                        ("recorded_ur5", MujocoPrescribedPlant),
+                                        ("microsat_ur5", MujocoFreeFloatingPlant)])
+def test_each_base_motion_gets_its_peer(name, kind, motion_log):
+    robot, base = case(name, motion_log)
+    assert type(mujoco_plant_for(robot, [base], gravity=base.motion != "free")) is kind
 
 
-def test_one_tick_accelerations_agree_with_rigid_body_plant(plants, twin, rng):
-    ours = RigidBodyPlant(twin)
-    for _ in range(5):
-        q0, v0, tau = random_state(twin, rng)
-        q_mj, v_mj = q0.copy(), v0.copy()
-        plants["semi_implicit_euler"].step(q_mj, v_mj, tau, H, 1)
-        q_pin, v_pin = q0.copy(), v0.copy()
-        ours.step(q_pin, v_pin, tau, H, 1)
-        a_mj, a_pin = (v_mj - v0) / H, (v_pin - v0) / H
-        np.testing.assert_allclose(a_mj, a_pin, rtol=0, atol=ACC_RTOL * np.abs(a_pin).max())
-        np.testing.assert_allclose(q_mj, q0 + H * v_mj, rtol=0, atol=1e-15)  # semi-implicit: q uses the new v
+def test_what_the_peers_cannot_take_is_refused_in_one_line(robot):
+    cart, space = idr.CartBase(), idr.load_robot("ur5", base="microsat")
+    for call, match in [
+        (lambda: mujoco_plant_for(robot, cart, friction=JointFriction(np.ones(6), np.ones(6), np.ones(6))), "no joint friction"),
+        (lambda: mujoco_plant_for(robot, [cart, cart]), "one member, not a batch of 2"),
+        (lambda: mujoco_plant_for(space, FreeFloatingBase()), "zero gravity"),
+        (lambda: MujocoPlant(space), "free-flyer"),
+        (lambda: MujocoPlant(robot, "euler"), "integrator"),
+        (lambda: mujoco_plant_for(robot, SHIP), "deck"),
+    ]:
+        with pytest.raises(ConfigurationError, match=match) as info:
+            call()
+        assert "\n" not in str(info.value)
 
 
-@pytest.mark.parametrize("integrator", INTEGRATORS)
-def test_a_free_motion_run_agrees_with_rigid_body_plant(plants, twin, rng, integrator):
-    q0, v0, tau = random_state(twin, rng)
-    q_mj, v_mj = q0.copy(), v0.copy()
-    plants[integrator].step(q_mj, v_mj, tau, H, 1000)
-    q_pin, v_pin = q0.copy(), v0.copy()
-    RigidBodyPlant(twin, integrator).step(q_pin, v_pin, tau, H, 1000)
-    assert np.abs(q_pin - q0).max() > 0.05  # it really moved in the 0.3 s
-    np.testing.assert_allclose(q_mj, q_pin, rtol=0, atol=RUN_ATOL)
-    np.testing.assert_allclose(v_mj, v_pin, rtol=0, atol=RUN_ATOL)
+def test_a_joint_mujoco_has_no_counterpart_for_is_refused():
+    model = pin.Model()
+    model.addJoint(0, pin.JointModelSpherical(), pin.SE3.Identity(), "ball")
+    with pytest.raises(ConfigurationError, match="no joint for Pinocchio's JointModelSpherical"):
+        mjcf_from_model(model)
 
 
 def test_without_gravity_the_robot_at_rest_stays_at_rest(robot):
@@ -113,29 +243,24 @@ def test_without_gravity_the_robot_at_rest_stays_at_rest(robot):
     np.testing.assert_array_equal(v, 0.0)
 
 
-def test_zero_ticks_leave_the_state_alone(plants, robot):
+def test_zero_ticks_leave_the_state_alone(robot):
     q, v = robot.nominal_q.copy(), np.ones(robot.nv)
-    plants["rk4"].step(q, v, np.zeros(robot.nv), H, 0)
+    MujocoPlant(robot, "rk4").step(q, v, np.zeros(robot.nv), H, 0)
     np.testing.assert_array_equal(q, robot.nominal_q)
     np.testing.assert_array_equal(v, 1.0)
 
 
-def test_closed_loop_on_mujoco_matches_our_plant_of_the_same_model(robot, twin, plants):
-    from inertial_dr.bench.scenario import bench_scenario
-
-    sc = bench_scenario(0.3)
-    res_mj = simulate(sc, robot, plant=plants["semi_implicit_euler"])
-    res_pin = simulate(sc, robot, plant=RigidBodyPlant(twin))
-    assert np.abs(res_pin.error[:, :3]).max() > 1e-5  # the disturbance really moved the tool
-    np.testing.assert_allclose(res_mj.error, res_pin.error, rtol=0, atol=1e-13)
-    np.testing.assert_allclose(res_mj.q, res_pin.q, rtol=0, atol=1e-13)
-
-
-def test_bad_input_gets_a_configuration_error(robot, twin):
-    with pytest.raises(ConfigurationError, match="integrator"):
-        MujocoPlant(robot, "euler")
-    with pytest.raises(ConfigurationError, match="no source"):
-        MujocoPlant(twin)  # built from a temporary file: no URDF to give MuJoCo
+def test_one_tick_of_mujocos_euler_is_the_semi_implicit_step(robot, rng):
+    twin = pinocchio_twin(robot)
+    plant = MujocoPlant(robot)
+    q0 = twin.random_configuration(rng)
+    v0, tau = rng.normal(size=robot.nv), rng.normal(size=robot.nv) * 20.0
+    q, v = q0.copy(), v0.copy()
+    plant.step(q, v, tau, H, 1)
+    q_pin, v_pin = q0.copy(), v0.copy()
+    RigidBodyPlant(twin).step(q_pin, v_pin, tau, H, 1)
+    np.testing.assert_allclose(v, v_pin, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(q, q0 + H * v, rtol=0, atol=1e-15)  # semi-implicit: q uses the new v
 
 
 def test_a_state_mujoco_flags_unstable_comes_back_nan_not_reset(robot, tmp_path, monkeypatch):

@@ -178,7 +178,7 @@ class PeerPlant(Plant):
     max_members = 1
 
     def advance(self, Q, V, TAU, t0, h, count):
-        """`step` on the batch's one row, in place (``t0`` is the peer's own clock's).
+        """`step` on the batch's one row, in place, from the run's clock ``t0``.
 
         Parameters
         ----------
@@ -192,6 +192,7 @@ class PeerPlant(Plant):
         count : int
             Number of steps.
         """
+        self.clock_s = t0  # the run's clock: a peer reused for another run starts it again
         self.step(Q[0], V[0], TAU[0], h, count)
 
 

@@ -3,7 +3,9 @@
 Only the plant differs: ``simulate(scenario, robot, plant=MujocoPlant(robot))`` beside
 ``simulate(scenario, robot)``, so the schedule, sensor, J‡ law and servos are the toolkit's own
 in both runs, and the ratio measures MuJoCo's ``mj_step`` against Pinocchio's ABA and integration
-inside the same loop.
+inside the same loop. MuJoCo is given the robot's Pinocchio model written as MJCF
+([`mjcf_from_model`][inertial_dr.sim.mujoco_plant.mjcf_from_model]), its one non-physical body made physical; the oracle,
+``pinocchio_twin``, is the robot with that same model.
 """
 
 from __future__ import annotations
@@ -44,12 +46,12 @@ def bench_mujoco(rep: Report, robot: Robot) -> None:
     sc = bench_scenario(2.0 if rep.quick else 10.0)
     plant = MujocoPlant(robot, sc.integrator, sc.gravity)
     rep.details["mujoco_inertial_adjustments"] = plant.adjustments
-    # Same model? M from MuJoCo against Pinocchio's on the same (adjusted) URDF.
+    # Same model? M from MuJoCo against Pinocchio's on the same (adjusted) model.
     twin = pinocchio_twin(robot)
     q = twin.random_configuration(np.random.default_rng(6))
     M_mj = plant.mass_matrix(q)
     M_twin = mass_matrix(twin, q)
-    rep.add(sec, "agreement, max |M_mujoco − M_pinocchio| (same adjusted URDF)", float(np.abs(M_mj - M_twin).max()))
+    rep.add(sec, "agreement, max |M_mujoco − M_pinocchio| (same adjusted model)", float(np.abs(M_mj - M_twin).max()))
     rep.add(sec, "link-1 adjustment: max |ΔM| it causes in our model", float(np.abs(M_twin - mass_matrix(robot, q)).max()))
 
     # The plants alone, one servo period (15 ticks) a call, from the start pose at rest.
@@ -76,7 +78,7 @@ def bench_mujoco(rep: Report, robot: Robot) -> None:
         t0 = time.perf_counter()
         res = simulate(sc, robot)
         t_ours[r] = time.perf_counter() - t0
-    # Untimed: the same loop on our plant of exactly MuJoCo's model (the adjusted URDF).
+    # Untimed: the same loop on our plant of exactly MuJoCo's model (the adjusted one).
     res_twin = simulate(sc, robot, plant=RigidBodyPlant(twin, sc.integrator, sc.gravity))
     err_mj, err_ours = np.abs(res_mj.error).max(axis=0), np.abs(res.error).max(axis=0)
     rep.add(sec, "our loop on MuJoCo's plant: simulated s per wall s", float(np.median(sc.duration_s / t_mj)), "×")
@@ -86,7 +88,7 @@ def bench_mujoco(rep: Report, robot: Robot) -> None:
             note=f"same loop, only the plant swapped: max |error| MuJoCo {np.round(err_mj[:3] * 100, 3)} cm, "
                  f"ours {np.round(err_ours[:3] * 100, 3)} cm")
     # The runs' errors: apart by what the link-1 adjustment changes, identical on the same model.
-    for name, other in (("ours", res), ("ours, same adjusted URDF", res_twin)):
+    for name, other in (("ours", res), ("ours, same adjusted model", res_twin)):
         diff = np.abs(res_mj.error - other.error).max(axis=0)
         rep.add(sec, f"max |error MuJoCo − {name}|, position", float(diff[:3].max()), "m")
         rep.add(sec, f"max |error MuJoCo − {name}|, angle", float(diff[3]), "rad")

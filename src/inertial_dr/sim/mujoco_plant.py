@@ -220,6 +220,8 @@ class MujocoCoordinates:
     pin_model : pinocchio.Model
     mj_model : mujoco.MjModel
         Written from ``pin_model`` by [`mjcf_from_model`][inertial_dr.sim.mujoco_plant.mjcf_from_model].
+    mujoco : module
+        The ``mujoco`` package (imported by the caller: it is optional).
 
     Attributes
     ----------

@@ -28,7 +28,7 @@ import os
 import time
 from pathlib import Path
 
-from inertial_dr.bench.report import TARGETS, Report, format_row, load_text
+from inertial_dr.bench.report import QUIET_LOAD, TARGETS, Report, format_row, load_text
 from inertial_dr.core.files import atomic_write_text
 
 #: The benchmark's sections, in the order they run and print.
@@ -101,7 +101,8 @@ def run(quick: bool = False, json_path: str | Path | None = None, sections=None)
     for r in rep.rows:
         if r.key in TARGETS:
             print(format_row(r))
-    print(f"\nbench took {time.time() - rep.started:.0f} s")
+    print(f"\nbench took {time.time() - rep.started:.0f} s; load average {rep.load_at_start} at the start, "
+          f"{load_text()} at the end (targets count from a start below {QUIET_LOAD:g})")
     if json_path is not None:
         atomic_write_text(json_path, json.dumps(rep.to_json(), indent=1, allow_nan=True, default=str) + "\n")
         print(f"wrote {json_path}")

@@ -68,6 +68,7 @@ class Report:
     rows: list[Row] = field(default_factory=list)
     details: dict = field(default_factory=dict)
     started: float = field(default_factory=time.time)
+    load_at_start: tuple | None = field(default_factory=lambda: load_average())
 
     def add(self, section: str, label: str, value, unit: str = "", key: str | None = None, note: str = "") -> Row:
         """Append a row (``value`` None when it could not be measured) and print it."""
@@ -100,8 +101,15 @@ class Report:
             "machine": platform.machine(),
             "cpus": os.cpu_count(),
             "load_average": load_average(),
+            "load_average_at_start": self.load_at_start,
+            # a target counts as met only from a run that started on a quiet machine
+            "quiet_start": None if self.load_at_start is None else self.load_at_start[0] < QUIET_LOAD,
         }
         return out
+
+
+#: The 1 min load average below which a run's start counts as quiet (on this 2-core machine).
+QUIET_LOAD = 1.2
 
 
 def load_average() -> tuple[float, float, float] | None:

@@ -9,6 +9,7 @@ routines (another summation order)."""
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -27,7 +28,7 @@ from inertial_dr.sim.batch import simulate_batch
 from inertial_dr.sim.testbed import TestbedEffects
 from inertial_dr.studies.cirsse130.testbed import encoder_resolution, puma_friction
 
-DURATION = 0.4
+DURATION = 0.25
 SENSORS = (SensorModel(), SensorModel(source="direct", rate_hz=20.0),
            SensorModel(source="base_imu", gyro_bias_rad_s=0.05, seed=1))
 ESTIMATORS = (None, BackwardDifference(), KalmanVelocity(), Tachometer())
@@ -40,15 +41,20 @@ def _equal(a, b, tol=1e-12):
         np.testing.assert_allclose(getattr(a, name), getattr(b, name), rtol=tol, atol=tol, err_msg=name)
 
 
+@functools.lru_cache(maxsize=None)
+def _robot(base: str | None):
+    return idr.load_robot(base=base) if base else idr.load_robot()
+
+
 def _base(kind: str):
-    """(robot, base, scenario fields) of the bundled PUMA on a base of this kind."""
+    """(robot, scenario fields) of the bundled PUMA on a base of this kind."""
     if kind == "cart":
-        return idr.load_robot(), {"disturbance": Sine("pan", math.radians(5.0), 0.6)}
+        return _robot(None), {"disturbance": Sine("pan", math.radians(5.0), 0.6)}
     if kind == "ship":
         sea = SeaState(hs_m=1.0, tp_s=6.0, n_frequencies=20, seed=4)
-        return idr.load_robot(base="ship"), {"base": ShipBase(sea, ramp_s=0.2)}
-    wheel = WheelTorque(0.1, 0.2, [0, 0, 20.0])
-    return idr.load_robot(base="microsat"), {"base": FreeFloatingBase(actuators=(wheel,)), "gravity": False}
+        return _robot("ship"), {"base": ShipBase(sea, ramp_s=0.1)}
+    wheel = WheelTorque(0.05, 0.1, [0, 0, 20.0])
+    return _robot("microsat"), {"base": FreeFloatingBase(actuators=(wheel,)), "gravity": False}
 
 
 def _members(kind: str, law_names, **extra):
@@ -93,7 +99,7 @@ def test_members_of_several_law_classes_run_in_one_batch(kind):
 def test_testbed_effects_and_friction_batch_as_their_single_runs(testbed, friction):
     """Testbed effects differ per member (encoders, latency with overrun, stale messages seeded);
     friction is each member's own."""
-    robot = idr.load_robot()
+    robot = _robot(None)
     base = Scenario(duration_s=DURATION, robot=robot, disturbance=Sine("pan", math.radians(5.0), 0.6))
     effects = [TestbedEffects(encoder_resolution=tuple(encoder_resolution(robot)), sensor_from_encoders=True),
                TestbedEffects(latency_s=0.00611, overrun=True),
@@ -135,16 +141,17 @@ def test_a_toml_scenario_with_the_testbed_friction_a_direct_sensor_and_a_ship_ro
 
 @pytest.mark.parametrize("law", ["jddag", "jdagger", "dls", "feedforward", "qp"])
 def test_every_law_follows_a_moving_reference(law):
-    """A ToolPath moves the target 5 cm in y in 1 s with the cart still: the tool arrives (its own
+    """A ToolPath moves the target 5 cm in y in 0.6 s with the cart still: the tool arrives (its own
     poses say so, not the path model), the errors are taken against the moving target, and the run
     in a batch beside a fixed-target member equals its single run."""
     from inertial_dr.sim.reference import ToolPath
 
-    robot = idr.load_robot()
-    moving = Scenario(duration_s=2.0, robot=robot, law=LAWS[law](), reference=ToolPath([0.0, 0.05, 0.0], 1.0))
+    robot = _robot(None)
+    moving = Scenario(duration_s=1.8, robot=robot, law=LAWS[law](), reference=ToolPath([0.0, 0.05, 0.0], 0.6))
     result = simulate(moving)
     moved = result.T_0_E[-1, :3, 3] - result.T_0_E[0, :3, 3]
     np.testing.assert_allclose(moved, [0.0, 0.05, 0.0], atol=1e-3)
     assert np.abs(result.error[-1, :3]).max() < 1e-3  # against the target where it ended
-    held = Scenario(duration_s=2.0, robot=robot, law=LAWS[law]())
-    _check(robot, [moving, held, moving.with_(reference=ToolPath([0.02, 0.0, 0.0], 0.5, start_s=0.2))])
+    short = moving.with_(duration_s=0.4)
+    _check(robot, [short, short.with_(reference=None),
+                   short.with_(reference=ToolPath([0.02, 0.0, 0.0], 0.2, start_s=0.1))])

@@ -700,8 +700,10 @@ def _pixels(png: bytes) -> np.ndarray:
     return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=np.int16)
 
 
-#: Robots the exported page is rendered for (by ``load_robot`` name).
-ARMS = ["cart_puma", "ur5", "panda", "kinova", "xarm7"]
+#: Robots the exported page is rendered for (by ``load_robot`` name): the bundled PUMA (primitives)
+#: and a meshed arm with continuous joints; INERTIAL_DR_ALL_ARMS=1 adds the other meshed arms
+#: (each render takes 15-25 s of software WebGL on two cores).
+ARMS = ["cart_puma", "kinova"] + (["ur5", "panda", "xarm7"] if os.environ.get("INERTIAL_DR_ALL_ARMS") else [])
 
 
 @pytest.mark.parametrize("robot_name", ARMS)

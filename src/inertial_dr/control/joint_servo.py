@@ -181,7 +181,7 @@ class JointServo:
         self.velocity = np.zeros((n, model.nv))  # filtered estimate v_f (the law's base rate reads it)
         self.integral = integral0
         self.q_nominal = Q0.copy()  # arm part refreshed from the encoders each tick
-        self.full = np.array([check_choice(k, SERVO_INERTIA, "servo inertia") == "full" for k in inertia])
+        self.full = [check_choice(k, SERVO_INERTIA, "servo inertia") == "full" for k in inertia]
         self.effort = np.stack([robot.effort_limits if on else np.full(model.nv, np.inf) for on in limits])
         self._neg_effort = -self.effort
         self._any_estimator = any(e is not None for e in self._estimators)
@@ -199,8 +199,9 @@ class JointServo:
         ----------
         rows : numpy.ndarray of int
         """
-        for name in ("prev", "velocity", "integral", "q_nominal", "full", "effort", "_neg_effort"):
+        for name in ("prev", "velocity", "integral", "q_nominal", "effort", "_neg_effort"):
             setattr(self, name, getattr(self, name)[rows])
+        self.full = [self.full[i] for i in rows]
         self._estimators = [self._estimators[i] for i in rows]
         self._any_estimator = any(e is not None for e in self._estimators)
         c = self.coefficients
@@ -243,8 +244,8 @@ class JointServo:
         qn, av = self.q_nominal, self._av
         qn[:, self._aq] = Q[:, self._aq]
         np.copyto(out, u)
-        for i in range(qn.shape[0]):
-            if self.full[i]:
+        for i, full in enumerate(self.full):
+            if full:
                 out[i, av] = arm_inertia(self.robot, m, d, qn[i], "full") @ u[i, av]
             else:
                 out[i, av] *= pin.crba(m, d, qn[i]).diagonal()[av]

@@ -19,6 +19,8 @@ testbed. A member that diverges is frozen (dropped from the stacks) and reported
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
 
@@ -257,9 +259,10 @@ class Run:
         log.sp[k, cols] = self.SP
         log.T[k, cols] = T_true
         log.dth[k, cols] = self.dtheta
-        for i in self.moving:
-            m = self.members[i]
-            log.T_ref[k, i] = m.reference.poses(t, m.T_desired)[0]
+        if self.moving:
+            for i in self.moving:
+                m = self.members[i]
+                log.T_ref[k, i] = m.reference.poses(t, m.T_desired)[0]
         log.k += 1
         if self.on_log is not None:
             self.on_log(t, self.Q[0].copy(), T_true[0].copy())
@@ -279,9 +282,10 @@ class Run:
             return
         self._freeze_non_finite(n)
         t, members, live = n * self.h, self.members, self.live
-        for i in self.moving:  # every law follows its moving target
-            m = members[i]
-            m.law.set_target(m.reference.poses(t, m.T_desired)[0])
+        if self.moving:  # every law follows its moving target
+            for i in self.moving:
+                m = members[i]
+                m.law.set_target(m.reference.poses(t, m.T_desired)[0])
         rows = self._law_rows(t)
         if not isinstance(rows, slice) and not rows.size:
             return  # every member's last computation is still running
@@ -330,7 +334,8 @@ class Run:
     def _freeze_non_finite(self, n: int) -> None:
         """A member whose readings became NaN/inf between the divergence checks has diverged:
         it must not reach its law (whose kernels refuse non-finite input)."""
-        if np.isfinite(self.theta_enc.sum() + self.T_meas.sum() + self.T_previous.sum()):
+        total = self.theta_enc.sum() + self.T_meas.sum() + (self.T_previous.sum() if self.any_stale else 0.0)
+        if math.isfinite(total):
             return  # (a sum that overflows only sends it to the member-by-member check)
         bad = ~(np.isfinite(self.theta_enc).all(axis=1) & np.isfinite(self.T_meas).all(axis=(1, 2))
                 & np.isfinite(self.T_previous).all(axis=(1, 2)))

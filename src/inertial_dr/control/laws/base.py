@@ -311,6 +311,8 @@ class BoundLaw(ABC):
         -------
         ndarray, shape (N, n_arm)
         """
+        if len(laws) == 1:  # a single run: no stacking
+            return laws[0].delta_theta(theta[0], T_0_E[0], **{k: v[0] for k, v in inputs.items()})[None]
         return np.array([law.delta_theta(t, T, **{k: v[j] for k, v in inputs.items()})
                          for j, (law, t, T) in enumerate(zip(laws, theta, T_0_E))]).reshape(len(laws), -1)
 

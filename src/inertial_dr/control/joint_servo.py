@@ -249,14 +249,14 @@ class JointServo:
                 out[i, av] = arm_inertia(self.robot, m, d, qn[i], "full") @ u[i, av]
             else:
                 out[i, av] *= pin.crba(m, d, qn[i]).diagonal()[av]
-        out[:, av] += self._gravity(qn)[:, av]
+        out[..., av] += self._gravity(qn)[..., av]
         np.minimum(np.maximum(out, self._neg_effort, out=out), self.effort, out=out)
 
     def _gravity(self, qn: np.ndarray) -> np.ndarray:
-        """g(q) of each member, (N, nv)."""
+        """g(q) of each member, (N, nv) (or (nv,) for one)."""
         m = self._model
-        if qn.shape[0] == 1:
-            return pin.computeGeneralizedGravity(m, self._data, qn[0]).reshape(1, -1)
+        if qn.shape[0] == 1:  # (nv,): it broadcasts over the batch of one
+            return pin.computeGeneralizedGravity(m, self._data, qn[0])
         if self._zero.shape != qn.shape[:1] + (m.nv,):
             self._zero = np.zeros((qn.shape[0], m.nv))
         if self._pool is None:

@@ -41,11 +41,12 @@ def test_a_rerun_resumes_from_the_journal_and_runs_only_what_was_not_finished(tm
     # as if the first run had been killed after two rows, in the middle of writing the third
     journal.write_text(header + rows[0] + rows[1] + rows[2][: len(rows[2]) // 2])
     kept = {r["index"]: r for r in read_journal(journal)}
-    assert sorted(kept) == [0, 1]
+    assert len(kept) == 2  # the two whole rows (rows land in the order they finish, not by index)
 
     second = _sweep(scenarios, journal, resume=True)
-    assert sorted(CALLS) == sorted(s.name for s in scenarios[2:])  # the finished two are not run again
-    assert [r["wall_s"] for r in second.rows()[:2]] == [kept[0]["wall_s"], kept[1]["wall_s"]]
+    rest = [s.name for i, s in enumerate(scenarios) if i not in kept]
+    assert sorted(CALLS) == sorted(rest)  # the finished two are not run again
+    assert [second.rows()[i]["wall_s"] for i in sorted(kept)] == [kept[i]["wall_s"] for i in sorted(kept)]
     assert second.same_results(first)
     assert sorted(r["index"] for r in read_journal(journal)) == [0, 1, 2, 3]  # no line lost to the cut
 
@@ -57,9 +58,10 @@ def test_a_lost_row_in_the_journal_is_run_again(tmp_path):
     scenarios = sine_grid(0.05, kc=[0.5, 1.0])
     journal = tmp_path / "j.jsonl"
     _sweep(scenarios, journal, resume=True)
-    header, row0, row1 = journal.read_text().splitlines(keepends=True)
-    lost = {**json.loads(row1), "status": "lost", "message": "not finished: the sweep was interrupted by SIGINT"}
-    journal.write_text(header + row0 + json.dumps(lost) + "\n")
+    header, *rows = journal.read_text().splitlines(keepends=True)
+    by_index = {json.loads(r)["index"]: r for r in rows}  # rows land in the order they finish
+    lost = {**json.loads(by_index[1]), "status": "lost", "message": "not finished: the sweep was interrupted by SIGINT"}
+    journal.write_text(header + by_index[0] + json.dumps(lost) + "\n")
     table = _sweep(scenarios, journal, resume=True)
     assert CALLS == [scenarios[1].name] and list(table.status) == ["ok", "ok"]
 

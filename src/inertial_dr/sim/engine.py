@@ -182,7 +182,6 @@ class Run:
         self.any_stale, self.any_overrun = bool(self.stale.any()), bool(self.overrun.any())
         self.any_from_encoders = bool(self.from_encoders.any())
         self.moving = [i for i, m in enumerate(members) if m.reference is not None]  # moving references
-        self._plain_laws = self._one_class and not (self.any_stale or self.any_overrun)
         self.base_sp = None
         self.sensor_k = 0
         # the logs of all members in one set of stacks; each member's Log views its column
@@ -287,11 +286,6 @@ class Run:
             for i in self.moving:
                 m = members[i]
                 m.law.set_target(m.reference.poses(t, m.T_desired)[0])
-        if self._plain_laws:  # every member runs one law class at every tick on its newest reading
-            self._run_laws(self._law_class, slice(None), self.T_meas)
-            for m, theta, dtheta in zip(self._live, self.theta_enc, self.dtheta):
-                m.ramp.set_target(t, theta + dtheta if m.space is None else m.space.integrate(theta, dtheta))
-            return
         rows = self._law_rows(t)
         if not isinstance(rows, slice) and not rows.size:
             return  # every member's last computation is still running
@@ -305,8 +299,8 @@ class Run:
                 T_used[stale] = self.T_previous[stale]
         for cls, js in self._by_class(rows):
             self._run_laws(cls, js, T_used)
-        for j in each:
-            m, theta, dtheta = members[live[j]], self.theta_enc[j], self.dtheta[j]
+        for j in each:  # each setpoint ramps to θ + Δθ_d
+            m, theta, dtheta = self._live[j], self.theta_enc[j], self.dtheta[j]
             m.ramp.set_target(t, theta + dtheta if m.space is None else m.space.integrate(theta, dtheta))
 
     def _run_laws(self, cls: type, js, T_used: np.ndarray) -> None:

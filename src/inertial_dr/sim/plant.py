@@ -15,6 +15,7 @@ from abc import ABC
 import numpy as np
 import pinocchio as pin
 
+from inertial_dr.core.arrays import as_slice
 from inertial_dr.core.checks import check_choice, check_int
 from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.robots import Robot
@@ -336,6 +337,7 @@ class FrictionPlant(RigidBodyPlant):
             raise ConfigurationError(f"FrictionPlant needs a vector-space robot; {robot.name} is not one")
         self.frictions = frictions
         self.friction = frictions[0]
+        self._cols = as_slice(self.joints)  # a slice where the joints are consecutive (the arm's)
         self._tau = np.zeros((0, robot.nv))
 
     def keep(self, rows):
@@ -365,15 +367,18 @@ class FrictionPlant(RigidBodyPlant):
         numpy.ndarray, shape (N, nv)
             May be a buffer the next call reuses.
         """
-        if self._tau.shape != TAU.shape:
-            self._tau = np.zeros(TAU.shape)
-        total, joints = self._tau, self.joints
+        total, cols = self._tau, self._cols
+        if total.shape != TAU.shape:
+            total = self._tau = np.zeros(TAU.shape)
         np.copyto(total, TAU)
-        if len(self.frictions) == 1:  # rows (nv,) or stacks (N, nv)
-            total[..., joints] += self.friction.torque(V[..., joints])
+        if TAU.ndim == 1:  # one member's row: the hot path of a single run
+            total[cols] += self.friction.torque(V[cols])
+            return pin.aba(self.model, self.data, Q, V, total)
+        if len(self.frictions) == 1:
+            total[:, cols] += self.friction.torque(V[:, cols])
         else:
             for j, f in enumerate(self.frictions):
-                total[j, joints] += f.torque(V[j, joints])
+                total[j, cols] += f.torque(V[j, cols])
         return super().acceleration(Q, V, total, t)
 
 

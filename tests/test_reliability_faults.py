@@ -4,17 +4,20 @@ SIGTERM during a save. Every wait polls with a deadline; nothing here times the 
 from __future__ import annotations
 
 import json
+import multiprocessing
 import os
 import signal
 import subprocess
 import sys
 import threading
 import time
+import types
 from pathlib import Path
 
 import pytest
 
-from inertial_dr.sweep import SweepTable, read_journal, run_one, sine_grid, sweep
+from inertial_dr.sweep import SweepInterrupted, SweepTable, read_journal, run_one, sine_grid, stop_workers, sweep
+from inertial_dr.sweep import workers as W
 
 psutil = pytest.importorskip("psutil")  # comes with dask.distributed (the test extra)
 
@@ -143,6 +146,142 @@ def test_workers_that_cannot_start_end_the_sweep_with_lost_rows(monkeypatch):
     table = sweep(sine_grid(0.05, kc=[0.5, 1.0]), workers=2, progress=False, run=ghost.run, stall_timeout_s=20)
     assert list(table.status) == ["lost", "lost"]
     assert "worker processes in a row exited while starting (last exit code 1)" in table.message[0]
+
+
+# ------------------------------------------------- warm workers, kept between sweeps
+
+
+@pytest.fixture
+def cold():
+    """No warm worker from an earlier test before, none left after."""
+    stop_workers()
+    yield
+    stop_workers()
+
+
+def _parked() -> set[int]:
+    return {w.process.pid for w in W._parked}
+
+
+def _pid_run(scenario):
+    """A run whose row says which process ran it."""
+    row = run_one(scenario)
+    row["message"] = str(os.getpid())
+    return row
+
+
+def test_the_next_sweep_runs_on_the_same_warm_workers(cold):
+    first = sweep(sine_grid(0.05, kc=[0.5, 1.0, 2.0, 3.0]), workers=2, progress=False, run=_pid_run)
+    parked, children = _parked(), set(_workers(os.getpid()))
+    second = sweep(sine_grid(0.05, kc=[0.75, 1.5, 2.5, 4.0]), workers=2, progress=False, run=_pid_run)
+    assert first.ok.all() and second.ok.all()
+    assert len(parked) == 2 and {int(m) for m in second.message} <= parked
+    assert set(_workers(os.getpid())) == children and _parked() == parked  # no process started or lost
+    assert stop_workers() == 2
+    assert not any(_alive(p) for p in parked)
+
+
+def test_a_warm_worker_killed_between_sweeps_costs_no_row(cold):
+    scenarios = sine_grid(0.05, kc=[0.5, 1.0, 2.0])
+    sweep(scenarios, workers=2, progress=False)
+    victim = sorted(_parked())[0]
+    os.kill(victim, signal.SIGKILL)
+    _until(lambda: not _alive(victim), 10, "the killed worker to exit")
+    table = sweep(scenarios, workers=2, progress=False, max_retries=0, stall_timeout_s=20)
+    assert table.same_results(SweepTable.from_rows([run_one(s) for s in scenarios]))
+    assert len(_parked()) == 2 and victim not in _parked()
+
+
+def test_a_warm_worker_killed_mid_sweep_costs_no_row(tmp_path, cold):
+    sweep(sine_grid(0.05, kc=[0.5, 1.0]), workers=2, progress=False)
+    warm = sorted(_parked())
+    scenarios = sine_grid(4.0, kc=[0.5, 0.75, 1.0, 1.25, 1.5, 2.0])
+    journal = tmp_path / "j.jsonl"
+    killed = []
+
+    def kill_one():  # as soon as the first row is in, while both are busy
+        _until(lambda: journal.is_file() and read_journal(journal), 25, "a finished row")
+        os.kill(warm[0], signal.SIGKILL)
+        killed.append(warm[0])
+
+    killer = threading.Thread(target=kill_one, daemon=True)
+    killer.start()
+    table = sweep(scenarios, workers=2, progress=False, journal=journal, stall_timeout_s=20)
+    killer.join(5)
+    assert killed and not _alive(killed[0])
+    assert table.same_results(SweepTable.from_rows([run_one(s) for s in scenarios]))
+
+
+def test_an_interrupted_sweep_stops_its_warm_workers_and_keeps_none(tmp_path, cold):
+    sweep(sine_grid(0.05, kc=[0.5, 1.0]), workers=2, progress=False)
+    warm = _parked()
+    journal = tmp_path / "j.jsonl"
+    scenarios = sine_grid(0.05, kc=[0.5, 1.0]) + sine_grid(600.0, kc=[0.5, 1.0])  # the long ones cannot end
+
+    def interrupt():  # Ctrl-C once the short runs are in, while the long ones run
+        _until(lambda: journal.is_file() and len(read_journal(journal)) >= 2, 25, "the short runs")
+        os.kill(os.getpid(), signal.SIGINT)
+
+    threading.Thread(target=interrupt, daemon=True).start()
+    with pytest.raises(SweepInterrupted) as caught:
+        sweep(scenarios, workers=2, progress=False, journal=journal, stall_timeout_s=60)
+    assert list(caught.value.table.status) == ["ok", "ok", "lost", "lost"]
+    assert len(warm) == 2 and not any(_alive(p) for p in warm)
+    assert not _parked() and stop_workers() == 0
+
+
+def test_a_run_that_warm_workers_cannot_load_ends_the_sweep_with_lost_rows(monkeypatch, cold):
+    sweep(sine_grid(0.05, kc=[0.5, 1.0]), workers=2, progress=False)
+    assert len(_parked()) == 2
+    ghost = types.ModuleType("ghost_module_for_warm_workers")  # the workers cannot import it
+    exec("from inertial_dr.sweep import run_one\ndef run(scenario):\n    return run_one(scenario)\n", ghost.__dict__)
+    monkeypatch.setitem(sys.modules, ghost.__name__, ghost)
+    table = sweep(sine_grid(0.05, kc=[0.5, 1.0]), workers=2, progress=False, run=ghost.run, stall_timeout_s=20)
+    assert list(table.status) == ["lost", "lost"]
+    assert "worker processes in a row exited while starting (last exit code 1)" in table.message[0]
+    assert sweep(sine_grid(0.05), workers=1, progress=False).ok.all()  # new workers take over
+
+
+def test_a_parked_worker_exits_by_itself_after_the_idle_timeout(monkeypatch, cold):
+    monkeypatch.setattr(W, "IDLE_TIMEOUT_S", 0.2)
+    sweep(sine_grid(0.05, kc=[0.5, 1.0]), workers=2, progress=False)
+    parked = _parked()
+    assert len(parked) == 2
+    _until(lambda: not any(w.process.is_alive() for w in W._parked), 20, "the idle workers to exit")
+    assert sweep(sine_grid(0.05), workers=2, progress=False).ok.all()  # new workers replace them
+    assert _parked() and not parked & _parked()
+
+
+def test_a_forked_child_neither_uses_nor_stops_its_parents_warm_workers(cold):
+    sweep(sine_grid(0.05), workers=1, progress=False)
+    parked = _parked()
+    read, write = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child: it sees no warm worker of its own
+        os.write(write, f"{len(W._parked)} {stop_workers()}".encode())
+        os._exit(0)
+    os.close(write)
+    os.waitpid(pid, 0)
+    assert os.read(read, 100).decode() == "0 0"
+    os.close(read)
+    assert len(parked) == 1 and _parked() == parked and all(_alive(p) for p in parked)
+
+
+def test_a_ready_answers_only_the_run_sent_last():
+    worker = W._LocalWorker(multiprocessing.get_context("spawn"), W.pickled_run(run_one))
+    try:
+        worker.load(W.pickled_run(_pid_run))  # the next sweep's run, before the first was answered
+        answers = []
+        while len(answers) < 2:
+            _until(lambda: worker.conn.poll(0.1), 60, "an answer")
+            answers.append(worker.receive())
+        assert answers == [W._STALE, W._READY] and worker.ready
+        assert worker.assign((0,), sine_grid(0.05)) == ""
+        _until(lambda: worker.conn.poll(0.1), 30, "the row")
+        unit, (row,) = worker.receive()
+        assert unit == (0,) and row["message"] == str(worker.process.pid)  # the last run sent ran it
+    finally:
+        worker.stop()
 
 
 # ------------------------------------------------------------------------ Dask

@@ -11,7 +11,8 @@ on a fresh worker (``max_retries``) and otherwise reported as ``lost``; when no 
 for ``stall_timeout_s`` (default 600 s), or a Dask cluster has no worker for
 ``connect_timeout_s`` (default 30 s), the unfinished runs are reported as ``lost``. Local
 workers die with the sweep's process (even on SIGKILL); SIGTERM and Ctrl-C stop them and
-raise [`SweepInterrupted`][inertial_dr.sweep.interrupt.SweepInterrupted] with the table so far. With ``journal=PATH`` each row is
+raise [`SweepInterrupted`][inertial_dr.sweep.interrupt.SweepInterrupted] with the table so far. Between sweeps the local workers stay warm for the
+next sweep of the same process ([`stop_workers`][inertial_dr.sweep.workers.stop_workers] ends them), so only the first pays their start. With ``journal=PATH`` each row is
 appended to PATH as it finishes (JSON lines, [`read_journal`][inertial_dr.sweep.journal.read_journal]), and with ``resume=True`` a
 rerun of the same grid keeps the rows its journal holds and runs only the others.
 
@@ -39,11 +40,12 @@ from inertial_dr.sweep.pool import _run_local, exit_if_importing_main
 from inertial_dr.sweep.progress import _bar, _Rows
 from inertial_dr.sweep.runs import BATCH_SIZE, MIN_BATCH, Runner, jobs, run_batch, run_job, run_one
 from inertial_dr.sweep.table import AXES, STATUSES, SweepTable
+from inertial_dr.sweep.workers import stop_workers
 
 __all__ = [
     "AXES", "BATCH_SIZE", "MAX_RETRIES", "MIN_BATCH", "STALL_TIMEOUT_S", "STATUSES", "WORKER_TIMEOUT_S",
     "InvalidScenario", "SweepInterrupted", "SweepTable", "check_scheduler_address", "grid", "jobs", "monte_carlo",
-    "Runner", "read_journal", "run_batch", "run_job", "run_one", "seeded", "sine_disturbances", "sine_grid", "sweep",
+    "Runner", "read_journal", "run_batch", "run_job", "run_one", "seeded", "sine_disturbances", "sine_grid", "stop_workers", "sweep",
 ]
 
 STALL_TIMEOUT_S = 600.0
@@ -74,7 +76,7 @@ def sweep(
         The runs (e.g. from [`grid`][inertial_dr.sweep.grids.grid]).
     executor : None, Executor, dask.distributed.Client or str
         None: a local process pool of ``workers`` processes (default: the CPU count) that
-        die with the sweep's process; a ``concurrent.futures.Executor`` (yours; it is not
+        die with the sweep's process and are kept warm for its next sweep; a ``concurrent.futures.Executor`` (yours; it is not
         shut down); a ``dask.distributed.Client``, or a scheduler address such as
         ``"tcp://HOST:8786"``, to run on that cluster.
     workers : int, optional

@@ -1,89 +1,97 @@
-"""The local process pool: one unit of work at a time per spawned worker process, workers
-that die with the sweep's process (even on SIGKILL), retries of a unit whose worker died,
+"""The local process pool: one unit of work at a time per worker process
+([`workers`][inertial_dr.sweep.workers]: spawned, warm, kept between sweeps), retries of a unit whose worker died,
 and a fast end when workers cannot start."""
 
 from __future__ import annotations
 
 import collections
-import contextlib
 import multiprocessing
 import multiprocessing.connection
 import os
-import pickle
 import signal
 import sys
 
-from inertial_dr.core.errors import InertialDRError, MainGuardError
-from inertial_dr.core.processes import ignoring_sigint, worker_init
-from inertial_dr.sweep.grids import sine_grid
+from inertial_dr.core.errors import MainGuardError
 from inertial_dr.sweep.progress import _POLL_S, _Rows
-from inertial_dr.sweep.runs import Runner, _failure_row, run_batch, run_job
+from inertial_dr.sweep.workers import _READY, _STALE, _LocalWorker, park_workers, pickled_run, take_workers
 
 
 def _run_local(rows: _Rows, run, n_workers: int, max_retries: int, units: list[tuple[int, ...]]) -> None:
     """One unit of work (a run, or a batch of runs: ``units``) at a time per worker process, so
     a dead worker costs only its own unit: that unit goes back to the queue for a fresh worker
     (``max_retries`` times, then its runs are ``lost``). A worker gets work only once it is
-    ready (started and warmed up), so a death during start-up costs no run."""
+    ready (started, warmed up and holding this sweep's run), so a death during start-up costs no
+    run. The free workers are kept for the next sweep unless this one is interrupted."""
     ctx = multiprocessing.get_context("spawn")  # no fork of a threaded parent; workers start clean
-    queue = collections.deque(units)
-    attempts = {u: 0 for u in units}
-    pool = [_LocalWorker(ctx, run) for _ in range(n_workers)]
-    startup_deaths = 0  # in a row, on their own (not killed): a broken environment fails fast
+    run_bytes = pickled_run(run)
+    pool = take_workers(ctx, n_workers, run_bytes)
     try:
-        while queue or any(w.index is not None for w in pool):
-            for w in pool:
-                while w.ready and w.index is None and queue:
-                    u = queue.popleft()
-                    problem = w.assign(u, [rows.scenarios[i] for i in u])
-                    if problem and len(u) > 1:  # a member that cannot be shipped: send them one by one
-                        queue.extendleft((i,) for i in reversed(u))
-                        attempts.update({(i,): 0 for i in u})
-                    elif problem:
-                        rows.fail(u[0], "error", problem)
-            ready = multiprocessing.connection.wait([w.conn for w in pool] + [w.process.sentinel for w in pool],
-                                                    timeout=_POLL_S)
-            for k, w in enumerate(pool):
-                if w.conn not in ready and w.process.sentinel not in ready:
-                    continue
-                message = w.receive()
-                if message == _READY:
-                    w.ready, startup_deaths = True, 0
-                elif message is not None:
-                    u, unit_rows = message
-                    for i, row in zip(u, unit_rows):
-                        rows.done(i, row)
-                elif w.index is None:  # died idle or starting: nothing of ours was on it
-                    w.stop(grace_s=1.0)  # its pipe is closed; let it exit with its own code
-                    if not w.ready and w.process.exitcode == _UNGUARDED_EXIT:
-                        raise MainGuardError(UNGUARDED_MESSAGE)
-                    if not w.ready and w.process.exitcode not in _KILLED:
-                        startup_deaths, startup_exit = startup_deaths + 1, w.process.exitcode
-                    pool[k] = _LocalWorker(ctx, run)
-                else:
-                    u = w.index
-                    w.stop(grace_s=1.0)
-                    attempts[u] += 1
-                    if attempts[u] > max_retries:
-                        for i in u:
-                            rows.fail(i, "lost", f"its worker process died (exit code {w.process.exitcode}) on each "
-                                                 f"of {attempts[u]} attempts")
-                    else:
-                        queue.appendleft(u)
-                    pool[k] = _LocalWorker(ctx, run)
-            if startup_deaths > 3 * n_workers:
-                rows.lose_pending(f"not run: {startup_deaths} worker processes in a row exited while starting "
-                                  f"(last exit code {startup_exit})")
-                return
-            if rows.stalled():
-                rows.lose_pending(rows.stall_message())
-                return
-    finally:
+        _drive(rows, pool, ctx, run_bytes, max_retries, units)
+    except BaseException:
         for w in pool:
             w.stop()
+        raise
+    park_workers(pool)
 
 
-_READY = "ready"
+def _drive(rows: _Rows, pool: list[_LocalWorker], ctx, run_bytes: bytes, max_retries: int,
+           units: list[tuple[int, ...]]) -> None:
+    """`_run_local`'s loop: hand out units, gather rows, replace dead workers."""
+    n_workers = len(pool)
+    queue = collections.deque(units)
+    attempts = {u: 0 for u in units}
+    startup_deaths = 0  # in a row, on their own (not killed): a broken environment fails fast
+    while queue or any(w.index is not None for w in pool):
+        for w in pool:
+            while w.ready and w.index is None and queue:
+                u = queue.popleft()
+                problem = w.assign(u, [rows.scenarios[i] for i in u])
+                if problem and len(u) > 1:  # a member that cannot be shipped: send them one by one
+                    queue.extendleft((i,) for i in reversed(u))
+                    attempts.update({(i,): 0 for i in u})
+                elif problem:
+                    rows.fail(u[0], "error", problem)
+        ready = multiprocessing.connection.wait([w.conn for w in pool] + [w.process.sentinel for w in pool],
+                                                timeout=_POLL_S)
+        for k, w in enumerate(pool):
+            if w.conn not in ready and w.process.sentinel not in ready:
+                continue
+            message = w.receive()
+            if message == _READY:
+                startup_deaths = 0
+            elif isinstance(message, tuple):
+                u, unit_rows = message
+                for i, row in zip(u, unit_rows):
+                    rows.done(i, row)
+            elif message == _STALE:
+                pass  # a warm worker's answer to an earlier sweep's run
+            elif w.index is None:  # died idle or starting: nothing of ours was on it
+                w.stop(grace_s=1.0)  # its pipe is closed; let it exit with its own code
+                if not w.ready and w.process.exitcode == _UNGUARDED_EXIT:
+                    raise MainGuardError(UNGUARDED_MESSAGE)
+                if not w.ready and w.process.exitcode not in _KILLED:
+                    startup_deaths, startup_exit = startup_deaths + 1, w.process.exitcode
+                pool[k] = _LocalWorker(ctx, run_bytes)
+            else:
+                u = w.index
+                w.stop(grace_s=1.0)
+                attempts[u] += 1
+                if attempts[u] > max_retries:
+                    for i in u:
+                        rows.fail(i, "lost", f"its worker process died (exit code {w.process.exitcode}) on each "
+                                             f"of {attempts[u]} attempts")
+                else:
+                    queue.appendleft(u)
+                pool[k] = _LocalWorker(ctx, run_bytes)
+        if startup_deaths > 3 * n_workers:
+            rows.lose_pending(f"not run: {startup_deaths} worker processes in a row exited while starting "
+                              f"(last exit code {startup_exit})")
+            return
+        if rows.stalled():
+            rows.lose_pending(rows.stall_message())
+            return
+
+
 #: The exit code of a worker that found, while importing the script, that the script starts a
 #: sweep (``exit_if_importing_main``): the sweep stops with ``UNGUARDED_MESSAGE``.
 _UNGUARDED_EXIT = 86
@@ -103,87 +111,5 @@ def exit_if_importing_main() -> None:
         os._exit(_UNGUARDED_EXIT)
 
 
-_KILLED = (-signal.SIGKILL, -signal.SIGTERM)  # exit codes of a process killed from outside
-
-
-class _LocalWorker:
-    """A worker process, the parent's end of its pipe, whether it has started (``ready``) and
-    the unit of work it holds (``index``: a tuple of scenario indices)."""
-
-    def __init__(self, ctx, run):
-        self.conn, child = ctx.Pipe()
-        self.process = ctx.Process(target=_worker_main, args=(child, run, os.getpid()), daemon=True,
-                                   name="inertial_dr sweep worker")
-        with ignoring_sigint():
-            self.process.start()
-        child.close()
-        self.ready = False
-        self.index: tuple[int, ...] | None = None
-
-    def assign(self, unit: tuple[int, ...], scenarios: list) -> str:
-        """Send a unit of work; returns why it cannot be sent ("" when sent). A worker that died
-        meanwhile shows up as dead in `receive`, and the unit goes back to the queue."""
-        try:
-            data = pickle.dumps((unit, scenarios), protocol=pickle.HIGHEST_PROTOCOL)
-        except (pickle.PicklingError, TypeError, AttributeError) as exc:
-            return f"cannot send the scenario to a worker process: {type(exc).__name__}: {exc}"
-        with contextlib.suppress(OSError):
-            self.conn.send_bytes(data)
-        self.index = unit
-        return ""
-
-    def receive(self):
-        """``_READY``, ``(unit, rows)``, or None if the worker died."""
-        try:
-            if self.conn.poll():
-                message = pickle.loads(self.conn.recv_bytes())
-                if message != _READY:
-                    self.index = None
-                return message
-        except (EOFError, OSError):
-            pass
-        return None
-
-    def stop(self, grace_s: float = 0.0) -> None:
-        """Kill the process if it has not exited within ``grace_s``."""
-        self.process.join(grace_s)
-        if self.process.is_alive():
-            self.process.kill()
-        self.process.join(5.0)
-        self.conn.close()
-        self.index = None
-
-
-def _worker_main(conn, run, parent_pid: int) -> None:
-    """A local worker: take (unit, scenarios) from the pipe, send back (unit, rows), until the
-    pipe closes. It dies with the parent; Ctrl-C is the parent's to handle."""
-    worker_init(parent_pid)
-    if isinstance(run, Runner):
-        _warm_up()
-    conn.send_bytes(pickle.dumps(_READY))
-    while True:
-        try:
-            unit, scenarios = pickle.loads(conn.recv_bytes())
-        except (EOFError, OSError):
-            return
-        try:
-            rows = run_job(scenarios, run)
-        except Exception as exc:  # a user's run function that raises still gives a row
-            rows = [_failure_row(sc, "error", f"{type(exc).__name__}: {exc}") for sc in scenarios]
-        try:
-            data = pickle.dumps((unit, rows), protocol=pickle.HIGHEST_PROTOCOL)
-        except (pickle.PicklingError, TypeError, AttributeError) as exc:
-            data = pickle.dumps((unit, [_failure_row(sc, "error", f"the row cannot be sent back: {exc}")
-                                        for sc in scenarios]))
-        try:
-            conn.send_bytes(data)
-        except OSError:
-            return
-
-
-def _warm_up() -> None:
-    """Load what a first run loads (the robot, the compiled kernels, the batch's too) before
-    taking real runs: a tenth of a second per run otherwise spent, with a run on board, in the
-    first one."""
-    with contextlib.suppress(InertialDRError):
-        run_batch(sine_grid(0.01, kc=[1.0, 2.0]))
+#: Exit codes of a worker killed from outside, or parked and idle past its timeout: not a failed start.
+_KILLED = (-signal.SIGKILL, -signal.SIGTERM, 0)

@@ -212,6 +212,16 @@ def test_a_warm_worker_killed_mid_sweep_costs_no_row(tmp_path, cold):
     assert table.same_results(SweepTable.from_rows([run_one(s) for s in scenarios]))
 
 
+def test_a_run_that_kills_its_warm_worker_is_retried_then_lost_and_the_others_complete(cold):
+    sweep(sine_grid(0.05, kc=[0.5, 1.0]), workers=2, progress=False, run=_run_or_die)
+    warm = _parked()
+    scenarios = sine_grid(0.05, kc=[0.5, 1.5, 1.0, 2.0])
+    table = sweep(scenarios, workers=2, progress=False, run=_run_or_die, max_retries=1, stall_timeout_s=20)
+    assert list(table.status) == ["ok", "lost", "ok", "ok"]
+    assert "died (exit code -9) on each of 2 attempts" in table.message[1]
+    assert len(warm) == 2 and not warm <= _parked() and len(_parked()) == 2  # a killed one replaced
+
+
 def test_an_interrupted_sweep_stops_its_warm_workers_and_keeps_none(tmp_path, cold):
     sweep(sine_grid(0.05, kc=[0.5, 1.0]), workers=2, progress=False)
     warm = _parked()

@@ -241,12 +241,12 @@ def test_an_interrupted_sweep_stops_its_warm_workers_and_keeps_none(tmp_path, co
 
 
 def test_a_run_that_warm_workers_cannot_load_ends_the_sweep_with_lost_rows(monkeypatch, cold):
-    sweep(sine_grid(0.05, kc=[0.5, 1.0]), workers=2, progress=False)
-    assert len(_parked()) == 2
+    sweep(sine_grid(0.05), workers=1, progress=False)
+    assert len(_parked()) == 1
     ghost = types.ModuleType("ghost_module_for_warm_workers")  # the workers cannot import it
     exec("from inertial_dr.sweep import run_one\ndef run(scenario):\n    return run_one(scenario)\n", ghost.__dict__)
     monkeypatch.setitem(sys.modules, ghost.__name__, ghost)
-    table = sweep(sine_grid(0.05, kc=[0.5, 1.0]), workers=2, progress=False, run=ghost.run, stall_timeout_s=20)
+    table = sweep(sine_grid(0.05, kc=[0.5, 1.0]), workers=1, progress=False, run=ghost.run, stall_timeout_s=20)
     assert list(table.status) == ["lost", "lost"]
     assert "worker processes in a row exited while starting (last exit code 1)" in table.message[0]
     assert sweep(sine_grid(0.05), workers=1, progress=False).ok.all()  # new workers take over

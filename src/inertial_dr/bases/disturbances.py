@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
@@ -57,6 +58,27 @@ def platform_index(joint: str | int) -> int:
     raise ConfigurationError(f"unknown platform joint {joint!r}; expected one of {valid}")
 
 
+def is_rotation(joint: str | int) -> bool:
+    """Whether a platform joint turns (pan, tilt: its offsets in rad) rather than slides (the
+    track: in m).
+
+    Parameters
+    ----------
+    joint : str or int
+        A platform joint ([`platform_index`][inertial_dr.bases.disturbances.platform_index]).
+
+    Returns
+    -------
+    bool
+
+    Raises
+    ------
+    ConfigurationError
+        ``joint`` names no platform joint.
+    """
+    return platform_index(joint) != PLATFORM_AXES["track"]
+
+
 def _positive(value: float, name: str) -> float:
     return check_number(value, name, positive=True)
 
@@ -82,6 +104,9 @@ class Disturbance:
     offsets δ(t) = [track (m), pan (rad), tilt (rad)], shape (3,) or (N, 3). Two
     disturbances add with ``+``.
     """
+
+    #: The fields in the unit of the one joint it moves (m on the track, rad on pan and tilt).
+    joint_unit_fields: ClassVar[tuple[str, ...]] = ()
 
     def __call__(self, t):
         t_arr = np.asarray(t, dtype=float)
@@ -151,6 +176,7 @@ class Step(Disturbance):
     joint: str | int
     amplitude: float
     t0_s: float = 0.5
+    joint_unit_fields: ClassVar[tuple[str, ...]] = ("amplitude",)
 
     def __post_init__(self):
         platform_index(self.joint)
@@ -189,6 +215,7 @@ class Sine(Disturbance):
     period_s: float
     phase_rad: float = 0.0
     t0_s: float = 0.0
+    joint_unit_fields: ClassVar[tuple[str, ...]] = ("amplitude",)
 
     def __post_init__(self):
         platform_index(self.joint)
@@ -244,6 +271,7 @@ class RandomSteps(Disturbance):
     seed: int = 0
     accumulate: bool = True
     t0_s: float = 0.0
+    joint_unit_fields: ClassVar[tuple[str, ...]] = ("scale",)
     _values: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self):

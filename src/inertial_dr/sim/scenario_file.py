@@ -11,6 +11,15 @@ an integer, a string, a bool, a vector or matrix of finite numbers, a table of a
 right kind, a list of such tables), so a hostile file gives one line naming the field, never
 an error from numpy or a part's internals. Files are read through [`inertial_dr.core.inputs`][inertial_dr.core.inputs]
 (size, UTF-8); parts nest at most [`MAX_PART_DEPTH`][inertial_dr.sim.scenario_file.MAX_PART_DEPTH] deep and arrays are at most matrices.
+
+An angle may be written in degrees where its key says so: ``X_deg`` for a field ``X_rad``
+(``heading_deg = 90`` for ``heading_rad``), and ``amplitude_deg`` or ``scale_deg`` for a
+disturbance of a platform rotation (pan, tilt), whose ``amplitude`` or ``scale`` is in radians.
+Giving both spellings is refused. Files are written in radians.
+
+[`with_overrides`][inertial_dr.sim.scenario_file.with_overrides] changes fields by their dotted
+paths (``base.sea.hs_m``), as ``inertial-dr simulate --set`` does, and checks the result as the
+loader checks a file.
 """
 
 from __future__ import annotations
@@ -154,15 +163,58 @@ def part_from_dict(data: dict, where: str = "part", depth: int = 0):
         raise ConfigurationError(f"{where}: unknown kind {kind!r}; kinds: {', '.join(KINDS)}")
     cls = KINDS[kind]
     hints = _field_types(cls)
+    data = _in_radians(cls, data, where, depth)
     unknown = set(data) - set(hints) - {"kind"}
     if unknown:
-        raise ConfigurationError(f"{where}: {kind} has no field(s) {sorted(map(str, unknown))}; "
-                                 f"fields: {sorted(hints)}")
+        raise _no_such_fields(f"{where}: {kind}", unknown, hints)
     fields = {k: _typed(v, hints[k], f"{where}.{k}", depth) for k, v in data.items() if k != "kind"}
     try:
         return cls(**fields)
     except (TypeError, ConfigurationError, ShapeError) as exc:
         raise ConfigurationError(f"{where}: {_one_line(exc)}") from None
+
+
+def _no_such_fields(owner: str, unknown, fields) -> ConfigurationError:
+    """The error for keys a table does not have, naming the ones it has."""
+    return ConfigurationError(f"{owner} has no field(s) {sorted(map(str, unknown))}; fields: {sorted(fields)}")
+
+
+#: The suffix of a key that gives an angle in degrees (module note).
+DEGREES = "_deg"
+
+
+def _radian_field(cls, key, data: dict, where: str) -> str | None:
+    """The radian field that ``key`` of a ``cls`` table gives in degrees, or None when ``key``
+    is not such a key (module note)."""
+    if not isinstance(key, str) or not key.endswith(DEGREES):
+        return None
+    stem = key[: -len(DEGREES)]
+    if f"{stem}_rad" in _field_types(cls):
+        return f"{stem}_rad"
+    if isinstance(cls, type) and issubclass(cls, D.Disturbance) and stem in cls.joint_unit_fields:
+        joint = data.get("joint")
+        try:
+            rotation = D.is_rotation(joint)
+        except ConfigurationError:  # no joint, or a bad one: the part itself says so
+            return stem
+        if not rotation:
+            raise ConfigurationError(f"{where}: {key} is an angle, but joint {joint!r} slides (m): give {stem}")
+        return stem
+    return None
+
+
+def _in_radians(cls, data: dict, where: str, depth: int) -> dict:
+    """``data`` with every angle given in degrees given in radians instead."""
+    out = dict(data)
+    for key in data:
+        field = _radian_field(cls, key, data, where)
+        if field is None:
+            continue
+        if field in data:
+            raise ConfigurationError(f"{where}: give {field} or {key}, not both")
+        value = _typed(out.pop(key), _field_types(cls)[field], f"{where}.{key}", depth)
+        out[field] = np.radians(value).tolist() if isinstance(value, np.ndarray) else math.radians(value)
+    return out
 
 
 def _one_line(exc: Exception) -> str:
@@ -368,7 +420,7 @@ def scenario_from_dict(data: dict) -> Scenario:
     names = {f.name for f in dataclasses.fields(Scenario)}
     unknown = set(data) - names
     if unknown:
-        raise ConfigurationError(f"a scenario has no field(s) {sorted(unknown)}; fields: {sorted(names)}")
+        raise _no_such_fields("a scenario", unknown, names)
     if "duration_s" not in data:
         raise ConfigurationError("a scenario needs duration_s")
     hints = _field_types(Scenario)
@@ -441,9 +493,150 @@ def load_scenario(path: str | Path) -> Scenario:
     return scenario_from_dict(data)
 
 
+def parse_override(text: str) -> tuple[str, object]:
+    """``"path.to.field=value"`` as (path, value): the value read as a TOML value (``2``,
+    ``[1, 2, 3]``, ``true``, ``{kind = "Step", ...}``), or as a string where it is not one
+    (``law=none``, ``robot=ur5``).
+
+    Parameters
+    ----------
+    text : str
+
+    Returns
+    -------
+    path : str
+    value : object
+        Plain data, as a file holds it.
+
+    Raises
+    ------
+    ConfigurationError
+        No ``=``, no path, or a value nested too deeply to read.
+    """
+    path, sep, raw = text.partition("=")
+    path = path.strip()
+    if not sep or not path:
+        raise ConfigurationError(f"expected path.to.field=value (e.g. duration_s=2), got {text!r}")
+    try:
+        parsed = tomllib.loads(f"value = {raw.strip()}")
+    except tomllib.TOMLDecodeError:
+        return path, raw.strip()
+    except RecursionError:
+        raise ConfigurationError(f"{path}: the value is nested too deeply to read") from None
+    return path, parsed["value"] if list(parsed) == ["value"] else raw.strip()
+
+
+def _label(value) -> str:
+    """An override's value as a scenario's name shows it."""
+    if isinstance(value, dict):
+        return str(value.get("kind", "{...}"))
+    if isinstance(value, bool):
+        return str(value).lower()
+    if isinstance(value, Real):
+        return f"{value:g}"
+    if isinstance(value, list):
+        return "[" + ", ".join(_label(v) for v in value) + "]"
+    return str(value)
+
+
+def renamed(name: str, changes: list[str]) -> str:
+    """A scenario's name with the changes made to it (``"step_10deg_with [duration_s=2]"``).
+
+    Parameters
+    ----------
+    name : str
+    changes : list of str
+        ``"path=value"`` each.
+
+    Returns
+    -------
+    str
+    """
+    return f"{name} [{', '.join(changes)}]" if changes else name
+
+
+def _fields_of(node: dict, top: bool) -> tuple[type | None, dict | None]:
+    """(the class, its fields) of a table of plain scenario data: the Scenario's at the top, a
+    part's by its kind; (None, None) for a table of no known kind (refused later, when read)."""
+    if top:
+        return Scenario, _field_types(Scenario)
+    cls = KINDS.get(node.get("kind")) if isinstance(node.get("kind"), str) else None
+    return (cls, _field_types(cls)) if cls is not None else (None, None)
+
+
+def _set_path(data: dict, path: str, value) -> None:
+    """Set ``path`` (keys joined by dots; list items by index) to ``value`` in the plain data
+    ``data``, refusing a key its table does not have."""
+    keys = path.split(".")
+    if not all(k.strip() for k in keys):
+        raise ConfigurationError(f"{path!r}: a path is field names joined by dots, e.g. base.sea.hs_m")
+    node, where = data, ""
+    for i, key in enumerate(k.strip() for k in keys):
+        here = f"{where}.{key}" if where else key
+        if isinstance(node, list):
+            if not (key.isdigit() and int(key) < len(node)):
+                items = f"items 0 to {len(node) - 1}" if node else "no items"
+                raise ConfigurationError(f"{where} has {items}, not {key!r}")
+            key = int(key)
+            twin = None
+        else:
+            cls, fields = _fields_of(node, node is data)
+            twin = None if cls is None else _radian_field(cls, key, node, where or "scenario")
+            if fields is not None and key not in fields and twin is None:
+                raise _no_such_fields(f"{where}: {node['kind']}" if where else "a scenario", [key], fields)
+        if i == len(keys) - 1:
+            node[key] = value
+            if twin is not None:
+                node.pop(twin, None)  # the degrees replace the radians the table held
+            return
+        child = node.get(key) if isinstance(node, dict) else node[key]
+        if not isinstance(child, (dict, list)):  # a table where there was none: read (and refused) as given
+            child = node[key] = {}
+        node, where = child, here
+
+
+def with_overrides(scenario: Scenario, overrides, rename: bool = True) -> Scenario:
+    """``scenario`` with fields changed by their paths, checked as a file is (the same reading
+    as [`load_scenario`][inertial_dr.sim.scenario_file.load_scenario]).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        One that can be written to a file.
+    overrides : sequence of (str, object)
+        (path, value) pairs: ``("duration_s", 2.0)``, ``("base.sea.heading_deg", 90)``,
+        ``("law", {"kind": "DlsLaw"})``, ``("disturbance.terms.0.amplitude", 0.1)``; values
+        as a file holds them ([`parse_override`][inertial_dr.sim.scenario_file.parse_override]).
+    rename : bool
+        Add the changes to the scenario's name (unless one sets ``name``), so that a changed
+        scenario does not keep the name of the one it came from.
+
+    Returns
+    -------
+    Scenario
+
+    Raises
+    ------
+    ConfigurationError
+        A path set twice, a key its table does not have (the message names the fields it
+        has), or a value the file would be refused for.
+    """
+    data = scenario_to_dict(scenario)
+    seen = set()
+    for path, value in overrides:
+        key = ".".join(k.strip() for k in path.split("."))
+        if key in seen:
+            raise ConfigurationError(f"{key} is set twice: give it once")
+        seen.add(key)
+        _set_path(data, path, value)
+    if rename and "name" not in seen:
+        data["name"] = renamed(scenario.name, [f"{path.strip()}={_label(value)}" for path, value in overrides])
+    return scenario_from_dict(data)
+
+
 def with_seed(scenario: Scenario, seed: int) -> Scenario:
-    """The scenario with every seed in it (random disturbances, also inside sums, and sensor
-    noise) set to ``seed``.
+    """The scenario with every seed in it (random disturbances, also inside sums, a ship's
+    sea and sensor noise) set to ``seed``.
 
     Parameters
     ----------
@@ -463,9 +656,13 @@ def with_seed(scenario: Scenario, seed: int) -> Scenario:
             return D.Sum(tuple(reseed(t) for t in d.terms))
         return d
 
-    return scenario.with_(disturbance=reseed(scenario.disturbance),
+    base = scenario.base
+    if isinstance(base, ShipBase):
+        base = dataclasses.replace(base, sea=dataclasses.replace(base.sea, seed=seed))
+    return scenario.with_(disturbance=reseed(scenario.disturbance), base=base,
                           sensor=dataclasses.replace(scenario.sensor, seed=seed))
 
 
-__all__ = ["KINDS", "MAX_ARRAY_NDIM", "MAX_PART_DEPTH", "load_scenario", "part_from_dict", "part_to_dict", "save_scenario",
-           "scenario_from_dict", "scenario_to_dict", "with_seed"]
+__all__ = ["DEGREES", "KINDS", "MAX_ARRAY_NDIM", "MAX_PART_DEPTH", "load_scenario", "parse_override", "part_from_dict",
+           "part_to_dict", "renamed", "save_scenario", "scenario_from_dict", "scenario_to_dict", "with_overrides",
+           "with_seed"]

@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from inertial_dr.control.laws import DEFAULT_SIGMA_MIN
-from inertial_dr.cli.options import file_path, positive_float
+from inertial_dr.cli.options import add_ship_arguments, add_strength_argument, file_path, positive_float
 
 
 def add_commands(sub) -> None:
@@ -24,23 +24,10 @@ def add_commands(sub) -> None:
                    help="cart_puma (the bundled PUMA on its locked cart) or an example-robot-data arm")
     p.add_argument("--law", nargs="+", default=["auto"], metavar="NAME",
                    help="kinematic laws, one map each (auto: jddag for a spherical wrist, jdagger otherwise; none: off)")
-    p.add_argument("--hs", type=positive_float, nargs="+", default=[1.0, 2.0, 3.0], help="significant wave heights (m)")
-    p.add_argument("--tp", type=positive_float, nargs="+", default=[6.0, 8.0, 10.0], help="peak periods (s)")
-    p.add_argument("--heading", type=float, nargs="+", default=[180.0],
-                   help="wave directions of travel relative to the bow (deg, taken modulo 360; 180 head seas, 90 beam "
-                        "seas to port)")
+    add_ship_arguments(p, several=True)
     p.add_argument("--duration", type=positive_float, default=600.0, help="each run's length (s, default 600)")
     p.add_argument("--out", type=file_path, default="seastate", metavar="DIR", help="output folder (default ./seastate)")
-    p.add_argument("--gamma", type=float, default=3.3, help="JONSWAP peak enhancement (default 3.3; 1: Pierson-Moskowitz)")
-    p.add_argument("--spreading", type=float, default=0.0, metavar="S",
-                   help="cos-2s directional spreading exponent (default 0: long-crested)")
-    p.add_argument("--directions", type=int, default=15, help="directions of a spread sea (odd, default 15)")
-    p.add_argument("--frequencies", type=int, default=200, help="frequency components (default 200)")
     p.add_argument("--seed", type=int, default=0, help="the sea's random phases (default 0)")
-    p.add_argument("--vessel", type=file_path, default="supply", metavar="NAME_OR_CSV", help="RAO table (default supply: MSS supply vessel)")
-    p.add_argument("--deck-position", type=float, nargs=3, default=[-20.0, 0.0, 4.0], metavar=("X", "Y", "Z"),
-                   help="the arm's mount from the motion centre, ship axes x fwd, y port, z up (m; default -20 0 4)")
-    p.add_argument("--ramp", type=positive_float, default=20.0, help="the sea's smooth start, not scored (s, default 20)")
     p.add_argument("--tolerance-cm", type=positive_float, default=5.0, help="position tolerance (cm, default 5)")
     p.add_argument("--tolerance-deg", type=positive_float, default=2.0, help="angle tolerance (deg, default 2)")
     p.add_argument("--required-pct", type=float, default=90.0,
@@ -56,7 +43,7 @@ def add_commands(sub) -> None:
 
     from inertial_dr.control.laws import LAWS
     from inertial_dr.robots.spacecraft import BODIES
-    from inertial_dr.studies.orbit.cases import CASES
+    from inertial_dr.studies.orbit.cases import CASES, DEFAULT_CASE, DEFAULT_DURATION_S
 
     p = sub.add_parser("space", help="an arm on a free-floating spacecraft: the law on J* against the fixed-base one; SPACE.md",
                        description="Hold the tool in inertial space while the bus's attitude actuators disturb it "
@@ -68,13 +55,14 @@ def add_commands(sub) -> None:
     p.add_argument("--robot", default="ur5", metavar="NAME", help="cart_puma or an example-robot-data arm (default ur5)")
     p.add_argument("--law", default="auto", choices=["auto", *LAWS],
                    help="kinematic law (default auto: jddag for a spherical wrist, jdagger otherwise)")
-    p.add_argument("--case", default="slew", choices=list(CASES), help="the disturbance (default slew)")
-    p.add_argument("--duration", type=float, default=5.0, metavar="S", help="run length, s (default 5)")
+    p.add_argument("--case", default=DEFAULT_CASE, choices=list(CASES), help=f"the disturbance (default {DEFAULT_CASE})")
+    p.add_argument("--duration", type=float, default=DEFAULT_DURATION_S, metavar="S",
+                   help=f"run length, s (default {DEFAULT_DURATION_S:g})")
     p.add_argument("--out", type=file_path, default="out/space", metavar="DIR", help="output folder (default out/space)")
     p.add_argument("--bus", default="microsat", choices=list(BODIES), help="the bus (default microsat; spacecraft: ETS-VII)")
     p.add_argument("--bus-mass", type=float, default=None, metavar="KG", help="another bus mass (a uniform box of its size; at most 1e6 kg)")
     p.add_argument("--integrator", default="rk4", choices=["rk4", "semi_implicit_euler"], help="default rk4")
-    p.add_argument("--strength", type=float, default=1.0, help="scale the bus actuators' torque or force (default 1)")
+    add_strength_argument(p)
     p.add_argument("--servo-inertia", default="diagonal", choices=["diagonal", "full"],
                    help="the arm servo scales by diag M (Eq. 4.1, default) or the full arm inertia")
     p.add_argument("--kc", type=float, default=None, help="scalar gain k_c (default 1)")

@@ -10,21 +10,30 @@ from pathlib import Path
 import numpy as np
 
 from inertial_dr.cli.options import (add_robot_law_arguments, add_scenario_arguments, file_path, frame_rate,
-                                     law_from_args, positive_float, scenario_from_args)
+                                     law_from_args, positive_float)
+from inertial_dr.cli.scenarios import scenario_for_simulate, scenario_from_args
 from inertial_dr.core.csv_files import sidecar_path
 
 
 def add_commands(sub) -> None:
     """Add the ``simulate``, ``view``, ``bench``, ``sweep`` and ``completion`` subcommands to ``sub``
     (the parser's subparsers)."""
-    p = sub.add_parser("simulate", help="run one closed-loop case and print its errors",
-                       description="Run one Chapter 5 case in closed loop and print the largest end-effector errors "
-                                   "(cm, deg); optionally save the run for `view --load`.",
-                       epilog="example: inertial-dr simulate --case step_10deg --save out/step.npz")
+    p = sub.add_parser("simulate", help="run one closed-loop case on any base and print its errors",
+                       description="Run one case in closed loop (a Chapter 5 case on the cart, a sea state on a ship, "
+                                   "an orbit case on a spacecraft bus, a recorded motion log, or a scenario file) and "
+                                   "print the largest end-effector errors (cm, deg); optionally save the run for "
+                                   "`view --load`.",
+                       epilog="example: inertial-dr simulate --case step_10deg --save out/step.npz; "
+                              "inertial-dr simulate --base ship --robot ur5 --hs 2 --tp 8 --duration 30")
     add_scenario_arguments(p)
     p.add_argument("--scenario", type=file_path, default=None, metavar="FILE.toml",
-                   help="run this scenario file instead of --case/--robot/--law (--duration still applies)")
-    p.add_argument("--seed", type=int, default=None, help="set every seed of the scenario (disturbance, sensor)")
+                   help="run this scenario file; --robot, --law, --duration and the other options that set a field, "
+                        "given beside it, change it as --set does (--base, --case, --motion-log, --strength are refused)")
+    p.add_argument("--set", action="append", default=None, metavar="PATH=VALUE",
+                   help="change one field of the scenario by its path, e.g. duration_s=2, law.sigma_min=0.05, "
+                        "disturbance.amplitude_deg=5, base.sea.hs_m=3 (a TOML value, or a word); repeatable")
+    p.add_argument("--seed", type=int, default=None,
+                   help="set every seed of the scenario (disturbance, a ship's sea, sensor)")
     p.add_argument("--save-scenario", type=file_path, default=None, metavar="FILE.toml", help="write the scenario as TOML")
     p.add_argument("--save", type=file_path, default=None, help="save the run as .npz (atomic)")
     p.add_argument("--csv", type=file_path, default=None, metavar="FILE.csv", help="save the run as CSV, one row per sample")
@@ -92,19 +101,14 @@ def add_commands(sub) -> None:
 
 
 def _cmd_simulate(args) -> int:
-    from inertial_dr.sim import simulate
-    from inertial_dr.sim.scenario_file import load_scenario, save_scenario, with_seed
-
     from inertial_dr.core.files import check_writable
+    from inertial_dr.sim import simulate
+    from inertial_dr.sim.scenario_file import save_scenario
 
     for path in (args.save, args.csv, args.save_scenario):
         if path:
             check_writable(path)  # before the run, not after it
-    scenario = load_scenario(args.scenario) if args.scenario else scenario_from_args(args)
-    if args.scenario and args.duration is not None:
-        scenario = scenario.with_(duration_s=args.duration)
-    if args.seed is not None:
-        scenario = with_seed(scenario, args.seed)
+    scenario = scenario_for_simulate(args)
     if args.save_scenario:
         print(f"saved {save_scenario(scenario, args.save_scenario)}")
     result = simulate(scenario, progress=not args.quiet)

@@ -41,6 +41,9 @@ from inertial_dr.sim.reference import ToolPath
 
 #: The cases by name (module note), and the shortest run each needs (s).
 CASES = {"slew": 3.0, "sine": 4.5, "thruster": 1.0, "reach": 2.5}
+#: The case and the run length (s) when none are given: long enough for every case.
+DEFAULT_CASE = "slew"
+DEFAULT_DURATION_S = 5.0
 #: The reach case's displacement (m, inertial coordinates, times the strength) and its duration (s).
 REACH_DISPLACEMENT_M = np.array([0.0, 0.1, 0.0])
 REACH_DURATION_S = 2.0

@@ -243,7 +243,9 @@ def scenario_from_args(args):
         log = RecordedMotionBase(args.motion_log)
         scenario = Scenario(duration_s=log.max_duration_s if args.duration is None else args.duration, base=log,
                             law=law, name=f"log {Path(args.motion_log).name}", **common)
-    scenario = with_overrides(scenario, base_field_overrides(args, scenario), rename=False)
+    changes = base_field_overrides(args, scenario)
+    if changes:
+        scenario = with_overrides(scenario, changes, rename=False)
     if kind == "ship":
         sea = scenario.base.sea
         scenario = scenario.with_(name=f"ship Hs {sea.hs_m:g} m Tp {sea.tp_s:g} s heading "

@@ -126,8 +126,16 @@ def scenario(robot, base, integrator, halving):
 FREE_GAP = {"semi_implicit_euler": 2e-8, "rk4": 2e-9}
 
 
-@pytest.mark.parametrize("integrator", INTEGRATORS)
-@pytest.mark.parametrize("name", ["cart_puma", "cart_ur5", "cart_kinova", "ship_ur5", "recorded_ur5", "microsat_ur5"])
+#: Each robot with each scheme; the free-floating bus with the schemes whose step halves with the
+#: tick (an event step spans the same interval at either tick, so MuJoCo's O(h²) difference
+#: there cannot be shown to shrink: event_rk4 on the bus is checked against a converged
+#: reference in tests/test_event_integration.py).
+MUJOCO_CASES = [(name, integrator) for name in ("cart_puma", "cart_ur5", "cart_kinova", "ship_ur5", "recorded_ur5",
+                                                "microsat_ur5") for integrator in INTEGRATORS
+                if not (name == "microsat_ur5" and integrator == "event_rk4")]
+
+
+@pytest.mark.parametrize("name, integrator", MUJOCO_CASES)
 def test_the_closed_loop_on_mujoco_agrees_with_pinocchios_and_the_gap_is_rounding_or_shrinks_with_h(
         name, integrator, motion_log):
     robot, base = case(name, motion_log)

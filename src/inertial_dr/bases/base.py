@@ -74,6 +74,18 @@ class Base(ABC):
         """
         return PIDGains.zero(robot.base_v.size)
 
+    def breakpoints_s(self) -> tuple[float, ...]:
+        """The instants at which the base's motion or forcing is not smooth (a ramp's end, an
+        actuator switching): event steps end there too, so no high-order step straddles a jump
+        in a derivative. None by default.
+
+        Returns
+        -------
+        tuple of float
+            s, sorted.
+        """
+        return ()
+
     def setpoints(self, disturbance, t: np.ndarray) -> np.ndarray | None:
         """The base servo's setpoints at times ``t``. This default is the rule for a base that is
         not servoed: none (its setpoints stay at η0, and its gains are zero); a servoed base

@@ -196,6 +196,16 @@ class ShipBase(Base):
     kind: ClassVar[str] = "ship"
     motion: ClassVar[str] = "prescribed"
 
+    def breakpoints_s(self) -> tuple[float, ...]:
+        """The ramp's end, where the quintic ramp's third derivative jumps.
+
+        Returns
+        -------
+        tuple of float
+            s.
+        """
+        return (float(self.ramp_s),)
+
     def __post_init__(self):
         if not isinstance(self.sea, SeaState):
             raise ConfigurationError(f"sea must be a SeaState, got {type(self.sea).__name__}")

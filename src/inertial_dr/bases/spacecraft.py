@@ -198,6 +198,16 @@ class FreeFloatingBase(Base):
             raise ConfigurationError(f"a free-floating base needs one free-flyer base joint; {robot.name} has "
                                      f"{list(robot.base_joints)} (load it with base='spacecraft')")
 
+    def breakpoints_s(self) -> tuple[float, ...]:
+        """The actuators' switching instants (each one's start and end).
+
+        Returns
+        -------
+        tuple of float
+            s, sorted.
+        """
+        return tuple(sorted({e for a in self.actuators for e in (a.start_s, a.start_s + a.duration_s)}))
+
     def wrench(self, t: float) -> np.ndarray:
         """The actuators' total wrench on the bus at ``t``.
 

@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from inertial_dr.control.laws import DEFAULT_SIGMA_MIN
-from inertial_dr.cli.options import file_path, positive_float
+from inertial_dr.cli.options import add_integrator_argument, file_path, positive_float
 
 
 def add_commands(sub) -> None:
@@ -73,7 +73,7 @@ def add_commands(sub) -> None:
     p.add_argument("--out", type=file_path, default="out/space", metavar="DIR", help="output folder (default out/space)")
     p.add_argument("--bus", default="microsat", choices=list(BODIES), help="the bus (default microsat; spacecraft: ETS-VII)")
     p.add_argument("--bus-mass", type=float, default=None, metavar="KG", help="another bus mass (a uniform box of its size; at most 1e6 kg)")
-    p.add_argument("--integrator", default="rk4", choices=["rk4", "semi_implicit_euler"], help="default rk4")
+    add_integrator_argument(p)
     p.add_argument("--strength", type=float, default=1.0, help="scale the bus actuators' torque or force (default 1)")
     p.add_argument("--servo-inertia", default="diagonal", choices=["diagonal", "full"],
                    help="the arm servo scales by diag M (Eq. 4.1, default) or the full arm inertia")

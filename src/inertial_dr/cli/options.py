@@ -66,6 +66,20 @@ def law_from_args(args, law_name: str | None = None, with_kc: bool = True):
     return law_by_name(name, **gains)
 
 
+def add_integrator_argument(p: argparse.ArgumentParser) -> None:
+    """``--integrator``: the runs' integration scheme.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+    """
+    from inertial_dr.sim.integrators import DEFAULT_INTEGRATOR, INTEGRATORS
+
+    p.add_argument("--integrator", default=DEFAULT_INTEGRATOR, choices=INTEGRATORS,
+                   help=f"integration scheme (default {DEFAULT_INTEGRATOR}: one RK4 step from event to event; "
+                        "semi_implicit_euler: the report's, a step per 0.3 ms tick)")
+
+
 def add_scenario_arguments(p: argparse.ArgumentParser) -> None:
     """The options that pick a robot, a law and a Chapter 5 case (shared by `simulate` and `view`)."""
     from inertial_dr.studies.cirsse130.cases import chapter5_cases

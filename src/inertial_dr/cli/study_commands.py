@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from inertial_dr.control.laws import DEFAULT_SIGMA_MIN
-from inertial_dr.cli.options import add_robot_law_arguments, file_path, law_from_args
+from inertial_dr.cli.options import add_integrator_argument, add_robot_law_arguments, file_path, law_from_args
 
 
 def add_commands(sub) -> None:
@@ -42,6 +42,7 @@ def add_commands(sub) -> None:
     p.add_argument("--no-limit", action="store_true", help="skip the step probes of the stability limit")
     p.add_argument("--no-stability", action="store_true", help="leave the stability analysis out of REPORT.md")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_integrator_argument(p)
     p.set_defaults(func=_cmd_reproduce)
 
     p = sub.add_parser("calibrate", help="fit the testbed's parameters on Tables 5.1 and 5.4; store them with their residuals",
@@ -192,7 +193,8 @@ def _cmd_reproduce(args) -> int:
         # runs `stability` into the same folder unless a manifest proves its results are this run's
         sections.append(lambda out: stability_report_section(out, progress=say))
     rep = reproduce(args.out, cases=args.cases, progress=not args.quiet, probe_limit=not args.no_limit,
-                    extra_sections=sections, plant=args.plant, ablation=testbed and not args.no_ablation)
+                    extra_sections=sections, plant=args.plant, ablation=testbed and not args.no_ablation,
+                    integrator=args.integrator)
     print(f"wrote {rep.out_dir / 'REPORT.md'}, {rep.out_dir / 'metrics.csv'} and {len(rep.figures)} figures")
     return 0
 

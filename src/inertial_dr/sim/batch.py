@@ -32,6 +32,7 @@ SHARED_FIELDS = {
     "gravity": lambda sc: sc.gravity,
     "log_every": lambda sc: sc.log_every,
     "base motion": lambda sc: sc.base.motion,
+    "base breakpoints (a ship's ramp, a bus's actuator switchings)": lambda sc: sc.base.breakpoints_s(),
     "law (one or none)": lambda sc: sc.law is None,
     "friction (on or off)": lambda sc: sc.friction is None,
 }

@@ -29,6 +29,7 @@ from inertial_dr.control.joint_servo import JointServo
 from inertial_dr.core.arrays import as_slice
 from inertial_dr.core.errors import ConfigurationError, SimulationDivergedError
 from inertial_dr.robots import Robot
+from inertial_dr.sim.integrators import ORDERS, SCHEMES
 from inertial_dr.sim.plant import Plant, plant_for, without_gravity
 from inertial_dr.sim.result import Log
 from inertial_dr.sim.scenario import Scenario
@@ -40,6 +41,9 @@ from inertial_dr.sim.testbed import DelayedSetpoint, TestbedEffects, quantise
 DIVERGENCE_MARGIN = 0.5
 #: The most memory a run's (or a batch's) log may take; longer runs must log less often.
 MAX_LOG_BYTES = 4 * 2**30
+#: One integration interval in this many is integrated again in half steps, for the run's
+#: estimate of its own integration error (step doubling).
+ERROR_CHECK_EVERY = 32
 _NO_EFFECTS = TestbedEffects()
 
 
@@ -142,6 +146,15 @@ class Run:
             raise ConfigurationError(f"{type(plant).__name__} advances {plant.max_members} run(s) at a time, "
                                      f"not a batch of {n}")
         self.plant = plant
+        stepper, layout = SCHEMES[sc.integrator]
+        self.per_event = layout == "event"
+        # steps end on ticks, so every stage (and every stage of a check's half steps) lies on the
+        # half-tick grid (Euler) or the quarter-tick grid (RK4's midpoints)
+        plant.time_grid_s = (0.25 if stepper == "rk4" else 0.5) * self.h
+        self.pending = 0  # ticks not yet integrated (event steps run when a task reads the state)
+        # event steps also end where a base's motion is not smooth (shared by the members)
+        self.breakpoints = np.array(sc.base.breakpoints_s() if self.per_event else (), dtype=float)
+        self.error = IntegrationError(n, ORDERS[stepper], model, robot.is_vector_space)
         self.on_log, self.bar = on_log, None
         self.aq, self.bq = as_slice(robot.arm_q), as_slice(robot.base_q)
         self.base_v = as_slice(robot.base_v)
@@ -208,20 +221,59 @@ class Run:
         start, stop : int
             The block's base ticks, [start, stop).
         """
-        t = np.arange(start, stop, self.scenario.schedule.servo_ticks) * self.h
+        sched = self.scenario.schedule
+        if self.per_event:  # the block's step ends (the sensor's and servos' ticks), their midpoints and quarters
+            ends = np.array([start + e.tick for e in sched.events(False) if start + e.tick < stop] + [stop])
+            ends = np.r_[self.tick + self.pending, ends]
+            a, b = ends[:-1], ends[1:]
+            self.plant.prepare(np.concatenate([ends] + [a + f * (b - a) for f in (0.25, 0.5, 0.75)]) * self.h)
+        t = np.arange(start, stop, sched.servo_ticks) * self.h
         sps = [self.members[i].scenario.base.setpoints(self.members[i].scenario.disturbance, t) for i in self.live]
         self.base_sp = None if sps[0] is None else np.stack(sps)
 
     def advance(self, ticks: int) -> None:
-        """Integrate the live members' stacks ``ticks`` base ticks, torques held.
+        """Integrate the live members' stacks ``ticks`` base ticks, torques held; with event steps,
+        when a task next reads the state (the law reads only the sensor's and encoders' samples).
 
         Parameters
         ----------
         ticks : int
         """
-        if ticks:
-            self.plant.advance(self.Q, self.V, self.TAU, self.tick * self.h, self.h, ticks)
-            self.tick += ticks
+        if self.per_event:
+            self.pending += ticks
+        elif ticks:
+            self._integrate(ticks)
+
+    def _sync(self) -> None:
+        """Integrate the ticks advanced but not yet integrated, in one step."""
+        if self.pending:
+            self._integrate(self.pending)
+            self.pending = 0
+
+    def _integrate(self, ticks: int) -> None:
+        """``ticks`` base ticks: that many steps of the tick, or one step (event steps; cut at
+        the base's breakpoints inside)."""
+        t0 = self.tick * self.h
+        if not self.per_event:
+            self._step(t0, self.h, ticks)
+        else:
+            t1 = (self.tick + ticks) * self.h
+            bps = self.breakpoints
+            inside = bps[(bps > t0 + 1e-12) & (bps < t1 - 1e-12)] if bps.size else bps
+            for a, b in zip([t0, *inside], [*inside, t1]):
+                self._step(a, b - a, 1)
+        self.tick += ticks
+
+    def _step(self, t0: float, h: float, count: int) -> None:
+        """``count`` steps of ``h`` from ``t0``; one interval in ``ERROR_CHECK_EVERY`` is checked
+        by step doubling."""
+        if self.error.due():
+            Q, V = self.Q.copy(), self.V.copy()
+            self.plant.advance(self.Q, self.V, self.TAU, t0, h, count)
+            self.plant.advance(Q, V, self.TAU, t0, 0.5 * h, 2 * count)
+            self.error.record(self.Q, Q)
+        else:
+            self.plant.advance(self.Q, self.V, self.TAU, t0, h, count)
 
     def sensor(self, n: int) -> None:
         """Forward kinematics per live member, the logged sample, and each member's sensor.
@@ -231,6 +283,7 @@ class Run:
         n : int
             Base tick.
         """
+        self._sync()
         model, data, f, T_true = self.model, self.data, self.f_tool, self.T_true[: self.live.size]
         T_meas, mount = self.T_meas, self.mount_pose
         if self.any_stale:
@@ -357,6 +410,7 @@ class Run:
         k : int
             Index of this servo tick within the block (into the base setpoints).
         """
+        self._sync()
         if self.quantised:
             self.Q_enc = quantise(self.Q, self.resolution)
             q_read = self.Q_enc
@@ -390,6 +444,7 @@ class Run:
         AllDiverged
             No member is left.
         """
+        self._sync()
         Q = self.Q
         ok = ((Q >= self.lo) & (Q <= self.hi)).all(axis=1)  # NaN fails both comparisons
         if force is not None:
@@ -413,6 +468,7 @@ class Run:
         if self.base_sp is not None:
             self.base_sp = self.base_sp[rows]
         self.joint_servo.keep(rows)
+        self.error.keep(rows)
         self._live = [self.members[i] for i in self.live]
         self._laws = [m.law for m in self._live]
         if hasattr(self.plant, "keep"):
@@ -431,8 +487,95 @@ class Run:
                 out.append(self.errors[i])
             else:
                 m.log.k = self.log.k
+                m.log.meta["integration"] = self.error.summary(i, self.scenario.integrator)
                 out.append(m.log.result())
         return out
+
+
+class IntegrationError:
+    """Each member's estimate of its own integration error, by step doubling: one interval in
+    ``ERROR_CHECK_EVERY`` is integrated again in half steps from the same state, and Richardson's
+    rule gives the interval's error, (y_h − y_h/2)·2ᵖ/(2ᵖ − 1) for a stepper of order p. The run's
+    estimate adds the intervals' errors (the checked ones' mean times the number of intervals):
+    a closed loop that damps its errors keeps a global error below this sum. An error is the
+    largest coordinate of the states' tangent difference (rad for a revolute joint, m for a
+    prismatic one: every coordinate, so a bus's attitude error that the loop carries into the arm
+    counts where it starts).
+
+    Parameters
+    ----------
+    n : int
+        Members.
+    order : int
+        The stepper's order p.
+    model : pinocchio.Model
+    vector_space : bool
+        The configuration is a plain vector (the difference is a subtraction).
+    """
+
+    def __init__(self, n: int, order: int, model: pin.Model, vector_space: bool):
+        self.gain = 2.0**order / (2.0**order - 1.0)
+        self.model, self.vector_space = model, vector_space
+        self.intervals = self.checked = 0
+        self.total = np.zeros(n)  # Σ of the checked intervals' errors, per member
+        self.worst = np.zeros(n)  # the largest checked interval's error
+        self._live = np.arange(n)
+
+    def due(self) -> bool:
+        """Count an interval; whether it is one to check (the first, then one in ``ERROR_CHECK_EVERY``).
+
+        Returns
+        -------
+        bool
+        """
+        self.intervals += 1
+        return self.intervals % ERROR_CHECK_EVERY == 1
+
+    def record(self, Q_step: np.ndarray, Q_half: np.ndarray) -> None:
+        """Record a checked interval's states: in steps of h and of h/2 (live rows).
+
+        Parameters
+        ----------
+        Q_step, Q_half : numpy.ndarray, shape (N_live, nq)
+        """
+        if self.vector_space:
+            diff = Q_step - Q_half
+        else:
+            diff = np.array([pin.difference(self.model, b, a) for a, b in zip(Q_step, Q_half)])
+        err = self.gain * np.abs(diff).max(axis=1)
+        self.checked += 1
+        self.total[self._live] += err
+        self.worst[self._live] = np.maximum(self.worst[self._live], err)
+
+    def keep(self, rows: np.ndarray) -> None:
+        """Follow the live members (rows of the stacks kept).
+
+        Parameters
+        ----------
+        rows : numpy.ndarray of int
+        """
+        self._live = self._live[rows]
+
+    def summary(self, i: int, scheme: str) -> dict:
+        """Member ``i``'s estimate, as a saved run records it.
+
+        Parameters
+        ----------
+        i : int
+        scheme : str
+            The scheme integrated.
+
+        Returns
+        -------
+        dict
+            ``scheme``, ``error_estimate_rad`` (the run's: rad, or m on a prismatic coordinate),
+            ``worst_interval_rad``,
+            ``intervals`` and ``checked``.
+        """
+        mean = self.total[i] / self.checked if self.checked else 0.0
+        return {"scheme": scheme, "error_estimate_rad": float(mean * self.intervals),
+                "worst_interval_rad": float(self.worst[i]), "intervals": self.intervals, "checked": self.checked,
+                "method": f"step doubling on 1 in {ERROR_CHECK_EVERY} intervals"}
 
 
 def diverged(robot: Robot, q: np.ndarray, t: float, log: Log, lo: np.ndarray, hi: np.ndarray) -> SimulationDivergedError:

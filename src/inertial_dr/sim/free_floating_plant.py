@@ -16,10 +16,9 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from inertial_dr.core.checks import check_choice
 from inertial_dr.robots import Robot
-from inertial_dr.sim.integrators import STEPPERS
-from inertial_dr.sim.plant import INTEGRATORS, Plant, without_gravity
+from inertial_dr.sim.integrators import STEPPERS, stepper_of
+from inertial_dr.sim.plant import Plant, without_gravity
 
 
 class FreeFloatingPlant(Plant):
@@ -43,7 +42,7 @@ class FreeFloatingPlant(Plant):
     """
 
     def __init__(self, robot: Robot, bases, integrator: str = "semi_implicit_euler"):
-        self.integrator = check_choice(integrator, INTEGRATORS, "integrator")
+        self.integrator = stepper_of(integrator)
         self.model = without_gravity(robot.model)
         self.data = self.model.createData()
         self.vector_space = robot.is_vector_space

@@ -1,5 +1,12 @@
 """The integrators every plant calls: semi-implicit Euler and classical RK4 on the configuration
-manifold, over a batch of states with the torques held.
+manifold, over a batch of states with the torques held, and the schemes a scenario chooses.
+
+A scheme is a stepper and a step layout ([`SCHEMES`][inertial_dr.sim.integrators.SCHEMES]):
+
+* ``"semi_implicit_euler"`` and ``"rk4"`` step once per base tick (the report's 0.3 ms);
+* ``"event_rk4"`` takes one RK4 step from each event of the schedule to the next: the torques
+  only change at servo ticks, and the sensor reads the state at its own instants, so the steps
+  end exactly where a task reads or changes the state, and no per-tick loop runs.
 
 A plant supplies its dynamics as [`Dynamics`][inertial_dr.sim.integrators.Dynamics]: the accelerations of a stack of states at a
 time, the manifold's ⊕, and a projection that puts prescribed coordinates (a ship's deck) on
@@ -15,7 +22,18 @@ from typing import Protocol
 
 import numpy as np
 
-INTEGRATORS = ("semi_implicit_euler", "rk4")
+from inertial_dr.core.checks import check_choice
+
+#: Each scheme's stepper and step layout: ``"tick"`` (``count`` steps of the base tick) or
+#: ``"event"`` (one step per interval between the schedule's events).
+SCHEMES = {"semi_implicit_euler": ("semi_implicit_euler", "tick"), "rk4": ("rk4", "tick"),
+           "event_rk4": ("rk4", "event")}
+#: The integration schemes a scenario may name.
+INTEGRATORS = tuple(SCHEMES)
+#: Every study's scheme unless told otherwise (its accuracy: docs/integration.md).
+DEFAULT_INTEGRATOR = "event_rk4"
+#: Each stepper's order of accuracy (for the step-doubling error estimate).
+ORDERS = {"semi_implicit_euler": 1, "rk4": 4}
 
 
 class Dynamics(Protocol):
@@ -51,6 +69,20 @@ class Dynamics(Protocol):
         -------
         numpy.ndarray
             A new array, shaped as ``Q``.
+        """
+
+    def chart_rate(self, Q: np.ndarray, U: np.ndarray, V: np.ndarray) -> np.ndarray:
+        """The rate of U that moves Q ⊕ U at velocity V: dexp⁻¹, ``J⁻¹ V`` with J the Jacobian
+        of Q ⊕ U in U (V itself on a vector space).
+
+        Parameters
+        ----------
+        Q : numpy.ndarray, shape (N, nq)
+        U, V : numpy.ndarray, shape (N, nv)
+
+        Returns
+        -------
+        numpy.ndarray, shape (N, nv)
         """
 
     def constrain(self, Q: np.ndarray, V: np.ndarray, t: float) -> None:
@@ -116,7 +148,11 @@ def semi_implicit_euler(dyn: Dynamics, Q: np.ndarray, V: np.ndarray, TAU: np.nda
 
 def rk4(dyn: Dynamics, Q: np.ndarray, V: np.ndarray, TAU: np.ndarray, t0: float, h: float, count: int,
         vector_space: bool) -> None:
-    """``count`` classical RK4 steps on the manifold (stages ⊕ from the step's start).
+    """``count`` classical RK4 steps on the manifold: Munthe-Kaas's form (RKMK4), the stages in
+    the chart Q ⊕ U at the step's start, the rates of U mapped by dexp⁻¹
+    ([`chart_rate`][inertial_dr.sim.integrators.Dynamics.chart_rate]). Without that map a
+    Lie group's RK4 is of order 2 (measured on the free-floating bus: halving the step quartered
+    the error); on a vector space the chart is the identity and this is classical RK4.
 
     Parameters
     ----------
@@ -137,24 +173,40 @@ def rk4(dyn: Dynamics, Q: np.ndarray, V: np.ndarray, TAU: np.ndarray, t0: float,
         The configuration is a plain vector.
     """
     accel, integrate = dyn.acceleration, dyn.integrate
+    if vector_space and not dyn.constrained:  # the common case, kept lean (Nyström's form of the same stages)
+        hh, h6 = 0.5 * h, h / 6.0
+        for i in range(count):
+            t = t0 + i * h
+            a1 = accel(Q, V, TAU, t).copy()
+            a2 = accel(Q + hh * V, V + hh * a1, TAU, t + hh).copy()
+            a3 = accel(Q + hh * (V + hh * a1), V + hh * a2, TAU, t + hh).copy()
+            a4 = accel(Q + h * (V + hh * a2), V + h * a3, TAU, t + h)
+            Q += h * (V + h6 * (a1 + a2 + a3))
+            V += h6 * (a1 + 2.0 * (a2 + a3) + a4)
+        return
     constrain = dyn.constrain if dyn.constrained else _unconstrained
+    rate = (lambda Q, U, V: V) if vector_space else dyn.chart_rate
     for i in range(count):
         t = t0 + i * h
         constrain(Q, V, t)
         a1 = accel(Q, V, TAU, t).copy()
+        u1 = V.copy()  # the chart's rate at U = 0 is V
         v2 = V + 0.5 * h * a1
-        q2 = integrate(Q, 0.5 * h * V)
+        q2 = integrate(Q, 0.5 * h * u1)
         constrain(q2, v2, t + 0.5 * h)
         a2 = accel(q2, v2, TAU, t + 0.5 * h).copy()
+        u2 = rate(Q, 0.5 * h * u1, v2)
         v3 = V + 0.5 * h * a2
-        q3 = integrate(Q, 0.5 * h * v2)
+        q3 = integrate(Q, 0.5 * h * u2)
         constrain(q3, v3, t + 0.5 * h)
         a3 = accel(q3, v3, TAU, t + 0.5 * h).copy()
+        u3 = rate(Q, 0.5 * h * u2, v3)
         v4 = V + h * a3
-        q4 = integrate(Q, h * v3)
+        q4 = integrate(Q, h * u3)
         constrain(q4, v4, t + h)
         a4 = accel(q4, v4, TAU, t + h).copy()
-        Q[:] = integrate(Q, h / 6.0 * (V + 2 * v2 + 2 * v3 + v4))
+        u4 = rate(Q, h * u3, v4)
+        Q[:] = integrate(Q, h / 6.0 * (u1 + 2 * u2 + 2 * u3 + u4))
         V += h / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
     if count:
         constrain(Q, V, t0 + count * h)
@@ -165,3 +217,24 @@ def _unconstrained(Q, V, t) -> None:
 
 
 STEPPERS = {"semi_implicit_euler": semi_implicit_euler, "rk4": rk4}
+
+
+def stepper_of(scheme: str) -> str:
+    """The stepper a scheme (or a stepper's own name) integrates with.
+
+    Parameters
+    ----------
+    scheme : str
+        One of `INTEGRATORS`.
+
+    Returns
+    -------
+    str
+        A key of `STEPPERS`.
+
+    Raises
+    ------
+    ConfigurationError
+        An unknown scheme.
+    """
+    return SCHEMES[check_choice(scheme, INTEGRATORS, "integrator")][0]

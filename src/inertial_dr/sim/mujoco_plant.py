@@ -40,11 +40,11 @@ import numpy as np
 import pinocchio as pin
 
 from inertial_dr.core.arrays import as_slice
-from inertial_dr.core.checks import check_bool, check_choice
+from inertial_dr.core.checks import check_bool
 from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.robots import Robot
-from inertial_dr.sim.integrators import STEPPERS
-from inertial_dr.sim.plant import INTEGRATORS, PeerPlant
+from inertial_dr.sim.integrators import STEPPERS, stepper_of
+from inertial_dr.sim.plant import PeerPlant
 from inertial_dr.sim.prescribed_plant import _Trajectory  # the same samples of the base's trajectory
 
 #: Mass (kg) given to a massless body that carries inertia (MuJoCo needs both positive).
@@ -357,7 +357,7 @@ class MujocoPeer(PeerPlant):
 
     def __init__(self, robot: Robot, integrator: str = "semi_implicit_euler", gravity: bool = True,
                  wrench_on: str | None = None):
-        self.integrator = check_choice(integrator, INTEGRATORS, "integrator")
+        self.integrator = stepper_of(integrator)
         gravity = check_bool(gravity, "gravity")
         mujoco = self._mujoco = _import_mujoco()
         self._bad_qacc = int(mujoco.mjtWarning.mjWARN_BADQACC)
@@ -652,7 +652,7 @@ class MujocoPrescribedPlant(MujocoPeer):
         Q, V = q.reshape(1, -1), v.reshape(1, -1)
         if Q.base is None or V.base is None:  # not views: write back after
             Q, V = Q.copy(), V.copy()
-        self._trajectory.on_grid(h if self.integrator == "semi_implicit_euler" else 0.5 * h)
+        self._trajectory.on_grid(self.time_grid_s or (h if self.integrator == "semi_implicit_euler" else 0.5 * h))
         STEPPERS[self.integrator](self, Q, V, np.reshape(tau, (1, -1)), self.clock_s, h, count, self.vector_space)
         q[:], v[:] = Q[0], V[0]
         self.clock_s += count * h

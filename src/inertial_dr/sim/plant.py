@@ -10,16 +10,17 @@ joint friction ([`inertial_dr.sim.friction`][inertial_dr.sim.friction]) to the r
 
 from __future__ import annotations
 
+import math
 from abc import ABC
 
 import numpy as np
 import pinocchio as pin
 
 from inertial_dr.core.arrays import as_slice
-from inertial_dr.core.checks import check_choice, check_int
+from inertial_dr.core.checks import check_int
 from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.robots import Robot
-from inertial_dr.sim.integrators import INTEGRATORS, STEPPERS
+from inertial_dr.sim.integrators import INTEGRATORS, STEPPERS, stepper_of
 
 
 
@@ -61,9 +62,13 @@ class Plant(ABC):
         Some coordinates are prescribed ([`constrain`][inertial_dr.sim.plant.Plant.constrain] puts them on their values).
     clock_s : float
         The time of the state [`step`][inertial_dr.sim.plant.Plant.step] advances, s (from 0 at the plant's making).
+    time_grid_s : float or None
+        The grid the run's steps and stages fall on, s (set by the run; None: the steps' own), for
+        plants that tabulate time-dependent inputs (a prescribed base's trajectory).
     """
 
     clock_s: float = 0.0
+    time_grid_s: float | None = None
     constrained: bool = False
     model: pin.Model
     integrator: str = "semi_implicit_euler"
@@ -117,6 +122,25 @@ class Plant(ABC):
             return Q + dQ
         return np.array([pin.integrate(self.model, q, dq) for q, dq in zip(Q, dQ)]).reshape(Q.shape)
 
+    def chart_rate(self, Q: np.ndarray, U: np.ndarray, V: np.ndarray) -> np.ndarray:
+        """dexp⁻¹ per member: the rate of U that moves Q ⊕ U at velocity V (Pinocchio's
+        ``dIntegrate`` in U, solved), V itself on a vector space.
+
+        Parameters
+        ----------
+        Q : numpy.ndarray, shape (N, nq)
+        U, V : numpy.ndarray, shape (N, nv)
+
+        Returns
+        -------
+        numpy.ndarray, shape (N, nv)
+        """
+        if self.vector_space:
+            return V.copy()
+        if Q.ndim == 1:
+            return np.linalg.solve(pin.dIntegrate(self.model, Q, U, pin.ARG1), V)
+        return np.array([np.linalg.solve(pin.dIntegrate(self.model, q, u, pin.ARG1), v) for q, u, v in zip(Q, U, V)])
+
     def advance(self, Q: np.ndarray, V: np.ndarray, TAU: np.ndarray, t0: float, h: float, count: int) -> None:
         """Advance the stacks in place by ``count`` steps of ``h`` s from time ``t0``, τ held.
 
@@ -136,6 +160,16 @@ class Plant(ABC):
             Number of steps (≥ 0).
         """
         STEPPERS[self.integrator](self, Q, V, TAU, t0, h, count, self.vector_space)
+
+    def prepare(self, times: np.ndarray) -> None:
+        """The instants the next steps will evaluate (step ends and midpoints), for plants that
+        tabulate time-dependent inputs; nothing here.
+
+        Parameters
+        ----------
+        times : numpy.ndarray
+            s, on ``time_grid_s``.
+        """
 
     def keep(self, rows: np.ndarray) -> None:
         """Keep only the members ``rows`` (a batch whose other members stopped); plants with
@@ -223,7 +257,7 @@ class RigidBodyPlant(Plant):
 
     def __init__(self, robot: Robot, integrator: str = "semi_implicit_euler", gravity: bool = True,
                  threads: int = 1):
-        self.integrator = check_choice(integrator, INTEGRATORS, "integrator")
+        self.integrator = stepper_of(integrator)
         model = robot.model if gravity else without_gravity(robot.model)
         self.model = model
         self.data = model.createData()
@@ -300,6 +334,15 @@ class RigidBodyPlant(Plant):
         return self._a
 
 
+#: The friction rule of RK4 steps (see [`FrictionPlant.advance`][inertial_dr.sim.plant.FrictionPlant.advance]):
+#: a friction joint slower than this many v_s ...
+FRICTION_BAND = 3.0
+#: ... takes its step in sub-steps of at most this, s (four of the report's ticks: the
+#: smoothed Coulomb term's stiffness near v = 0, C/v_s, needs it; 8.8e-9 rad on the cart's
+#: 1 s sine with the testbed's friction against 1.4e-4 for Euler).
+FRICTION_SUBSTEP_S = 1.2e-3
+
+
 class FrictionPlant(RigidBodyPlant):
     """[`RigidBodyPlant`][inertial_dr.sim.plant.RigidBodyPlant] with joint friction on some joints: the ABA sees τ + τ_f(v).
 
@@ -339,6 +382,54 @@ class FrictionPlant(RigidBodyPlant):
         self.friction = frictions[0]
         self._cols = as_slice(self.joints)  # a slice where the joints are consecutive (the arm's)
         self._tau = np.zeros((0, robot.nv))
+
+    def advance(self, Q, V, TAU, t0, h, count):
+        """As [`RigidBodyPlant.advance`][inertial_dr.sim.plant.RigidBodyPlant.advance], with the
+        non-smooth rule for RK4: a member with a friction joint slower than
+        ``FRICTION_BAND`` × its v_s at a step's start (where the smoothed Coulomb term turns, and
+        the velocity may reverse within the step) takes that step in sub-steps of at most
+        ``FRICTION_SUBSTEP_S``. Each member's steps depend on its own state only, so a batch's
+        members still equal their single runs.
+
+        Parameters
+        ----------
+        Q : numpy.ndarray, shape (N, nq)
+            Configurations, updated in place.
+        V : numpy.ndarray, shape (N, nv)
+            Velocities, updated in place.
+        TAU : numpy.ndarray, shape (N, nv)
+            Joint torques/forces (N·m, N), held.
+        t0 : float
+            Time at the start, s.
+        h : float
+            Step, s.
+        count : int
+            Number of steps.
+        """
+        if self.integrator != "rk4" or h <= FRICTION_SUBSTEP_S:
+            super().advance(Q, V, TAU, t0, h, count)
+        elif count > 1:  # the rule looks at each step's start
+            for i in range(count):
+                self.advance(Q, V, TAU, t0 + i * h, h, 1)
+        else:
+            self._substep_near_zero_speed(Q, V, TAU, t0, h)
+
+    def _substep_near_zero_speed(self, Q, V, TAU, t0, h):
+        """One step of ``h``, in sub-steps for the members near zero speed (the rule above)."""
+        band = np.array([FRICTION_BAND * f.smoothing_rad_s for f in self.frictions])[: V.shape[0], None]
+        near = (np.abs(V[:, self._cols]) < band).any(axis=1)
+        m = math.ceil(h / FRICTION_SUBSTEP_S - 1e-9)
+        if not near.any() or near.all():
+            RigidBodyPlant.advance(self, Q, V, TAU, t0, h / m if near.all() else h, m if near.all() else 1)
+            return
+        frictions = self.frictions
+        for rows, sub, n in ((np.flatnonzero(near), h / m, m), (np.flatnonzero(~near), h, 1)):
+            Qr, Vr = Q[rows], V[rows]
+            if len(frictions) > 1:
+                self.frictions = [frictions[i] for i in rows]
+            RigidBodyPlant.advance(self, Qr, Vr, np.ascontiguousarray(TAU[rows]), t0, sub, n)
+            Q[rows], V[rows] = Qr, Vr
+        self.frictions = frictions
 
     def keep(self, rows):
         """As [`Plant.keep`][inertial_dr.sim.plant.Plant.keep]: each member's own friction.

@@ -21,9 +21,9 @@ import numpy as np
 import pinocchio as pin
 
 from inertial_dr.core.arrays import as_slice
-from inertial_dr.core.checks import check_choice
 from inertial_dr.robots import Robot
-from inertial_dr.sim.plant import INTEGRATORS, Plant, without_gravity
+from inertial_dr.sim.integrators import stepper_of
+from inertial_dr.sim.plant import Plant, without_gravity
 
 #: Samples of base trajectory evaluated at once.
 CHUNK_TICKS = 4096
@@ -51,7 +51,7 @@ class PrescribedBasePlant(Plant):
     constrained = True
 
     def __init__(self, robot: Robot, bases, integrator: str = "semi_implicit_euler", gravity: bool = True):
-        self.integrator = check_choice(integrator, INTEGRATORS, "integrator")
+        self.integrator = stepper_of(integrator)
         self.model = robot.model if gravity else without_gravity(robot.model)
         self.data = self.model.createData()
         self.bases = list(bases) if isinstance(bases, (list, tuple)) else [bases]
@@ -150,10 +150,21 @@ class PrescribedBasePlant(Plant):
         count : int
             Number of steps.
         """
-        dt = h if self.integrator == "semi_implicit_euler" else 0.5 * h
+        dt = self.time_grid_s or (h if self.integrator == "semi_implicit_euler" else 0.5 * h)
         for chunk in self._chunks:
             chunk.on_grid(dt)
         super().advance(Q, V, TAU, t0, h, count)
+
+    def prepare(self, times: np.ndarray) -> None:
+        """Sample each member's trajectory at the instants the next steps will evaluate, at once.
+
+        Parameters
+        ----------
+        times : numpy.ndarray
+            s, on ``time_grid_s``.
+        """
+        for chunk in self._chunks:
+            chunk.prepare(times, self.time_grid_s)
 
     def keep(self, rows: np.ndarray) -> None:
         """Keep only the members ``rows`` (a batch whose other members stopped).
@@ -168,31 +179,52 @@ class PrescribedBasePlant(Plant):
 
 
 class _Trajectory:
-    """A base's trajectory sampled ``CHUNK_TICKS`` times at once on the grid the integrator steps
-    on (``dt``: the step, or half of it for RK4's midpoints), so each sample is computed once."""
+    """A base's trajectory sampled many instants at once, so each sample is computed once: on
+    the grid the integrator steps on, ``CHUNK_TICKS`` samples at a time (``dt``: the step, or
+    half of it for RK4's midpoints), or at the instants a run's next steps will evaluate
+    ([`prepare`][inertial_dr.sim.prescribed_plant._Trajectory.prepare]). An instant neither covers
+    (an error check's half steps) is sampled on its own."""
 
     def __init__(self, base):
         self.base = base
         self.dt = None
-        self._t0, self._chunk = 0.0, None
+        self._first, self._chunk = 0, None  # the chunk's first grid index, and its samples
+        self._index = None  # prepared: grid index → row of the samples
+
+    def prepare(self, times: np.ndarray, dt: float) -> None:
+        """Sample the instants ``times`` (on a grid of ``dt``) at once, for the steps to come.
+
+        Parameters
+        ----------
+        times : numpy.ndarray
+            s.
+        dt : float
+            The grid they lie on, s.
+        """
+        index = np.unique(np.round(np.asarray(times) / dt).astype(np.int64))
+        self.dt, self._chunk = dt, self.base.trajectory(index * dt)
+        self._index = {int(i): j for j, i in enumerate(index)}
 
     def at(self, t: float):
         """(q_b, v_b, a_b) at ``t``."""
-        if self._chunk is not None:
-            k = (t - self._t0) / self.dt
-            i = int(round(k))
-            if 0 <= i < CHUNK_TICKS and abs(k - i) < 1e-6:
-                q, v, a = self._chunk
-                return q[i], v[i], a[i]
-        if self.dt is None:  # not on a stepping grid: one sample
-            q, v, a = self.base.trajectory(np.array([t]))
-            return q[0], v[0], a[0]
-        self._t0 = t
-        self._chunk = self.base.trajectory(t + np.arange(CHUNK_TICKS) * self.dt)
-        q, v, a = self._chunk
+        if self.dt is not None:
+            k = t / self.dt
+            i = round(k)
+            if abs(k - i) < 1e-6:  # on the grid
+                if self._index is not None:
+                    j = self._index.get(i)
+                else:
+                    j = i - self._first
+                    if self._chunk is None or not 0 <= j < CHUNK_TICKS:
+                        self._first, j = i, 0
+                        self._chunk = self.base.trajectory((i + np.arange(CHUNK_TICKS)) * self.dt)
+                if j is not None:
+                    q, v, a = self._chunk
+                    return q[j], v[j], a[j]
+        q, v, a = self.base.trajectory(np.array([t]))
         return q[0], v[0], a[0]
 
     def on_grid(self, dt: float) -> None:
-        """Sample every ``dt`` s from now on."""
-        if dt != self.dt:
+        """Sample every ``dt`` s from now on (unless prepared)."""
+        if dt != self.dt and self._index is None:
             self.dt, self._chunk = dt, None

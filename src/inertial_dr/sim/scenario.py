@@ -20,7 +20,7 @@ from inertial_dr.core.checks import check_bool, check_choice, check_int, check_n
 from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.robots import Robot
 from inertial_dr.sim.friction import JointFriction
-from inertial_dr.sim.integrators import INTEGRATORS
+from inertial_dr.sim.integrators import DEFAULT_INTEGRATOR, INTEGRATORS
 from inertial_dr.sim.reference import ToolPath
 from inertial_dr.sim.schedule import Schedule
 from inertial_dr.sim.sensor import SensorModel
@@ -62,7 +62,10 @@ class Scenario:
     sensor : SensorModel
         End-point sensor noise and delay (at most ``duration_s``).
     integrator : str
-        ``"semi_implicit_euler"`` or ``"rk4"``.
+        The integration scheme ([`SCHEMES`][inertial_dr.sim.integrators.SCHEMES]): ``"event_rk4"``
+        (default: one RK4 step from each event to the next), ``"semi_implicit_euler"`` or
+        ``"rk4"`` (a step per base tick; Euler is the report's own and pins the regression file
+        ``tests/data/reproduce_ideal_metrics.csv``).
     gravity, torque_limits : bool
         Plant with gravity; servo torques clipped to the effort limits.
     reference : ToolPath, optional
@@ -91,7 +94,7 @@ class Scenario:
     velocity_estimator: VelocityEstimator | None = None
     schedule: Schedule = field(default_factory=Schedule)
     sensor: SensorModel = field(default_factory=SensorModel)
-    integrator: str = "semi_implicit_euler"
+    integrator: str = DEFAULT_INTEGRATOR
     gravity: bool = True
     torque_limits: bool = True
     reference: ToolPath | None = None

@@ -30,6 +30,7 @@ from inertial_dr.viz.plots import chapter5 as P
 from inertial_dr.viz.plots import save_figure
 from inertial_dr.viz.plots.chapter2 import norm_sweep_figure
 from inertial_dr.sim import simulate
+from inertial_dr.sim.integrators import DEFAULT_INTEGRATOR
 
 COLUMNS = ("table", "case", "axis", "quantity", "condition", "value", "unit")
 REPORT_STABILITY_LIMIT_DEG = 60.0
@@ -151,14 +152,16 @@ def _probe_step(robot: Robot, amplitude_deg: float):
 PLANTS = ("testbed", "ideal")
 
 
-def _runner(plant: str, robot: Robot, config=None):
-    """``run(case, with_rejection) -> SimResult`` on the ideal plant or a testbed configuration."""
+def _runner(plant: str, robot: Robot, config=None, fields: dict | None = None):
+    """``run(case, with_rejection) -> SimResult`` on the ideal plant or a testbed configuration,
+    with the scenario ``fields`` (integrator, schedule) given."""
+    fields = fields or {}
     if plant == "ideal":
-        return lambda case, with_rejection: simulate(X.scenario(case, with_rejection), robot)
+        return lambda case, with_rejection: simulate(X.scenario(case, with_rejection, **fields), robot)
     from inertial_dr.studies.cirsse130 import testbed as T
 
     tb_robot = T.testbed_robot(config, robot)
-    return lambda case, with_rejection: T.run_case(case, with_rejection, config, tb_robot)
+    return lambda case, with_rejection: T.run_case(case, with_rejection, config, tb_robot, **fields)
 
 
 def _run_cases(run, runs, bar, label: str = "") -> dict:
@@ -176,14 +179,17 @@ def _metrics(all_cases, names, results, reading: str = "chosen") -> list[dict]:
 
 def reproduce(out_dir: str | Path, robot: Robot | None = None, cases: list[str] | None = None,
               progress: bool = True, probe_limit: bool = True, singularities: bool = True,
-              timings: bool = True, extra_sections=(), plant: str = "ideal", ablation: bool = True) -> Reproduction:
+              timings: bool = True, extra_sections=(), plant: str = "ideal", ablation: bool = True,
+              integrator: str = DEFAULT_INTEGRATOR, schedule=None) -> Reproduction:
     """Run the experiments and write everything into ``out_dir``. ``cases`` limits the run to some
     Chapter 5 cases (default: all); ``extra_sections`` are callables ``(out_dir) -> markdown``.
 
     ``plant="testbed"`` runs the cases on the calibrated testbed configuration
     ([`testbed`][inertial_dr.studies.cirsse130.testbed]; metrics.csv holds its rows), and also on the
     ideal plant for REPORT.md's third column, under the metrics' other reading, and, with
-    ``ablation``, once per effect switched off."""
+    ``ablation``, once per effect switched off. ``integrator`` is every run's scheme
+    ([`INTEGRATORS`][inertial_dr.sim.integrators.INTEGRATORS]) and ``schedule`` its base tick and
+    rates (default the report's)."""
     from inertial_dr.core.checks import check_choice
 
     check_choice(plant, PLANTS, "plant")
@@ -209,13 +215,14 @@ def reproduce(out_dir: str | Path, robot: Robot | None = None, cases: list[str] 
         effects = config.effects if ablation else ()
     n_runs = len(runs) * (1 + (plant == "testbed") + len(effects))
     bar = _bar(n_runs + n_probe + (3 if singularities else 0), progress)
-    results = _run_cases(_runner(plant, robot, config), runs, bar)
+    fields = {"integrator": integrator} | ({} if schedule is None else {"schedule": schedule})
+    results = _run_cases(_runner(plant, robot, config, fields), runs, bar)
     rep.rows += _metrics(all_cases, names, results)
     if plant == "testbed":
         rep.other_reading_rows = _metrics(all_cases, names, results, "other")
-        rep.ideal_rows = _metrics(all_cases, names, _run_cases(_runner("ideal", robot), runs, bar, "ideal: "))
+        rep.ideal_rows = _metrics(all_cases, names, _run_cases(_runner("ideal", robot, fields=fields), runs, bar, "ideal: "))
         for effect in effects:
-            off = _run_cases(_runner(plant, robot, config.without(effect)), runs, bar, f"no {effect}: ")
+            off = _run_cases(_runner(plant, robot, config.without(effect), fields), runs, bar, f"no {effect}: ")
             rep.ablation[effect] = _metrics(all_cases, names, off)
     _case_figures(all_cases, results, names, fig_dir, rep)
 

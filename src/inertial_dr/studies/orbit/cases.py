@@ -35,6 +35,7 @@ from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.kinematics.generalized_jacobian import centroidal_momentum, generalized_jacobian, zero_momentum_base_map
 from inertial_dr.robots import Robot
 from inertial_dr.robots.spacecraft import SPACECRAFT_JOINT, bus_body
+from inertial_dr.sim.integrators import DEFAULT_INTEGRATOR
 from inertial_dr.sim.result import SimResult
 from inertial_dr.sim.scenario import Scenario
 from inertial_dr.sim.reference import ToolPath
@@ -68,7 +69,7 @@ def _actuators(robot: Robot, case: str, duration_s: float, strength: float) -> t
 
 
 def orbit_scenario(robot: Robot, case: str, law, duration_s: float, law_jacobian: str = "generalized",
-                   integrator: str = "semi_implicit_euler", theta0=None, strength: float = 1.0,
+                   integrator: str = DEFAULT_INTEGRATOR, theta0=None, strength: float = 1.0,
                    servo_inertia: str = "diagonal") -> Scenario:
     """One orbit case on ``robot``.
 
@@ -84,7 +85,8 @@ def orbit_scenario(robot: Robot, case: str, law, duration_s: float, law_jacobian
         s, at least ``CASES[case]``.
     law_jacobian : {"generalized", "fixed"}
         The Jacobian the law inverts.
-    integrator : {"semi_implicit_euler", "rk4"}
+    integrator : str
+        One of [`INTEGRATORS`][inertial_dr.sim.integrators.INTEGRATORS].
     theta0 : array_like, optional
         The arm's start (default its nominal pose).
     strength : float

@@ -21,7 +21,7 @@ from inertial_dr.robots import Robot, load_robot
 from inertial_dr.robots.spacecraft import BODIES, SpacecraftBody, bus_inertia, check_bus_mass, with_inertia
 from inertial_dr.sim.free_floating_plant import FreeFloatingPlant
 from inertial_dr.sim.loop import simulate
-from inertial_dr.sim.plant import INTEGRATORS
+from inertial_dr.sim.integrators import DEFAULT_INTEGRATOR, INTEGRATORS
 from inertial_dr.studies.orbit.cases import (CASES, base_attitude_change, kinematic_loop_eigenvalues, orbit_scenario,
                                              run_measures)
 from inertial_dr.studies.orbit.planar import (PlanarFreeFloater, planar_configuration, planar_dynamic_singularity,
@@ -153,7 +153,7 @@ def _run(robot, scenario):
 
 
 def space_study(robot_name: str, law_name: str, case: str, duration_s: float, out: str | Path, *,
-                bus: str = "microsat", bus_mass_kg: float | None = None, integrator: str = "rk4",
+                bus: str = "microsat", bus_mass_kg: float | None = None, integrator: str = DEFAULT_INTEGRATOR,
                 kc: float | None = None, sigma_min: float | None = None, strength: float = 1.0,
                 servo_inertia: str = "diagonal", save: str | Path | None = None, quick: bool = False,
                 progress=None) -> dict:
@@ -175,8 +175,8 @@ def space_study(robot_name: str, law_name: str, case: str, duration_s: float, ou
         The bus ([`BODIES`][inertial_dr.robots.spacecraft.BODIES]).
     bus_mass_kg : float, optional
         Another bus mass ([`space_robot`][inertial_dr.studies.orbit.report.space_robot]).
-    integrator : {"rk4", "semi_implicit_euler"}
-        The runs' integrator.
+    integrator : str
+        The runs' scheme ([`INTEGRATORS`][inertial_dr.sim.integrators.INTEGRATORS]).
     kc, sigma_min : float, optional
         The law's gain and threshold (defaults: the law's).
     strength : float

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from inertial_dr.core.checks import check_bool, check_choice, check_int, check_number
+from inertial_dr.core.deprecation import renamed_fields
 from inertial_dr.core.errors import ConfigurationError
 
 #: A RandomSteps drawing more samples than this (duration / sample period) is refused.
@@ -129,9 +130,10 @@ class Zero(Disturbance):
         return np.zeros((t.shape[0], 3))
 
 
+@renamed_fields(t0_s="start_s")
 @dataclass(frozen=True, eq=False)
 class Step(Disturbance):
-    """``amplitude`` (m or rad) on ``joint`` from time ``t0_s`` on.
+    """``amplitude`` (m or rad) on ``joint`` from time ``start_s`` on.
 
     Parameters
     ----------
@@ -139,8 +141,8 @@ class Step(Disturbance):
         Platform joint: ``"track"``, ``"pan"``, ``"tilt"``, ``"joint_1"``..``"joint_3"`` or 0..2.
     amplitude : float
         Step height (m for the track, rad for pan and tilt).
-    t0_s : float, optional
-        Step time (s; default 0.5).
+    start_s : float, optional
+        Step time (s; default 0.5; ``t0_s``, its old name, is deprecated).
 
     Raises
     ------
@@ -150,20 +152,21 @@ class Step(Disturbance):
 
     joint: str | int
     amplitude: float
-    t0_s: float = 0.5
+    start_s: float = 0.5
 
     def __post_init__(self):
         platform_index(self.joint)
         _finite(self.amplitude, "amplitude")
-        _finite(self.t0_s, "t0_s")
+        _finite(self.start_s, "start_s")
 
     def _offsets(self, t):
-        return _single_axis(self.joint, np.where(t >= self.t0_s, self.amplitude, 0.0))
+        return _single_axis(self.joint, np.where(t >= self.start_s, self.amplitude, 0.0))
 
 
+@renamed_fields(t0_s="start_s")
 @dataclass(frozen=True, eq=False)
 class Sine(Disturbance):
-    """``amplitude · sin(2π (t − t0)/period + phase)`` on ``joint``, zero before ``t0_s``.
+    """``amplitude · sin(2π (t − start_s)/period + phase)`` on ``joint``, zero before ``start_s``.
 
     Parameters
     ----------
@@ -174,9 +177,9 @@ class Sine(Disturbance):
     period_s : float
         Period (s, > 0).
     phase_rad : float, optional
-        Phase at ``t0_s`` (rad; default 0).
-    t0_s : float, optional
-        Start time (s; default 0).
+        Phase at ``start_s`` (rad; default 0).
+    start_s : float, optional
+        Start time (s; default 0; ``t0_s``, its old name, is deprecated).
 
     Raises
     ------
@@ -188,7 +191,7 @@ class Sine(Disturbance):
     amplitude: float
     period_s: float
     phase_rad: float = 0.0
-    t0_s: float = 0.0
+    start_s: float = 0.0
 
     def __post_init__(self):
         platform_index(self.joint)
@@ -197,10 +200,11 @@ class Sine(Disturbance):
         _finite(self.phase_rad, "phase_rad")
 
     def _offsets(self, t):
-        s = self.amplitude * np.sin(2 * np.pi * (t - self.t0_s) / self.period_s + self.phase_rad)
-        return _single_axis(self.joint, np.where(t >= self.t0_s, s, 0.0))
+        s = self.amplitude * np.sin(2 * np.pi * (t - self.start_s) / self.period_s + self.phase_rad)
+        return _single_axis(self.joint, np.where(t >= self.start_s, s, 0.0))
 
 
+@renamed_fields(t0_s="start_s")
 @dataclass(frozen=True, eq=False)
 class RandomSteps(Disturbance):
     """Seeded random disturbance sampled every ``sample_period_s`` and held in between.
@@ -226,8 +230,8 @@ class RandomSteps(Disturbance):
         Seed of ``numpy.random.default_rng`` (default 0).
     accumulate : bool, optional
         Samples are increments (a random walk; default) or positions.
-    t0_s : float, optional
-        Start time (s; default 0).
+    start_s : float, optional
+        Start time (s; default 0; ``t0_s``, its old name, is deprecated).
 
     Raises
     ------
@@ -243,7 +247,7 @@ class RandomSteps(Disturbance):
     duration_s: float
     seed: int = 0
     accumulate: bool = True
-    t0_s: float = 0.0
+    start_s: float = 0.0
     _values: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self):
@@ -254,7 +258,7 @@ class RandomSteps(Disturbance):
         _positive(self.duration_s, "duration_s")
         check_int(self.seed, "seed", minimum=0)
         check_bool(self.accumulate, "accumulate")
-        _finite(self.t0_s, "t0_s")
+        _finite(self.start_s, "start_s")
         draws = self.duration_s / self.sample_period_s  # inf when the ratio overflows
         if not draws < MAX_RANDOM_SAMPLES:
             raise ConfigurationError(
@@ -270,9 +274,9 @@ class RandomSteps(Disturbance):
         object.__setattr__(self, "_values", values)
 
     def _offsets(self, t):
-        k = np.floor((t - self.t0_s) / self.sample_period_s).astype(int)
+        k = np.floor((t - self.start_s) / self.sample_period_s).astype(int)
         k = np.clip(k, 0, self._values.size - 1)
-        return _single_axis(self.joint, np.where(t >= self.t0_s, self._values[k], 0.0))
+        return _single_axis(self.joint, np.where(t >= self.start_s, self._values[k], 0.0))
 
 
 @dataclass(frozen=True, eq=False)

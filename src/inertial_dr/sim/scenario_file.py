@@ -154,10 +154,12 @@ def part_from_dict(data: dict, where: str = "part", depth: int = 0):
         raise ConfigurationError(f"{where}: unknown kind {kind!r}; kinds: {', '.join(KINDS)}")
     cls = KINDS[kind]
     hints = _field_types(cls)
-    unknown = set(data) - set(hints) - {"kind"}
+    unknown = set(data) - set(hints) - set(getattr(cls, "renamed_fields", {})) - {"kind"}
     if unknown:
         raise ConfigurationError(f"{where}: {kind} has no field(s) {sorted(map(str, unknown))}; "
                                  f"fields: {sorted(hints)}")
+    # an old key is read as its new one (the constructor warns)
+    hints = {**hints, **{old: hints[new] for old, new in getattr(cls, "renamed_fields", {}).items()}}
     fields = {k: _typed(v, hints[k], f"{where}.{k}", depth) for k, v in data.items() if k != "kind"}
     try:
         return cls(**fields)
@@ -317,6 +319,8 @@ def scenario_to_dict(scenario: Scenario, strict: bool = True) -> dict:
     """
     out = {}
     for f in dataclasses.fields(Scenario):
+        if not f.init:
+            continue
         value = getattr(scenario, f.name)
         if f.name == "law" and value is None:
             out["law"] = "none"
@@ -365,7 +369,7 @@ def scenario_from_dict(data: dict) -> Scenario:
     """
     if not isinstance(data, dict):
         raise ConfigurationError(f"a scenario must be a table, got {type(data).__name__}")
-    names = {f.name for f in dataclasses.fields(Scenario)}
+    names = {f.name for f in dataclasses.fields(Scenario) if f.init}
     unknown = set(data) - names
     if unknown:
         raise ConfigurationError(f"a scenario has no field(s) {sorted(unknown)}; fields: {sorted(names)}")
@@ -376,13 +380,15 @@ def scenario_from_dict(data: dict) -> Scenario:
     for k, v in data.items():
         if k == "law" and v == "none":
             fields[k] = None
+        elif k == "law" and v == "auto":  # the law the robot takes
+            fields[k] = v
         elif k == "law" and not isinstance(v, dict):
-            raise ConfigurationError(f"law: expected a KinematicLaw table or \"none\", got {_shown(v)}")
+            raise ConfigurationError(f"law: expected a KinematicLaw table, \"auto\" or \"none\", got {_shown(v)}")
         else:
             fields[k] = _typed(v, hints[k], k, 0)
     try:
         return Scenario(**fields)
-    except ConfigurationError as exc:
+    except (ConfigurationError, ShapeError) as exc:
         raise ConfigurationError(_one_line(exc)) from None
 
 

@@ -52,14 +52,15 @@ def load_robot(spec: str | Path | None = None, *, base="cart", base_joints=None,
         None or ``"cart_puma"``: the bundled cart + PUMA 560 (its SRDF's groups, tool and nominal
         pose). A name of [`inertial_dr.robots.catalog.available_arms`][inertial_dr.robots.catalog.available_arms] (``"ur5"``,
         ``"panda"``, ...): that example-robot-data arm ([`inertial_dr.robots.arms.load_arm`][inertial_dr.robots.arms.load_arm]).
-        ``"<base>_<arm>"`` (``"cart_ur5"``, ``"microsat_ur5"``, ``"ship_cart_puma"``): the name an
-        arm on a base of ``arms.MOUNTS`` has, loaded as ``load_robot(arm, base=base)``. Otherwise a URDF
-        path; a ``.srdf`` file next to it with the same stem supplies groups, the tool and the
-        nominal configuration.
+        ``"<base>_<arm>"`` (``"cart_ur5"``, ``"microsat_ur5"``, ``"ship_cart_puma"``, and
+        ``"ship_<URDF path>"``): the name an arm on a base of ``arms.MOUNTS`` has, loaded as
+        ``load_robot(arm, base=base)``. Otherwise a URDF path; a ``.srdf`` file next to it with the
+        same stem supplies groups, the tool and the nominal configuration.
     base : str or None
         ``"cart"`` (default): a catalog arm on the report's 3-DOF cart, the bundled robot and URDF
-        files as their file says. Another name of ``arms.MOUNTS``: a catalog arm or the bundled
-        PUMA on that base (the PUMA on its cart locked at η = 0). None: a catalog arm fixed.
+        files as their file says. Another name of ``arms.MOUNTS``: a catalog arm, the bundled
+        PUMA (on its cart locked at η = 0) or a URDF file's arm (its other joints locked) on that
+        base. None: a catalog arm fixed.
     base_joints : sequence of str, optional
         Overrides the SRDF's base group (URDF files only).
     roles : dict, optional
@@ -77,24 +78,24 @@ def load_robot(spec: str | Path | None = None, *, base="cart", base_joints=None,
     from inertial_dr.robots import arms, catalog
 
     if isinstance(spec, str) and base == "cart" and base_joints is None:
-        mount, _, rest = spec.partition("_")
-        if mount in arms.MOUNTS and (rest in catalog.ARMS or (rest == BUNDLED and mount != "cart")):
-            spec, base = (None if rest == BUNDLED else rest), mount  # the name load_robot(rest, base=mount) gives
+        named = _registered(spec)
+        if named is not None:
+            spec, base = named  # the name load_robot(arm, base=mount) gives
     if isinstance(spec, str) and spec in catalog.ARMS:
         if base_joints is not None:
             raise ConfigurationError(f"{spec!r} takes base= ('cart' or None), not base_joints=")
         return arms.load_arm(spec, base, roles=roles)
     bundled = spec is None or str(spec) == BUNDLED
-    if base != "cart":
-        if bundled and base in arms.MOUNTS:
-            return _bundled_on(base, roles)
-        raise ConfigurationError(f"base= applies to the bundled robot and the example-robot-data arms "
-                                 f"{catalog.available_arms()} (bases {list(arms.MOUNTS)}), not base={base!r} "
-                                 f"with {spec!r}")
     path = default_urdf_path() if bundled else Path(spec)
     if isinstance(spec, str) and not path.exists() and path.suffix.lower() != ".urdf":
         raise ModelFileNotFoundError(f"unknown robot {spec!r}: not a URDF file; robots by name: {BUNDLED}, "
                                      f"{', '.join(catalog.available_arms())}")
+    if base != "cart":
+        if base in arms.MOUNTS and base_joints is None:
+            return _mounted_urdf(path, base, roles, f"{base}_{BUNDLED if bundled else spec}")
+        raise ConfigurationError(f"base= applies to the bundled robot, the example-robot-data arms "
+                                 f"{catalog.available_arms()} and URDF files (bases {list(arms.MOUNTS)}), not "
+                                 f"base={base!r} with {spec!r}")
     model, _ = read_urdf(path)
     srdf_path = path.with_suffix(".srdf")
     semantic = read_srdf(srdf_path) if srdf_path.is_file() else SemanticInfo()
@@ -102,22 +103,91 @@ def load_robot(spec: str | Path | None = None, *, base="cart", base_joints=None,
     return build_robot(model, name, path, semantic, base_joints=base_joints, roles=roles)
 
 
-def _bundled_on(base: str, roles: dict | None) -> Robot:
-    """The bundled PUMA on another base: the cart locked at η = 0 is its rigid pedestal, and the
-    base's joints (``arms.MOUNTS[base]``) carry cart frame 0."""
+def _registered(spec: str) -> tuple[str | None, str] | None:
+    """(arm, base) of a registered robot name: ``"cart_puma"`` → (None, "cart"), a catalog arm
+    ``"ur5"`` → ("ur5", "cart"), ``"<base>_<arm>"`` (``"ship_ur5"``, ``"microsat_cart_puma"``) and
+    ``"<base>_<URDF path>"`` (a URDF mounted on a base) → (arm or path, base); None for others
+    (a URDF path on its own)."""
+    from inertial_dr.robots import arms, catalog
+
+    if spec == BUNDLED:
+        return None, "cart"
+    if spec in catalog.ARMS:
+        return spec, "cart"
+    mount, _, rest = spec.partition("_")
+    if mount not in arms.MOUNTS:
+        return None
+    if rest in catalog.ARMS:
+        return rest, mount
+    if rest == BUNDLED and mount != "cart":
+        return None, mount
+    if mount != "cart" and Path(rest).suffix.lower() == ".urdf" and not Path(spec).exists():
+        return rest, mount
+    return None
+
+
+def registered_name(spec: str | Path | None) -> str:
+    """The name of the robot ``load_robot(spec)`` gives, as every output names it: ``"ur5"`` is
+    ``"cart_ur5"`` (the arm on the report's cart), a registered name stays as it is, and a URDF
+    path is its own name.
+
+    Parameters
+    ----------
+    spec : str, pathlib.Path or None
+        As [`load_robot`][inertial_dr.robots.loading.load_robot] takes it (None: the bundled robot).
+
+    Returns
+    -------
+    str
+    """
+    if spec is None:
+        return BUNDLED
+    named = _registered(str(spec))
+    if named is None:
+        return str(spec)
+    arm, base = named
+    return BUNDLED if arm is None and base == "cart" else f"{base}_{BUNDLED if arm is None else arm}"
+
+
+def arm_name(spec: str | Path | None) -> str:
+    """The arm of a robot name, without its base: ``"cart_ur5"`` and ``"ship_ur5"`` are ``"ur5"``,
+    ``"ship_cart_puma"`` is ``"cart_puma"`` (the PUMA on its locked cart), a URDF path is itself;
+    ``load_robot(arm_name(spec), base=...)`` puts that arm on another base.
+
+    Parameters
+    ----------
+    spec : str, pathlib.Path or None
+        As [`load_robot`][inertial_dr.robots.loading.load_robot] takes it (None: the bundled robot).
+
+    Returns
+    -------
+    str
+    """
+    if spec is None:
+        return BUNDLED
+    named = _registered(str(spec))
+    return str(spec) if named is None else (named[0] or BUNDLED)
+
+
+def _mounted_urdf(path: Path, base: str, roles: dict | None, name: str) -> Robot:
+    """A robot of a URDF file (the bundled one: the PUMA) on another base: the file's arm, with
+    every other joint locked at neutral (the bundled cart locked at η = 0 is its rigid
+    pedestal), whose root the base's joints (``arms.MOUNTS[base]``) carry; its tool and the
+    arm's nominal pose are the file's."""
     from inertial_dr.robots import arms
     from inertial_dr.robots.mount import lock_other_joints
 
-    path = default_urdf_path()
+    plain = load_robot(path) if path != default_urdf_path() else load_robot()
     model, _ = read_urdf(path)
-    semantic = read_srdf(path.with_suffix(".srdf"))
-    arm = semantic.groups["arm"]
+    arm = plain.arm_joints
     fixed, _, _ = lock_other_joints(model, arm)
     mount, base_joints = arms.MOUNTS[base]
     mounted, _ = mount(fixed, 0.0)
-    nominal = {j: v for j, v in semantic.states.get("nominal", {}).items() if j in arm}
-    on_base = SemanticInfo({"base": base_joints, "arm": arm}, semantic.end_effector_link, {"nominal": nominal})
-    return build_robot(mounted, f"{base}_{BUNDLED}", path, on_base, roles=roles)
+    tool = plain.model.frames[plain.frame_id(plain.roles.tool)].name  # the URDF link behind an alias such as "E"
+    nominal = pin.neutral(mounted)
+    nominal[configuration_indices(mounted, arm)] = plain.nominal_q[plain.arm_q]
+    semantic = SemanticInfo({"base": base_joints, "arm": arm}, tool)
+    return build_robot(mounted, name, path, semantic, roles=roles, nominal_q=nominal)
 
 
 def _report_frame_aliases(model: pin.Model, frames: dict[str, int]) -> None:

@@ -160,6 +160,24 @@ class Robot:
     #: set for the arms of [`inertial_dr.robots.catalog`][inertial_dr.robots.catalog]; None for a URDF read as it is
     assembly: Assembly | None = None
 
+    def __repr__(self) -> str:  # one line: the Pinocchio model's own repr runs to pages
+        arm = self.assembly.arm + ", " if self.assembly else ""
+        joints = f"{self.arm_joints[0]}..{self.arm_joints[-1]}" if self.arm_joints else "none"
+        return (f"Robot({self.name!r}, nq={self.nq}, nv={self.nv}, arm: {arm}{self.n_arm} joints {joints}, "
+                f"base: {self.base_kind})")
+
+    @property
+    def base_kind(self) -> str:
+        """The base the arm is mounted on: a name of ``arms.MOUNTS`` (``"cart"``, ``"ship"``,
+        ``"microsat"``, ...), ``"fixed"`` for no base joints, ``"custom"`` for others."""
+        from inertial_dr.robots.arms import MOUNTS  # it builds Robots
+
+        if self.assembly is not None and self.assembly.base is not None:
+            return self.assembly.base
+        if not self.base_joints:
+            return "fixed"
+        return next((kind for kind, (_, joints) in MOUNTS.items() if tuple(joints) == self.base_joints), "custom")
+
     @property
     def nq(self) -> int:
         """Configuration size."""

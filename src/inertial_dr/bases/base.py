@@ -36,6 +36,8 @@ class Base(ABC):
     motion: ClassVar[str] = "servoed"
     #: the Jacobian a law inverts on this base (see ``control.laws.base.JACOBIANS``)
     law_jacobian: ClassVar[str] = "fixed"
+    #: whether the base's world has gravity: a scenario's default (a free-floating spacecraft's has none)
+    gravity: ClassVar[bool] = True
     #: the longest run the base can carry, s (None: any; a recorded motion's log ends)
     max_duration_s: float | None = None
     eta0: np.ndarray

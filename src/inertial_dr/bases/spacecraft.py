@@ -165,6 +165,7 @@ class FreeFloatingBase(Base):
     law_jacobian: str = "generalized"
     kind: ClassVar[str] = "spacecraft"
     motion: ClassVar[str] = "free"
+    gravity: ClassVar[bool] = False  # in orbit
 
     def __post_init__(self):
         eta0 = _vector(self.eta0, 7, "eta0")

@@ -19,9 +19,9 @@ def _plant_task(n_ticks: int) -> int:
     """The plant alone (ABA + integration, no controller, nothing to ship back): the ideal
     parallel task of the same kind of work as a run."""
     from inertial_dr.sim.plant import RigidBodyPlant
-    from inertial_dr.sim.loop import _cached_robot
+    from inertial_dr.sim.loop import load_cached
 
-    robot = _cached_robot("cart_puma")  # loaded once per worker process
+    robot = load_cached("cart_puma")  # loaded once per worker process
     m = robot.model
     d = m.createData()
     q = robot.neutral()

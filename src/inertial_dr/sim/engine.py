@@ -73,7 +73,7 @@ class Member:
         self.q0 = q0 = initial_configuration(robot, sc)
         pin.framesForwardKinematics(model, data, q0)
         self.T_desired = T_des = data.oMf[robot.frame_id(robot.roles.tool)].homogeneous.copy()
-        self.arm_gains, self.base_gains, self.base_integral0 = servo_setup(robot, sc, model, data, q0)
+        self.arm_gains, self.base_gains, self.base_integral0, self.servo_inertia = servo_setup(robot, sc, model, data, q0)
         self.law = None if sc.law is None else sc.law.bind(robot, q0, T_des)
         if self.law is not None:  # the Jacobian the law inverts is the base's to say (J* in orbit)
             self.law.use_jacobian(sc.base.law_jacobian)
@@ -165,7 +165,7 @@ class Run:
         self.Q_enc = quantise(self.Q, self.resolution)
         self.joint_servo = JointServo(robot, model, [m.arm_gains for m in members], [m.base_gains for m in members],
                                 sched.servo_period_s, self.Q, np.stack([m.base_integral0 for m in members]),
-                                [s.torque_limits for s in scenarios], [s.servo_inertia for s in scenarios],
+                                [s.torque_limits for s in scenarios], [m.servo_inertia for m in members],
                                 [s.velocity_estimator for s in scenarios], threads)
         self.lo = robot.lower_limits - DIVERGENCE_MARGIN
         self.hi = robot.upper_limits + DIVERGENCE_MARGIN

@@ -28,7 +28,18 @@ __all__ = ["DIVERGENCE_MARGIN", "MAX_LOG_BYTES", "initial_configuration", "robot
 
 
 @functools.lru_cache(maxsize=8)
-def _cached_robot(spec: str) -> Robot:
+def load_cached(spec: str) -> Robot:
+    """``load_robot(spec)``, loaded once per process (up to 8 cached): the robots scenarios name.
+
+    Parameters
+    ----------
+    spec : str
+        A robot name or URDF path.
+
+    Returns
+    -------
+    Robot
+    """
     return load_robot(spec)
 
 
@@ -43,7 +54,7 @@ def robot_for(scenario: Scenario) -> Robot:
     -------
     Robot
     """
-    return scenario.robot if isinstance(scenario.robot, Robot) else _cached_robot(scenario.robot)
+    return scenario.robot if isinstance(scenario.robot, Robot) else load_cached(scenario.robot)
 
 
 def check_robot_matches(scenario: Scenario, robot: Robot) -> None:

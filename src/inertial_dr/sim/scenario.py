@@ -12,13 +12,14 @@ import numpy as np
 from inertial_dr.bases.base import Base
 from inertial_dr.bases.cart import CartBase
 from inertial_dr.bases.disturbances import Disturbance, Zero, as_disturbance
-from inertial_dr.control.laws import JddagLaw, KinematicLaw
+from inertial_dr.control.laws import KinematicLaw, default_law
 from inertial_dr.control.joint_servo import SERVO_INERTIA
 from inertial_dr.control.servo import PIDGains
 from inertial_dr.control.velocity import VelocityEstimator
 from inertial_dr.core.checks import check_bool, check_choice, check_int, check_number
 from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.robots import Robot
+from inertial_dr.robots.loading import registered_name
 from inertial_dr.sim.friction import JointFriction
 from inertial_dr.sim.integrators import INTEGRATORS
 from inertial_dr.sim.reference import ToolPath
@@ -28,6 +29,8 @@ from inertial_dr.sim.testbed import TestbedEffects
 
 #: A run longer than this many base ticks is refused (2**40 ticks: ~10 years at 0.3 ms).
 MAX_TICKS = 2**40
+#: The fields a scenario chooses from its robot and base when left at these values (see Scenario).
+AUTO = {"law": "auto", "gravity": None}
 
 
 @dataclass(frozen=True, eq=False)
@@ -40,12 +43,16 @@ class Scenario:
         Simulated time, s (at least one base tick).
     disturbance : Disturbance or callable, optional
         The base's commanded offsets δ(t) from its nominal configuration (None: none).
-    law : KinematicLaw or None
-        The kinematic law (default J‡ with K_c = I, σ_min = 0.1); None: no rejection, the arm
-        holds its initial setpoint.
+    law : KinematicLaw, "auto" or None
+        The kinematic law; ``"auto"`` (default): the law the robot takes
+        ([`default_law`][inertial_dr.control.laws.default_law]: J‡ for a spherical wrist, J† otherwise,
+        K_c = I, σ_min = 0.1), which replaces it; None: no rejection, the arm holds its initial
+        setpoint.
     robot : str or Robot
         The robot: a name or URDF path [`load_robot`][inertial_dr.robots.loading.load_robot] loads, or a loaded
-        [`Robot`][inertial_dr.robots.robot.Robot] (a scenario file can name only the former).
+        [`Robot`][inertial_dr.robots.robot.Robot] (a scenario file can name only the former). A name is kept as
+        its registered name ([`registered_name`][inertial_dr.robots.loading.registered_name]: ``"ur5"`` is
+        ``"cart_ur5"``).
     base : Base
         The base and its nominal configuration η0 (default the report's cart, [`CartBase`][inertial_dr.bases.cart.CartBase]).
     theta0 : array_like, optional
@@ -54,7 +61,9 @@ class Scenario:
         Arm servo gains (default [`default_arm_gains`][inertial_dr.control.joint_servo.default_arm_gains]).
     servo_inertia : str
         The arm servo scales its command by ``"diagonal"`` M (the report's Eq. 4.1) or the
-        ``"full"`` arm inertia (computed torque).
+        ``"full"`` arm inertia (computed torque); ``"auto"`` (default): the diagonal M where its
+        sampled loop is stable at the start, else the full one, chosen when the run starts
+        ([`choose_servo_inertia`][inertial_dr.sim.servo_setup.choose_servo_inertia]).
     velocity_estimator : VelocityEstimator, optional
         The servo's velocity estimate (default: the report's filtered backward difference).
     schedule : Schedule
@@ -63,8 +72,11 @@ class Scenario:
         End-point sensor noise and delay (at most ``duration_s``).
     integrator : str
         ``"semi_implicit_euler"`` or ``"rk4"``.
-    gravity, torque_limits : bool
-        Plant with gravity; servo torques clipped to the effort limits.
+    gravity : bool or None
+        Plant with gravity; None (default): as the base has it (``Base.gravity``: the cart and
+        the ship with gravity, a free-floating spacecraft without).
+    torque_limits : bool
+        Servo torques clipped to the effort limits.
     reference : ToolPath, optional
         The tool's target when it moves (every law follows it; the errors are taken against it);
         None: hold the start pose.
@@ -82,23 +94,25 @@ class Scenario:
 
     duration_s: float
     disturbance: Disturbance = field(default_factory=Zero)
-    law: KinematicLaw | None = field(default_factory=JddagLaw)
+    law: KinematicLaw | str | None = "auto"
     robot: str = "cart_puma"
     base: Base = field(default_factory=CartBase)
     theta0: np.ndarray | None = None
     arm_gains: PIDGains | None = None
-    servo_inertia: str = "diagonal"
+    servo_inertia: str = "auto"
     velocity_estimator: VelocityEstimator | None = None
     schedule: Schedule = field(default_factory=Schedule)
     sensor: SensorModel = field(default_factory=SensorModel)
     integrator: str = "semi_implicit_euler"
-    gravity: bool = True
+    gravity: bool | None = None
     torque_limits: bool = True
     reference: ToolPath | None = None
     testbed: TestbedEffects | None = None
     friction: JointFriction | None = None
     log_every: int = 1
     name: str = "custom"
+    #: the fields given as AUTO and chosen from the robot and base (``with_`` chooses them again)
+    _auto: frozenset = field(init=False, repr=False, default=frozenset())
 
     def __post_init__(self):
         for name, kind in (("schedule", Schedule), ("sensor", SensorModel), ("base", Base)):
@@ -118,10 +132,12 @@ class Scenario:
         if self.base.motion == "prescribed" and not isinstance(self.disturbance, Zero):
             raise ConfigurationError(f"a {self.base.kind} base prescribes its own motion: disturbance must be none, "
                                      f"got {type(self.disturbance).__name__}")
-        if self.law is not None and not isinstance(self.law, KinematicLaw):
-            raise ConfigurationError(f"law must be a KinematicLaw or None, got {self.law!r}")
+        if self.law is not None and not isinstance(self.law, KinematicLaw) and self.law != "auto":
+            raise ConfigurationError(f"law must be a KinematicLaw, \"auto\" or None, got {self.law!r}")
         if not (isinstance(self.robot, Robot) or (isinstance(self.robot, str) and self.robot)):
             raise ConfigurationError(f"robot must be a Robot, a robot name or a URDF path, got {self.robot!r}")
+        if isinstance(self.robot, str):
+            object.__setattr__(self, "robot", registered_name(self.robot))
         if self.reference is not None and not isinstance(self.reference, ToolPath):
             raise ConfigurationError(f"reference must be a ToolPath or None, got {type(self.reference).__name__}")
         if self.testbed is not None:
@@ -142,10 +158,11 @@ class Scenario:
         if self.arm_gains is not None and not isinstance(self.arm_gains, PIDGains):
             raise ConfigurationError(f"arm_gains must be PIDGains, got {type(self.arm_gains).__name__}")
         check_choice(self.integrator, INTEGRATORS, "integrator")
-        check_choice(self.servo_inertia, SERVO_INERTIA, "servo_inertia")
+        check_choice(self.servo_inertia, ("auto", *SERVO_INERTIA), "servo_inertia")
         if self.velocity_estimator is not None and not isinstance(self.velocity_estimator, VelocityEstimator):
             raise ConfigurationError(f"velocity_estimator must be a VelocityEstimator, got {self.velocity_estimator!r}")
-        check_bool(self.gravity, "gravity")
+        if self.gravity is not None:
+            check_bool(self.gravity, "gravity")
         check_bool(self.torque_limits, "torque_limits")
         check_int(self.log_every, "log_every", minimum=1)
         sensor_period_s = self.schedule.sensor_ticks * self.schedule.base_dt_s
@@ -161,6 +178,24 @@ class Scenario:
                                      f"duration_s ({d:g} s)")
         if not isinstance(self.name, str):
             raise ConfigurationError(f"name must be a string, got {self.name!r}")
+        self._choose_auto()
+
+    def _choose_auto(self) -> None:
+        """Replace the fields left at [`AUTO`][inertial_dr.sim.scenario.AUTO] by what the robot and base take,
+        last, once every other field is checked."""
+        auto = frozenset(k for k, v in AUTO.items() if isinstance(getattr(self, k), type(v)) and getattr(self, k) == v)
+        object.__setattr__(self, "_auto", auto)
+        if "gravity" in auto:
+            object.__setattr__(self, "gravity", self.base.gravity)
+        if "law" in auto:
+            from inertial_dr.sim.loop import robot_for  # it runs scenarios: loaded after this module
+
+            object.__setattr__(self, "law", default_law(robot_for(self)))
+
+    @property
+    def auto_fields(self) -> frozenset:
+        """The fields given as [`AUTO`][inertial_dr.sim.scenario.AUTO] and chosen from the robot and base."""
+        return self._auto
 
     @property
     def robot_name(self) -> str:
@@ -189,7 +224,8 @@ class Scenario:
         ConfigurationError
             A changed value is invalid.
         """
-        return replace(self, **changes)
+        auto = {k: AUTO[k] for k in self._auto if k not in changes}  # chosen again, for the changed scenario
+        return replace(self, **auto, **changes)
 
     def describe(self) -> dict:
         """The scenario as plain data, stored with saved runs: ``scenario_file.scenario_from_dict``

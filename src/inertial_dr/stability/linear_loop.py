@@ -38,6 +38,7 @@ from inertial_dr.kinematics.jacobians import jacobian
 from inertial_dr.robots import Robot
 from inertial_dr.sim.loop import initial_configuration
 from inertial_dr.sim.scenario import Scenario
+from inertial_dr.sim.servo_setup import servo_inertia_of
 from inertial_dr.sim.schedule import Schedule
 from inertial_dr.stability.kinematic import _check_delta, spectral_radius
 
@@ -442,7 +443,8 @@ def linearize_loop(robot: Robot, scenario: Scenario, delta, *, servo_gain: float
     base_gains = scenario.base.servo_gains(robot, q0)
     q_nom = q_eq.copy()
     q_nom[robot.base_q] = eta0  # the servo evaluates its model at the nominal base
-    mass = arm_inertia(robot, robot.model, data, q_nom, scenario.servo_inertia)
+    inertia = servo_inertia_of(robot, scenario)
+    mass = arm_inertia(robot, robot.model, data, q_nom, inertia)
     u_eq = np.linalg.solve(mass, tau_eq[arm] - _nominal_gravity(robot, q_eq, eta0)[arm])
     saturated = bool(np.any(np.abs(tau_eq) > robot.effort_limits))
 
@@ -455,7 +457,7 @@ def linearize_loop(robot: Robot, scenario: Scenario, delta, *, servo_gain: float
     return LinearLoop(
         robot=robot, delta=delta, q_eq=q_eq, tau_eq=tau_eq, plant=linearize_plant(robot, q_eq, tau_eq),
         J_pose=J_pose, G1=G1, arm_mass=mass,
-        arm_torque_gradient=_arm_torque_gradient(robot, q_nom, u_eq, scenario.servo_inertia),
+        arm_torque_gradient=_arm_torque_gradient(robot, q_nom, u_eq, inertia),
         arm_gains=arm_gains, base_gains=base_gains, schedule=sched,
         delay_samples=scenario.sensor.delay_samples(sched.base_dt_s, sched.sensor_ticks), saturated=saturated,
     )

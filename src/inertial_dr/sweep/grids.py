@@ -16,7 +16,7 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 
 from inertial_dr.bases.disturbances import Disturbance, RandomSteps, Sine, platform_index
-from inertial_dr.control.laws import JddagLaw, KinematicLaw
+from inertial_dr.control.laws import KinematicLaw
 from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.sim import Scenario
 
@@ -42,7 +42,7 @@ def grid(base: Scenario, **axes: Sequence) -> list[Scenario | InvalidScenario]:
     combination that Scenario or the law rejects becomes an [`InvalidScenario`][inertial_dr.sweep.grids.InvalidScenario], so one bad
     value shows up as a failed row of the sweep instead of stopping it.
     """
-    names = {f.name for f in fields(Scenario)}
+    names = {f.name for f in fields(Scenario) if f.init}
     law_names = {f.name for f in fields(base.law) if f.init} if base.law is not None else set()
     unknown = sorted(set(axes) - names - law_names)
     if unknown:
@@ -59,8 +59,8 @@ def grid(base: Scenario, **axes: Sequence) -> list[Scenario | InvalidScenario]:
         name = f"{base.name}[{label}]"
         gains = {k: changes.pop(k) for k in list(changes) if k in law_names and k not in names}
         try:
-            law = base.law.with_(**gains) if gains else changes.pop("law", base.law)
-            out.append(replace(base, name=name, law=law, **changes))
+            law = {"law": base.law.with_(**gains)} if gains else {}
+            out.append(base.with_(**{**changes, **law, "name": name}))  # what base chose by "auto" is chosen again
         except (ConfigurationError, ValueError, TypeError) as exc:
             changes.update(gains)
             params = {**base.describe(), **{k: repr(v) for k, v in changes.items()}, "name": name}
@@ -101,9 +101,11 @@ def seeded(disturbance: RandomSteps, seeds: Iterable[int]) -> list[Disturbance]:
 
 def sine_grid(duration_s: float, kc: Sequence[float] = (1.0,), amplitudes_deg: Sequence[float] = (10.0,),
               periods_s: Sequence[float] = (16.0,), joint: str = "pan", rejection: bool = True,
-              robot: str = "cart_puma", law: KinematicLaw | None = None) -> list:
-    """Gains × sine amplitude × period on one platform joint (angles in degrees at this edge)."""
-    base = Scenario(duration_s=duration_s, robot=robot, law=(law or JddagLaw()) if rejection else None, name="sine")
+              robot: str = "cart_puma", law: KinematicLaw | None = None, servo_inertia: str = "auto") -> list:
+    """Gains × sine amplitude × period on one platform joint (angles in degrees at this edge); the
+    law by default the robot's own (``"auto"``)."""
+    base = Scenario(duration_s=duration_s, robot=robot, law=(law or "auto") if rejection else None,
+                    servo_inertia=servo_inertia, name="sine")
     amps = [math.radians(a) for a in amplitudes_deg]
     kc_axis = {"Kc": [float(k) for k in kc]} if rejection else {}
     return grid(base, **kc_axis, disturbance=sine_disturbances(joint, amps, periods_s))
@@ -111,11 +113,12 @@ def sine_grid(duration_s: float, kc: Sequence[float] = (1.0,), amplitudes_deg: S
 
 def monte_carlo(duration_s: float, seeds: Iterable[int], kc: Sequence[float] = (1.0,), joint: str = "pan",
                 step_deg: float = 0.5, sample_period_s: float = 0.1, rejection: bool = True,
-                robot: str = "cart_puma", law: KinematicLaw | None = None) -> list:
+                robot: str = "cart_puma", law: KinematicLaw | None = None, servo_inertia: str = "auto") -> list:
     """Gains × seeds of the report's random disturbance: a random walk of Unif(±step_deg)
-    increments every ``sample_period_s`` on one platform joint."""
-    base = Scenario(duration_s=duration_s, robot=robot, law=(law or JddagLaw()) if rejection else None,
-                    name="random")
+    increments every ``sample_period_s`` on one platform joint; the law by default the robot's
+    own (``"auto"``)."""
+    base = Scenario(duration_s=duration_s, robot=robot, law=(law or "auto") if rejection else None,
+                    servo_inertia=servo_inertia, name="random")
     dist = RandomSteps(joint, "uniform", math.radians(step_deg), sample_period_s, duration_s)
     kc_axis = {"Kc": [float(k) for k in kc]} if rejection else {}
     return grid(base, **kc_axis, disturbance=seeded(dist, seeds))

@@ -174,6 +174,5 @@ def operability_map(robot: str, laws: Sequence[str], hs_m: Sequence[float], tp_s
         sweep(scenarios, executor, workers=workers, progress=progress, run=run, journal=path,
               stall_timeout_s=stall_timeout_s, resume=resume, batch_size=batch_size, units_per_worker=1)
         rows = {r["index"]: r for r in read_journal(path)}
-    name = robot.removeprefix("ship_")
-    return [Cell(name, law, s, t, h, rows.get(i, {"status": "lost", "message": "no row"}))
+    return [Cell(ship.name, law, s, t, h, rows.get(i, {"status": "lost", "message": "no row"}))
             for i, (law, h, s, t) in enumerate(grid)]

@@ -66,6 +66,32 @@ def default_law(robot, **gains) -> KinematicLaw:
     return (JddagLaw if spherical else JdaggerLaw)(**gains)
 
 
+def law_named(name: str, robot, **gains) -> KinematicLaw | None:
+    """The law ``name`` names on ``robot``: ``"auto"`` is the law the robot takes
+    ([`default_law`][inertial_dr.control.laws.default_law]), the one rule behind every ``auto`` (a
+    Scenario's default law and the command line's ``--law auto``).
+
+    Parameters
+    ----------
+    name : str
+        ``"auto"``, ``"none"`` or a key of [`LAWS`][inertial_dr.control.laws.LAWS].
+    robot : Robot
+    **gains
+        The law's fields (``Kc``, ``sigma_min``, ...).
+
+    Returns
+    -------
+    KinematicLaw or None
+        None for ``"none"``.
+
+    Raises
+    ------
+    ConfigurationError
+        An unknown name, or gain values the law refuses.
+    """
+    return default_law(robot, **gains) if name == "auto" else law_by_name(name, **gains)
+
+
 __all__ = ["DEFAULT_SIGMA_MIN", "LAWS", "BoundLaw", "ClampedLaw", "DlsLaw", "FeedforwardLaw", "IkLaw",
            "JdaggerLaw", "JddagLaw", "KinematicLaw", "QpLaw", "SdlsLaw", "TransposeLaw", "VariableDlsLaw",
-           "check_gain_matrix", "default_law", "law_by_name"]
+           "check_gain_matrix", "default_law", "law_by_name", "law_named"]

@@ -34,6 +34,8 @@ AXES = ("X", "Y", "Z", "phi")
 STEP_ONSET_S = 0.5
 RANDOM_SAMPLE_PERIOD_S = 0.1
 RANDOM_SEED = 130
+#: The report's arm servo scales by diag M (Eq. 4.1).
+REPORT_SERVO_INERTIA = "diagonal"
 
 
 @dataclass(frozen=True, eq=False)
@@ -92,10 +94,11 @@ def report_law() -> JddagLaw:
 
 def scenario(case: Case | str, rejection: bool = True, *, law=None, **overrides) -> Scenario:
     """The Scenario of a case on the robot's nominal pose, with the report's law (or ``law``)
-    when ``rejection``, and any other field overridden (e.g. ``robot="ur5"``)."""
+    when ``rejection`` and the report's servo (diag M, Eq. 4.1), and any other field overridden
+    (e.g. ``robot="ur5"``, ``servo_inertia="auto"``)."""
     case = get_case(case) if isinstance(case, str) else case
     fields = dict(duration_s=case.duration_s, disturbance=case.disturbance,
-                  law=(law or report_law()) if rejection else None,
+                  law=(law or report_law()) if rejection else None, servo_inertia=REPORT_SERVO_INERTIA,
                   name=f"{case.name}_{'with' if rejection else 'without'}")
     fields.update(overrides)
     return Scenario(**fields)
@@ -118,7 +121,7 @@ def case_files() -> dict[str, str]:
 
 def step_scenario(amplitude_deg: float, duration_s: float = 8.0, **overrides) -> Scenario:
     """A pan step of any size (for probing the stability limit)."""
-    fields = dict(law=report_law(), name=f"step_{amplitude_deg:g}deg")
+    fields = dict(law=report_law(), servo_inertia=REPORT_SERVO_INERTIA, name=f"step_{amplitude_deg:g}deg")
     fields.update(overrides)
     return Scenario(duration_s=duration_s, disturbance=Step("pan", amplitude_deg * DEG, STEP_ONSET_S), **fields)
 

@@ -69,7 +69,7 @@ def _actuators(robot: Robot, case: str, duration_s: float, strength: float) -> t
 
 def orbit_scenario(robot: Robot, case: str, law, duration_s: float, law_jacobian: str = "generalized",
                    integrator: str = "semi_implicit_euler", theta0=None, strength: float = 1.0,
-                   servo_inertia: str = "diagonal") -> Scenario:
+                   servo_inertia: str = "auto") -> Scenario:
     """One orbit case on ``robot``.
 
     Parameters
@@ -89,7 +89,7 @@ def orbit_scenario(robot: Robot, case: str, law, duration_s: float, law_jacobian
         The arm's start (default its nominal pose).
     strength : float
         Scales the actuators' torque or force (> 0).
-    servo_inertia : {"diagonal", "full"}
+    servo_inertia : {"auto", "diagonal", "full"}
         The arm servo's inertia scaling (``Scenario.servo_inertia``).
 
     Returns
@@ -111,7 +111,7 @@ def orbit_scenario(robot: Robot, case: str, law, duration_s: float, law_jacobian
     base = FreeFloatingBase(eta0=robot.nominal_q[robot.base_q], actuators=_actuators(robot, case, duration_s, strength),
                             law_jacobian=law_jacobian)
     reference = ToolPath(strength * REACH_DISPLACEMENT_M, REACH_DURATION_S) if case == "reach" else None
-    return Scenario(duration_s=duration_s, base=base, law=law, robot=robot.name, gravity=False, reference=reference,
+    return Scenario(duration_s=duration_s, base=base, law=law, robot=robot.name, reference=reference,
                     integrator=integrator, theta0=theta0, servo_inertia=servo_inertia, name=f"{case}/{law_jacobian}")
 
 

@@ -12,12 +12,13 @@ import numpy as np
 import pinocchio as pin
 
 from inertial_dr.bases.spacecraft import FreeFloatingBase
-from inertial_dr.control.laws import default_law, law_by_name
+from inertial_dr.control.laws import law_named
 from inertial_dr.core.checks import check_bool, check_choice, check_number
 from inertial_dr.core.errors import ConfigurationError, SimulationDivergedError
 from inertial_dr.core.files import atomic_write_text, check_writable
 from inertial_dr.kinematics.generalized_jacobian import centroidal_momentum, generalized_jacobian
 from inertial_dr.robots import Robot, load_robot
+from inertial_dr.robots.loading import arm_name
 from inertial_dr.robots.spacecraft import BODIES, SpacecraftBody, bus_inertia, check_bus_mass, with_inertia
 from inertial_dr.sim.free_floating_plant import FreeFloatingPlant
 from inertial_dr.sim.loop import simulate
@@ -42,7 +43,9 @@ def space_robot(name: str, bus: str = "microsat", bus_mass_kg: float | None = No
     Parameters
     ----------
     name : str
-        ``"cart_puma"`` (the bundled PUMA on its locked cart) or a catalog arm.
+        ``"cart_puma"`` (the bundled PUMA on its locked cart), a catalog arm or a URDF path; a
+        registered name on another base (``"cart_ur5"``) is its arm
+        ([`arm_name`][inertial_dr.robots.loading.arm_name]).
     bus : str
         A key of [`BODIES`][inertial_dr.robots.spacecraft.BODIES].
     bus_mass_kg : float, optional
@@ -58,7 +61,7 @@ def space_robot(name: str, bus: str = "microsat", bus_mass_kg: float | None = No
         An unknown bus or robot, or a non-positive mass.
     """
     bus = check_choice(bus, tuple(BODIES), "bus")
-    robot = load_robot(None if name == "cart_puma" else name, base=bus)
+    robot = load_robot(arm_name(name), base=bus)
     if bus_mass_kg is None:
         return robot
     body = SpacecraftBody(check_bus_mass(bus_mass_kg, "bus_mass_kg"), BODIES[bus].size_m)
@@ -155,14 +158,14 @@ def _run(robot, scenario):
 def space_study(robot_name: str, law_name: str, case: str, duration_s: float, out: str | Path, *,
                 bus: str = "microsat", bus_mass_kg: float | None = None, integrator: str = "rk4",
                 kc: float | None = None, sigma_min: float | None = None, strength: float = 1.0,
-                servo_inertia: str = "diagonal", save: str | Path | None = None, quick: bool = False,
+                servo_inertia: str = "auto", save: str | Path | None = None, quick: bool = False,
                 progress=None) -> dict:
     """Run the study and write ``out/space.json``, ``out/SPACE.md`` and the figures.
 
     Parameters
     ----------
     robot_name : str
-        ``"cart_puma"`` or a catalog arm.
+        ``"cart_puma"``, a catalog arm or a URDF path (as [`space_robot`][inertial_dr.studies.orbit.report.space_robot]).
     law_name : str
         A law name, or ``"auto"`` (J‡ for a spherical wrist, J† otherwise).
     case : str
@@ -181,9 +184,9 @@ def space_study(robot_name: str, law_name: str, case: str, duration_s: float, ou
         The law's gain and threshold (defaults: the law's).
     strength : float
         Scales the actuators ([`orbit_scenario`][inertial_dr.studies.orbit.cases.orbit_scenario]).
-    servo_inertia : {"diagonal", "full"}
-        The arm servo's inertia scaling (``"full"`` for arms such as the Panda whose diagonal
-        servo is unstable).
+    servo_inertia : {"auto", "diagonal", "full"}
+        The arm servo's inertia scaling (``Scenario.servo_inertia``; ``"auto"``: the diagonal M
+        where its loop is stable, the full one for arms such as the Panda).
     save : str or pathlib.Path, optional
         Also save the J* run (q and v included) as ``.npz``.
     quick : bool
@@ -211,7 +214,7 @@ def space_study(robot_name: str, law_name: str, case: str, duration_s: float, ou
     check_writable(out / "space.json")
     robot = space_robot(robot_name, bus, bus_mass_kg)
     gains = {k: v for k, v in (("Kc", kc), ("sigma_min", sigma_min)) if v is not None}
-    law = default_law(robot, **gains) if law_name == "auto" else law_by_name(law_name, **gains)
+    law = law_named(law_name, robot, **gains)
     if law is None:
         raise ConfigurationError("the space study compares laws: --law none has nothing to compare")
     runs, summary = {}, {}

@@ -19,42 +19,40 @@ import numpy as np
 from inertial_dr.bases.rao import load_rao
 from inertial_dr.bases.ship import DEFAULT_DECK_POSITION_M, ShipBase
 from inertial_dr.bases.waves import SeaState, realise, wave_library
-from inertial_dr.control.laws import default_law, law_by_name
+from inertial_dr.control.laws import law_named
 from inertial_dr.core.checks import check_number
 from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.robots import Robot, load_robot
-from inertial_dr.robots.catalog import ARMS
+from inertial_dr.robots.loading import arm_name
 from inertial_dr.sim import Scenario
 from inertial_dr.studies.seastate.metrics import Tolerance
 
-#: The robot names a map takes: the bundled PUMA or an example-robot-data arm.
-BUNDLED_ROBOT = "cart_puma"
 #: The base's kind, the prefix of a robot's name on it.
 SHIP = "ship"
 
 
 @lru_cache(maxsize=8)
 def ship_robot(name: str) -> Robot:
-    """``name`` (``"cart_puma"`` or a catalog arm) on the ship's deck, loaded once per process.
+    """``name``'s arm on the ship's deck, loaded once per process.
 
     Parameters
     ----------
     name : str
-        The robot, without the ``"ship_"`` prefix (which is accepted too).
+        ``"cart_puma"`` (the bundled PUMA on its locked cart), a catalog arm, or a URDF path; a
+        registered name on another base (``"cart_ur5"``, ``"ship_ur5"``) is its arm
+        ([`arm_name`][inertial_dr.robots.loading.arm_name]).
 
     Returns
     -------
     Robot
+        Named ``"ship_<arm>"``.
 
     Raises
     ------
-    ConfigurationError
-        An unknown robot name.
+    ModelFileNotFoundError, URDFError, ConfigurationError
+        An unknown robot, or a URDF that cannot be mounted.
     """
-    name = name.removeprefix(f"{SHIP}_")
-    if name != BUNDLED_ROBOT and name not in ARMS:
-        raise ConfigurationError(f"--robot must be {BUNDLED_ROBOT} or one of {sorted(ARMS)}, got {name!r}")
-    return load_robot(None if name == BUNDLED_ROBOT else name, base=SHIP)
+    return load_robot(arm_name(name), base=SHIP)
 
 
 @dataclass(frozen=True)
@@ -82,6 +80,8 @@ class SeaStateSetup:
     ramp_s : float
         The sea's smooth start; scores count after it, s.
     tolerance : Tolerance
+    servo_inertia : {"auto", "diagonal", "full"}
+        The arm servo's inertia scaling (``Scenario.servo_inertia``).
 
     Raises
     ------
@@ -101,6 +101,7 @@ class SeaStateSetup:
     deck_position_m: tuple = DEFAULT_DECK_POSITION_M
     ramp_s: float = 20.0
     tolerance: Tolerance = field(default_factory=Tolerance)
+    servo_inertia: str = "auto"
 
     def __post_init__(self):
         d = check_number(self.duration_s, "duration_s", positive=True)
@@ -141,6 +142,7 @@ def cell_scenario(robot: Robot, law: str, hs_m: float, tp_s: float, heading_deg:
     base = ShipBase(sea, vessel=setup.vessel, deck_position_m=np.asarray(setup.deck_position_m, dtype=float),
                     ramp_s=setup.ramp_s)
     load_rao(setup.vessel).check_headings(realise(sea).direction)  # now, not in the cell's run
-    kinematic_law = default_law(robot) if law == "auto" else law_by_name(law)
+    kinematic_law = law_named(law, robot)
     name = f"{robot.name} {law} Hs {hs_m:g} m Tp {tp_s:g} s {heading_deg:g} deg"
-    return Scenario(duration_s=setup.duration_s, base=base, law=kinematic_law, robot=robot.name, name=name)
+    return Scenario(duration_s=setup.duration_s, base=base, law=kinematic_law, robot=robot.name,
+                    servo_inertia=setup.servo_inertia, name=name)

@@ -80,10 +80,10 @@ def test_held_out_counts_split_training_from_held_out_and_leave_z_out():
 def test_the_calibrate_command_refuses_a_bad_budget_in_one_line(tmp_path, capsys):
     from inertial_dr.cli import main
 
-    assert main(["calibrate", "--maxiter", "-1", "--out", str(tmp_path / "c.json")]) == 2
+    assert main(["calibrate", "--maxiter", "-1", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err == ["inertial-dr: error: --maxiter must be >= 0, got -1"]
-    assert not (tmp_path / "c.json").exists()
+    assert not (tmp_path / "calibration.json").exists()
 
 
 def test_the_calibrate_command_writes_beside_the_user_unless_told_to_store(capsys):
@@ -91,8 +91,8 @@ def test_the_calibrate_command_writes_beside_the_user_unless_told_to_store(capsy
 
     parser = build_parser()
     args = parser.parse_args(["calibrate"])
-    assert args.out == "out/calibration.json" and not args.store  # the stored calibration is left alone
+    assert args.out == "out/calibrate" and not args.store  # the stored calibration is left alone
     assert parser.parse_args(["calibrate", "--store"]).store
     with pytest.raises(SystemExit):
-        parser.parse_args(["calibrate", "--store", "--out", "x.json"])
+        parser.parse_args(["calibrate", "--store", "--out", "x"])
     assert "not allowed with argument" in capsys.readouterr().err

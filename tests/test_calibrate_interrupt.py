@@ -104,13 +104,13 @@ def test_ctrl_c_stops_the_calibration_at_once_keeps_its_evaluations_and_leaves_n
 def test_the_calibrate_command_says_where_an_interrupted_fit_is_kept(tmp_path, capsys, monkeypatch):
     from inertial_dr.cli import main
 
-    out = tmp_path / "c.json"
+    out = tmp_path / "calibration.json"
 
     def interrupted(**kw):
         raise C.CalibrationInterrupted(signal.SIGTERM, 3, kw["journal"])
 
     monkeypatch.setattr(C, "calibrate", interrupted)
-    assert main(["calibrate", "--maxiter", "1", "--out", str(out)]) == 128 + signal.SIGTERM
+    assert main(["calibrate", "--maxiter", "1", "--out", str(tmp_path)]) == 128 + signal.SIGTERM
     err = capsys.readouterr().err.strip().splitlines()
     assert err == [f"inertial-dr: calibration interrupted by SIGTERM; 3 evaluations kept in {out}.partial.jsonl: "
                    "rerun the same command to resume"]

@@ -70,7 +70,7 @@ def test_installed_console_script_runs_summary():
 
 
 def test_summary_with_missing_urdf_exits_2_with_one_line(capsys):
-    assert cli.main(["summary", "--urdf", "missing.urdf"]) == 2
+    assert cli.main(["summary", "--robot", "missing.urdf"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1
     assert err.startswith("inertial-dr: error: URDF file not found: missing.urdf")
@@ -81,7 +81,7 @@ def test_summary_with_a_malformed_urdf_exits_2_with_one_line(tmp_path, capfd):
     path = tmp_path / "bad.urdf"
     path.write_text('<robot name="r"><link name="a"/><joint name="j" type="fixed"><parent link="a"/>'
                     '<child link="b"/></joint></robot>')
-    assert cli.main(["summary", "--urdf", str(path)]) == 2
+    assert cli.main(["summary", "--robot", str(path)]) == 2
     err = capfd.readouterr().err
     assert err.count("\n") == 1
     assert "joint 'j' references missing child link 'b'" in err
@@ -96,21 +96,21 @@ def test_summary_of_another_robot(capsys):
     ur5 = Path(str(metadata.distribution("example-robot-data").locate_file("cmeel.prefix"))) / (
         "share/example-robot-data/robots/ur_description/urdf/ur5_robot.urdf"
     )
-    assert cli.main(["summary", "--urdf", str(ur5)]) == 0
+    assert cli.main(["summary", "--robot", str(ur5)]) == 0
     out = capsys.readouterr().out
     assert "6 joints; platform (); arm ('shoulder_pan_joint'" in out
 
 
 def test_urdf_check_passes_on_the_repository_file(capsys):
-    assert cli.main(["urdf", "--check", "--out", str(REPO / "urdf" / "cart_puma.urdf")]) == 0
+    assert cli.main(["urdf", "--check", "--out", str(REPO / "urdf")]) == 0
     assert "are up to date" in capsys.readouterr().out
 
 
 def test_urdf_check_fails_on_a_stale_file_and_regenerates_it(tmp_path, capsys):
     path = tmp_path / "cart_puma.urdf"
     path.write_text(generate_urdf().replace("0.43182", "0.4318"))
-    assert cli.main(["urdf", "--check", "--out", str(path)]) == 1
+    assert cli.main(["urdf", "--check", "--out", str(tmp_path)]) == 1
     assert "differs from the generator's output" in capsys.readouterr().err
-    assert cli.main(["urdf", "--out", str(path)]) == 0
+    assert cli.main(["urdf", "--out", str(tmp_path)]) == 0
     assert path.read_text() == generate_urdf()
-    assert cli.main(["urdf", "--check", "--out", str(path)]) == 0
+    assert cli.main(["urdf", "--check", "--out", str(tmp_path)]) == 0

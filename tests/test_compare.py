@@ -54,7 +54,7 @@ def test_sweep_error_pose_has_exactly_the_open_loop_error():
 
 def test_cli_writes_the_table_and_the_csv(tmp_path, capsys):
     out = tmp_path / "cmp"
-    assert main(["compare", "--laws", "jddag", "dls", "--cases", "sweep_wrist", "--quick", "--quiet",
+    assert main(["compare", "--law", "jddag,dls", "--case", "sweep_wrist", "--quick", "--quiet",
                  "--out", str(out)]) == 0
     rows = list(csv.DictReader(open(out / "compare.csv")))
     assert tuple(rows[0]) == COLUMNS

@@ -60,7 +60,7 @@ def test_bad_input_is_a_one_line_error(capsys, no_sweep, argv, message):
 def test_an_unwritable_sweep_output_is_found_before_the_runs(tmp_path, capsys, no_sweep):
     (tmp_path / "file").write_text("")
     target = tmp_path / "file" / "sweep.json"
-    line = _error_line(capsys, ["sweep", "--out", str(target)])
+    line = _error_line(capsys, ["sweep", "--out", str(tmp_path / "file")])
     assert line == f"inertial-dr: error: Not a directory: {target}"
 
 
@@ -176,7 +176,7 @@ def test_empty_paths_are_refused_by_the_shared_option_parsing(tmp_path, capsys, 
     for argv, option in ((["simulate", "--save", ""], "--save"), (["simulate", "--scenario", ""], "--scenario"),
                          (["simulate", "--csv", " "], "--csv"), (["view", "--load", str(saved_run), "--html", ""], "--html"),
                          (["view", "--load", ""], "--load"), (["seastate", "--out", ""], "--out"),
-                         (["seastate", "--vessel", ""], "--vessel"), (["summary", "--urdf", ""], "--urdf")):
+                         (["seastate", "--vessel", ""], "--vessel"), (["summary", "--robot", ""], "--robot")):
         assert _error_line(capsys, argv).endswith(f"error: argument {option}: expected a file path, got ''"
                                                   if argv[-1] == "" else
                                                   f"error: argument {option}: expected a file path, got ' '")
@@ -210,7 +210,7 @@ def test_summary_refuses_a_model_past_the_stated_size(tmp_path, capsys):
                      for i in range(1, 601))
     urdf = tmp_path / "chain.urdf"
     urdf.write_text(f'<robot name="chain">{links}{joints}</robot>')
-    assert _error_line(capsys, ["summary", "--urdf", str(urdf)]) == (
+    assert _error_line(capsys, ["summary", "--robot", str(urdf)]) == (
         f"inertial-dr: error: {urdf} has 600 movable joints; a model may have at most 64")
 
 

@@ -76,7 +76,7 @@ def test_sigkill_of_the_sweep_leaves_no_worker_behind(tmp_path):
 def test_sigterm_stops_the_pool_and_keeps_the_finished_rows(tmp_path):
     out = tmp_path / "sweep.json"
     journal = tmp_path / "sweep.json.partial.jsonl"
-    proc = _cli("sweep", "--workers", "2", "--duration", "8", "--seeds", "40", "--quiet", "--out", str(out),
+    proc = _cli("sweep", "--workers", "2", "--duration", "8", "--seeds", "40", "--quiet", "--out", str(tmp_path),
                 cwd=tmp_path)
     try:
         _until(lambda: journal.is_file() and len(read_journal(journal)) >= 2, 25, "two finished rows")

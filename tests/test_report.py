@@ -66,7 +66,7 @@ def test_table_2_2_rows_join_the_reference_and_render_with_ratios(robot, reprodu
     assert "### Table 2.2" in text and "Frame 0: J†/J‡ ours" in text and "(report 3.97)" in text
 
 
-@pytest.mark.parametrize("command", [["reproduce", "--cases", "step_10deg", "--no-stability", "--no-limit", "--quiet"],
+@pytest.mark.parametrize("command", [["reproduce", "--case", "step_10deg", "--no-stability", "--no-limit", "--quiet"],
                                      ["stability", "--quick", "--no-sim", "--quiet"]])
 def test_an_output_folder_that_cannot_be_created_is_a_one_line_error_before_any_work(tmp_path, capsys, command):
     blocker = tmp_path / "a_file"

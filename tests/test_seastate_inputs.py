@@ -137,7 +137,7 @@ def test_compare_refuses_a_law_given_twice_before_any_run(tmp_path, capsys, monk
     import inertial_dr.studies.compare as compare
 
     monkeypatch.setattr(compare, "closed_loop_rows", lambda *a, **k: pytest.fail("a run started"))
-    line = _one_line(capsys, ["compare", "--laws", "jddag", "dls", "jddag", "--quick", "--out", str(tmp_path / "c")])
+    line = _one_line(capsys, ["compare", "--law", "jddag,dls,jddag", "--quick", "--out", str(tmp_path / "c")])
     assert line == "laws lists jddag twice; give each law once"
 
 

@@ -137,16 +137,19 @@ def test_the_seastate_command_writes_the_map_of_two_short_cells(tmp_path, capsys
 
 
 @pytest.mark.parametrize("argv, match", [
-    (["--robot", "r2d2"], "--robot must be cart_puma or one of"),
-    (["--law", "nope"], "unknown law 'nope'"),
+    (["--robot", "r2d2"], "unknown robot 'r2d2': not a URDF file; robots by name: cart_puma, ur3"),
+    (["--law", "nope"], "argument --law: invalid choice: 'nope'"),
     (["--duration", "10", "--ramp", "20"], "must be longer than the sea's ramp"),
     (["--hs", "1", "1"], "distinct positive numbers"),
     (["--vessel", "titanic"], "vessel must be one of"),
 ])
 def test_bad_seastate_input_is_one_line(tmp_path, capsys, argv, match):
-    assert main(["seastate", "--out", str(tmp_path / "x"), "--duration", "30", *argv]) == 2
-    err = capsys.readouterr().err
-    assert match in err and err.count("\n") == 1
+    try:
+        code = main(["seastate", "--out", str(tmp_path / "x"), "--duration", "30", *argv])
+    except SystemExit as exc:  # argparse: its usage lines, then one error line
+        code = exc.code
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and match in lines[-1] and (len(lines) == 1 or lines[0].startswith("usage:"))
 
 
 def test_a_cell_names_every_limit_it_hit():

@@ -111,7 +111,7 @@ def test_a_second_sweep_command_into_the_same_out_is_refused_at_once(tmp_path, c
 
     out = tmp_path / "sweep.json"
     with exclusive_lock(f"{out}.lock", "inertial-dr sweep", out):  # the first command, still running
-        assert main(["sweep", "--duration", "0.05", "--workers", "1", "--quiet", "--out", str(out)]) == 2
+        assert main(["sweep", "--duration", "0.05", "--workers", "1", "--quiet", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert err.startswith(f"inertial-dr: error: {out} is in use by another inertial-dr sweep (pid ")
     assert err.count("\n") == 1 and not out.exists()

@@ -55,6 +55,13 @@ def _option_rows(parser: argparse.ArgumentParser) -> list[str]:
     return rows
 
 
+def _old_spellings(parser: argparse.ArgumentParser) -> str:
+    """The deprecated options (hidden from --help) and what they are now: ``--laws`` → ``--law``."""
+    pairs = [(o, getattr(a, "new", None) or getattr(a, "deprecated_for", None)) for a in parser._actions
+             if a.help == argparse.SUPPRESS for o in a.option_strings]
+    return ", ".join(f"`{old}` (now `{new}`)" for old, new in pairs if new)
+
+
 def _anchor(name: str) -> str:
     return f"inertial-dr-{name}"
 
@@ -72,6 +79,9 @@ def commands_markdown(parser: argparse.ArgumentParser) -> str:
         rows = _option_rows(sub)
         if rows:
             lines += ["| option | default | what it does |", "|---|---|---|", *rows, ""]
+        old = _old_spellings(sub)
+        if old:
+            lines += ["Old spellings, still read for one deprecation period (with a warning): " + old + ".", ""]
         if sub.epilog:
             lines += ["```text", sub.epilog.strip(), "```"]
     return "\n".join(lines) + "\n"

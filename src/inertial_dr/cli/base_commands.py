@@ -7,7 +7,8 @@ import sys
 from pathlib import Path
 
 from inertial_dr.control.laws import DEFAULT_SIGMA_MIN
-from inertial_dr.cli.options import file_path, positive_float
+from inertial_dr.cli.options import (add_case_argument, add_law_argument, add_out_argument, add_robot_argument,
+                                     add_servo_inertia_argument, file_path, positive_float, say_servo_inertia)
 
 
 def add_commands(sub) -> None:
@@ -18,19 +19,20 @@ def add_commands(sub) -> None:
                                    "on Dask; write DIR/operability.csv, DIR/metrics.csv, DIR/operability.png and "
                                    "DIR/SEASTATE.md (the yearly operability over a wave scatter diagram). Exit code 1 "
                                    "if a run did not finish.",
-                       epilog="example: inertial-dr seastate --robot cart_puma --law jddag --hs 1 2 3 --tp 6 8 10 "
-                              "--heading 180 --duration 600 --out seastate")
-    p.add_argument("--robot", default="cart_puma", metavar="NAME",
-                   help="cart_puma (the bundled PUMA on its locked cart) or an example-robot-data arm")
-    p.add_argument("--law", nargs="+", default=["auto"], metavar="NAME",
-                   help="kinematic laws, one map each (auto: jddag for a spherical wrist, jdagger otherwise; none: off)")
+                       epilog="example: inertial-dr seastate --robot cart_puma --law jddag,none --hs 1 2 3 --tp 6 8 10 "
+                              "--heading 180 --duration 600 --out out/seastate")
+    add_robot_argument(p, carried="on the deck (cart_puma: the PUMA on its locked cart)")
+    add_law_argument(p, many=True, default=["auto"],
+                     help="kinematic laws, one map each (default auto: jddag for a spherical wrist, jdagger otherwise; "
+                          "none: off)")
+    add_servo_inertia_argument(p)
     p.add_argument("--hs", type=positive_float, nargs="+", default=[1.0, 2.0, 3.0], help="significant wave heights (m)")
     p.add_argument("--tp", type=positive_float, nargs="+", default=[6.0, 8.0, 10.0], help="peak periods (s)")
     p.add_argument("--heading", type=float, nargs="+", default=[180.0],
                    help="wave directions of travel relative to the bow (deg, taken modulo 360; 180 head seas, 90 beam "
                         "seas to port)")
     p.add_argument("--duration", type=positive_float, default=600.0, help="each run's length (s, default 600)")
-    p.add_argument("--out", type=file_path, default="seastate", metavar="DIR", help="output folder (default ./seastate)")
+    add_out_argument(p, "seastate")
     p.add_argument("--gamma", type=float, default=3.3, help="JONSWAP peak enhancement (default 3.3; 1: Pierson-Moskowitz)")
     p.add_argument("--spreading", type=float, default=0.0, metavar="S",
                    help="cos-2s directional spreading exponent (default 0: long-crested)")
@@ -54,7 +56,6 @@ def add_commands(sub) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_seastate)
 
-    from inertial_dr.control.laws import LAWS
     from inertial_dr.robots.spacecraft import BODIES
     from inertial_dr.studies.orbit.cases import CASES
 
@@ -65,18 +66,16 @@ def add_commands(sub) -> None:
                                    "DIR/space.json, DIR/SPACE.md and figures.",
                        epilog="example: inertial-dr space --robot ur5 --bus-mass 15 --strength 0.53 --case slew "
                               "--duration 8 --out out/space")
-    p.add_argument("--robot", default="ur5", metavar="NAME", help="cart_puma or an example-robot-data arm (default ur5)")
-    p.add_argument("--law", default="auto", choices=["auto", *LAWS],
-                   help="kinematic law (default auto: jddag for a spherical wrist, jdagger otherwise)")
-    p.add_argument("--case", default="slew", choices=list(CASES), help="the disturbance (default slew)")
+    add_robot_argument(p, default="ur5", carried="on the bus (cart_puma: the PUMA on its locked cart)")
+    add_law_argument(p, with_none=False)
+    add_case_argument(p, CASES, default="slew", help="the disturbance (default slew)")
     p.add_argument("--duration", type=float, default=5.0, metavar="S", help="run length, s (default 5)")
-    p.add_argument("--out", type=file_path, default="out/space", metavar="DIR", help="output folder (default out/space)")
+    add_out_argument(p, "space")
     p.add_argument("--bus", default="microsat", choices=list(BODIES), help="the bus (default microsat; spacecraft: ETS-VII)")
     p.add_argument("--bus-mass", type=float, default=None, metavar="KG", help="another bus mass (a uniform box of its size; at most 1e6 kg)")
     p.add_argument("--integrator", default="rk4", choices=["rk4", "semi_implicit_euler"], help="default rk4")
     p.add_argument("--strength", type=float, default=1.0, help="scale the bus actuators' torque or force (default 1)")
-    p.add_argument("--servo-inertia", default="diagonal", choices=["diagonal", "full"],
-                   help="the arm servo scales by diag M (Eq. 4.1, default) or the full arm inertia")
+    add_servo_inertia_argument(p)
     p.add_argument("--kc", type=float, default=None, help="scalar gain k_c (default 1)")
     p.add_argument("--sigma-min", type=float, default=None, help=f"singular-value threshold (default {DEFAULT_SIGMA_MIN:g})")
     p.add_argument("--save", type=file_path, default=None, metavar="FILE.npz", help="also save the J* run (q and v included)")
@@ -109,7 +108,7 @@ def _cmd_seastate(args) -> int:
 def _seastate_into(args, out: Path, started: float) -> int:
     """The seastate command's work, once it holds its --out: run (or resume) the map, write the outputs."""
     from inertial_dr.core.provenance import provenance
-    from inertial_dr.studies.seastate.cells import SeaStateSetup
+    from inertial_dr.studies.seastate.cells import SeaStateSetup, cell_scenario, ship_robot
     from inertial_dr.studies.seastate.metrics import Tolerance
     from inertial_dr.studies.seastate.report import write_outputs, yearly_table
     from inertial_dr.studies.seastate.scatter import load_scatter
@@ -121,7 +120,10 @@ def _seastate_into(args, out: Path, started: float) -> int:
     setup = SeaStateSetup(duration_s=args.duration, gamma=args.gamma, spreading_s=args.spreading,
                           n_directions=args.directions if spread else 1, n_frequencies=args.frequencies,
                           seed=args.seed, vessel=args.vessel, deck_position_m=tuple(args.deck_position),
-                          ramp_s=args.ramp, tolerance=Tolerance(args.tolerance_cm / 100.0, math.radians(args.tolerance_deg)))
+                          ramp_s=args.ramp, tolerance=Tolerance(args.tolerance_cm / 100.0, math.radians(args.tolerance_deg)),
+                          servo_inertia=args.servo_inertia)
+    # every cell starts alike: the first one says what the servo is (and a bad robot or sea is refused now)
+    say_servo_inertia(cell_scenario(ship_robot(args.robot), "none", args.hs[0], args.tp[0], args.heading[0], setup))
     journal = out / "seastate.partial.jsonl"  # the finished cells; a rerun of the same map resumes from them
     try:
         cells = operability_map(args.robot, args.law, args.hs, args.tp, args.heading, setup, executor=args.scheduler,
@@ -135,15 +137,22 @@ def _seastate_into(args, out: Path, started: float) -> int:
         print(f"wrote {path}")
     journal.unlink(missing_ok=True)
     for r in yearly_table(cells, scatter, setup, args.required_pct):
-        print(f"{args.robot} {r['law']} heading {r['heading_deg']:g} deg: yearly operability "
+        print(f"{cells[0].robot} {r['law']} heading {r['heading_deg']:g} deg: yearly operability "
               f"{100 * r['operability']:.1f} %, Hs limit {r['hs_limit_m']:g} m")
     return 0 if all(c.status == "ok" for c in cells) else 1
 
 
 def _cmd_space(args) -> int:
+    from inertial_dr.studies.orbit.cases import CASES
     from inertial_dr.studies.orbit.report import space_study
 
+    from inertial_dr.studies.orbit.cases import orbit_scenario
+    from inertial_dr.studies.orbit.report import space_robot
+
     say = None if args.quiet else (lambda msg: print(f"  {msg}", flush=True))
+    robot = space_robot(args.robot, args.bus, args.bus_mass)  # every run starts alike: the first says what the servo is
+    say_servo_inertia(orbit_scenario(robot, args.case, None, max(args.duration, CASES[args.case]),
+                                     servo_inertia=args.servo_inertia))
     r = space_study(args.robot, args.law, args.case, args.duration, args.out, bus=args.bus, bus_mass_kg=args.bus_mass,
                     integrator=args.integrator, kc=args.kc, sigma_min=args.sigma_min, strength=args.strength,
                     servo_inertia=args.servo_inertia, save=args.save, quick=args.quick, progress=say)

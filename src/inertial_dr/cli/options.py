@@ -1,12 +1,21 @@
-"""What the ``inertial-dr`` commands share: the robot, law and scenario options and their
-reading, the types of path, positive-number and frame-rate options, the version line."""
+"""The option vocabulary of the ``inertial-dr`` commands, each option defined once: ``--out DIR``
+(every command's output folder, ``out/<command>`` by default), ``--robot`` (a registered name or a
+URDF path), ``--law`` and ``--case`` (one name, or several where a command takes several: comma-
+separated or repeated), ``--servo-inertia auto|diagonal|full``; the old spellings still read for
+one deprecation period, with a warning; the types of path, positive-number and frame-rate
+options; the version line. tests/test_cli_vocabulary.py holds every command to it."""
 
 from __future__ import annotations
 
 import argparse
 import math
+import sys
+from pathlib import Path
 
 from inertial_dr.control.laws import DEFAULT_SIGMA_MIN
+
+#: ``--servo-inertia``'s choices; ``auto`` is the scenario's own choice.
+SERVO_INERTIA_CHOICES = ("auto", "diagonal", "full")
 
 
 def positive_float(text: str) -> float:
@@ -24,6 +33,14 @@ def file_path(text: str) -> str:
     return text
 
 
+def robot_spec(text: str) -> str:
+    """The type of ``--robot``: a registered robot name, kept as its registered name (``ur5`` is
+    ``cart_ur5``, as every output names it), or a URDF path."""
+    from inertial_dr.robots.loading import registered_name
+
+    return registered_name(file_path(text))
+
+
 def frame_rate(text: str) -> float:
     """A playback frame rate within the viewer's bounds (frames per second)."""
     from inertial_dr.viz.viewer.playback import FPS_RANGE
@@ -38,15 +55,129 @@ def frame_rate(text: str) -> float:
     return value
 
 
-def add_robot_law_arguments(p: argparse.ArgumentParser, with_none: bool = True, with_kc: bool = True) -> None:
-    """The options that pick a robot and a law with its gains (simulate, view, stability, sweep)."""
+def warn_deprecated(old: str, new: str) -> None:
+    """The one line an old spelling prints on stderr (it still works for one deprecation period)."""
+    print(f"inertial-dr: warning: {old} is deprecated: {new}", file=sys.stderr)
+
+
+class _NameChoices(list):
+    """Choices that hold a comma-separated list of theirs too (argparse checks a value with ``in``;
+    completion scripts list the names)."""
+
+    def __contains__(self, value) -> bool:
+        return all(list.__contains__(self, n) for n in str(value).split(",") if n)
+
+
+class Names(argparse.Action):
+    """One name, or (``many``) several: comma-separated, space-separated or repeated; each is
+    checked against ``choices``. Where one makes sense, several are refused in one line."""
+
+    def __init__(self, option_strings, dest, many: bool = False, choices=None, noun: str = "name",
+                 deprecated_for: str | None = None, **kwargs):
+        self.many, self.noun, self.deprecated_for = many, noun, deprecated_for
+        choices = None if choices is None else _NameChoices(choices)
+        super().__init__(option_strings, dest, nargs="+" if many else None, choices=choices, **kwargs)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        if self.deprecated_for:
+            warn_deprecated(option_string, f"use {self.deprecated_for}")
+        given = [n for v in (values if self.many else [values]) for n in v.split(",") if n]
+        seen = getattr(namespace, f"_given_{self.dest}", [])
+        names = seen + given
+        if not self.many and len(names) != 1:
+            raise argparse.ArgumentError(self, f"takes one {self.noun} here, got {', '.join(names) or 'none'}")
+        setattr(namespace, f"_given_{self.dest}", names)
+        setattr(namespace, self.dest, names if self.many else names[0])
+
+
+class _Deprecated(argparse.Action):
+    """An old option's spelling: stores into the new option's place, with a warning."""
+
+    def __init__(self, option_strings, dest, new: str = "", **kwargs):
+        self.new = new
+        super().__init__(option_strings, dest, **kwargs)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        warn_deprecated(option_string, f"use {self.new}")
+        setattr(namespace, self.dest, values)
+
+
+def add_deprecated_option(p: argparse.ArgumentParser, old: str, new: str, **kwargs) -> None:
+    """``old``, hidden from --help, read as ``new`` (whose place it stores into) with a warning."""
+    p.add_argument(old, dest=new.lstrip("-").replace("-", "_"), action=_Deprecated, new=new, help=argparse.SUPPRESS,
+                   default=argparse.SUPPRESS, **kwargs)
+
+
+def add_names_argument(p: argparse.ArgumentParser, option: str, choices, *, many: bool, default, help: str,
+                       noun: str, deprecated: str | None = None) -> None:
+    """An option taking names from ``choices`` (``--law``, ``--case``), and its deprecated
+    spelling ``deprecated`` (hidden from --help)."""
+    metavar = noun.upper()
+    p.add_argument(option, action=Names, many=many, choices=choices, noun=noun, default=default, metavar=metavar,
+                   help=help + ("; several: comma-separated or repeated" if many else ""))
+    if deprecated:
+        p.add_argument(deprecated, dest=option.lstrip("-").replace("-", "_"), action=Names, many=many,
+                       choices=choices, noun=noun, default=argparse.SUPPRESS, deprecated_for=option,
+                       help=argparse.SUPPRESS)
+
+
+def add_law_argument(p: argparse.ArgumentParser, *, many: bool = False, with_none: bool = True,
+                     with_auto: bool = True, default="auto", help: str | None = None,
+                     deprecated: str | None = None) -> None:
+    """``--law``: a law name (``auto``: the robot's own, [`law_named`][inertial_dr.control.laws.law_named]), or several."""
     from inertial_dr.control.laws import LAWS
 
-    p.add_argument("--robot", default="cart_puma", metavar="NAME_OR_URDF",
-                   help="the bundled cart_puma (default), an example-robot-data arm on the cart, or a URDF file")
-    p.add_argument("--law", default="auto", choices=["auto", *LAWS] + (["none"] if with_none else []),
-                   help="kinematic law (default auto: jddag for a spherical wrist, jdagger otherwise"
-                   + ("; none: off)" if with_none else ")"))
+    choices = (["auto"] if with_auto else []) + list(LAWS) + (["none"] if with_none else [])
+    text = help or ("kinematic law" + ("s" if many else "") + " (default auto: jddag for a spherical wrist, "
+                    "jdagger otherwise" + ("; none: off)" if with_none else ")"))
+    add_names_argument(p, "--law", choices, many=many, default=default, help=text, noun="law", deprecated=deprecated)
+
+
+def add_case_argument(p: argparse.ArgumentParser, cases, *, many: bool = False, default=None, help: str,
+                      deprecated: str | None = None) -> None:
+    """``--case``: one of the study's cases, or several."""
+    add_names_argument(p, "--case", list(cases), many=many, default=default, help=help, noun="case",
+                       deprecated=deprecated)
+
+
+def add_robot_argument(p: argparse.ArgumentParser, default: str = "cart_puma", carried: str = "on the cart") -> None:
+    """``--robot``: a registered name or a URDF path."""
+    p.add_argument("--robot", type=robot_spec, default=default, metavar="NAME_OR_URDF",
+                   help=f"the robot {carried}: cart_puma (the bundled PUMA 560), an example-robot-data arm (ur5, "
+                        f"panda, ...) or a URDF file (default {default})")
+
+
+def add_servo_inertia_argument(p: argparse.ArgumentParser) -> None:
+    """``--servo-inertia``, on every command that runs the closed loop."""
+    p.add_argument("--servo-inertia", default="auto", choices=SERVO_INERTIA_CHOICES,
+                   help="the arm servo scales by diag M (Eq. 4.1) or the full arm inertia; auto (default): diag M "
+                        "where its sampled loop is stable, otherwise full (the choice is printed)")
+
+
+def add_out_argument(p: argparse.ArgumentParser, command: str, *, file_name: str | None = None,
+                     default: str | None = None) -> None:
+    """``--out DIR``: the command's output folder (default ``out/<command>``); a command that
+    writes one file writes ``DIR/<file_name>`` ([`out_file`][inertial_dr.cli.options.out_file])."""
+    default = default or f"out/{command}"
+    p.add_argument("--out", type=file_path, default=default, metavar="DIR",
+                   help=f"output folder (default {default})" + (f"; writes DIR/{file_name}" if file_name else ""))
+
+
+def out_file(out: str, file_name: str) -> Path:
+    """The file a one-file command writes: ``out/file_name``; an ``--out`` that names a file of
+    that kind (the old spelling, not a folder) is that file, with a deprecation warning."""
+    path = Path(out)
+    if path.suffix.lower() == Path(file_name).suffix.lower() and not path.is_dir():
+        warn_deprecated(f"--out {out}", f"--out takes a folder (--out {path.parent} writes "
+                                        f"{path.parent / file_name})")
+        return path
+    return path / file_name
+
+
+def add_robot_law_arguments(p: argparse.ArgumentParser, with_none: bool = True, with_kc: bool = True) -> None:
+    """The options that pick a robot and a law with its gains (simulate, view, stability, sweep)."""
+    add_robot_argument(p)
+    add_law_argument(p, with_none=with_none)
     if with_kc:
         p.add_argument("--kc", type=float, default=None, help="scalar gain k_c (K_c = k_c I; default 1)")
     p.add_argument("--sigma-min", type=float, default=None,
@@ -54,16 +185,13 @@ def add_robot_law_arguments(p: argparse.ArgumentParser, with_none: bool = True, 
 
 
 def law_from_args(args, law_name: str | None = None, with_kc: bool = True):
-    """The law the options name (None for "none"); "auto" picks by the robot's wrist."""
-    from inertial_dr.control.laws import default_law, law_by_name
-    from inertial_dr.sim import robot_for
-    from inertial_dr.sim.scenario import Scenario
+    """The law the options name (None for "none"); "auto" is the robot's own law."""
+    from inertial_dr.control.laws import law_named
+    from inertial_dr.sim import load_cached
 
     gains = {k: v for k, v in (("Kc", args.kc if with_kc else None), ("sigma_min", args.sigma_min)) if v is not None}
     name = law_name or args.law
-    if name == "auto":
-        return default_law(robot_for(Scenario(duration_s=1.0, robot=args.robot)), **gains)
-    return law_by_name(name, **gains)
+    return law_named(name, load_cached(args.robot) if name == "auto" else None, **gains)
 
 
 def add_scenario_arguments(p: argparse.ArgumentParser) -> None:
@@ -71,11 +199,9 @@ def add_scenario_arguments(p: argparse.ArgumentParser) -> None:
     from inertial_dr.studies.cirsse130.cases import chapter5_cases
 
     add_robot_law_arguments(p)
-    p.add_argument("--case", default="sine_10deg_16s", choices=list(chapter5_cases()),
-                   help="a Chapter 5 experiment (default: sine_10deg_16s)")
+    add_case_argument(p, chapter5_cases(), default="sine_10deg_16s", help="a Chapter 5 experiment (default: sine_10deg_16s)")
     p.add_argument("--no-rejection", action="store_true", help="the same as --law none")
-    p.add_argument("--servo-inertia", default="diagonal", choices=["diagonal", "full"],
-                   help="the arm servo scales by diag M (Eq. 4.1, default) or the full arm inertia")
+    add_servo_inertia_argument(p)
     p.add_argument("--duration", type=float, default=None, help="override the run length (s)")
 
 
@@ -88,6 +214,25 @@ def scenario_from_args(args):
     if args.duration is not None:
         overrides["duration_s"] = args.duration
     return X.scenario(args.case, rejection=law is not None, law=law, **overrides)
+
+
+def servo_inertia_line(scenario) -> str | None:
+    """The line that says what ``servo_inertia="auto"`` chose for ``scenario`` (None where it was
+    given, or for no scenario)."""
+    from inertial_dr.sim import robot_for
+    from inertial_dr.sim.servo_setup import choose_servo_inertia
+
+    if scenario is None or scenario.servo_inertia != "auto":
+        return None
+    choice, reason = choose_servo_inertia(robot_for(scenario), scenario)
+    return f"servo inertia: {choice} (auto: {reason})"
+
+
+def say_servo_inertia(scenario) -> None:
+    """Print [`servo_inertia_line`][inertial_dr.cli.options.servo_inertia_line], where there is one."""
+    line = servo_inertia_line(scenario)
+    if line:
+        print(line, flush=True)
 
 
 def version_text() -> str:

@@ -9,8 +9,13 @@ from pathlib import Path
 
 import numpy as np
 
-from inertial_dr.cli.options import (add_robot_law_arguments, add_scenario_arguments, file_path, frame_rate,
-                                     law_from_args, positive_float, scenario_from_args)
+from inertial_dr.cli.options import (add_deprecated_option, add_out_argument, add_robot_law_arguments,
+                                     add_scenario_arguments, add_servo_inertia_argument, file_path, frame_rate,
+                                     law_from_args, out_file, positive_float, say_servo_inertia, scenario_from_args)
+
+#: The file bench and sweep write into their --out folder.
+BENCH_FILE = "bench.json"
+SWEEP_FILE = "sweep.json"
 from inertial_dr.core.csv_files import sidecar_path
 
 
@@ -54,8 +59,9 @@ def add_commands(sub) -> None:
     p = sub.add_parser("bench", help="performance: ratios to the floor and to peers, measured side by side",
                        description="Time the inverses, the closed loop and the sweeps against their floors "
                                    "(bare numpy/Pinocchio calls) and peers, interleaved, as ratios.",
-                       epilog="example: inertial-dr bench --quick --sections inverses --json out/bench.json")
-    p.add_argument("--json", type=file_path, default=None, metavar="FILE", help="also write the results as JSON (atomic)")
+                       epilog="example: inertial-dr bench --quick --sections inverses --out out/bench")
+    add_out_argument(p, "bench", file_name=BENCH_FILE)
+    add_deprecated_option(p, "--json", "--out", type=file_path)
     p.add_argument("--quick", action="store_true", help="smaller batches and shorter runs (about 1 min)")
     p.add_argument("--sections", nargs="+", choices=SECTIONS, default=None, help="only these sections")
     p.set_defaults(func=_cmd_bench)
@@ -73,11 +79,11 @@ def add_commands(sub) -> None:
                    help="instead of sines: this many seeds of the random disturbance (Monte Carlo)")
     p.add_argument("--joint", default="pan", choices=["track", "pan", "tilt"], help="disturbed platform joint")
     add_robot_law_arguments(p, with_kc=False)
+    add_servo_inertia_argument(p)
     p.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count)")
     p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
                    help="run on this Dask distributed scheduler instead of local processes")
-    p.add_argument("--out", type=file_path, default=None, metavar="FILE.json",
-                   help="write the table as JSON (atomic); rows are appended to FILE.json.partial.jsonl as they finish")
+    add_out_argument(p, "sweep", file_name=SWEEP_FILE)
     p.add_argument("--stall-timeout", type=positive_float, default=600.0, metavar="S",
                    help="stop when no run has finished for S seconds; unfinished runs are reported lost (default 600)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -107,6 +113,7 @@ def _cmd_simulate(args) -> int:
         scenario = with_seed(scenario, args.seed)
     if args.save_scenario:
         print(f"saved {save_scenario(scenario, args.save_scenario)}")
+    say_servo_inertia(scenario)
     result = simulate(scenario, progress=not args.quiet)
     e = result.error
     print(f"{scenario.name} on {scenario.robot} ({'no law' if scenario.law is None else scenario.law.name}): "
@@ -137,6 +144,7 @@ def _cmd_view(args) -> int:
 
         result, scenario = None, scenario_from_args(args)
         robot = robot_for(scenario)
+        say_servo_inertia(scenario)
         check_playback(scenario.duration_s, args.speed, args.fps)  # before a minute of simulation
     if args.html:
         if result is None:
@@ -181,9 +189,9 @@ def _cmd_bench(args) -> int:
     from inertial_dr.bench import run
     from inertial_dr.core.files import check_writable
 
-    if args.json:
-        check_writable(args.json)  # before minutes of timing, not after
-    run(quick=args.quick, json_path=args.json, sections=args.sections)
+    path = out_file(args.out, BENCH_FILE)
+    check_writable(path)  # before minutes of timing, not after
+    run(quick=args.quick, json_path=path, sections=args.sections)
     return 0
 
 
@@ -197,35 +205,36 @@ def _cmd_sweep(args) -> int:
     check_int(args.seeds, "--seeds", minimum=0)
     if args.scheduler is not None:
         check_scheduler_address(args.scheduler, "--scheduler")
-    if not args.out:
-        return _sweep_into(args, None)
-    check_writable(args.out)  # before the runs, not after them
-    with exclusive_lock(f"{args.out}.lock", "inertial-dr sweep", args.out):  # one command per --out at a time
-        return _sweep_into(args, Path(f"{args.out}.partial.jsonl"))
+    out = out_file(args.out, SWEEP_FILE)
+    check_writable(out)  # before the runs, not after them
+    with exclusive_lock(f"{out}.lock", "inertial-dr sweep", out):  # one command per --out at a time
+        return _sweep_into(args, out, Path(f"{out}.partial.jsonl"))
 
 
-def _sweep_into(args, journal: Path | None) -> int:
+def _sweep_into(args, out: Path, journal: Path) -> int:
     """The sweep command's runs (resumed from ``journal`` when it holds the same grid) and its table."""
+    from inertial_dr.sim import Scenario
     from inertial_dr.sweep import SweepInterrupted, monte_carlo, sine_grid, sweep
 
     law = law_from_args(args, with_kc=False)
-    common = dict(kc=args.kc, joint=args.joint, rejection=law is not None, robot=args.robot, law=law)
+    common = dict(kc=args.kc, joint=args.joint, rejection=law is not None, robot=args.robot, law=law,
+                  servo_inertia=args.servo_inertia)
     if args.seeds:
         scenarios = monte_carlo(args.duration, range(args.seeds), **common)
     else:
         scenarios = sine_grid(args.duration, amplitudes_deg=args.amplitude_deg, periods_s=args.period, **common)
+    say_servo_inertia(next((s for s in scenarios if isinstance(s, Scenario)), None))  # every run starts alike
     try:
         table = sweep(scenarios, executor=args.scheduler, workers=args.workers, progress=not args.quiet,
                       journal=journal, stall_timeout_s=args.stall_timeout, resume=True)
         code = 0 if table.ok.all() else 1
     except SweepInterrupted as exc:
         table, code = exc.table, 128 + exc.signum
-        print(f"inertial-dr: {exc}: {int((table.status != 'lost').sum())} of {len(table)} runs finished"
-              + (f"; rerun the same command to resume from {journal}" if journal else ""), file=sys.stderr)
+        print(f"inertial-dr: {exc}: {int((table.status != 'lost').sum())} of {len(table)} runs finished; "
+              f"rerun the same command to resume from {journal}", file=sys.stderr)
     print(table.text())
-    if args.out:
-        print(f"wrote {table.save_json(args.out)}")
-        journal.unlink(missing_ok=True)
+    print(f"wrote {table.save_json(out)}")
+    journal.unlink(missing_ok=True)
     return code
 
 

@@ -10,7 +10,13 @@ from pathlib import Path
 import numpy as np
 
 from inertial_dr.control.laws import DEFAULT_SIGMA_MIN
-from inertial_dr.cli.options import add_robot_law_arguments, file_path, law_from_args
+
+#: The file calibrate writes into its --out folder, and urdf's first file.
+CALIBRATION_FILE = "calibration.json"
+URDF_FILE = "cart_puma.urdf"
+from inertial_dr.cli.options import (add_case_argument, add_deprecated_option, add_law_argument, add_out_argument,
+                                     add_robot_argument, add_robot_law_arguments, add_servo_inertia_argument, file_path,
+                                     law_from_args, out_file, say_servo_inertia)
 
 
 def add_commands(sub) -> None:
@@ -20,7 +26,8 @@ def add_commands(sub) -> None:
                        description="The model's joints and mass, and at one configuration: the end-effector pose, "
                                    "det J, the singularity factors (Eq. 2.11-2.13) and the norms of J† and J‡.",
                        epilog="example: inertial-dr summary --q-deg 0 0 0 0 -45 180 0 45 0")
-    p.add_argument("--urdf", type=file_path, default=None, help="URDF file (default: the bundled cart + PUMA)")
+    add_robot_argument(p, carried="(the Chapter 2 analysis needs the report's frames: cart_puma)")
+    add_deprecated_option(p, "--urdf", "--robot", type=file_path)
     p.add_argument("--q-deg", nargs=9, type=float, default=None, metavar="Q",
                    help="configuration (q1 in m, others in deg; default: the nominal pose)")
     p.set_defaults(func=_cmd_summary)
@@ -29,12 +36,12 @@ def add_commands(sub) -> None:
                        description="Run the Chapter 5 experiments of CIRSSE #130 with and without rejection, the "
                                    "singularity sweeps, Table 2.2 timings and the stability analysis; write REPORT.md "
                                    "(ours beside the report's numbers), metrics.csv and the figures.",
-                       epilog="example: inertial-dr reproduce --cases step_10deg sine_10deg_16s --out out/quick")
-    p.add_argument("--out", type=file_path, default="out/reproduce", help="output folder (default: out/reproduce)")
+                       epilog="example: inertial-dr reproduce --case step_10deg,sine_10deg_16s --out out/quick")
+    add_out_argument(p, "reproduce")
     from inertial_dr.studies.cirsse130.cases import chapter5_cases
 
-    p.add_argument("--cases", nargs="+", default=None, choices=list(chapter5_cases()), metavar="CASE",
-                   help="only these Chapter 5 cases: " + ", ".join(chapter5_cases()))
+    add_case_argument(p, chapter5_cases(), many=True, deprecated="--cases",
+                      help="only these Chapter 5 cases: " + ", ".join(chapter5_cases()))
     p.add_argument("--plant", default="testbed", choices=["testbed", "ideal"],
                    help="the plant model: testbed (the calibrated testbed configuration; the default) or ideal "
                         "(rigid bodies, exact sensor)")
@@ -49,13 +56,13 @@ def add_commands(sub) -> None:
                                    "range) on the training set, Tables 5.1 (10° step) and 5.4 (16 s sine), by seeded "
                                    "differential evolution; write the result, its residuals and the ranges as JSON "
                                    "(--store: over the stored calibration that `reproduce` loads).",
-                       epilog="example: inertial-dr calibrate --workers 2 --out out/calibration.json")
+                       epilog="example: inertial-dr calibrate --workers 2 --out out/calibrate")
     p.add_argument("--seed", type=int, default=130, help="seed of the fit (default 130)")
     p.add_argument("--maxiter", type=int, default=None, help="generations (default: the stored calibration's budget)")
     p.add_argument("--popsize", type=int, default=None, help="members per parameter (default: the stored budget)")
     p.add_argument("--workers", type=int, default=2, help="processes (default 2; the result does not depend on it)")
     where = p.add_mutually_exclusive_group()
-    where.add_argument("--out", type=file_path, default="out/calibration.json", help="JSON file (default out/calibration.json)")
+    add_out_argument(where, "calibrate", file_name=CALIBRATION_FILE)
     where.add_argument("--store", action="store_true",
                        help="replace the stored calibration (the package's testbed_calibration.json) instead")
     p.set_defaults(func=_cmd_calibrate)
@@ -65,14 +72,14 @@ def add_commands(sub) -> None:
                                    "over the disturbance offset and k_c, checked by nonlinear simulation; writes CSVs, "
                                    "a JSON summary and figures.",
                        epilog="example: inertial-dr stability --quick --out out/stability")
-    p.add_argument("--out", type=file_path, default="out/stability", help="output folder (default: out/stability)")
+    add_out_argument(p, "stability")
     p.add_argument("--quick", action="store_true", help="coarse grids and few simulations (about 10 s)")
     p.add_argument("--no-sim", action="store_true", help="skip the validation by nonlinear simulation")
     add_robot_law_arguments(p, with_none=False)
+    add_servo_inertia_argument(p)
     p.add_argument("--quiet", action="store_true", help="no progress messages")
     p.set_defaults(func=_cmd_stability)
 
-    from inertial_dr.control.laws import LAWS
     from inertial_dr.studies.compare import DEFAULT_LAWS
     from inertial_dr.studies.compare_cases import compare_cases
 
@@ -80,12 +87,12 @@ def add_commands(sub) -> None:
                        description="Run every kinematic law (and the servo and sensor variants on the default law) "
                                    "on the report's Chapter 5 cases, the singular sweeps, a joint-limit case and "
                                    "pan steps of 40-60 deg; write DIR/COMPARE.md and DIR/compare.csv.",
-                       epilog="example: inertial-dr compare --laws jddag dls qp --quick --out compare")
-    p.add_argument("--robot", default="cart_puma", metavar="NAME_OR_URDF", help="robot (default cart_puma)")
-    p.add_argument("--laws", nargs="+", choices=list(LAWS), default=None,
-                   help=f"laws to compare (default: {' '.join(DEFAULT_LAWS)})")
-    p.add_argument("--cases", nargs="+", choices=list(compare_cases()), default=None, help="only these cases")
-    p.add_argument("--out", type=file_path, default="compare", metavar="DIR", help="output folder (default ./compare)")
+                       epilog="example: inertial-dr compare --law jddag,dls,qp --quick --out out/compare")
+    add_robot_argument(p)
+    add_law_argument(p, many=True, with_none=False, with_auto=False, default=None, deprecated="--laws",
+                     help=f"laws to compare (default: {','.join(DEFAULT_LAWS)})")
+    add_case_argument(p, compare_cases(), many=True, deprecated="--cases", help="only these cases")
+    add_out_argument(p, "compare")
     p.add_argument("--quick", action="store_true", help="1.5 s runs and coarse sweeps (numbers are not the report's cases)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.set_defaults(func=_cmd_compare)
@@ -94,7 +101,7 @@ def add_commands(sub) -> None:
                        description="Write the cart + PUMA URDF generated from the report's Table 2.1 (modified DH) "
                                    "and the Armstrong-Khatib-Burdick inertial data, or check the file is up to date.",
                        epilog="example: inertial-dr urdf --check")
-    p.add_argument("--out", type=file_path, default="urdf/cart_puma.urdf")
+    add_out_argument(p, "urdf", file_name=URDF_FILE, default="urdf")  # the repository's own folder
     p.add_argument("--check", action="store_true", help="only check that the file is up to date")
     p.set_defaults(func=_cmd_urdf)
 
@@ -107,7 +114,7 @@ def _cmd_summary(args) -> int:
     from inertial_dr.inverses import approx_pseudo_inverse, pseudo_inverse
     from inertial_dr.robots import load_robot
 
-    robot = load_robot(args.urdf)
+    robot = load_robot(args.robot)
     m = robot.model
     print(f"model: {robot.source}")
     print(f"  {m.nq} joints; platform {robot.base_joints}; arm {robot.arm_joints}")
@@ -153,9 +160,8 @@ def _cmd_urdf(args) -> int:
     from inertial_dr.core.files import atomic_write_text
     from inertial_dr.studies.cirsse130.cart_puma import generate_cart_urdf, generate_srdf, generate_urdf
 
-    folder = Path(args.out).parent
-    files = {Path(args.out): generate_urdf(), Path(args.out).with_suffix(".srdf"): generate_srdf(),
-             folder / "cart.urdf": generate_cart_urdf()}
+    urdf = out_file(args.out, URDF_FILE)
+    files = {urdf: generate_urdf(), urdf.with_suffix(".srdf"): generate_srdf(), urdf.parent / "cart.urdf": generate_cart_urdf()}
     if args.check:
         stale = [p for p, text in files.items() if not p.is_file() or p.read_text() != text]
         for p in stale:
@@ -178,7 +184,7 @@ def _cmd_reproduce(args) -> int:
     sections = []
     testbed = args.plant == "testbed"
     if not args.quiet:  # the first screen: what runs, where it writes, about how long
-        n_cases = f"{len(args.cases)} of the 8" if args.cases else "the 8"
+        n_cases = f"{len(args.case)} of the 8" if args.case else "the 8"
         runs = ("on the testbed and the ideal plant" + ("" if args.no_ablation else ", and once per testbed effect "
                 "switched off") + " (about 3 min)") if testbed else "(about 20 s)"
         print(f"inertial-dr reproduce: CIRSSE #130 on the bundled cart + PUMA 560, plant {args.plant}\n"
@@ -191,7 +197,7 @@ def _cmd_reproduce(args) -> int:
         say = None if args.quiet else (lambda msg: print(f"  stability: {msg}", flush=True))
         # runs `stability` into the same folder unless a manifest proves its results are this run's
         sections.append(lambda out: stability_report_section(out, progress=say))
-    rep = reproduce(args.out, cases=args.cases, progress=not args.quiet, probe_limit=not args.no_limit,
+    rep = reproduce(args.out, cases=args.case, progress=not args.quiet, probe_limit=not args.no_limit,
                     extra_sections=sections, plant=args.plant, ablation=testbed and not args.no_ablation)
     print(f"wrote {rep.out_dir / 'REPORT.md'}, {rep.out_dir / 'metrics.csv'} and {len(rep.figures)} figures")
     return 0
@@ -202,7 +208,7 @@ def _cmd_calibrate(args) -> int:
     from inertial_dr.core.files import check_writable, exclusive_lock
     from inertial_dr.studies.cirsse130 import calibrate as C
 
-    out = C.default_path() if args.store else Path(args.out)
+    out = C.default_path() if args.store else out_file(args.out, CALIBRATION_FILE)
     check_writable(out)
     maxiter = check_int(C.DEFAULT_MAXITER if args.maxiter is None else args.maxiter, "--maxiter", minimum=0)
     popsize = check_int(C.DEFAULT_POPSIZE if args.popsize is None else args.popsize, "--popsize", minimum=1)
@@ -274,7 +280,8 @@ def _cmd_stability(args) -> int:
     from inertial_dr.sim.scenario import Scenario
 
     say = None if args.quiet else (lambda msg: print(f"  {msg}", flush=True))
-    scenario = Scenario(duration_s=1.0, robot=args.robot, law=law_from_args(args))
+    scenario = Scenario(duration_s=1.0, robot=args.robot, law=law_from_args(args), servo_inertia=args.servo_inertia)
+    say_servo_inertia(scenario)
     results, paths = _stability_outputs(args.out, quick=args.quick, validate=not args.no_sim, progress=say,
                                         scenario=scenario)
     s = results.summary
@@ -297,7 +304,7 @@ def _cmd_compare(args) -> int:
     for path in outputs(args.out):
         check_writable(path)  # before the runs, not after them
     say = None if args.quiet else (lambda msg: print(f"  {msg}", flush=True))
-    comparison = compare(args.robot, laws=args.laws, cases=args.cases, quick=args.quick, progress=say)
+    comparison = compare(args.robot, laws=args.law, cases=args.case, quick=args.quick, progress=say)
     md, table = write(comparison, args.out)
     for line in answers(comparison):
         print(line)

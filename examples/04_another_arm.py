@@ -65,8 +65,9 @@ for arm, run in runs.items():
 #
 # The report's servo (Eq. 4.1) scales each joint's command by its own diagonal inertia. On the
 # Panda at its nominal pose the coupled modes of that servo are unstable, and `simulate` refuses
-# the scenario up front; `servo_inertia="full"` scales by the whole arm inertia (computed
-# torque) instead.
+# the report's case (which keeps the report's servo) up front; `servo_inertia="full"` scales by the
+# whole arm inertia (computed torque) instead. A `Scenario`'s default, `servo_inertia="auto"`, makes
+# that choice by itself.
 
 # %%
 panda = load_robot("panda")

@@ -170,7 +170,7 @@ def test_bundled_model_is_unchanged_by_name():
 def test_base_option_is_refused_where_it_does_not_apply():
     with pytest.raises(ConfigurationError, match=r"base must be one of \('cart', .*None\), got 'submarine'"):
         idr.load_robot("ur5", base="submarine")
-    with pytest.raises(ConfigurationError, match="base= applies to the bundled robot and the example-robot-data"):
+    with pytest.raises(ConfigurationError, match="base= applies to the bundled robot, the example-robot-data arms .* and URDF files"):
         idr.load_robot(None, base=None)
     with pytest.raises(ConfigurationError, match="base= applies to the bundled robot"):
         idr.load_robot(cart_urdf_path(), base="submarine")

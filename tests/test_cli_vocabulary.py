@@ -233,7 +233,7 @@ def test_simulate_runs_the_panda_by_default_and_says_its_servo(capsys):
     assert "spectral radius is 1.4882 >= 1" in capsys.readouterr().err
 
 
-def test_sweep_writes_into_its_folder_with_the_robots_name(tmp_path, capsys):
+def test_sweep_writes_its_table_into_its_folder(tmp_path, capsys):
     assert cli.main(["sweep", "--duration", "0.05", "--workers", "1", "--quiet", "--servo-inertia", "diagonal",
                      "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out

@@ -141,8 +141,8 @@ def test_transpose_law_is_alpha_times_jacobian_transpose_with_unit_gain_on_the_s
 
 @pytest.mark.parametrize("name", sorted(LAWS))
 def test_linearization_is_the_derivative_of_delta_theta_in_the_error(robot, q_off, name):
-    if name == "qp":
-        pytest.importorskip("qpsolvers")  # the `laws` extra
+    if name in ("qp", "pink"):
+        pytest.importorskip({"qp": "qpsolvers", "pink": "pink"}[name])  # the `laws` extra
     Kc = np.diag([1.0, 0.8, 1.2, 0.9, 1.1, 1.0])
     law = law_by_name(name, Kc=Kc)
     theta = q_off[3:].copy()

@@ -8,6 +8,7 @@ from inertial_dr.control.laws.feedforward import FeedforwardLaw
 from inertial_dr.control.laws.ik import IkLaw
 from inertial_dr.control.laws.jdagger import JdaggerLaw
 from inertial_dr.control.laws.jddag import JddagLaw
+from inertial_dr.control.laws.pink import PinkLaw
 from inertial_dr.control.laws.qp import QpLaw
 from inertial_dr.control.laws.sdls import SdlsLaw
 from inertial_dr.control.laws.transpose import TransposeLaw
@@ -16,8 +17,8 @@ from inertial_dr.core.errors import ConfigurationError
 #: Laws by the name the command line and scenario files use.
 LAWS: dict[str, type[KinematicLaw]] = {
     cls.name: cls
-    for cls in (JddagLaw, JdaggerLaw, DlsLaw, VariableDlsLaw, SdlsLaw, TransposeLaw, IkLaw, QpLaw, ClampedLaw,
-                FeedforwardLaw)
+    for cls in (JddagLaw, JdaggerLaw, DlsLaw, VariableDlsLaw, SdlsLaw, TransposeLaw, IkLaw, QpLaw, PinkLaw,
+                ClampedLaw, FeedforwardLaw)
 }
 
 
@@ -67,5 +68,5 @@ def default_law(robot, **gains) -> KinematicLaw:
 
 
 __all__ = ["DEFAULT_SIGMA_MIN", "LAWS", "BoundLaw", "ClampedLaw", "DlsLaw", "FeedforwardLaw", "IkLaw",
-           "JdaggerLaw", "JddagLaw", "KinematicLaw", "QpLaw", "SdlsLaw", "TransposeLaw", "VariableDlsLaw",
+           "JdaggerLaw", "JddagLaw", "KinematicLaw", "PinkLaw", "QpLaw", "SdlsLaw", "TransposeLaw", "VariableDlsLaw",
            "check_gain_matrix", "default_law", "law_by_name"]

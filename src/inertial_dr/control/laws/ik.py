@@ -12,9 +12,10 @@ Pinocchio's own inverse-kinematics example):
 Unlike Eq. 3.6 the law lands on the pose rather than stepping along the Jacobian, so a large
 error is corrected in one period; the rotation part uses the rotation vector log(ΔR) (not the
 skew part of Eq. 3.40) so that with K_c = I it lands exactly. To first order in e it equals
-J⁺ e: its linearisation is the plain pseudoinverse (``sigma_min`` unused). Pink's QP
-differential IK was the alternative; plain CLIK needs no extra dependency, and joint limits are
-the QP law's job ([`inertial_dr.control.laws.qp`][inertial_dr.control.laws.qp]).
+J⁺ e: its linearisation is the plain pseudoinverse (``sigma_min`` unused). Plain CLIK needs no
+extra dependency; pink's QP differential IK is the pink law
+([`inertial_dr.control.laws.pink`][inertial_dr.control.laws.pink]), and joint limits are the QP
+law's job ([`inertial_dr.control.laws.qp`][inertial_dr.control.laws.qp]).
 """
 
 from __future__ import annotations

@@ -87,6 +87,27 @@ def test_pink_step_is_within_the_dampings_bound_of_the_ik_step(robot, q_nominal,
         assert np.linalg.norm(pink - step) <= bound
 
 
+def test_pink_step_is_its_qps_minimiser_where_proxqp_by_default_finds_no_step(robot):
+    """A state of a diverging 50° pan step: a large error (body twist ``e``) at an arm pose whose
+    QP has condition 4e4, which ProxQP on pink's default scaling calls unbounded. The step is the
+    minimiser of ½‖J_t Δθ + e‖² + ½λ²‖Δθ‖², J_t = −Jlog6(T_t⁻¹T)·J_tool (pink's task), here from
+    Pinocchio on the full model and a linear solve."""
+    theta = np.array([-0.5929, 0.1577, 1.6254, -0.0141, 1.3131, 0.082])
+    q = robot.configuration(base=np.zeros(3), arm=theta)
+    d = robot.model.createData()
+    f = robot.frame_id(robot.roles.tool)
+    pin.framesForwardKinematics(robot.model, d, q)
+    T = d.oMf[f].copy()
+    J = pin.computeFrameJacobian(robot.model, d, q, f, pin.LOCAL)[:, robot.arm_v]
+    e = np.array([-0.1234, -0.2198, 0.0497, 0.0467, 0.0408, 0.2129])
+    T_target = T * pin.exp6(e)
+    # held at T_target and measured at T (K_c = I): the law's target is T_target itself
+    step = PinkLaw(damping=0.01).bind(robot, q, T_target.homogeneous).delta_theta(theta, T.homogeneous)
+    J_t = -pin.Jlog6(T_target.actInv(T)) @ J
+    expected = -np.linalg.solve(J_t.T @ J_t + 1e-4 * np.eye(6), J_t.T @ e)
+    np.testing.assert_allclose(step, expected, rtol=1e-9, atol=1e-12)
+
+
 def test_pink_law_holds_the_tool_through_a_pan_step_as_the_dls_law_does(robot):
     """A 2° pan step at 0.1 s. Held still, the tool turns with the cart (its attitude error stays
     near the step). With the pink law it is back within 1 mm and 0.05° by 2 s, and its error

@@ -41,6 +41,11 @@ PINK_SOLVER = "proxqp"
 #: ProxQP's tolerance on the QP's residual, relative to its terms: an absolute one would leave the
 #: small steps near equilibrium (1e-8 rad) with only a few digits.
 QP_RELATIVE_TOLERANCE = 1e-10
+#: ProxQP's options. The QP goes to it divided by λ² (task costs 1/λ, Tikhonov weight 1): the
+#: same minimiser, with a Hessian ⪰ I. At λ² ≈ 1e-4 its test for an unbounded problem (a direction
+#: with ‖H dx‖ ≤ 1e-4 ‖dx‖) took a well-posed step for one; its preconditioner would rescale the
+#: Hessian back, so it is off.
+_SOLVER_OPTIONS = {"eps_abs": 0.0, "eps_rel": QP_RELATIVE_TOLERANCE, "compute_preconditioner": False}
 #: pink's time step: with no limits the step Δθ = v·dt is the same for any dt.
 _DT = 1.0
 
@@ -66,8 +71,8 @@ class PinkLaw(KinematicLaw):
     Kc, sigma_min
         As [`KinematicLaw`][inertial_dr.control.laws.base.KinematicLaw] (σ_min is not used).
     damping : float
-        λ > 0, as the dls law's: pink's Tikhonov weight is λ² (it keeps the QP's Hessian
-        positive definite at a singularity).
+        λ > 0, as the dls law's: the Tikhonov weight relative to the task's (it keeps the QP's
+        Hessian positive definite at a singularity).
 
     Raises
     ------
@@ -118,8 +123,9 @@ class BoundPink(MountJacobianLaw):
         self._pink_v = velocity_indices(arm, robot.arm_joints)
         self._q_arm = pin.neutral(arm)
         self.configuration = pink.Configuration(arm, arm.createData(), self._q_arm)
-        self.task = pink.FrameTask(robot.model.frames[self._f_tool].name, position_cost=1.0,
-                                         orientation_cost=1.0)
+        weight = 1.0 / law.damping  # the task's cost per m and per rad (see _SOLVER_OPTIONS)
+        self.task = pink.FrameTask(robot.model.frames[self._f_tool].name, position_cost=weight,
+                                   orientation_cost=weight)
         self._tool_frame = arm.getFrameId(self.task.frame)
 
     def jacobian_inverse(self, theta):
@@ -163,8 +169,7 @@ class BoundPink(MountJacobianLaw):
         u = self.law.Kc @ pose_residual(self.T_0_E_desired, T_0_E)
         self.task.set_target(pin.SE3(pin.exp3(u[3:]) @ T.rotation, T.translation + u[:3]))
         try:
-            v = self._pink.solve_ik(config, [self.task], _DT, PINK_SOLVER, damping=self.law.damping ** 2, limits=[],
-                                    eps_abs=0.0, eps_rel=QP_RELATIVE_TOLERANCE)
+            v = self._pink.solve_ik(config, [self.task], _DT, PINK_SOLVER, damping=1.0, limits=[], **_SOLVER_OPTIONS)
         except self._pink.PinkError as exc:
             reason = str(exc).split("\n")[0]
             raise ConfigurationError(f"pink found no step at θ = {np.round(theta, 4)}: {reason}") from None

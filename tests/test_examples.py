@@ -41,7 +41,8 @@ def is_png(path: Path) -> bool:
 
 
 def test_every_notebook_is_in_percent_format_and_tested():
-    assert NOTEBOOKS == ["01_simulate_plot_view.py", "02_stability_map.py", "03_sweep.py", "04_another_arm.py"]
+    assert NOTEBOOKS == ["01_simulate_plot_view.py", "02_stability_map.py", "03_sweep.py", "04_another_arm.py",
+                         "05_your_own_loop.py"]
     for name in NOTEBOOKS:
         text = (EXAMPLES / name).read_text(encoding="utf-8")
         assert "format_name: percent" in text and "# %% [markdown]" in text and text.count("\n# %%\n") >= 2
@@ -100,3 +101,13 @@ def test_04_ur5_kinova_and_panda_reject_the_step(tmp_path):
         assert float(peak_cm) > 1.0 and float(final_mm) < 1.0 and abs(float(final_deg)) < 0.01
     assert re.search(r'diagonal servo refused: .*servo_inertia="full"', out)
     assert is_png(tmp_path / "arms_step_10deg.png")
+
+
+def test_05_the_step_function_in_a_plain_loop_leaves_one_periods_base_motion(tmp_path):
+    out = run_example("05_your_own_loop.py", tmp_path)
+    peaks = dict(re.findall(r"^(with(?:out)? the law): peak position error [\d.]+ mm, peak angle ([\d.]+)°$", out, re.M))
+    assert float(peaks["without the law"]) == pytest.approx(10.0, abs=1e-4)  # the sway's amplitude
+    # with the law the tool lags the base by one 5 ms period: A·ω·T of a 10°, 4 s sway
+    assert float(peaks["with the law"]) == pytest.approx(10.0 * 2 * math.pi / 4.0 * 0.005, rel=0.01)
+    assert float(re.search(r"position error RMS (-[\d.]+) dB", out).group(1)) < -30.0
+    assert is_png(tmp_path / "own_loop.png")

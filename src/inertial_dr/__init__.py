@@ -10,7 +10,7 @@ study on it ([`inertial_dr.studies.cirsse130`][inertial_dr.studies.cirsse130]).
 
 from inertial_dr.bases.cart import CartBase
 from inertial_dr.bases.disturbances import RandomSteps, Sampled, Sine, Step
-from inertial_dr.control import JdaggerLaw, JddagLaw, KinematicLaw, PIDGains, law_by_name
+from inertial_dr.control import JdaggerLaw, JddagLaw, KinematicLaw, PIDGains, law_by_name, step_function
 from inertial_dr.core.errors import (
     ConfigurationError,
     InertialDRError,
@@ -65,5 +65,5 @@ __all__ = [
     "default_urdf_path", "equivalent_axis_angle", "forward_dynamics", "frame_pose", "generalized_inverse_error",
     "gravity", "inertial_error", "inverse", "inverse_dynamics", "jacobian", "law_by_name", "load_robot",
     "manipulability", "mass_matrix", "pseudo_inverse", "relative_pose", "simulate", "small_angle_vector",
-    "velocity_frame_transform",
+    "step_function", "velocity_frame_transform",
 ]

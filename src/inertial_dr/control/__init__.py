@@ -13,9 +13,10 @@ from inertial_dr.control.laws import (
     check_gain_matrix,
     default_law,
     law_by_name,
+    step_function,
 )
 from inertial_dr.control.servo import PIDGains, PIDServo, pid_step, servo_loop_poles
 
 __all__ = ["DEFAULT_SIGMA_MIN", "LAWS", "ArmSpace", "BoundLaw", "JdaggerLaw", "JddagLaw", "JointServo", "KinematicLaw",
            "LinearInterpolator", "PIDGains", "PIDServo", "check_gain_matrix", "check_servo_stable",
-           "default_arm_gains", "default_law", "law_by_name", "pid_step", "servo_loop_poles"]
+           "default_arm_gains", "default_law", "law_by_name", "pid_step", "servo_loop_poles", "step_function"]

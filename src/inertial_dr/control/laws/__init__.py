@@ -11,6 +11,7 @@ from inertial_dr.control.laws.jddag import JddagLaw
 from inertial_dr.control.laws.pink import PinkLaw
 from inertial_dr.control.laws.qp import QpLaw
 from inertial_dr.control.laws.sdls import SdlsLaw
+from inertial_dr.control.laws.standalone import LawStep, step_function
 from inertial_dr.control.laws.transpose import TransposeLaw
 from inertial_dr.core.errors import ConfigurationError
 
@@ -68,5 +69,5 @@ def default_law(robot, **gains) -> KinematicLaw:
 
 
 __all__ = ["DEFAULT_SIGMA_MIN", "LAWS", "BoundLaw", "ClampedLaw", "DlsLaw", "FeedforwardLaw", "IkLaw",
-           "JdaggerLaw", "JddagLaw", "KinematicLaw", "PinkLaw", "QpLaw", "SdlsLaw", "TransposeLaw", "VariableDlsLaw",
-           "check_gain_matrix", "default_law", "law_by_name"]
+           "JdaggerLaw", "JddagLaw", "KinematicLaw", "LawStep", "PinkLaw", "QpLaw", "SdlsLaw", "TransposeLaw",
+           "VariableDlsLaw", "check_gain_matrix", "default_law", "law_by_name", "step_function"]

@@ -71,8 +71,8 @@ class PinkLaw(KinematicLaw):
     Kc, sigma_min
         As [`KinematicLaw`][inertial_dr.control.laws.base.KinematicLaw] (σ_min is not used).
     damping : float
-        λ > 0, as the dls law's: the Tikhonov weight relative to the task's (it keeps the QP's
-        Hessian positive definite at a singularity).
+        λ > 0, as the dls law's (and its default): the Tikhonov weight relative to the task's
+        (it keeps the QP's Hessian positive definite at a singularity).
 
     Raises
     ------
@@ -80,7 +80,7 @@ class PinkLaw(KinematicLaw):
         pink or ProxQP is not installed, or λ is not a positive number.
     """
 
-    damping: float = 0.01
+    damping: float = 0.05  # the dls law's: the two then differ only in second order
     name: ClassVar[str] = "pink"
 
     def __post_init__(self):

@@ -4,6 +4,7 @@ bound of the ik law's step; in the closed loop it holds the tool as the dls law 
 
 from __future__ import annotations
 
+import functools
 import math
 import sys
 
@@ -21,6 +22,11 @@ pytest.importorskip("pink")  # the `laws` extra
 KC = np.diag([1.0, 0.8, 1.2, 0.9, 1.1, 1.0])
 
 
+@functools.lru_cache(maxsize=None)
+def _robot(base):
+    return idr.load_robot(base=base) if base else idr.load_robot()
+
+
 def _tool(robot, q):
     d = robot.model.createData()
     pin.framesForwardKinematics(robot.model, d, q)
@@ -34,30 +40,33 @@ def _singular_values(robot, q):
     return np.linalg.svd(J, compute_uv=False)
 
 
-def _cases(robot, q_nominal, rng, size):
-    """(q_bind, θ, T_des, T_meas, |u|): the law bound on a panned, tilted, shifted nominal base, the
-    arm off its nominal pose, and a measured pose ``size`` (m and rad) from the target."""
+def _cases(robot, rng, size):
+    """(q_bind, θ, T_des, T_meas, |u|): the law bound on a moved nominal base, the arm off its
+    nominal pose, and a measured pose ``size`` (m and rad) from the target."""
     for _ in range(4):
-        q = q_nominal.copy()
-        q[:3] = [0.1, 0.3, -0.2]  # the law must work on the base where it assumes it is, not at 0
-        q[3:] += rng.uniform(-0.2, 0.2, 6)
+        q = robot.nominal_q.copy()
+        q[robot.base_q] += rng.uniform(-0.3, 0.3, robot.base_q.size)  # the law must use the base where it assumes it is
+        q[robot.arm_q] += rng.uniform(-0.2, 0.2, robot.arm_q.size)
         T_des = _tool(robot, q)
         xi = rng.normal(size=6)
         xi *= size / np.linalg.norm(xi)
         T_meas = T_des.copy()
         T_meas[:3, 3] += xi[:3]
         T_meas[:3, :3] = pin.exp3(xi[3:]) @ T_des[:3, :3]
-        yield q, q[3:].copy(), T_des, T_meas, np.linalg.norm(KC @ xi)
+        yield q, q[robot.arm_q].copy(), T_des, T_meas, np.linalg.norm(KC @ xi)
 
 
+@pytest.mark.parametrize("base", [None, "ship"])
 @pytest.mark.parametrize("damping", [0.01, 0.1])
-def test_pink_step_is_the_dls_step_with_the_same_damping_to_second_order(robot, q_nominal, rng, damping):
+def test_pink_step_is_the_dls_step_with_the_same_damping_to_second_order(rng, base, damping):
     """Both solve min ‖J Δθ − e‖² + λ²‖Δθ‖²; pink's error is the log of the pose error in the
     tool frame, the dls law's the small-angle vector in frame 0, the same to first order. So the
     steps differ by O(|u|²): relatively by at most |u|/σ_min, and ten times less error gives a
-    difference at least thirty times smaller (a first-order mismatch would give ten)."""
+    difference at least thirty times smaller (a first-order mismatch would give ten). On the cart
+    and on the ship's deck (six base joints, which pink's model of the arm holds at η0)."""
+    robot = _robot(base)
     for size in (1e-3, 1e-5):
-        for q, theta, T_des, T_meas, u in _cases(robot, q_nominal, rng, size):
+        for q, theta, T_des, T_meas, u in _cases(robot, rng, size):
             pink = PinkLaw(Kc=KC, damping=damping).bind(robot, q, T_des)
             dls = DlsLaw(Kc=KC, damping=damping).bind(robot, q, T_des)
             sigma_min = _singular_values(robot, q).min()
@@ -73,11 +82,11 @@ def test_pink_step_is_the_dls_step_with_the_same_damping_to_second_order(robot, 
 
 
 @pytest.mark.parametrize("damping", [1e-4, 0.01, 0.1])
-def test_pink_step_is_within_the_dampings_bound_of_the_ik_step(robot, q_nominal, rng, damping):
+def test_pink_step_is_within_the_dampings_bound_of_the_ik_step(robot, rng, damping):
     """The ik law lands on the pose (J⁺ u to first order); damping shrinks each singular
     direction's step by λ²/(σ² + λ²), so |Δθ_pink − Δθ_ik| ≤ λ²/(σ_min² + λ²)·|Δθ_ik|, plus the
     second-order terms (|u|²/σ_min at |u| = 1e-5)."""
-    for q, theta, T_des, T_meas, u in _cases(robot, q_nominal, rng, 1e-5):
+    for q, theta, T_des, T_meas, u in _cases(robot, rng, 1e-5):
         sigma_min = _singular_values(robot, q).min()
         pink = PinkLaw(Kc=KC, damping=damping).bind(robot, q, T_des).delta_theta(theta, T_meas)
         ik = IkLaw(Kc=KC).bind(robot, q, T_des)

@@ -90,6 +90,7 @@ def test_a_step_function_holds_a_given_pose_and_follows_a_callable_target(robot)
     (lambda s, th, T: s(th, np.full((4, 4), np.nan), 0.0), "T_0_E contains NaN"),
     (lambda s, th, T: s(th, T, math.inf), "t"),
     (lambda s, th, T: s(th, T, 0.0, base_velocity=np.zeros(3)), "takes no base_velocity"),
+    (lambda s, th, T: step_function("feedforward", s.law.robot)(th, T, 0.0, base_velocity="fast"), "base_velocity"),
 ])
 def test_a_step_function_refuses_bad_inputs_with_one_line(robot, call, match):
     step = step_function("dls", robot)

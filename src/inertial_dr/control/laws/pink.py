@@ -50,6 +50,44 @@ _SOLVER_OPTIONS = {"eps_abs": 0.0, "eps_rel": QP_RELATIVE_TOLERANCE, "compute_pr
 _DT = 1.0
 
 
+def arm_model(robot: Robot, q_nominal: np.ndarray) -> pin.Model:
+    """The arm's own model as the laws see it: the arm joints alone, each placed on its nearest arm
+    ancestor (or the world) as every other joint holds it at ``q_nominal``, with the tool frame.
+    (``pin.buildReducedModel`` does the same but needs a frame per joint, which the deck and the
+    bus, built in code, do not have.)
+
+    Parameters
+    ----------
+    robot : Robot
+    q_nominal : numpy.ndarray, shape (nq,)
+
+    Returns
+    -------
+    pinocchio.Model
+        nq and nv those of the arm; no joint limits (this law poses none).
+    """
+    m, d = robot.model, robot.model.createData()
+    pin.forwardKinematics(m, d, q_nominal)
+    arm, ids = pin.Model(), {0: 0}  # joint ids: robot's -> arm model's
+
+    def placed(j: int, placement: pin.SE3):
+        """(the nearest kept ancestor of j, ``placement`` on joint j re-expressed on it)."""
+        a = j
+        while a not in ids:
+            a = m.parents[a]
+        return ids[a], d.oMi[a].actInv(d.oMi[j]) * placement
+
+    for j in sorted(m.getJointId(name) for name in robot.arm_joints):  # parents first
+        parent, placement = placed(m.parents[j], m.jointPlacements[j])
+        ids[j] = arm.addJoint(parent, m.joints[j], placement, m.names[j])
+    tool = m.frames[robot.frame_id(robot.roles.tool)]
+    arm.addFrame(pin.Frame(tool.name, *placed(tool.parentJoint, tool.placement), pin.FrameType.OP_FRAME))
+    # no limits are posed, so pink's check of the configuration against them has none to refuse
+    arm.lowerPositionLimit = np.full(arm.nq, -np.inf)
+    arm.upperPositionLimit = np.full(arm.nq, np.inf)
+    return arm
+
+
 def _pink():
     """pink, once it and its QP solver are known to be installed."""
     try:
@@ -97,8 +135,8 @@ class PinkLaw(KinematicLaw):
 
 class BoundPink(MountJacobianLaw):
     """[`PinkLaw`][inertial_dr.control.laws.pink.PinkLaw] bound to a robot (made by its ``bind``).
-    ``configuration`` is its ``pink.Configuration``, on the arm's model with every other joint
-    locked at the nominal configuration; ``task`` its ``pink.FrameTask`` on the tool.
+    ``configuration`` is its ``pink.Configuration``, on the arm's own model
+    ([`arm_model`][inertial_dr.control.laws.pink.arm_model]); ``task`` its ``pink.FrameTask`` on the tool.
 
     Parameters
     ----------
@@ -113,12 +151,7 @@ class BoundPink(MountJacobianLaw):
     def __init__(self, law, robot, q_nominal, T_0_E_desired):
         super().__init__(law, robot, q_nominal, T_0_E_desired)
         self._pink = pink = _pink()
-        m = robot.model
-        locked = [j for j in range(1, m.njoints) if m.names[j] not in robot.arm_joints]
-        arm = pin.buildReducedModel(m, locked, self._q)
-        # no limits are posed, so pink's check of the configuration against them has none to refuse
-        arm.lowerPositionLimit = np.full(arm.nq, -np.inf)
-        arm.upperPositionLimit = np.full(arm.nq, np.inf)
+        arm = arm_model(robot, self._q)
         self._pink_q = configuration_indices(arm, robot.arm_joints)
         self._pink_v = velocity_indices(arm, robot.arm_joints)
         self._q_arm = pin.neutral(arm)

@@ -45,9 +45,9 @@ class LawStep:
         The bound law (its ``jacobian`` already chosen).
     T_start : numpy.ndarray, shape (4, 4)
         The tool pose at the nominal configuration, in frame 0.
-    target : None, numpy.ndarray or callable
-        None: hold ``T_start``; a (4, 4) pose: hold it (already set on ``law``); a callable: the
-        target at ``t``, ``target(t) -> (4, 4)``.
+    target : callable or None
+        A moving target, ``target(t) -> (4, 4)``, set on the law before each call; None: the law
+        holds the pose it was bound with.
     """
 
     def __init__(self, law: BoundLaw, T_start: np.ndarray, target: Callable[[float], np.ndarray] | None):
@@ -72,7 +72,8 @@ class LawStep:
             The time, s (the moving target's clock; unused for a fixed target).
         **inputs : array_like
             What the law declares beyond them ([`BoundLaw.inputs`][inertial_dr.control.laws.base.BoundLaw.inputs]):
-            ``base_velocity`` (n_base,) for ``feedforward``, without which it is its feedback law.
+            ``base_velocity`` (n_base,) for ``feedforward``, without which (or with None) it is its
+            feedback law.
 
         Returns
         -------
@@ -82,7 +83,7 @@ class LawStep:
         Raises
         ------
         ShapeError
-            θ or the pose of the wrong shape or not finite.
+            θ, the pose or an input of the wrong shape or not finite.
         ConfigurationError
             ``t`` not a finite number, an input the law does not read, or a target callable
             that gives no 4×4 pose.
@@ -99,7 +100,8 @@ class LawStep:
                 self.law.set_target(_pose(self._target(t), "target(t)"))
             except ShapeError as exc:
                 raise ConfigurationError(str(exc)) from None
-        rows = {k: np.asarray(v, dtype=float)[None] for k, v in inputs.items()}
+        n_base = self.law.robot.base_v.size  # base_velocity, the one input a law may declare (LAW_INPUTS)
+        rows = {k: check_vector(v, n_base, k)[None] for k, v in inputs.items() if v is not None}
         return type(self.law).delta_theta_batch([self.law], theta[None], T_0_E[None], **rows)[0]
 
 

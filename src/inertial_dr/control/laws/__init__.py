@@ -8,16 +8,18 @@ from inertial_dr.control.laws.feedforward import FeedforwardLaw
 from inertial_dr.control.laws.ik import IkLaw
 from inertial_dr.control.laws.jdagger import JdaggerLaw
 from inertial_dr.control.laws.jddag import JddagLaw
+from inertial_dr.control.laws.pink import PinkLaw
 from inertial_dr.control.laws.qp import QpLaw
 from inertial_dr.control.laws.sdls import SdlsLaw
+from inertial_dr.control.laws.standalone import LawStep, step_function
 from inertial_dr.control.laws.transpose import TransposeLaw
 from inertial_dr.core.errors import ConfigurationError
 
 #: Laws by the name the command line and scenario files use.
 LAWS: dict[str, type[KinematicLaw]] = {
     cls.name: cls
-    for cls in (JddagLaw, JdaggerLaw, DlsLaw, VariableDlsLaw, SdlsLaw, TransposeLaw, IkLaw, QpLaw, ClampedLaw,
-                FeedforwardLaw)
+    for cls in (JddagLaw, JdaggerLaw, DlsLaw, VariableDlsLaw, SdlsLaw, TransposeLaw, IkLaw, QpLaw, PinkLaw,
+                ClampedLaw, FeedforwardLaw)
 }
 
 
@@ -93,5 +95,5 @@ def law_named(name: str, robot, **gains) -> KinematicLaw | None:
 
 
 __all__ = ["DEFAULT_SIGMA_MIN", "LAWS", "BoundLaw", "ClampedLaw", "DlsLaw", "FeedforwardLaw", "IkLaw",
-           "JdaggerLaw", "JddagLaw", "KinematicLaw", "QpLaw", "SdlsLaw", "TransposeLaw", "VariableDlsLaw",
-           "check_gain_matrix", "default_law", "law_by_name", "law_named"]
+           "JdaggerLaw", "JddagLaw", "KinematicLaw", "LawStep", "PinkLaw", "QpLaw", "SdlsLaw", "TransposeLaw",
+           "VariableDlsLaw", "check_gain_matrix", "default_law", "law_by_name", "law_named", "step_function"]

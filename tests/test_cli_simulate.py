@@ -41,7 +41,8 @@ def motion_log(tmp_path_factory) -> Path:
 def _expected(base: str, log: Path) -> tuple[list[str], Scenario]:
     """The options of a short run on ``base``, and its scenario built through the Python API."""
     if base == "cart":
-        return ["--case", "step_10deg", "--duration", "0.3"], X.scenario("step_10deg", duration_s=0.3)
+        return (["--case", "step_10deg", "--duration", "0.3"],  # the command line's servo: auto
+                X.scenario("step_10deg", duration_s=0.3, servo_inertia="auto"))
     if base == "ship":
         sea = SeaState(hs_m=1.0, tp_s=8.0, heading_rad=math.pi / 2, n_frequencies=10)
         return (["--base", "ship", "--hs", "1", "--heading", "90", "--frequencies", "10", "--ramp", "0.2", "--duration",
@@ -144,8 +145,7 @@ def no_run(monkeypatch):
     (["--base", "microsat", "--case", "step_10deg"], "--case step_10deg is not a case of the microsat base, which "
                                                      "takes slew, sine, thruster, reach"),
     (["--case", "slew"], "--case slew is not a case of the cart base, which takes step_10deg, "),
-    (["--base", "ship", "--robot", "{tmp}/arm.urdf"], "--robot {tmp}/arm.urdf: a URDF file stands on the base it "
-                                                      "describes; on a ship base --robot takes cart_puma or an "),
+    (["--base", "ship", "--robot", "{tmp}/arm.urdf"], "URDF file not found: {tmp}/arm.urdf"),
     (["--base", "ship", "--hs", "10", "--tp", "4"], "base.sea: Hs 10 m with Tp 4 s is steeper than a sea can be"),
     (["--base", "microsat", "--case", "slew", "--duration", "1"], "the 'slew' case needs at least 3 s, got 1 s"),
     (["--base", "log", "--motion-log", "{tmp}/log.csv", "--duration", "9"],
@@ -172,14 +172,44 @@ def _saved(tmp_path, capsys, *argv) -> Scenario:
 
 def test_options_beside_a_scenario_file_change_it_and_its_name(tmp_path, capsys):
     sc = _saved(tmp_path, capsys, "--scenario", str(STEP), "--robot", "ur5", "--law", "dls", "--duration", "0.2")
-    assert (sc.robot, type(sc.law), sc.duration_s) == ("ur5", DlsLaw, 0.2)
+    assert (sc.robot, type(sc.law), sc.duration_s) == ("cart_ur5", DlsLaw, 0.2)
     assert sc.disturbance.amplitude == load_scenario(STEP).disturbance.amplitude  # the rest is the file's
-    assert sc.name == "step_10deg_with [robot=ur5, law=DlsLaw, duration_s=0.2]"
+    assert sc.name == "step_10deg_with [robot=cart_ur5, law=DlsLaw, duration_s=0.2]"
     sc = _saved(tmp_path, capsys, "--scenario", str(STEP), "--kc", "0.5", "--sigma-min", "0.05", "--servo-inertia",
                 "full", "--duration", "0.2")
     assert type(sc.law) is JddagLaw and sc.servo_inertia == "full" and sc.law.sigma_min == 0.05
     np.testing.assert_array_equal(sc.law.Kc, 0.5 * np.eye(6))
     assert _saved(tmp_path, capsys, "--scenario", str(STEP), "--no-rejection", "--duration", "0.2").law is None
+
+
+def test_servo_and_integrator_beside_a_file_change_it_only_when_given(tmp_path, capsys):
+    assert load_scenario(STEP).servo_inertia == "diagonal" and load_scenario(STEP).integrator == "event_rk4"
+    sc = _saved(tmp_path, capsys, "--scenario", str(STEP), "--duration", "0.2")
+    assert (sc.servo_inertia, sc.integrator) == ("diagonal", "event_rk4")  # the file's, not the options' defaults
+    sc = _saved(tmp_path, capsys, "--scenario", str(STEP), "--servo-inertia", "auto", "--integrator", "rk4",
+                "--duration", "0.2")
+    assert (sc.servo_inertia, sc.integrator) == ("auto", "rk4")  # auto, the default, given: the file's changed
+    assert sc.name == "step_10deg_with [servo_inertia=auto, integrator=rk4, duration_s=0.2]"
+
+
+def test_the_integrator_option_runs_that_scheme_on_any_base(tmp_path, capsys):
+    sc = _saved(tmp_path, capsys, "--case", "step_10deg", "--duration", "0.2", "--integrator", "semi_implicit_euler")
+    assert sc.integrator == "semi_implicit_euler"
+    sc = _saved(tmp_path, capsys, "--base", "microsat", "--robot", "ur5", "--case", "thruster", "--duration", "1",
+                "--integrator", "rk4")
+    assert (sc.integrator, sc.robot) == ("rk4", "microsat_ur5")
+    assert _saved(tmp_path, capsys, "--case", "step_10deg", "--duration", "0.2").integrator == "event_rk4"
+
+
+@pytest.mark.parametrize("name, mount, on_it", [
+    ("cart_puma", "ship", "ship_cart_puma"), ("ur5", "cart", "cart_ur5"), ("cart_ur5", "microsat", "microsat_ur5"),
+    ("ship_ur5", "cart", "cart_ur5"), ("ship_cart_puma", "cart", "cart_puma"), ("arm.urdf", "cart", "arm.urdf"),
+    ("arm.urdf", "ship", "ship_arm.urdf"),
+])
+def test_a_robot_on_another_base_is_its_arm_there(name, mount, on_it):
+    from inertial_dr.cli.scenarios import mount_of, robot_on
+
+    assert robot_on(name, mount) == on_it and mount_of(on_it) == mount
 
 
 def test_sea_options_beside_a_ship_scenario_change_its_sea(tmp_path, capsys):
@@ -210,7 +240,7 @@ def test_set_changes_a_scenario_file_or_the_options_run_in_degrees_where_the_key
     (["--scenario", str(STEP), "--set", "speed=2"],
      "a scenario has no field(s) ['speed']; fields: ['arm_gains', 'base', 'disturbance', 'duration_s', 'friction', "),
     (["--scenario", str(STEP), "--set", "disturbance.amp=0.1"],
-     "disturbance: Step has no field(s) ['amp']; fields: ['amplitude', 'joint', 't0_s']"),
+     "disturbance: Step has no field(s) ['amp']; fields: ['amplitude', 'joint', 'start_s']"),
     (["--scenario", str(STEP), "--set", "duration_s=abc"], "duration_s: expected a number, got 'abc'"),
     (["--scenario", str(STEP), "--set", "law.sigma_min=-1"], "law: sigma_min must be >= 0"),
     (["--scenario", str(STEP), "--set", "duration_s"], "expected path.to.field=value (e.g. duration_s=2), got "),
@@ -218,6 +248,8 @@ def test_set_changes_a_scenario_file_or_the_options_run_in_degrees_where_the_key
      "disturbance: give amplitude or amplitude_deg, not both"),
     (["--scenario", str(STEP), "--duration", "1", "--set", "duration_s=2"], "duration_s is set twice: give it once"),
     (["--duration", "1", "--set", "duration_s=2"], "duration_s is set twice, by an option and by --set: give it once"),
+    (["--integrator", "rk4", "--set", "integrator=rk4"],
+     "integrator is set twice, by an option and by --set: give it once"),
     (["--scenario", str(STEP), "--case", "step_20deg"], "--case does not apply beside --scenario, whose file has "
                                                         "chosen it; change the file's fields with --set"),
     (["--scenario", str(STEP), "--base", "ship"], "--base does not apply beside --scenario"),

@@ -65,7 +65,7 @@ def test_a_ships_heading_in_degrees_is_its_heading_in_radians(tmp_path):
     ("[disturbance]\nkind = 'Step'\njoint = 'pan'\namplitude_deg = 'x'\n",
      "disturbance.amplitude_deg: expected a number, got 'x'"),
     ("[disturbance]\nkind = 'Step'\njoint = 'pan'\namplitude = 0.1\nt0_deg = 5\n",
-     "disturbance: Step has no field(s) ['t0_deg']; fields: ['amplitude', 'joint', 't0_s']"),
+     "disturbance: Step has no field(s) ['t0_deg']; fields: ['amplitude', 'joint', 'start_s']"),
 ])
 def test_degrees_beside_radians_or_on_a_sliding_joint_are_refused_in_one_line(tmp_path, table, message):
     with pytest.raises(ConfigurationError) as info:

@@ -36,6 +36,8 @@ class Base(ABC):
     motion: ClassVar[str] = "servoed"
     #: the Jacobian a law inverts on this base (see ``control.laws.base.JACOBIANS``)
     law_jacobian: ClassVar[str] = "fixed"
+    #: whether the base's world has gravity: a scenario's default (a free-floating spacecraft's has none)
+    gravity: ClassVar[bool] = True
     #: the longest run the base can carry, s (None: any; a recorded motion's log ends)
     max_duration_s: float | None = None
     eta0: np.ndarray
@@ -73,6 +75,18 @@ class Base(ABC):
             Gains for the base joints.
         """
         return PIDGains.zero(robot.base_v.size)
+
+    def breakpoints_s(self) -> tuple[float, ...]:
+        """The instants at which the base's motion or forcing is not smooth (a ramp's end, an
+        actuator switching): event steps end there too, so no high-order step straddles a jump
+        in a derivative. None by default.
+
+        Returns
+        -------
+        tuple of float
+            s, sorted.
+        """
+        return ()
 
     def setpoints(self, disturbance, t: np.ndarray) -> np.ndarray | None:
         """The base servo's setpoints at times ``t``. This default is the rule for a base that is

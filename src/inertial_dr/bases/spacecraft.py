@@ -165,6 +165,7 @@ class FreeFloatingBase(Base):
     law_jacobian: str = "generalized"
     kind: ClassVar[str] = "spacecraft"
     motion: ClassVar[str] = "free"
+    gravity: ClassVar[bool] = False  # in orbit
 
     def __post_init__(self):
         eta0 = _vector(self.eta0, 7, "eta0")
@@ -197,6 +198,16 @@ class FreeFloatingBase(Base):
         if len(joints) != 1 or joints[0].shortname() != pin.JointModelFreeFlyer().shortname():
             raise ConfigurationError(f"a free-floating base needs one free-flyer base joint; {robot.name} has "
                                      f"{list(robot.base_joints)} (load it with base='spacecraft')")
+
+    def breakpoints_s(self) -> tuple[float, ...]:
+        """The actuators' switching instants (each one's start and end).
+
+        Returns
+        -------
+        tuple of float
+            s, sorted.
+        """
+        return tuple(sorted({e for a in self.actuators for e in (a.start_s, a.start_s + a.duration_s)}))
 
     def wrench(self, t: float) -> np.ndarray:
         """The actuators' total wrench on the bus at ``t``.

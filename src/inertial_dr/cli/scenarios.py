@@ -4,11 +4,12 @@ scenario file.
 ``--base`` puts the arm on the report's cart (a Chapter 5 ``--case``), a ship's deck in a sea
 state (``--hs``, ``--tp``, ``--heading``, ...), a free-floating microsat or spacecraft bus (an orbit
 ``--case``, in zero gravity) or a recorded motion (``--motion-log``). ``--robot`` names the arm (or
-a URDF, on the cart); on another base it is that arm on that base (``ur5`` on the ship is
-``ship_ur5``). The law ``auto`` (the default) is chosen by the wrist of the robot on its base.
+a URDF file); on another base it is that arm on that base (``ur5`` on the ship is ``ship_ur5``).
+The law ``auto`` (the default) is chosen by the wrist of the robot on its base.
 
-Beside ``--scenario``, an option that sets a field of the scenario becomes the change ``--set``
-would make (``--duration 2`` is ``duration_s=2``, ``--heading 90`` is ``base.sea.heading_deg=90``),
+Beside ``--scenario``, an option given that sets a field of the scenario becomes the change
+``--set`` would make (``--duration 2`` is ``duration_s=2``, ``--integrator rk4`` is
+``integrator=rk4``, ``--heading 90`` is ``base.sea.heading_deg=90``),
 read and checked as the file is; an option that chooses how a scenario is built (``--base``,
 ``--case``, ``--motion-log``, ``--strength``) is refused, as is one for another base.
 """
@@ -17,7 +18,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from inertial_dr.cli.options import BASE_KINDS, CART_CASE, SHIP_DURATION_S, SPREAD_DIRECTIONS, law_from_args
+from inertial_dr.cli.options import BASE_KINDS, CART_CASE, SHIP_DURATION_S, SPREAD_DIRECTIONS, given, law_from_args
 from inertial_dr.core.errors import ConfigurationError
 
 #: The options that choose how a scenario is built (refused beside a scenario file).
@@ -46,22 +47,26 @@ def _base_named(kind: str) -> str:
     return {"recorded": "log"}.get(kind, kind)
 
 
-def _split(name: str) -> tuple[str | None, str]:
-    """(mount, arm) of a robot name: ``"ship_ur5"`` → ("ship", "ur5"), ``"ur5"`` and
-    ``"cart_puma"`` → ("cart", name); a URDF path → (None, path)."""
-    from inertial_dr.robots import arms, catalog
-    from inertial_dr.robots.loading import BUNDLED
+def mount_of(name: str) -> str:
+    """The base a robot name stands on: ``"ship_ur5"`` → ``"ship"``; ``"ur5"``, ``"cart_ur5"``,
+    ``"cart_puma"`` and a URDF file (which describes its own) → ``"cart"``.
 
-    mount, _, rest = name.partition("_")
-    if mount in arms.MOUNTS and (rest in catalog.ARMS or rest == BUNDLED):
-        return mount, rest
-    if name == BUNDLED or name in catalog.ARMS:
-        return "cart", name
-    return None, name
+    Parameters
+    ----------
+    name : str
+
+    Returns
+    -------
+    str
+    """
+    from inertial_dr.robots.loading import arm_name, registered_name
+
+    full, arm = registered_name(name), arm_name(name)
+    return full[: -len(arm) - 1] if full != arm else "cart"
 
 
 def robot_on(name: str, mount: str) -> str:
-    """The name of the robot ``name`` on the mount ``mount`` (a base of ``arms.MOUNTS``).
+    """The name of the robot ``name``'s arm on the mount ``mount`` (a base of ``arms.MOUNTS``).
 
     Parameters
     ----------
@@ -74,29 +79,13 @@ def robot_on(name: str, mount: str) -> str:
     Returns
     -------
     str
-        ``name`` itself on the cart (``ur5`` rides the cart); ``"<mount>_<arm>"`` otherwise.
-
-    Raises
-    ------
-    ConfigurationError
-        A URDF file on a base other than the cart.
+        The registered name: ``"cart_ur5"`` on the cart, ``"<mount>_<arm>"`` on another base (a
+        URDF file stands on the cart as its file says, on another base as ``"<mount>_<path>"``).
     """
-    from inertial_dr.robots.catalog import ARMS
-    from inertial_dr.robots.loading import BUNDLED
+    from inertial_dr.robots.loading import arm_name, registered_name
 
-    own, arm = _split(name)
-    if own is None and mount != "cart":
-        raise ConfigurationError(f"--robot {name}: a URDF file stands on the base it describes; on a {mount} base "
-                                 f"--robot takes {BUNDLED} or an example-robot-data arm ({', '.join(ARMS)})")
-    if mount == "cart":
-        return name if own in ("cart", None) else arm
-    return f"{mount}_{arm}"
-
-
-def _robot(name: str):
-    from inertial_dr.sim import Scenario, robot_for
-
-    return robot_for(Scenario(duration_s=1.0, robot=name))
+    arm = arm_name(name)
+    return registered_name(arm if mount == "cart" else f"{mount}_{arm}")
 
 
 def base_field_overrides(args, scenario) -> list[tuple[str, object]]:
@@ -135,22 +124,25 @@ def base_field_overrides(args, scenario) -> list[tuple[str, object]]:
 
 
 def _field_overrides(args, scenario) -> list[tuple[str, object]]:
-    """The changes the options given that set a field (robot, law, servo, duration, the base's
-    fields) make to ``scenario``."""
+    """The changes the options given that set a field (robot, law, servo, integrator, duration,
+    the base's fields) make to ``scenario``."""
+    from inertial_dr.sim import load_cached
     from inertial_dr.sim.scenario_file import part_to_dict
 
     out = []
     robot = scenario.robot_name
-    if args.robot is not None:
-        robot = robot_on(args.robot, _split(robot)[0] or "cart")
+    if given(args, "robot"):
+        robot = robot_on(args.robot, mount_of(robot))
         out.append(("robot", robot))
-    if args.law is not None or args.no_rejection:
-        law = law_from_args(args, "none" if args.no_rejection else None, robot=_robot(robot))
+    if given(args, "law") or args.no_rejection:
+        law = law_from_args(args, "none" if args.no_rejection else None, robot=load_cached(robot))
         out.append(("law", "none" if law is None else part_to_dict(law)))
     else:
         out += [(f"law.{name}", value) for name, value in (("Kc", args.kc), ("sigma_min", args.sigma_min))
                 if value is not None]
-    for dest, path in (("servo_inertia", "servo_inertia"), ("duration", "duration_s")):
+    if given(args, "servo_inertia"):
+        out.append(("servo_inertia", args.servo_inertia))
+    for dest, path in (("integrator", "integrator"), ("duration", "duration_s")):
         if getattr(args, dest) is not None:
             out.append((path, getattr(args, dest)))
     return out + base_field_overrides(args, scenario)
@@ -203,7 +195,7 @@ def scenario_from_args(args):
     """
     import math
 
-    from inertial_dr.sim import Scenario
+    from inertial_dr.sim import Scenario, load_cached
     from inertial_dr.sim.scenario_file import with_overrides
     from inertial_dr.studies.cirsse130 import cases as X
     from inertial_dr.studies.orbit import cases as orbit
@@ -218,18 +210,18 @@ def scenario_from_args(args):
     if args.case is not None and args.case not in cases:
         takes = f"takes {', '.join(cases)}" if cases else "takes no --case (its motion is its case)"
         raise ConfigurationError(f"--case {args.case} is not a case of the {base} base, which {takes}")
-    name = robot_on(args.robot or "cart_puma", mount)
-    robot = _robot(name)
+    name = robot_on(args.robot, mount)
+    robot = load_cached(name)
     law = law_from_args(args, "none" if args.no_rejection else None, robot=robot)
-    servo = args.servo_inertia or "diagonal"
-    common = dict(robot=name, servo_inertia=servo)
+    loop = {"servo_inertia": args.servo_inertia, **({} if args.integrator is None else {"integrator": args.integrator})}
+    common = dict(robot=name, **loop)
     if kind == "cart":
         duration = {} if args.duration is None else {"duration_s": args.duration}
         scenario = X.scenario(args.case or CART_CASE, rejection=law is not None, law=law, **common, **duration)
     elif kind == "spacecraft":  # the orbit case's actuators are sized to the robot on its bus
         scenario = orbit.orbit_scenario(robot, args.case or orbit.DEFAULT_CASE, law,
                                         orbit.DEFAULT_DURATION_S if args.duration is None else args.duration,
-                                        strength=1.0 if args.strength is None else args.strength, servo_inertia=servo)
+                                        strength=1.0 if args.strength is None else args.strength, **loop)
     elif kind == "ship":
         from inertial_dr.bases.ship import ShipBase
 

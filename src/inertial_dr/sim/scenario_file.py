@@ -164,9 +164,12 @@ def part_from_dict(data: dict, where: str = "part", depth: int = 0):
     cls = KINDS[kind]
     hints = _field_types(cls)
     data = _in_radians(cls, data, where, depth)
-    unknown = set(data) - set(hints) - {"kind"}
+    old_names = getattr(cls, "renamed_fields", {})
+    unknown = set(data) - set(hints) - set(old_names) - {"kind"}
     if unknown:
         raise _no_such_fields(f"{where}: {kind}", unknown, hints)
+    # an old key is read as its new one (the constructor warns)
+    hints = {**hints, **{old: hints[new] for old, new in old_names.items()}}
     fields = {k: _typed(v, hints[k], f"{where}.{k}", depth) for k, v in data.items() if k != "kind"}
     try:
         return cls(**fields)
@@ -369,6 +372,8 @@ def scenario_to_dict(scenario: Scenario, strict: bool = True) -> dict:
     """
     out = {}
     for f in dataclasses.fields(Scenario):
+        if not f.init:
+            continue
         value = getattr(scenario, f.name)
         if f.name == "law" and value is None:
             out["law"] = "none"
@@ -417,7 +422,7 @@ def scenario_from_dict(data: dict) -> Scenario:
     """
     if not isinstance(data, dict):
         raise ConfigurationError(f"a scenario must be a table, got {type(data).__name__}")
-    names = {f.name for f in dataclasses.fields(Scenario)}
+    names = {f.name for f in dataclasses.fields(Scenario) if f.init}
     unknown = set(data) - names
     if unknown:
         raise _no_such_fields("a scenario", unknown, names)
@@ -428,13 +433,15 @@ def scenario_from_dict(data: dict) -> Scenario:
     for k, v in data.items():
         if k == "law" and v == "none":
             fields[k] = None
+        elif k == "law" and v == "auto":  # the law the robot takes
+            fields[k] = v
         elif k == "law" and not isinstance(v, dict):
-            raise ConfigurationError(f"law: expected a KinematicLaw table or \"none\", got {_shown(v)}")
+            raise ConfigurationError(f"law: expected a KinematicLaw table, \"auto\" or \"none\", got {_shown(v)}")
         else:
             fields[k] = _typed(v, hints[k], k, 0)
     try:
         return Scenario(**fields)
-    except ConfigurationError as exc:
+    except (ConfigurationError, ShapeError) as exc:
         raise ConfigurationError(_one_line(exc)) from None
 
 
@@ -581,13 +588,14 @@ def _set_path(data: dict, path: str, value) -> None:
             twin = None
         else:
             cls, fields = _fields_of(node, node is data)
-            twin = None if cls is None else _radian_field(cls, key, node, where or "scenario")
+            twin = None if cls is None else (_radian_field(cls, key, node, where or "scenario")
+                                             or getattr(cls, "renamed_fields", {}).get(key))
             if fields is not None and key not in fields and twin is None:
                 raise _no_such_fields(f"{where}: {node['kind']}" if where else "a scenario", [key], fields)
         if i == len(keys) - 1:
             node[key] = value
             if twin is not None:
-                node.pop(twin, None)  # the degrees replace the radians the table held
+                node.pop(twin, None)  # the degrees replace the radians the table held (an old name, the new)
             return
         child = node.get(key) if isinstance(node, dict) else node[key]
         if not isinstance(child, (dict, list)):  # a table where there was none: read (and refused) as given

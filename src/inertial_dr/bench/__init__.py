@@ -14,6 +14,9 @@ Sections (JSON keys in brackets):
    the per-run loop, the batched plant, two threads and ``mujoco.rollout``
    [batch_over_single_throughput, batch_over_floor, batch_threads_2_over_1,
    ours_batch_over_mujoco_rollout].
+   [`integration`][inertial_dr.bench.integration], the default scheme against Euler and against
+   MuJoCo at equal accuracy [sim_speed_single, sim_speed_batch, sim_speed_ship_single,
+   new_over_euler_single, ours_over_mujoco_equal_accuracy, seastate_cell_speedup].
 3. Peers (optional ``bench`` extra): [`rtb`][inertial_dr.bench.rtb], Robotics Toolbox for Python [rtb_over_ours_*];
    [`mujoco`][inertial_dr.bench.mujoco], the same closed loop on MuJoCo's plant [mujoco_over_ours_closed_loop].
 4. Sweeps: [`stability`][inertial_dr.bench.stability] [stability_vectorised_over_loop], [`sweep_scaling`][inertial_dr.bench.sweep_scaling]
@@ -32,7 +35,7 @@ from inertial_dr.bench.report import QUIET_LOAD, TARGETS, Report, format_row, lo
 from inertial_dr.core.files import atomic_write_text
 
 #: The benchmark's sections, in the order they run and print.
-SECTIONS = ("inverses", "closed_loop", "batch", "bases", "rtb", "mujoco", "stability", "sweep", "memory")
+SECTIONS = ("inverses", "closed_loop", "batch", "bases", "integration", "rtb", "mujoco", "stability", "sweep", "memory")
 
 
 def _section(name: str, rep: Report, robot) -> None:
@@ -49,6 +52,10 @@ def _section(name: str, rep: Report, robot) -> None:
     elif name == "bases":
         from inertial_dr.bench.bases import bench_bases
         bench_bases(rep)
+    elif name == "integration":
+        from inertial_dr.bench.integration import bench_integration
+
+        bench_integration(rep, robot)
     elif name == "rtb":
         from inertial_dr.bench.rtb import bench_rtb
         bench_rtb(rep, robot)

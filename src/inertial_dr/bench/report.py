@@ -34,6 +34,12 @@ TARGETS = {
     "batch_over_floor": ("<=", 1.3),
     "batch_threads_2_over_1": (">=", 1.7),
     "ours_batch_over_mujoco_rollout": (">=", 1.0),
+    "sim_speed_single": (">=", 100.0),
+    "sim_speed_batch": (">=", 300.0),
+    "sim_speed_ship_single": (">=", 40.0),
+    "new_over_euler_single": (">=", 3.0),
+    "ours_over_mujoco_equal_accuracy": (">=", 2.0),
+    "seastate_cell_speedup": (">=", 3.0),
 }
 
 

@@ -194,18 +194,21 @@ def law_from_args(args, law_name: str | None = None, with_kc: bool = True):
     return law_named(name, load_cached(args.robot) if name == "auto" else None, **gains)
 
 
-def add_integrator_argument(p: argparse.ArgumentParser) -> None:
+def add_integrator_argument(p: argparse.ArgumentParser, own: str | None = None) -> None:
     """``--integrator``: the runs' integration scheme.
 
     Parameters
     ----------
     p : argparse.ArgumentParser
+    own : str, optional
+        What the default (None) means where the runs have their own scheme (e.g. a calibrated
+        testbed's); without it the default is ``DEFAULT_INTEGRATOR``.
     """
     from inertial_dr.sim.integrators import DEFAULT_INTEGRATOR, INTEGRATORS
 
-    p.add_argument("--integrator", default=DEFAULT_INTEGRATOR, choices=INTEGRATORS,
-                   help=f"integration scheme (default {DEFAULT_INTEGRATOR}: one RK4 step from event to event; "
-                        "semi_implicit_euler: the report's, a step per 0.3 ms tick)")
+    default = f"default: {own}" if own else f"default {DEFAULT_INTEGRATOR}: one RK4 step from event to event"
+    p.add_argument("--integrator", default=None if own else DEFAULT_INTEGRATOR, choices=INTEGRATORS,
+                   help=f"integration scheme ({default}; semi_implicit_euler: the report's, a step per 0.3 ms tick)")
 
 
 def add_scenario_arguments(p: argparse.ArgumentParser) -> None:

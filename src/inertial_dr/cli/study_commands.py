@@ -50,7 +50,7 @@ def add_commands(sub) -> None:
     p.add_argument("--no-limit", action="store_true", help="skip the step probes of the stability limit")
     p.add_argument("--no-stability", action="store_true", help="leave the stability analysis out of REPORT.md")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    add_integrator_argument(p)
+    add_integrator_argument(p, own="event_rk4 on the ideal plant, the calibration's semi_implicit_euler on the testbed")
     p.set_defaults(func=_cmd_reproduce)
 
     p = sub.add_parser("calibrate", help="fit the testbed's parameters on Tables 5.1 and 5.4; store them with their residuals",

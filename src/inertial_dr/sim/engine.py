@@ -578,6 +578,28 @@ class IntegrationError:
                 "method": f"step doubling on 1 in {ERROR_CHECK_EVERY} intervals"}
 
 
+def integration_line(estimates, what: str = "run") -> str:
+    """A report's line on its runs' integration error estimates (``IntegrationError``).
+
+    Parameters
+    ----------
+    estimates : iterable of float or None
+        Each run's ``error_estimate_rad`` (None: the run did not finish).
+    what : str
+        What a run is called in the report ("run", "cell").
+
+    Returns
+    -------
+    str
+        A markdown bullet.
+    """
+    known = [e for e in estimates if e is not None]
+    if not known:
+        return f"* **Integration**: no {what} finished, so none estimated its error."
+    return (f"* **Integration**: each {what} estimates its own error by step doubling (one interval in "
+            f"{ERROR_CHECK_EVERY}); the largest estimate of the {len(known)} finished: {max(known):.2g} rad.")
+
+
 def diverged(robot: Robot, q: np.ndarray, t: float, log: Log, lo: np.ndarray, hi: np.ndarray) -> SimulationDivergedError:
     """The error for a run whose state left [lo, hi] by time ``t``: it reports the first logged
     sample outside, and the partial result ends just before it.

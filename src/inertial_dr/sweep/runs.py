@@ -125,6 +125,7 @@ def _fill_metrics(row: dict, result) -> None:
     row["max_error"] = max_error(result.error).tolist()
     row["mse"] = mse(result.error).tolist()
     row["samples"] = len(result)
+    row["integration_error_rad"] = result.meta.get("integration", {}).get("error_estimate_rad")
 
 
 def run_batch(scenarios: Sequence[Scenario]) -> list[dict]:

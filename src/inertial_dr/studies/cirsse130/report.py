@@ -30,6 +30,7 @@ from inertial_dr.viz.plots import chapter5 as P
 from inertial_dr.viz.plots import save_figure
 from inertial_dr.viz.plots.chapter2 import norm_sweep_figure
 from inertial_dr.sim import simulate
+from inertial_dr.sim.engine import integration_line
 from inertial_dr.sim.integrators import DEFAULT_INTEGRATOR
 
 COLUMNS = ("table", "case", "axis", "quantity", "condition", "value", "unit")
@@ -133,6 +134,8 @@ class Reproduction:
     other_reading_rows: list[dict] = field(default_factory=list)  # the metrics' other reading (testbed)
     ablation: dict[str, list[dict]] = field(default_factory=dict)  # effect switched off -> rows
     config: object = None  # the TestbedConfig of a testbed run
+    integrator: str = DEFAULT_INTEGRATOR
+    integration_errors: list = field(default_factory=list)  # each Chapter 5 run's own estimate, rad
 
 
 PROBE_DURATION_S = 8.0
@@ -180,7 +183,7 @@ def _metrics(all_cases, names, results, reading: str = "chosen") -> list[dict]:
 def reproduce(out_dir: str | Path, robot: Robot | None = None, cases: list[str] | None = None,
               progress: bool = True, probe_limit: bool = True, singularities: bool = True,
               timings: bool = True, extra_sections=(), plant: str = "ideal", ablation: bool = True,
-              integrator: str = DEFAULT_INTEGRATOR, schedule=None) -> Reproduction:
+              integrator: str | None = None, schedule=None) -> Reproduction:
     """Run the experiments and write everything into ``out_dir``. ``cases`` limits the run to some
     Chapter 5 cases (default: all); ``extra_sections`` are callables ``(out_dir) -> markdown``.
 
@@ -188,8 +191,9 @@ def reproduce(out_dir: str | Path, robot: Robot | None = None, cases: list[str] 
     ([`testbed`][inertial_dr.studies.cirsse130.testbed]; metrics.csv holds its rows), and also on the
     ideal plant for REPORT.md's third column, under the metrics' other reading, and, with
     ``ablation``, once per effect switched off. ``integrator`` is every run's scheme
-    ([`INTEGRATORS`][inertial_dr.sim.integrators.INTEGRATORS]) and ``schedule`` its base tick and
-    rates (default the report's)."""
+    ([`INTEGRATORS`][inertial_dr.sim.integrators.INTEGRATORS]; None: each plant's own, the default
+    scheme on the ideal plant and the calibration's on the testbed) and ``schedule`` its base tick
+    and rates (default the report's)."""
     from inertial_dr.core.checks import check_choice
 
     check_choice(plant, PLANTS, "plant")
@@ -215,8 +219,11 @@ def reproduce(out_dir: str | Path, robot: Robot | None = None, cases: list[str] 
         effects = config.effects if ablation else ()
     n_runs = len(runs) * (1 + (plant == "testbed") + len(effects))
     bar = _bar(n_runs + n_probe + (3 if singularities else 0), progress)
-    fields = {"integrator": integrator} | ({} if schedule is None else {"schedule": schedule})
+    fields = ({} if integrator is None else {"integrator": integrator}) | ({} if schedule is None else {"schedule": schedule})
     results = _run_cases(_runner(plant, robot, config, fields), runs, bar)
+    rep.integrator = integrator or (config.integrator if config is not None else DEFAULT_INTEGRATOR)
+    rep.integration_errors = [r.meta.get("integration", {}).get("error_estimate_rad") for by in results.values()
+                              for r in by.values() if hasattr(r, "meta")]
     rep.rows += _metrics(all_cases, names, results)
     if plant == "testbed":
         rep.other_reading_rows = _metrics(all_cases, names, results, "other")
@@ -405,7 +412,9 @@ def render_markdown(rep: Reproduction) -> str:
         lines += ["## How this report was made", "",
                   f"Plant: {plant}. The step-limit probes and the stability analysis use the ideal plant. Random disturbances seeded with "
                   f"{X.RANDOM_SEED}. Table 2.2's times depend on this machine and on "
-                  f"whether the compiled kernels were used (below).", "", provenance_markdown(rep.provenance), ""]
+                  f"whether the compiled kernels were used (below).", "",
+                  f"* **Scheme**: {rep.integrator} (docs/integration.md).",
+                  integration_line(rep.integration_errors), "", provenance_markdown(rep.provenance), ""]
     return "\n".join(lines)
 
 

@@ -113,6 +113,11 @@ class TestbedConfig:
         The effects on, a subset of ``EFFECTS``.
     seed : int
         Seed of the stale-message draws.
+    integrator : str
+        The scheme its runs integrate with: the one its stored calibration was fitted on (the
+        report's Euler at the 0.3 ms tick). The encoders' quantisation makes the testbed's runs
+        differ by whole counts between any two integrations, so a model fitted on one scheme is
+        run on it (docs/integration.md).
 
     Raises
     ------
@@ -125,6 +130,7 @@ class TestbedConfig:
     values: dict = field(default_factory=dict)
     effects: tuple = EFFECTS
     seed: int = 130
+    integrator: str = "semi_implicit_euler"
 
     def __post_init__(self):
         unknown = set(self.values) - set(PARAMETERS)
@@ -281,6 +287,7 @@ def testbed_scenario(case: X.Case | str, rejection: bool, config: TestbedConfig,
     robot = testbed_robot(config) if robot is None else robot
     arm, base = _gains(config, robot)
     friction = puma_friction().scaled(config["friction_scale"]) if "friction" in config.effects else None
+    overrides.setdefault("integrator", config.integrator)
     return X.scenario(case, rejection, arm_gains=arm, base=base, robot=robot, testbed=effects_of(config, robot),
                       friction=friction, **overrides)
 

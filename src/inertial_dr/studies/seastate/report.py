@@ -19,6 +19,7 @@ from inertial_dr.core.checks import check_number
 from inertial_dr.core.csv_files import write_csv_text
 from inertial_dr.core.files import atomic_write_text
 from inertial_dr.core.provenance import provenance_markdown
+from inertial_dr.sim.engine import integration_line
 from inertial_dr.studies.seastate.cells import SeaStateSetup
 from inertial_dr.studies.seastate.scatter import ScatterDiagram, tz_over_tp, yearly_operability
 from inertial_dr.viz.plots.operability import operability_heatmaps
@@ -75,6 +76,11 @@ class Cell:
     def scores(self) -> dict:
         """The row's sea-state scores ({} when the run could not start)."""
         return self.row.get("seastate") or {}
+
+    @property
+    def integration_error_rad(self) -> float | None:
+        """The run's estimate of its own integration error (None when it did not finish)."""
+        return self.row.get("integration_error_rad")
 
     @property
     def status(self) -> str:
@@ -282,7 +288,8 @@ def seastate_markdown(cells: list[Cell], scatter: ScatterDiagram, setup: SeaStat
         f"a {setup.ramp_s:g} s smooth start, scored after it.",
         f"* **Runs**: {setup.duration_s:g} s each, the report's schedule and servo; tolerance "
         f"{tol.position_m * 100:g} cm and {math.degrees(tol.angle_rad):g}°; a cell is operable when its run finished "
-        f"with the tool within tolerance at least {required_pct:g} % of the time.", "",
+        f"with the tool within tolerance at least {required_pct:g} % of the time.",
+        integration_line([c.integration_error_rad for c in cells], "cell"), "",
         "## Time within tolerance (%)", ""]
     for (law, heading), (hs, tp, by) in _grids(cells).items():
         lines += [f"**{law}**, heading {heading:g}° (status other than ok in brackets):", "",

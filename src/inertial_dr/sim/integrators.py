@@ -23,6 +23,7 @@ from typing import Protocol
 import numpy as np
 
 from inertial_dr.core.checks import check_choice
+from inertial_dr.sim._kernels import rk4_stage, rk4_update
 
 #: Each scheme's stepper and step layout: ``"tick"`` (``count`` steps of the base tick) or
 #: ``"event"`` (one step per interval between the schedule's events).
@@ -175,14 +176,17 @@ def rk4(dyn: Dynamics, Q: np.ndarray, V: np.ndarray, TAU: np.ndarray, t0: float,
     accel, integrate = dyn.acceleration, dyn.integrate
     if vector_space and not dyn.constrained:  # the common case, kept lean (Nyström's form of the same stages)
         hh, h6 = 0.5 * h, h / 6.0
+        q, v, A = np.empty_like(Q), np.empty_like(V), np.empty((3,) + V.shape)
+        Qf, Vf, qf, vf, (a1, a2, a3) = Q.reshape(-1), V.reshape(-1), q.reshape(-1), v.reshape(-1), A.reshape(3, -1)
         for i in range(count):
             t = t0 + i * h
-            a1 = accel(Q, V, TAU, t).copy()
-            a2 = accel(Q + hh * V, V + hh * a1, TAU, t + hh).copy()
-            a3 = accel(Q + hh * (V + hh * a1), V + hh * a2, TAU, t + hh).copy()
-            a4 = accel(Q + h * (V + hh * a2), V + h * a3, TAU, t + h)
-            Q += h * (V + h6 * (a1 + a2 + a3))
-            V += h6 * (a1 + 2.0 * (a2 + a3) + a4)
+            A[0] = accel(Q, V, TAU, t)
+            rk4_stage(Qf, Vf, a1, a1, hh, 0.0, qf, vf)
+            A[1] = accel(q, v, TAU, t + hh)
+            rk4_stage(Qf, Vf, a1, a2, hh, hh, qf, vf)
+            A[2] = accel(q, v, TAU, t + hh)
+            rk4_stage(Qf, Vf, a2, a3, h, hh, qf, vf)
+            rk4_update(Qf, Vf, a1, a2, a3, accel(q, v, TAU, t + h).reshape(-1), h, h6)
         return
     constrain = dyn.constrain if dyn.constrained else _unconstrained
     rate = (lambda Q, U, V: V) if vector_space else dyn.chart_rate

@@ -22,7 +22,7 @@ from inertial_dr.robots.loading import arm_name
 from inertial_dr.robots.spacecraft import BODIES, SpacecraftBody, bus_inertia, check_bus_mass, with_inertia
 from inertial_dr.sim.free_floating_plant import FreeFloatingPlant
 from inertial_dr.sim.loop import simulate
-from inertial_dr.sim.integrators import DEFAULT_INTEGRATOR, INTEGRATORS
+from inertial_dr.sim.integrators import DEFAULT_INTEGRATOR, INTEGRATORS, SCHEMES
 from inertial_dr.studies.orbit.cases import (CASES, base_attitude_change, kinematic_loop_eigenvalues, orbit_scenario,
                                              run_measures)
 from inertial_dr.studies.orbit.planar import (PlanarFreeFloater, planar_configuration, planar_dynamic_singularity,
@@ -78,7 +78,9 @@ def free_drift(robot: Robot, integrator: str, seconds: float = 10.0, h: float = 
     ----------
     robot : Robot
         An arm on a free-flyer bus.
-    integrator : {"semi_implicit_euler", "rk4"}
+    integrator : str
+        A scheme ([`SCHEMES`][inertial_dr.sim.integrators.SCHEMES]); ``event_rk4`` steps once per
+        servo period.
     seconds : float
         Run length, s.
     h : float
@@ -92,6 +94,7 @@ def free_drift(robot: Robot, integrator: str, seconds: float = 10.0, h: float = 
         ``drift_rel``, ``drift`` [linear kg·m/s, angular kg·m²/s], ``scale`` (the same units).
     """
     plant = FreeFloatingPlant(robot, FreeFloatingBase(), integrator)
+    per_event = SCHEMES[integrator][1] == "event"  # one step per servo period, torques held
     model, data = robot.model, robot.model.createData()
     q, v, tau = robot.nominal_q.copy(), np.zeros(robot.nv), np.zeros(robot.nv)
     arm_v = robot.arm_v
@@ -102,7 +105,7 @@ def free_drift(robot: Robot, integrator: str, seconds: float = 10.0, h: float = 
         offset[arm_v] = 0.4 * np.sin(1.5 * k * h * ticks + phase)  # the target, a tangent offset from the start
         target = pin.integrate(model, q0, offset)
         tau[arm_v] = inertia * (64.0 * pin.difference(model, q, target)[arm_v] - 11.2 * v[arm_v])
-        plant.step(q, v, tau, h, ticks)
+        plant.step(q, v, tau, *((h * ticks, 1) if per_event else (h, ticks)))
         hm = pin.computeCentroidalMap(model, data, q)[:, arm_v] @ v[arm_v]
         scale = np.maximum(scale, [np.linalg.norm(hm[:3]), np.linalg.norm(hm[3:])])
     h_G = centroidal_momentum(model, data, q, v)

@@ -243,8 +243,9 @@ def test_sweep_writes_its_table_into_its_folder(tmp_path, capsys):
     assert rows and all(r["status"] == "ok" for r in (rows["rows"] if isinstance(rows, dict) else rows))
 
 
-#: Commands whose --integrator defaults to the scenario's own (None), told apart when given.
-SCENARIO_INTEGRATOR = {"simulate", "view"}
+#: Commands whose --integrator defaults to the runs' own scheme (None): a scenario's (told apart
+#: from one given beside its file), the testbed calibration's.
+OWN_INTEGRATOR = {"simulate", "view", "reproduce"}
 
 
 @pytest.mark.parametrize("command", sorted(SUBS))
@@ -252,10 +253,11 @@ def test_the_integrator_comes_from_the_shared_definition(command):
     from inertial_dr.sim.integrators import DEFAULT_INTEGRATOR, INTEGRATORS
 
     action = _option(command, "--integrator")
-    assert (action is not None) >= (command in SCENARIO_INTEGRATOR)
+    assert (action is not None) >= (command in OWN_INTEGRATOR)
     if action is not None:
         assert tuple(action.choices) == tuple(INTEGRATORS) and DEFAULT_INTEGRATOR in action.help
-        assert action.default == (None if command in SCENARIO_INTEGRATOR else DEFAULT_INTEGRATOR)
+        assert action.help.startswith("integration scheme (default")
+        assert action.default == (None if command in OWN_INTEGRATOR else DEFAULT_INTEGRATOR)
 
 
 @pytest.mark.parametrize("argv, dest", [

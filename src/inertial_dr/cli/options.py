@@ -231,23 +231,21 @@ def law_from_args(args, law_name: str | None = None, with_kc: bool = True, robot
     return law_named(name, robot, **gains)
 
 
-def add_integrator_argument(p: argparse.ArgumentParser, scenarios_own: bool = False) -> None:
+def add_integrator_argument(p: argparse.ArgumentParser, own: str | None = None) -> None:
     """``--integrator``: the runs' integration scheme.
 
     Parameters
     ----------
     p : argparse.ArgumentParser
-    scenarios_own : bool
-        Not given, the option is None: the scenario's own scheme (a scenario file's, told apart
-        from the same scheme given beside it); otherwise the default scheme.
+    own : str, optional
+        What the default (None) means where the runs have their own scheme (e.g. a calibrated
+        testbed's); without it the default is ``DEFAULT_INTEGRATOR``.
     """
     from inertial_dr.sim.integrators import DEFAULT_INTEGRATOR, INTEGRATORS
 
-    default = (f"default: the scenario's own, {DEFAULT_INTEGRATOR} unless its file says otherwise; "
-               f"{DEFAULT_INTEGRATOR}" if scenarios_own else f"default {DEFAULT_INTEGRATOR}")
-    p.add_argument("--integrator", default=None if scenarios_own else DEFAULT_INTEGRATOR, choices=INTEGRATORS,
-                   help=f"integration scheme ({default}: one RK4 step from event to event; "
-                        "semi_implicit_euler: the report's, a step per 0.3 ms tick)")
+    default = f"default: {own}" if own else f"default {DEFAULT_INTEGRATOR}: one RK4 step from event to event"
+    p.add_argument("--integrator", default=None if own else DEFAULT_INTEGRATOR, choices=INTEGRATORS,
+                   help=f"integration scheme ({default}; semi_implicit_euler: the report's, a step per 0.3 ms tick)")
 
 
 #: The bases `simulate` and `view` put the arm on (--base; see [`scenarios`][inertial_dr.cli.scenarios]):
@@ -310,6 +308,7 @@ def add_scenario_arguments(p: argparse.ArgumentParser) -> None:
     None where the default depends on the base or the scenario), so that one given beside a
     scenario file changes it ([`scenarios`][inertial_dr.cli.scenarios] applies the defaults the
     help states)."""
+    from inertial_dr.sim.integrators import DEFAULT_INTEGRATOR
     from inertial_dr.studies.cirsse130.cases import chapter5_cases
     from inertial_dr.studies.orbit.cases import CASES, DEFAULT_CASE
 
@@ -323,7 +322,7 @@ def add_scenario_arguments(p: argparse.ArgumentParser) -> None:
                         "recorded motion (log, from --motion-log)")
     p.add_argument("--no-rejection", action="store_true", help="the same as --law none")
     add_servo_inertia_argument(p)
-    add_integrator_argument(p, scenarios_own=True)
+    add_integrator_argument(p, own=f"the scenario's own, {DEFAULT_INTEGRATOR} unless its file says otherwise")
     p.add_argument("--duration", type=float, default=None,
                    help=f"the run length (s; default: the case's, {SHIP_DURATION_S:g} on a ship, the motion log's "
                         "length)")

@@ -83,7 +83,8 @@ def test_run_of_no_sections_writes_the_json(tmp_path, capsys):
     run(quick=True, json_path=path, sections=[])
     out = json.loads(path.read_text())
     assert out["table"] == [] and out["meta"]["quick"] is True
-    assert SECTIONS == ("inverses", "closed_loop", "batch", "bases", "rtb", "mujoco", "stability", "sweep", "memory")
+    assert SECTIONS == ("inverses", "closed_loop", "batch", "bases", "integration", "rtb", "mujoco", "stability", "sweep",
+                        "memory")
 
 
 def test_lean_numpy_pinv_equals_the_reference_pseudo_inverse(rng):

@@ -212,6 +212,17 @@ class RecordedMotionBase(Base):
         """How long a run the log covers from ``start_s``, s (a scenario refuses a longer run)."""
         return self._span[1] - self.start_s
 
+    def breakpoints_s(self) -> tuple[float, ...]:
+        """The log's sample instants in run time: the spline's third derivative jumps at each.
+
+        Returns
+        -------
+        tuple of float
+            s, from the run's start.
+        """
+        knots = self._spline.x - self.start_s
+        return tuple(knots[knots > 0.0].tolist())
+
     def platform_motion(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """η, η̇, η̈ of the log's reference point at run times ``t`` (the spline and its
         derivatives); past the log's end, the end's values (only a plant's look-ahead asks for

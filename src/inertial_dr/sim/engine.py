@@ -258,8 +258,8 @@ class Run:
             self._step(t0, self.h, ticks)
         else:
             t1 = (self.tick + ticks) * self.h
-            bps = self.breakpoints
-            inside = bps[(bps > t0 + 1e-12) & (bps < t1 - 1e-12)] if bps.size else bps
+            bps = self.breakpoints  # sorted: a log's may be long
+            inside = bps[np.searchsorted(bps, t0 + 1e-12, "right"):np.searchsorted(bps, t1 - 1e-12, "left")]
             for a, b in zip([t0, *inside], [*inside, t1]):
                 self._step(a, b - a, 1)
         self.tick += ticks

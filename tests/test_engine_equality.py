@@ -1,7 +1,8 @@
 """A batch equals its single runs, on every part kind the engine takes: each member of a mixed
 batch (N ≥ 3) equals its own ``simulate()`` to 1e-12 (relative, or absolute near zero), over every registered law × sensor source
 (the stand-in, a direct sensor at its own 20 Hz rate, a base IMU) × velocity estimator × base kind
-(cart, ship, spacecraft) × testbed effects on and off × plant (rigid bodies, with friction).
+(cart, ship, spacecraft, recorded log) × testbed effects on and off × plant (rigid bodies, with
+friction), under the default scheme (event_rk4) and, for mixed law classes, Euler at the tick too.
 
 The oracle is the single run: the batch of one, whose dynamics are ``pin.aba`` and whose gravity
 is ``computeGeneralizedGravity`` per member, where a larger batch uses Pinocchio's parallel
@@ -11,12 +12,15 @@ from __future__ import annotations
 
 import functools
 import math
+import tempfile
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 import inertial_dr as idr
 from inertial_dr.bases.disturbances import Sine
+from inertial_dr.bases.recorded import RecordedMotionBase
 from inertial_dr.bases.ship import ShipBase
 from inertial_dr.bases.spacecraft import FreeFloatingBase, WheelTorque
 from inertial_dr.bases.waves import SeaState
@@ -46,6 +50,18 @@ def _robot(base: str | None):
     return idr.load_robot(base=base) if base else idr.load_robot()
 
 
+@functools.lru_cache(maxsize=None)
+def _motion_log() -> str:
+    """A 100 Hz log of a ship base's own motion (t, x, y, z, roll, pitch, yaw), written once."""
+    ship = ShipBase(SeaState(hs_m=1.0, tp_s=6.0, n_frequencies=20, seed=4), ramp_s=0.1)
+    t = np.arange(0.0, 1.0, 0.01)
+    rows = ["t,x,y,z,roll,pitch,yaw"] + [",".join(repr(float(x)) for x in (ti, *row))
+                                         for ti, row in zip(t, ship.ship_motion(t)[0])]
+    path = Path(tempfile.mkdtemp(prefix="inertial_dr_log_")) / "mru.csv"
+    path.write_text("\n".join(rows) + "\n", encoding="utf-8")
+    return str(path)
+
+
 def _base(kind: str):
     """(robot, scenario fields) of the bundled PUMA on a base of this kind."""
     if kind == "cart":
@@ -53,6 +69,8 @@ def _base(kind: str):
     if kind == "ship":
         sea = SeaState(hs_m=1.0, tp_s=6.0, n_frequencies=20, seed=4)
         return _robot("ship"), {"base": ShipBase(sea, ramp_s=0.1)}
+    if kind == "recorded":
+        return _robot("ship"), {"base": RecordedMotionBase(_motion_log())}
     wheel = WheelTorque(0.05, 0.1, [0, 0, 20.0])
     return _robot("microsat"), {"base": FreeFloatingBase(actuators=(wheel,)), "gravity": False}
 
@@ -82,16 +100,17 @@ def _check(robot, members):
         _equal(got, single)
 
 
-@pytest.mark.parametrize("kind", ["cart", "ship", "spacecraft"])
+@pytest.mark.parametrize("kind", ["cart", "ship", "spacecraft", "recorded"])
 @pytest.mark.parametrize("law", sorted(LAWS))
 def test_each_member_of_a_mixed_batch_equals_its_single_run(kind, law):
     """Members share the law's class and differ in sensor source and velocity estimator."""
     _check(*_members(kind, [law, law, law]))
 
 
-@pytest.mark.parametrize("kind", ["cart", "ship", "spacecraft"])
-def test_members_of_several_law_classes_run_in_one_batch(kind):
-    _check(*_members(kind, ["jdagger", "dls", "feedforward", "transpose"]))
+@pytest.mark.parametrize("integrator", ["event_rk4", "semi_implicit_euler"])
+@pytest.mark.parametrize("kind", ["cart", "ship", "spacecraft", "recorded"])
+def test_members_of_several_law_classes_run_in_one_batch(kind, integrator):
+    _check(*_members(kind, ["jdagger", "dls", "feedforward", "transpose"], integrator=integrator))
 
 
 @pytest.mark.parametrize("testbed", [False, True])

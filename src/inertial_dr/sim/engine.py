@@ -148,9 +148,10 @@ class Run:
         self.plant = plant
         stepper, layout = SCHEMES[sc.integrator]
         self.per_event = layout == "event"
-        # steps end on ticks, so every stage (and every stage of a check's half steps) lies on the
-        # half-tick grid (Euler) or the quarter-tick grid (RK4's midpoints)
-        plant.time_grid_s = (0.25 if stepper == "rk4" else 0.5) * self.h
+        # steps end on ticks, so every stage lies on the tick grid (Euler) or, with an error check's
+        # half steps, the quarter-tick grid (RK4's midpoints); Euler's checks sample their half ticks
+        # one by one (one interval in ERROR_CHECK_EVERY)
+        plant.time_grid_s = (0.25 if stepper == "rk4" else 1.0) * self.h
         self.pending = 0  # ticks not yet integrated (event steps run when a task reads the state)
         # event steps also end where a base's motion is not smooth (shared by the members)
         self.breakpoints = np.array(sc.base.breakpoints_s() if self.per_event else (), dtype=float)

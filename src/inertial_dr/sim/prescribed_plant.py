@@ -22,6 +22,7 @@ import pinocchio as pin
 
 from inertial_dr.core.arrays import as_slice
 from inertial_dr.robots import Robot
+from inertial_dr.sim._kernels import solve_upper_spd
 from inertial_dr.sim.integrators import stepper_of
 from inertial_dr.sim.plant import Plant, without_gravity
 
@@ -63,7 +64,6 @@ class PrescribedBasePlant(Plant):
         self._a = np.zeros(robot.nv)
         self._out = np.zeros((0, robot.nv))
         self._base_acc = np.zeros((len(self.bases), self.bv.stop - self.bv.start))
-        self._lower = np.tril_indices(robot.n_arm, -1)
 
     def arm_acceleration(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, base_acc: np.ndarray) -> np.ndarray:
         """a_a = M_aa⁻¹ (τ_a − RNEA(q, v, [a_b; 0])_a) (see the module note).
@@ -87,10 +87,12 @@ class PrescribedBasePlant(Plant):
         a, av = self._a, self.av
         a[self.bv] = base_acc
         a[av] = 0.0
-        b = pin.rnea(self.model, self.data, q, v, a)[av]
-        M = pin.crba(self.model, self.data, q)[av, av]
-        M[self._lower] = M.T[self._lower]  # CRBA fills the upper triangle
-        return np.linalg.solve(M, tau[av] - b)
+        rhs = tau[av] - pin.rnea(self.model, self.data, q, v, a)[av]
+        M = pin.crba(self.model, self.data, q)[av, av]  # CRBA fills the upper triangle, which the solve reads
+        out = np.empty_like(rhs)
+        if not solve_upper_spd(M, rhs, out):  # a non-finite state: NaN, which the loop reports as a divergence
+            out[:] = np.nan
+        return out
 
     def constrain(self, Q, V, t):
         """Each member's base joints on its trajectory at ``t`` (and its acceleration kept for

@@ -218,3 +218,33 @@ def test_a_batch_whose_every_member_diverges_reports_each_one(robot):
         with pytest.raises(SimulationDivergedError) as alone:
             simulate(sc, robot)
         assert o.time_s == pytest.approx(alone.value.time_s) and len(o.partial) == len(alone.value.partial)
+
+
+def test_jobs_keep_a_groups_runs_together_whatever_its_size():
+    a = [Scenario(duration_s=0.1, disturbance=Sine("pan", 0.01 * k, 1.0)) for k in range(12)]
+    groups = [k // 3 for k in range(12)]  # four groups of three: too few each for a batch without groups
+    assert jobs(a, n_workers=2, batch_size=16, groups=groups) == [(0, 1, 2), (3, 4, 5), (6, 7, 8), (9, 10, 11)]
+    assert jobs(a, n_workers=2, batch_size=2, groups=groups)[:2] == [(0, 1), (2,)]  # cut at batch_size only
+    assert jobs(a, n_workers=2, batch_size=16) == [(k,) for k in range(12)]
+
+
+class _Bar:
+    """A progress bar that records what it was moved to."""
+
+    def __init__(self):
+        self.n, self.seen, self.closed = 0.0, [], False
+
+    def update(self, seconds):
+        self.n += seconds
+        self.seen.append(self.n)
+
+    def close(self):
+        self.closed = True
+
+
+def test_a_batch_moves_the_bar_it_is_given_through_its_simulated_time():
+    bar = _Bar()
+    scenarios = [Scenario(duration_s=2.0, disturbance=Sine("pan", 0.01 * k, 1.0)) for k in range(2)]
+    simulate_batch(scenarios, progress=bar)
+    assert len(bar.seen) > 2 and 0.0 < bar.seen[1] < 2.0  # it moved within the run
+    assert bar.n == pytest.approx(2.0) and bar.closed

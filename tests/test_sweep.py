@@ -170,3 +170,44 @@ def test_the_guard_check_does_nothing_outside_a_workers_import(monkeypatch):
     exit_if_importing_main()  # the test process is not a spawned worker: it returns
     error = MainGuardError("one line")
     assert isinstance(error, InertialDRError) and isinstance(error, SystemExit) and error.code == "one line"
+
+
+def test_a_workers_runs_report_their_simulated_time_through_the_pipe():
+    import multiprocessing
+    import pickle
+
+    from inertial_dr.sweep import pool
+
+    parent, child = multiprocessing.Pipe()
+    bar = pool._PipeBar(child, (3, 4), 10.0)
+    bar._sent -= 1.0  # as if the last word had gone a second ago
+    bar.update(2.5)
+    bar.update(0.5)  # within _POLL_S of the last: not sent
+    assert parent.poll(1.0)
+    assert pickle.loads(parent.recv_bytes()) == pool.Progress((3, 4), 0.25)
+    assert not parent.poll(0.0) and bar.n == 3.0
+
+
+def test_progress_moves_the_bar_by_shares_of_runs_and_restarts_the_no_progress_clock():
+    from inertial_dr.sweep.progress import _Rows
+
+    class Bar:
+        n = 0.0
+
+        def update(self, k):
+            self.n += k
+
+        def close(self):
+            pass
+
+    rows = _Rows([Scenario(duration_s=1.0)] * 3, None, Bar(), stall_timeout_s=60.0)
+    rows.last_progress -= 100.0
+    assert rows.stalled()
+    rows.progress((0, 1), 0.4)
+    assert rows.bar.n == pytest.approx(0.8) and not rows.stalled()
+    rows.progress((0, 1), 0.3)  # never backwards
+    rows.done(0, {"status": "ok"})
+    assert rows.bar.n == pytest.approx(1.4)
+    rows.done(1, {"status": "ok"})
+    rows.done(2, {"status": "ok"})
+    assert rows.bar.n == pytest.approx(3.0)

@@ -55,7 +55,7 @@ def batch_key(scenario: Scenario) -> tuple:
 
 
 def simulate_batch(scenarios: Sequence[Scenario], robot: Robot | None = None, *,
-                   threads: int = 1) -> list[SimResult | SimulationDivergedError]:
+                   threads: int = 1, progress=False) -> list[SimResult | SimulationDivergedError]:
     """Run N scenarios of one robot in lockstep; each member's result is its
     [`simulate`][inertial_dr.sim.loop.simulate] result (to rounding, ~1e-12).
 
@@ -67,6 +67,8 @@ def simulate_batch(scenarios: Sequence[Scenario], robot: Robot | None = None, *,
         Default: the robot ``scenarios[0].robot`` names (cached per process).
     threads : int
         Threads for Pinocchio's batched dynamics and gravity (the rest runs on one).
+    progress : bool or object
+        As [`simulate`][inertial_dr.sim.loop.simulate]'s: a bar of the batch's simulated time.
 
     Returns
     -------
@@ -99,7 +101,7 @@ def simulate_batch(scenarios: Sequence[Scenario], robot: Robot | None = None, *,
     else:
         check_robot_matches(first, robot)
     run = Run(robot, scenarios, threads=threads)
-    walk(run, first)
+    walk(run, first, progress)
     return run.results()
 
 

@@ -97,8 +97,9 @@ def simulate(
     plant : Plant, optional
         A peer plant (e.g. [`MujocoPlant`][inertial_dr.sim.mujoco_plant.MujocoPlant]) in place of the
         scenario's own ([`plant_for`][inertial_dr.sim.plant.plant_for]).
-    progress : bool
-        Show a progress bar.
+    progress : bool or object
+        Show a progress bar (True: a tqdm bar), or move this one: an object with ``n`` (the
+        simulated seconds it shows), ``update(seconds)`` and ``close()``, as tqdm's.
     on_log : callable, optional
         ``on_log(t, q, T_0_E)`` at each logged sample (the live viewer).
 
@@ -123,13 +124,7 @@ def simulate(
         check_robot_matches(scenario, robot)
     started = time.time()
     run = Run(robot, [scenario], plant, on_log=on_log)
-    bar = run.bar = _progress_bar(scenario, progress)
-    try:
-        walk(run, scenario)
-    finally:
-        if bar is not None:
-            bar.update(max(0.0, scenario.duration_s - bar.n))
-            bar.close()
+    walk(run, scenario, progress)
     (result,) = run.results()
     if isinstance(result, SimulationDivergedError):
         raise result
@@ -137,7 +132,7 @@ def simulate(
     return result
 
 
-def walk(run: Run, scenario: Scenario) -> None:
+def walk(run: Run, scenario: Scenario, progress=False) -> None:
     """Drive ``run`` through the scenario's ticks on its schedule, and check the end state. A
     diverging state may overflow before the once-per-hyperperiod check catches it: the
     divergence is reported, numpy need not warn on the way.
@@ -147,7 +142,10 @@ def walk(run: Run, scenario: Scenario) -> None:
     run : Run
     scenario : Scenario
         Any member's (they share the schedule and duration).
+    progress : bool or object
+        As [`simulate`][inertial_dr.sim.loop.simulate]'s; the bar ends full and closed.
     """
+    bar = run.bar = _progress_bar(scenario, progress)
     saved_err = np.seterr(over="ignore", invalid="ignore")
     try:
         scenario.schedule.walk(scenario.n_ticks, run, law=run.with_law)
@@ -156,11 +154,16 @@ def walk(run: Run, scenario: Scenario) -> None:
         pass  # every member is reported; nothing is left to run
     finally:
         np.seterr(**saved_err)
+        if bar is not None:
+            bar.update(max(0.0, scenario.duration_s - bar.n))
+            bar.close()
 
 
-def _progress_bar(sc: Scenario, enabled: bool):
-    if not enabled:
+def _progress_bar(sc: Scenario, progress):
+    if progress is False or progress is None:
         return None
+    if progress is not True:  # the caller's own bar
+        return progress
     from tqdm import tqdm
 
     return tqdm(total=float(sc.duration_s), desc=sc.name, unit="s", leave=False,

@@ -8,7 +8,8 @@ a row with its status, message and parameters; the other runs are not lost.
 
 Reliability: every sweep ends in bounded time. A run whose worker process dies is retried
 on a fresh worker (``max_retries``) and otherwise reported as ``lost``; when no run finishes
-for ``stall_timeout_s`` (default 600 s), or a Dask cluster has no worker for
+(or, on local processes, moves: a worker reports its runs' simulated time, which also moves the
+progress bar) for ``stall_timeout_s`` (default 600 s), or a Dask cluster has no worker for
 ``connect_timeout_s`` (default 30 s), the unfinished runs are reported as ``lost``. Local
 workers die with the sweep's process (even on SIGKILL); SIGTERM and Ctrl-C stop them and
 raise [`SweepInterrupted`][inertial_dr.sweep.interrupt.SweepInterrupted] with the table so far. With ``journal=PATH`` each row is
@@ -28,6 +29,7 @@ from concurrent.futures import Executor
 from pathlib import Path
 
 from inertial_dr.core.checks import check_int, check_number
+from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.sim import Scenario
 from inertial_dr.sweep.cluster import _run_dask, check_scheduler_address
 from inertial_dr.sweep.futures import _run_executor
@@ -65,6 +67,7 @@ def sweep(
     batch_size: int = BATCH_SIZE,
     units_per_worker: int = 4,
     resume: bool = False,
+    groups: Sequence | None = None,
 ) -> SweepTable:
     """Run every scenario and gather one [`SweepTable`][inertial_dr.sweep.table.SweepTable] (rows in the input order).
 
@@ -88,8 +91,8 @@ def sweep(
         Bounds the wait for a scheduler given by address, for its first worker, and how long
         a Dask sweep goes on with no worker at all before its unfinished runs are ``lost``.
     stall_timeout_s : float
-        No-progress deadline: when no run has finished for this long (s), the sweep stops
-        and reports its unfinished runs as ``lost``.
+        No-progress deadline: when no run has finished (or, on local processes, moved) for this
+        long (s), the sweep stops and reports its unfinished runs as ``lost``.
     max_retries : int
         A run whose local worker process dies is run again on a fresh worker up to this many
         times, then reported as ``lost``. Runs on the other workers are not affected.
@@ -109,6 +112,9 @@ def sweep(
         With a ``journal`` of the same grid (same scenarios, run function and package version)
         already on disk, keep its finished rows (``lost`` ones aside), run only the others and
         append to it; False (default) starts the journal afresh.
+    groups : sequence of hashable, optional
+        One label per scenario: scenarios of one label (sharing a batch key) run as one unit of
+        work, a batch cut only at ``batch_size`` ([`jobs`][inertial_dr.sweep.runs.jobs]; e.g. a sea-state cell's records).
 
     Returns
     -------
@@ -137,7 +143,10 @@ def sweep(
     units_per_worker = check_int(units_per_worker, "units_per_worker", minimum=1)
     if not scenarios:
         return SweepTable.from_rows([])
-    rows = _Rows(scenarios, journal, _bar(len(scenarios), progress), stall_timeout_s, run, resume)
+    if groups is not None and len(groups) != len(scenarios):
+        raise ConfigurationError(f"groups needs one label per scenario: {len(groups)} for {len(scenarios)}")
+    rows = _Rows(scenarios, journal, _bar(len(scenarios), progress), stall_timeout_s, run, resume,
+                 None if groups is None else list(groups))
     try:
         with signals_interrupt() as caught:
             try:

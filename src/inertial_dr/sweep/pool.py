@@ -12,6 +12,8 @@ import os
 import pickle
 import signal
 import sys
+import time
+from typing import NamedTuple
 
 from inertial_dr.core.errors import InertialDRError, MainGuardError
 from inertial_dr.core.processes import ignoring_sigint, worker_init
@@ -49,6 +51,8 @@ def _run_local(rows: _Rows, run, n_workers: int, max_retries: int, units: list[t
                 message = w.receive()
                 if message == _READY:
                     w.ready, startup_deaths = True, 0
+                elif isinstance(message, Progress):
+                    rows.progress(message.unit, message.fraction)
                 elif message is not None:
                     u, unit_rows = message
                     for i, row in zip(u, unit_rows):
@@ -84,6 +88,32 @@ def _run_local(rows: _Rows, run, n_workers: int, max_retries: int, units: list[t
 
 
 _READY = "ready"
+
+
+class Progress(NamedTuple):
+    """A worker's word on how far its unit of work has run (the share of its simulated time)."""
+
+    unit: tuple
+    fraction: float
+
+
+class _PipeBar:
+    """The progress bar a worker's run moves (``n``, ``update``, ``close``, as tqdm's): its
+    simulated time goes to the sweep's process as [`Progress`][inertial_dr.sweep.pool.Progress], at most every ``_POLL_S``."""
+
+    def __init__(self, conn, unit: tuple, duration_s: float):
+        self.conn, self.unit, self.duration_s = conn, unit, max(float(duration_s), 1e-300)
+        self.n, self._sent = 0.0, time.monotonic()
+
+    def update(self, seconds: float) -> None:
+        self.n += seconds
+        if time.monotonic() - self._sent >= _POLL_S and self.n < self.duration_s:
+            self._sent = time.monotonic()
+            with contextlib.suppress(OSError):  # the parent reads it, or has gone
+                self.conn.send_bytes(pickle.dumps(Progress(self.unit, self.n / self.duration_s)))
+
+    def close(self) -> None:
+        """Nothing to close: the unit's rows follow."""
 #: The exit code of a worker that found, while importing the script, that the script starts a
 #: sweep (``exit_if_importing_main``): the sweep stops with ``UNGUARDED_MESSAGE``.
 _UNGUARDED_EXIT = 86
@@ -133,11 +163,11 @@ class _LocalWorker:
         return ""
 
     def receive(self):
-        """``_READY``, ``(unit, rows)``, or None if the worker died."""
+        """``_READY``, a [`Progress`][inertial_dr.sweep.pool.Progress], ``(unit, rows)``, or None if the worker died."""
         try:
             if self.conn.poll():
                 message = pickle.loads(self.conn.recv_bytes())
-                if message != _READY:
+                if message != _READY and not isinstance(message, Progress):
                     self.index = None
                 return message
         except (EOFError, OSError):
@@ -166,8 +196,9 @@ def _worker_main(conn, run, parent_pid: int) -> None:
             unit, scenarios = pickle.loads(conn.recv_bytes())
         except (EOFError, OSError):
             return
+        bar = _PipeBar(conn, unit, getattr(scenarios[0], "duration_s", 0.0)) if isinstance(run, Runner) else None
         try:
-            rows = run_job(scenarios, run)
+            rows = run_job(scenarios, run, progress=bar)
         except Exception as exc:  # a user's run function that raises still gives a row
             rows = [_failure_row(sc, "error", f"{type(exc).__name__}: {exc}") for sc in scenarios]
         try:

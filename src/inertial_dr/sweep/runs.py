@@ -55,12 +55,14 @@ class Runner:
             _fill_metrics(row, result)
         return row
 
-    def __call__(self, scenario: Scenario) -> dict:
+    def __call__(self, scenario: Scenario, progress=False) -> dict:
         """Run one scenario and score it.
 
         Parameters
         ----------
         scenario : Scenario
+        progress : bool or object
+            As [`simulate`][inertial_dr.sim.loop.simulate]'s.
 
         Returns
         -------
@@ -73,7 +75,7 @@ class Runner:
             return row
         try:
             try:
-                result = simulate(scenario, robot=robot_for(scenario))
+                result = simulate(scenario, robot=robot_for(scenario), progress=progress)
             except SimulationDivergedError as exc:
                 result = exc
             row = self.score(scenario, result)
@@ -83,7 +85,7 @@ class Runner:
         row["wall_s"] = time.perf_counter() - t0
         return row
 
-    def batch(self, scenarios: Sequence[Scenario]) -> list[dict]:
+    def batch(self, scenarios: Sequence[Scenario], progress=False) -> list[dict]:
         """Run scenarios that share a [`batch_key`][inertial_dr.sim.batch.batch_key] in one
         [`simulate_batch`][inertial_dr.sim.batch.simulate_batch], one row each as `__call__` gives it
         (the wall time is the batch's shared out). A batch that cannot be set up (a member the
@@ -92,6 +94,8 @@ class Runner:
         Parameters
         ----------
         scenarios : sequence of Scenario
+        progress : bool or object
+            As [`simulate_batch`][inertial_dr.sim.batch.simulate_batch]'s.
 
         Returns
         -------
@@ -99,7 +103,7 @@ class Runner:
         """
         t0 = time.perf_counter()
         try:
-            results = simulate_batch(scenarios, robot=robot_for(scenarios[0]))
+            results = simulate_batch(scenarios, robot=robot_for(scenarios[0]), progress=progress)
         except (InertialDRError, ValueError, TypeError, ArithmeticError, AttributeError):
             return [self(sc) for sc in scenarios]
         rows = []
@@ -143,7 +147,7 @@ def run_batch(scenarios: Sequence[Scenario]) -> list[dict]:
     return run_one.batch(scenarios)
 
 
-def run_job(scenarios: Sequence[Scenario], run: Callable[[Scenario], dict] = run_one) -> list[dict]:
+def run_job(scenarios: Sequence[Scenario], run: Callable[[Scenario], dict] = run_one, progress=None) -> list[dict]:
     """The rows of one unit of a sweep's work: a batch ([`Runner.batch`][inertial_dr.sweep.runs.Runner.batch]) or one run.
 
     Parameters
@@ -151,14 +155,19 @@ def run_job(scenarios: Sequence[Scenario], run: Callable[[Scenario], dict] = run
     scenarios : sequence of Scenario
     run : Runner or callable
         A [`Runner`][inertial_dr.sweep.runs.Runner] batches; a plain function runs one scenario.
+    progress : object, optional
+        A [`Runner`][inertial_dr.sweep.runs.Runner]'s run or batch moves this bar (``n``,
+        ``update``, ``close``, as tqdm's) through its simulated time.
 
     Returns
     -------
     list of dict
     """
-    if len(scenarios) > 1 and isinstance(run, Runner):
-        return run.batch(scenarios)
-    return [run(sc) for sc in scenarios]
+    if not isinstance(run, Runner):
+        return [run(sc) for sc in scenarios]
+    if len(scenarios) > 1:
+        return run.batch(scenarios, progress=progress or False)
+    return [run(scenarios[0], progress=progress or False)] if scenarios else []
 
 
 #: The most scenarios a sweep sends to a worker as one batch.
@@ -169,12 +178,15 @@ MIN_BATCH = 8
 
 
 def jobs(scenarios: Sequence, n_workers: int, batch_size: int = BATCH_SIZE,
-         units_per_worker: int = 4) -> list[tuple[int, ...]]:
+         units_per_worker: int = 4, groups: Sequence | None = None) -> list[tuple[int, ...]]:
     """How a sweep splits its scenarios into units of work (indices into ``scenarios``).
 
     Scenarios with one batch key are cut into batches of up to ``batch_size``, at least four per
     worker so the workers stay busy to the end and a lost worker costs a small share; batches
     that would be smaller than [`MIN_BATCH`][inertial_dr.sweep.runs.MIN_BATCH], and invalid grid points, go one by one.
+    With ``groups``, the scenarios of one group (and one batch key) are one unit whatever its
+    size (cut only at ``batch_size``): a group's runs finish together, and a lost worker costs
+    whole groups.
 
     Parameters
     ----------
@@ -186,25 +198,29 @@ def jobs(scenarios: Sequence, n_workers: int, batch_size: int = BATCH_SIZE,
     units_per_worker : int
         Batches are cut small enough that each worker gets at least this many (4 by default;
         1: each worker runs its share of one batch key in lockstep).
+    groups : sequence of hashable, optional
+        One label per scenario (e.g. the cell of a sea-state map whose records they are).
 
     Returns
     -------
     list of tuple of int
         Units of work, in the order of their first scenario.
     """
-    groups: dict[tuple, list[int]] = {}
+    members_of: dict[tuple, list[int]] = {}
     out = []
     for i, sc in enumerate(scenarios):
         if isinstance(sc, Scenario):
-            groups.setdefault(batch_key(sc), []).append(i)
+            members_of.setdefault((batch_key(sc),) + (() if groups is None else (groups[i],)), []).append(i)
         else:
             out.append((i,))
-    for members in groups.values():
-        size = min(batch_size, math.ceil(len(members) / (units_per_worker * n_workers)))
-        if size < MIN_BATCH:
-            out += [(i,) for i in members]
+    for members in members_of.values():
+        if groups is not None:
+            size = batch_size
         else:
-            out += [tuple(members[k:k + size]) for k in range(0, len(members), size)]
+            size = min(batch_size, math.ceil(len(members) / (units_per_worker * n_workers)))
+            if size < MIN_BATCH:
+                size = 1
+        out += [tuple(members[k:k + size]) for k in range(0, len(members), size)]
     return sorted(out)
 
 

@@ -46,8 +46,8 @@ def _reproduce_metrics(path):
 def _seastate(path):
     from inertial_dr.studies.seastate.report import Cell, metrics_csv, operability_csv
 
-    cells = [Cell("ur5", "jdagger", 1.0, 8.0, 180.0, {"status": "ok", "seastate": {"within_tolerance_pct": 99.0}}),
-             Cell("ur5", "jdagger", 2.0, 8.0, 180.0, {"status": "lost"})]
+    cells = [Cell("ur5", "jdagger", 1.0, 8.0, 180.0, ({"status": "ok", "seastate": {"within_tolerance_pct": 99.0}},)),
+             Cell("ur5", "jdagger", 2.0, 8.0, 180.0, ({"status": "lost"},))]
     write_csv_text(path.with_name("operability.csv"), operability_csv(cells), provenance=provenance())
     return write_csv_text(path, metrics_csv(cells), provenance=provenance()), 2, "robot"
 

@@ -168,8 +168,8 @@ def no_server(monkeypatch):
     monkeypatch.setattr(viewer, "Viewer", refuse)
 
 
-SEASTATE = ["seastate", "--robot", "cart_puma", "--law", "jddag", "--hs", "1", "--tp", "8", "--duration", "2",
-            "--ramp", "0.5", "--frequencies", "20", "--workers", "1", "--quiet"]
+SEASTATE = ["seastate", "--robot", "cart_puma", "--law", "jddag", "--hs", "1", "--tp", "8", "--record", "1.5",
+            "--records", "1", "--ramp", "0.5", "--frequencies", "20", "--workers", "1", "--quiet"]
 
 
 def test_empty_paths_are_refused_by_the_shared_option_parsing(tmp_path, capsys, saved_run, no_server):

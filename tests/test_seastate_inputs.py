@@ -17,8 +17,8 @@ from inertial_dr.cli import main
 from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.studies.seastate.scatter import load_scatter
 
-SS = ["seastate", "--robot", "cart_puma", "--law", "jddag", "--hs", "1", "--tp", "8", "--duration", "2", "--ramp",
-      "0.5", "--frequencies", "20", "--workers", "1", "--quiet"]
+SS = ["seastate", "--robot", "cart_puma", "--law", "jddag", "--hs", "1", "--tp", "8", "--record", "1.5", "--records", "1",
+      "--ramp", "0.5", "--frequencies", "20", "--workers", "1", "--quiet"]
 
 
 def _one_line(capsys, argv) -> str:

@@ -13,9 +13,9 @@ from inertial_dr.sweep import read_journal
 from inertial_dr.sweep.seastate import operability_map
 
 #: SS of the issue: one short cell.
-SS = ["seastate", "--robot", "cart_puma", "--law", "jddag", "--hs", "1", "--tp", "8", "--duration", "2", "--ramp",
-      "0.5", "--frequencies", "20", "--workers", "1", "--quiet"]
-SETUP = SeaStateSetup(duration_s=2.0, ramp_s=0.5, n_frequencies=20)
+SS = ["seastate", "--robot", "cart_puma", "--law", "jddag", "--hs", "1", "--tp", "8", "--record", "1.5", "--records", "1",
+      "--ramp", "0.5", "--frequencies", "20", "--workers", "1", "--quiet"]
+SETUP = SeaStateSetup(record_s=1.5, records=1, ramp_s=0.5, n_frequencies=20)
 
 
 def test_a_rerun_into_the_same_out_keeps_the_cells_its_journal_holds(tmp_path, capsys):

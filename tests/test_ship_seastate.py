@@ -68,7 +68,7 @@ def test_yearly_operability_counts_a_class_at_the_map_hs_at_or_above_its_upper_e
 @pytest.fixture(scope="module")
 def short_run():
     robot = ship_robot("cart_puma")
-    setup = SeaStateSetup(duration_s=5.0, ramp_s=2.0, n_frequencies=40)
+    setup = SeaStateSetup(record_s=3.0, ramp_s=2.0, n_frequencies=40)
     scenario = cell_scenario(robot, "jddag", 1.5, 8.0, 180.0, setup)
     return robot, scenario, idr.simulate(scenario, robot)
 
@@ -115,37 +115,80 @@ def test_a_diverged_run_counts_its_missing_time_as_out_of_tolerance(short_run):
     cut = seastate_metrics(robot, partial, scenario.base, scenario.duration_s, log_dt)
     assert full.within_tolerance_pct == pytest.approx(100.0, abs=0.1)
     assert cut.within_tolerance_pct == pytest.approx(100 * 1.5 / 3.0, abs=0.5)
+    assert math.isfinite(full.p95_position_m) and cut.p95_position_m == math.inf  # half the record is missing
 
 
 def test_the_seastate_command_writes_the_map_of_two_short_cells(tmp_path, capsys):
-    out = tmp_path / "sea"
-    code = main(["seastate", "--robot", "cart_puma", "--law", "jddag", "--hs", "1", "2", "--tp", "8", "--heading",
-                 "180", "--duration", "4", "--ramp", "1.5", "--frequencies", "40", "--workers", "1", "--quiet",
-                 "--out", str(out)])
-    assert code in (0, 1)
+    from inertial_dr.sim import SimResult
+
+    out, saved = tmp_path / "sea", tmp_path / "runs"
+    code = main(["seastate", "--robot", "cart_puma", "--law", "auto", "--hs", "1", "2", "--tp", "8", "--heading",
+                 "180", "--record", "2.5", "--records", "2", "--ramp", "1.5", "--frequencies", "40", "--workers", "1",
+                 "--quiet", "--save", str(saved), "--out", str(out)])
+    assert code == 0  # the maps are written, whatever the cells' outcomes
     with open(out / "operability.csv") as f:
         rows = list(csv.reader(f))
     assert tuple(rows[0]) == COLUMNS
-    assert [(r[2], r[3], r[4]) for r in rows[1:]] == [("1", "8", "180"), ("2", "8", "180")]
+    assert [(r[1], r[2], r[3], r[4], r[5]) for r in rows[1:]] == [("jddag", "1", "8", "180", "2"),
+                                                                   ("jddag", "2", "8", "180", "2")]
     first = dict(zip(COLUMNS, rows[1]))
     assert first["status"] == "ok" and float(first["within_tolerance_pct"]) > 90
-    assert (out / "operability.png").stat().st_size > 1000
+    assert float(first["within_tolerance_pct_low"]) <= float(first["within_tolerance_pct"]) <= float(
+        first["within_tolerance_pct_high"])
+    with open(out / "metrics.csv") as f:
+        records = list(csv.DictReader(f))
+    assert [(r["hs_m"], r["record"], r["seed"]) for r in records] == [("1", "0", "0"), ("1", "1", "1"),
+                                                                      ("2", "0", "0"), ("2", "1", "1")]
+    assert all(float(r["integration_error_rad"]) > 0 for r in records)
+    mean = sum(float(r["within_tolerance_pct"]) for r in records[:2]) / 2
+    assert float(first["within_tolerance_pct"]) == pytest.approx(mean, rel=1e-3)
+    assert (out / "operability.png").stat().st_size > 1000 and (out / "convergence.png").stat().st_size > 1000
     md = (out / "SEASTATE.md").read_text()
     assert "Marine Systems Simulator" in md and "DNV-RP-C205" in md and "## Yearly operability" in md
+    assert "auto" not in md.split("## Provenance")[0]  # the law that ran, by its name
+    assert "a yearly figure needs at least two Hs and two Tp values; this map has 2 Hs and 1 Tp" in md
     assert not (out / "seastate.partial.jsonl").exists()
-    assert "yearly operability" in capsys.readouterr().out
+    stdout = capsys.readouterr().out
+    assert "ship_cart_puma jddag heading 180 deg: no yearly operability: a yearly figure needs" in stdout
+    files = sorted(saved.glob("*.npz"))
+    assert len(files) == 2 and "record_0" in files[0].name
+    assert SimResult.load(files[0]).t[-1] == pytest.approx(4.0, abs=0.01)
+
+
+def test_a_sample_at_a_torque_limit_counts_out_of_tolerance_beyond_the_share_allowed(short_run):
+    robot, scenario, run = short_run
+    log_dt = scenario.schedule.sensor_ticks * scenario.schedule.base_dt_s
+    keep = np.flatnonzero(run.t >= scenario.base.ramp_s)
+    tau = run.tau.copy()
+    hit = keep[::10]  # every tenth scored sample saturates the first arm joint
+    tau[hit, robot.arm_v[0]] = -robot.effort_limits[robot.arm_v[0]]
+    saturated = idr.SimResult(**{k: getattr(run, k) for k in ("t", "q", "v", "q_setpoint", "T_0_E", "T_0_E_desired",
+                                                              "error", "delta_theta_d")}, tau=tau)
+    tol = Tolerance(0.05, math.radians(2.0))
+    m = seastate_metrics(robot, saturated, scenario.base, scenario.duration_s, log_dt, tol)
+    err = run.error[keep]
+    inside = (np.linalg.norm(err[:, :3], axis=1) <= tol.position_m) & (err[:, 3] <= tol.angle_rad)
+    at_limit = np.isin(keep, hit)
+    assert inside.all()  # a calm run: only the limit takes time
+    assert m.torque_limit_hits == hit.size and m.lost_to_torque_pct == pytest.approx(100 * hit.size / keep.size)
+    assert m.within_tolerance_pct == pytest.approx(100 * (inside & ~at_limit).sum() / keep.size)
+    assert m.error_within_pct == pytest.approx(100.0)
+    half = Tolerance(0.05, math.radians(2.0), limit_share=0.5 * hit.size / keep.size)
+    m = seastate_metrics(robot, saturated, scenario.base, scenario.duration_s, log_dt, half)
+    allowed = math.floor(0.5 * hit.size)
+    assert m.within_tolerance_pct == pytest.approx(100 * ((inside & ~at_limit).sum() + allowed) / keep.size)
 
 
 @pytest.mark.parametrize("argv, match", [
     (["--robot", "r2d2"], "unknown robot 'r2d2': not a URDF file; robots by name: cart_puma, ur3"),
     (["--law", "nope"], "argument --law: invalid choice: 'nope'"),
-    (["--duration", "10", "--ramp", "20"], "must be longer than the sea's ramp"),
+    (["--records", "0"], "--records must be >= 1"),
     (["--hs", "1", "1"], "distinct positive numbers"),
     (["--vessel", "titanic"], "vessel must be one of"),
 ])
 def test_bad_seastate_input_is_one_line(tmp_path, capsys, argv, match):
     try:
-        code = main(["seastate", "--out", str(tmp_path / "x"), "--duration", "30", *argv])
+        code = main(["seastate", "--out", str(tmp_path / "x"), "--record", "30", *argv])
     except SystemExit as exc:  # argparse: its usage lines, then one error line
         code = exc.code
     lines = capsys.readouterr().err.strip().splitlines()
@@ -153,14 +196,14 @@ def test_bad_seastate_input_is_one_line(tmp_path, capsys, argv, match):
 
 
 def test_a_cell_names_every_limit_it_hit():
-    from inertial_dr.studies.seastate.report import Cell, limits_hit
+    from inertial_dr.studies.seastate.report import Cell
 
     def cell(status, **hits):
         scores = {"joint_limit_hits": 0, "speed_limit_hits": 0, "torque_limit_hits": 0, "within_tolerance_pct": 50.0}
-        return Cell("ur5", "dls", 1.0, 8.0, 180.0, {"status": status, "seastate": {**scores, **hits}})
+        return Cell("ur5", "dls", 1.0, 8.0, 180.0, ({"status": status, "seastate": {**scores, **hits}},) * 2)
 
-    assert limits_hit(cell("ok")) == ["the law"]
-    assert limits_hit(cell("diverged")) == ["reach"]
-    assert limits_hit(cell("ok", speed_limit_hits=3, torque_limit_hits=1)) == ["joint speed", "torque"]
+    assert cell("ok").limits_hit() == ["the law"]
+    assert cell("diverged").limits_hit() == ["reach"]
+    assert cell("ok", speed_limit_hits=3, torque_limit_hits=1).limits_hit() == ["joint speed", "torque"]
     assert not cell("ok").operable(90.0) and cell("ok", within_tolerance_pct=95.0).operable(90.0)
-    assert not cell("diverged", within_tolerance_pct=95.0).operable(90.0)
+    assert not cell("error", within_tolerance_pct=95.0).operable(90.0)

@@ -34,7 +34,8 @@ def ship_scenarios(duration_s: float, n: int) -> list:
     from inertial_dr.studies.seastate.cells import SeaStateSetup, cell_scenario, ship_robot
 
     robot = ship_robot("ur5")
-    setup = SeaStateSetup(duration_s=duration_s, ramp_s=min(5.0, duration_s / 2))
+    ramp = min(5.0, duration_s / 2)
+    setup = SeaStateSetup(record_s=duration_s - ramp, records=1, ramp_s=ramp)
     return [cell_scenario(robot, "auto", 1.0 + (k % 4) / 3, 6.0 + (k % 5), 180.0 - 30.0 * (k % 4), setup)
             for k in range(n)]
 
@@ -102,21 +103,21 @@ def bench_bases(rep: Report) -> None:
 
 
 def _seastate_map(rep: Report, sec: str, quick: bool) -> None:
-    """16 cells of the README's UR5 map (``--duration`` shortened with ``--quick``), batched in
-    lockstep against one cell at a time, one worker each."""
+    """Two cells of the README's UR5 map, eight records each (shortened with ``--quick``), each
+    cell's records batched in lockstep against one record at a time, one worker each."""
     from inertial_dr.studies.seastate.cells import SeaStateSetup
     from inertial_dr.sweep.seastate import operability_map
 
-    setup = SeaStateSetup(duration_s=10.0 if quick else 150.0, ramp_s=5.0 if quick else 20.0)
-    grid = dict(hs_m=[0.5, 1.0, 1.5, 2.0], tp_s=[6.0, 8.0, 10.0, 12.0], headings_deg=[180.0])
-    operability_map("ur5", ["jdagger"], [0.5], [8.0], [180.0], SeaStateSetup(duration_s=1.0, ramp_s=0.5),
+    setup = SeaStateSetup(record_s=5.0 if quick else 60.0, records=8, ramp_s=5.0 if quick else 20.0)
+    grid = dict(hs_m=[1.0, 2.0], tp_s=[8.0], headings_deg=[180.0])
+    operability_map("ur5", ["jdagger"], [0.5], [8.0], [180.0], SeaStateSetup(record_s=0.5, records=1, ramp_s=0.5),
                     workers=1, progress=False)  # warm-up
 
     def run(batched: bool):
         return lambda: operability_map("ur5", ["jdagger"], setup=setup, workers=1, progress=False,
                                        batch_size=16 if batched else 1, **grid)
 
-    times = interleaved({"batched": run(True), "cell_by_cell": run(False)}, 1, 1 if not quick else 2)
-    rep.add(sec, "sea-state map, 16 cells: cell by cell / batched (wall time)",
-            median_ratio(times, "cell_by_cell", "batched"), "×", key="seastate_map_speedup",
-            note=f"target >= 2.0; UR5, J†, {setup.duration_s:g} s cells, one worker")
+    times = interleaved({"batched": run(True), "record_by_record": run(False)}, 1, 1 if not quick else 2)
+    rep.add(sec, "sea-state map, 2 cells x 8 records: record by record / a cell's records batched (wall time)",
+            median_ratio(times, "record_by_record", "batched"), "×", key="seastate_map_speedup",
+            note=f"target >= 2.0; UR5, J†, {setup.duration_s:g} s records, one worker")

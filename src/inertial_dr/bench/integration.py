@@ -77,12 +77,12 @@ def _ship(rep: Report, sec: str, quick: bool) -> None:
     from inertial_dr.studies.seastate.cells import SeaStateSetup, cell_scenario, ship_robot
 
     robot = ship_robot("ur5")
-    run = cell_scenario(robot, "auto", 2.0, 8.0, 180.0, SeaStateSetup(duration_s=10.0 if quick else 60.0, ramp_s=5.0))
+    run = cell_scenario(robot, "auto", 2.0, 8.0, 180.0, SeaStateSetup(record_s=5.0 if quick else 55.0, ramp_s=5.0))
     simulate(run.with_(duration_s=0.5))
     t = interleaved({"new": lambda: simulate(run)}, 1, 1)
     rep.add(sec, f"UR5 on the ship, Hs 2 m, {run.duration_s:g} s: simulated s per wall s",
             _speed(run.duration_s, t["new"]), "×", key="sim_speed_ship_single", note="target >= 40")
-    cell = cell_scenario(robot, "auto", 2.0, 8.0, 180.0, SeaStateSetup(duration_s=60.0 if quick else 600.0, ramp_s=20.0))
+    cell = cell_scenario(robot, "auto", 2.0, 8.0, 180.0, SeaStateSetup(record_s=40.0 if quick else 580.0, ramp_s=20.0))
     t = interleaved({"new": lambda: simulate(cell),
                      "euler": lambda: simulate(cell.with_(integrator="semi_implicit_euler"))}, 1, 1)
     rep.add(sec, f"one UR5 sea-state cell ({cell.duration_s:g} s): Euler / event_rk4 (wall time)",

@@ -1,5 +1,6 @@
-"""The cells of an operability map: one closed-loop run of an arm on the ship's deck per
-(law, Hs, Tp, heading), and the row it scores.
+"""The cells of an operability map: per (law, Hs, Tp, heading), independent records of the sea
+state (closed-loop runs of an arm on the ship's deck, each with its own seed), and the rows they
+score.
 
 A cell's scenario is the arm at its nominal pose on the deck of [`ShipBase`][inertial_dr.bases.ship.ShipBase]
 (long-crested JONSWAP seas unless spread, the bundled supply vessel unless another RAO table is
@@ -20,8 +21,7 @@ from inertial_dr.bases.rao import load_rao
 from inertial_dr.bases.ship import DEFAULT_DECK_POSITION_M, ShipBase
 from inertial_dr.bases.waves import SeaState, realise, wave_library
 from inertial_dr.control.laws import law_named
-from inertial_dr.core.checks import check_number
-from inertial_dr.core.errors import ConfigurationError
+from inertial_dr.core.checks import check_int, check_number
 from inertial_dr.robots import Robot, load_robot
 from inertial_dr.robots.loading import arm_name
 from inertial_dr.sim import Scenario
@@ -61,8 +61,11 @@ class SeaStateSetup:
 
     Parameters
     ----------
-    duration_s : float
-        Each run's length, s (longer than ``ramp_s``).
+    record_s : float
+        Each record's scored length, s (the run is ``ramp_s`` longer: ``duration_s``).
+    records : int
+        Independent records per cell (record k has the sea's seed ``seed + k``). The default,
+        nine records of 20 minutes, is the 3-hour short-term sea state of offshore practice.
     gamma : float
         JONSWAP γ.
     spreading_s : float
@@ -72,7 +75,8 @@ class SeaStateSetup:
     n_frequencies : int
         Frequency components.
     seed : int
-        The sea's seed (the same phases in every cell).
+        The first record's seed (record k of every cell has ``seed + k``: the same phases in
+        every cell).
     vessel : str
         RAO table name or path.
     deck_position_m : tuple of float
@@ -86,12 +90,14 @@ class SeaStateSetup:
     Raises
     ------
     ConfigurationError
-        A duration not longer than the ramp, a malformed RAO table, or no wave library.
+        A record that is not a positive length, fewer than one record, a malformed RAO table,
+        or no wave library.
     ResultFileNotFoundError
         An unknown vessel.
     """
 
-    duration_s: float = 600.0
+    record_s: float = 1200.0
+    records: int = 9
     gamma: float = 3.3
     spreading_s: float = 0.0
     n_directions: int = 1
@@ -104,16 +110,30 @@ class SeaStateSetup:
     servo_inertia: str = "auto"
 
     def __post_init__(self):
-        d = check_number(self.duration_s, "duration_s", positive=True)
-        if d <= check_number(self.ramp_s, "ramp_s", positive=True):
-            raise ConfigurationError(f"the duration ({d:g} s) must be longer than the sea's ramp ({self.ramp_s:g} s)")
+        check_number(self.record_s, "record_s", positive=True)
+        check_number(self.ramp_s, "ramp_s", positive=True)
+        check_int(self.records, "records", minimum=1)
         load_rao(self.vessel)  # a bad table, or no wave library, is refused before any run
         wave_library()
 
+    @property
+    def duration_s(self) -> float:
+        """Each record's run: the ramp and the scored record, s."""
+        return self.ramp_s + self.record_s
+
+    def seeds(self) -> list[int]:
+        """The records' seeds, in order.
+
+        Returns
+        -------
+        list of int
+        """
+        return [self.seed + k for k in range(self.records)]
+
 
 def cell_scenario(robot: Robot, law: str, hs_m: float, tp_s: float, heading_deg: float,
-                  setup: SeaStateSetup) -> Scenario:
-    """The scenario of one cell.
+                  setup: SeaStateSetup, record: int = 0) -> Scenario:
+    """The scenario of one record of one cell.
 
     Parameters
     ----------
@@ -125,6 +145,8 @@ def cell_scenario(robot: Robot, law: str, hs_m: float, tp_s: float, heading_deg:
         The sea state: Hs (m), Tp (s) and the waves' direction of travel relative to the bow
         (deg; 180: head seas).
     setup : SeaStateSetup
+    record : int
+        Which record (0 to ``setup.records`` − 1): its sea's seed is ``setup.seed + record``.
 
     Returns
     -------
@@ -138,11 +160,12 @@ def cell_scenario(robot: Robot, law: str, hs_m: float, tp_s: float, heading_deg:
     """
     sea = SeaState(hs_m=float(hs_m), tp_s=float(tp_s), gamma=setup.gamma, heading_rad=math.radians(heading_deg),
                    spreading_s=setup.spreading_s, n_frequencies=setup.n_frequencies,
-                   n_directions=setup.n_directions, seed=setup.seed)
+                   n_directions=setup.n_directions, seed=setup.seed + int(record))
     base = ShipBase(sea, vessel=setup.vessel, deck_position_m=np.asarray(setup.deck_position_m, dtype=float),
                     ramp_s=setup.ramp_s)
     load_rao(setup.vessel).check_headings(realise(sea).direction)  # now, not in the cell's run
     kinematic_law = law_named(law, robot)
-    name = f"{robot.name} {law} Hs {hs_m:g} m Tp {tp_s:g} s {heading_deg:g} deg"
+    law = "none" if kinematic_law is None else kinematic_law.name  # "auto" resolved
+    name = f"{robot.name} {law} Hs {hs_m:g} m Tp {tp_s:g} s {heading_deg:g} deg record {record}"
     return Scenario(duration_s=setup.duration_s, base=base, law=kinematic_law, robot=robot.name,
                     servo_inertia=setup.servo_inertia, name=name)

@@ -8,12 +8,15 @@ All over the samples after the base's ramp (the sea at full height):
   with the arm held at its start configuration (the deck's rigid-body transform of the start pose);
 * **A_MSE** per axis (X, Y, Z, φ_e) in both conventions: the report's 20·log10 of the MSE ratio
   (its Eq. 5.2, [`inertial_dr.metrics.a_mse_db`][inertial_dr.metrics.a_mse_db]) and the conventional 10·log10;
-* the **95th percentiles** of the tool's position error norm and of its angle φ_e;
-* the **fraction of time within tolerance** (both the position and the angle within theirs), over
-  the whole post-ramp interval the scenario asked for, so a run that diverged early counts its
-  missing time as out of tolerance;
+* the **95th percentiles** of the tool's position error norm and of its angle φ_e (a run that
+  diverged counts its missing samples as unbounded errors);
 * **limit hits**: samples with an arm joint past its position limit, faster than its velocity
-  limit, or a servo torque at its effort limit.
+  limit, or a servo torque at its effort limit (hardware at such a sample faults or saturates);
+* the **fraction of time within tolerance**: samples with both the position and the angle within
+  theirs and no actuator at a limit, over the whole post-ramp interval the scenario asked for, so
+  a run that diverged early counts its missing time as out of tolerance. A share of the samples
+  ([`Tolerance.limit_share`][inertial_dr.studies.seastate.metrics.Tolerance], 0 by default) may sit at a limit and still count;
+  the share within the error tolerance alone, and what each limit took from it, are kept beside.
 """
 
 from __future__ import annotations
@@ -44,14 +47,20 @@ class Tolerance:
         Position error norm limit, m (default 5 cm).
     angle_rad : float
         Angle φ_e limit, rad (default 2°).
+    limit_share : float
+        The share of the scored samples (0–1) that may sit at a joint position, speed or torque
+        limit and still count as within tolerance (default 0: every such sample is out; 1: the
+        limits are ignored).
     """
 
     position_m: float = 0.05
     angle_rad: float = math.radians(2.0)
+    limit_share: float = 0.0
 
     def __post_init__(self):
         check_number(self.position_m, "position tolerance", positive=True)
         check_number(self.angle_rad, "angle tolerance", positive=True)
+        check_number(self.limit_share, "limit share", minimum=0.0, maximum=1.0)
 
 
 @dataclass(frozen=True)
@@ -70,9 +79,16 @@ class SeaStateMetrics:
     a_mse_report_db, a_mse_db : tuple of float
         A_MSE per axis X, Y, Z, φ_e: 20·log10 (the report's) and 10·log10 of MSE_with / MSE_without.
     p95_position_m, p95_angle_rad : float
-        95th percentiles of the position error norm (m) and φ_e (rad).
+        95th percentiles of the position error norm (m) and φ_e (rad); inf when more than 5 %
+        of the interval is missing (the run diverged).
     within_tolerance_pct : float
-        Share of the scored interval with both errors within tolerance, %.
+        Share of the scored interval with both errors within tolerance and no actuator at a
+        limit (beyond the share allowed), %: the operability criterion.
+    error_within_pct : float
+        Share with both errors within tolerance, limits aside, %.
+    lost_to_joint_pct, lost_to_speed_pct, lost_to_torque_pct : float
+        Share with both errors within tolerance but a joint past its position limit, past its
+        speed limit, or a torque at its limit, % (a sample may count in several).
     joint_limit_hits, speed_limit_hits, torque_limit_hits : int
         Samples with an arm joint past its position limit, past its velocity limit, or a torque at
         its effort limit.
@@ -92,6 +108,10 @@ class SeaStateMetrics:
     p95_position_m: float
     p95_angle_rad: float
     within_tolerance_pct: float
+    error_within_pct: float
+    lost_to_joint_pct: float
+    lost_to_speed_pct: float
+    lost_to_torque_pct: float
     joint_limit_hits: int
     speed_limit_hits: int
     torque_limit_hits: int
@@ -139,6 +159,16 @@ def _efficiency(with_, without) -> float:
     return 100.0 * (1.0 - rms_with / rms_without) if rms_without > 0 else math.nan
 
 
+def _p95(x: np.ndarray, expected: int) -> float:
+    """The 95th percentile of ``x`` with the samples a diverged run did not log counted as
+    unbounded: inf once they are more than 5 % of the ``expected``."""
+    missing = expected - x.size
+    if missing <= 0:
+        return float(np.percentile(x, 95)) if x.size else math.nan
+    rank = math.ceil(0.95 * expected) - 1  # the nearest rank of the full record's sorted errors
+    return float(np.sort(x)[rank]) if rank < x.size else math.inf
+
+
 def seastate_metrics(robot: Robot, result: SimResult, base, duration_s: float, log_dt_s: float,
                      tolerance: Tolerance = Tolerance()) -> SeaStateMetrics:
     """Score a run on a [`ShipBase`][inertial_dr.bases.ship.ShipBase] (see the module note).
@@ -179,7 +209,9 @@ def seastate_metrics(robot: Robot, result: SimResult, base, duration_s: float, l
         m_with, m_without = mse(err), mse(free)
         with np.errstate(divide="ignore", invalid="ignore"):
             report_db, db = a_mse_db(m_with, m_without), 10.0 * np.log10(m_with / m_without)
-    pct = (lambda x, p: float(np.percentile(x, p)) if n else math.nan)
+    at_limit = joint | fast | saturated
+    allowed = min(int((ok & at_limit).sum()), math.floor(tolerance.limit_share * expected + 1e-9))
+    share = (lambda count: 100.0 * min(1.0, count / expected))
     return SeaStateMetrics(
         hs_realised_m=significant_height(base.waves.elevation(np.arange(base.ramp_s, duration_s, HS_SAMPLE_S))),
         efficiency_pct=_efficiency(pos, pos_free) if n else math.nan,
@@ -187,7 +219,9 @@ def seastate_metrics(robot: Robot, result: SimResult, base, duration_s: float, l
         rms_with_m=float(np.sqrt(np.mean(pos**2))) if n else math.nan,
         rms_without_m=float(np.sqrt(np.mean(pos_free**2))) if n else math.nan,
         a_mse_report_db=tuple(float(x) for x in report_db), a_mse_db=tuple(float(x) for x in db),
-        p95_position_m=pct(pos, 95), p95_angle_rad=pct(err[:, 3], 95),
-        within_tolerance_pct=100.0 * min(1.0, ok.sum() / expected),
+        p95_position_m=_p95(pos, expected), p95_angle_rad=_p95(err[:, 3], expected),
+        within_tolerance_pct=share(int((ok & ~at_limit).sum()) + allowed), error_within_pct=share(int(ok.sum())),
+        lost_to_joint_pct=share(int((ok & joint).sum())), lost_to_speed_pct=share(int((ok & fast).sum())),
+        lost_to_torque_pct=share(int((ok & saturated).sum())),
         joint_limit_hits=int(joint.sum()), speed_limit_hits=int(fast.sum()), torque_limit_hits=int(saturated.sum()),
         limit_hits=int((joint | fast | saturated).sum()), samples=n)

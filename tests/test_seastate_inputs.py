@@ -64,6 +64,40 @@ def test_a_scatter_file_with_values_no_sea_has_is_refused(tmp_path, rows, messag
     assert str(info.value) == f"{path}: {message}"
 
 
+GRID = "0.5,5.5,10\n0.5,6.5,20\n1.5,5.5,30\n1.5,6.5,40\n"
+
+
+@pytest.mark.parametrize("text, message", [
+    ("# total: 100\n" + SCATTER_HEADER + GRID.replace("40", "45"),
+     "the occurrences add up to 105, not the 100 its '# total:' line says"),
+    ("# total: lots\n" + SCATTER_HEADER + GRID, "its '# total:' line must be a number, got 'lots'"),
+    (SCATTER_HEADER + GRID + "1.5,5.5,1\n", "row 5 gives the class hs_m 1.5, tz_s 5.5 again (row 3 gave it); "
+                                              "give each class once"),
+    (SCATTER_HEADER + GRID.replace("1.5,6.5,40\n", ""), "the classes are not a grid: no row for hs_m 1.5, tz_s 6.5 "
+                                                        "(1 of the 2 x 2 classes missing); give every class, zeros "
+                                                        "included"),
+    (SCATTER_HEADER + GRID + "3.5,5.5,0\n3.5,6.5,0\n", "the classes are not a grid: hs_m centres must be equally "
+                                                          "spaced; 1.5 to 3.5 m is not the 1 m of 0.5 to 1.5"),
+    (SCATTER_HEADER + GRID.replace("0.5,", "0.25,"), "the lowest hs_m class (centre 0.25 m, 1.25 m wide) reaches "
+                                                     "below 0"),
+])
+def test_a_scatter_file_that_does_not_add_up_or_is_not_a_grid_is_refused(tmp_path, text, message):
+    path = tmp_path / "s.csv"
+    path.write_text(text)
+    with pytest.raises(ConfigurationError) as info:
+        load_scatter(path)
+    assert str(info.value) == f"{path}: {message}"
+
+
+def test_a_users_grid_reads_as_its_shares(tmp_path):
+    path = tmp_path / "s.csv"
+    path.write_text("# table: mine\n# total: 100\n" + SCATTER_HEADER + GRID)
+    scatter = load_scatter(path)
+    np.testing.assert_array_equal(scatter.probability, [[0.1, 0.2], [0.3, 0.4]])
+    assert scatter.meta["table"] == "mine" and scatter.hs_width_m == 1.0
+    assert scatter.hs_below(1.0) == pytest.approx(0.3, abs=1e-15)
+
+
 def test_the_seastate_command_refuses_such_a_scatter_file_before_any_run(tmp_path, capsys):
     path = tmp_path / "s.csv"
     path.write_text(SCATTER_HEADER + "0.5,5.5,10\n1.5,6.5,nan\n")

@@ -154,8 +154,9 @@ def _convergence_panels(cells: list[Cell], setup: SeaStateSetup):
                 continue
             ks = range(1, len(c.records) + 1)
             ivs = [c.interval("within_tolerance_pct", k) for k in ks]
+            bounds = [(iv.low, iv.high) if iv.n > 1 else (math.nan, math.nan) for iv in ivs]  # one record: none
             lines.append((f"Hs {h:g} Tp {t:g}", [k * setup.record_s / 3600 for k in ks], [iv.estimate for iv in ivs],
-                          [iv.low for iv in ivs], [iv.high for iv in ivs]))
+                          [b[0] for b in bounds], [b[1] for b in bounds]))
         out.append((f"{cells[0].robot}, {law}, heading {heading:g}°", lines))
     return out
 

@@ -4,7 +4,10 @@ A scatter diagram is the long-term share of sea states per (Hs, Tz) class. The b
 the North Atlantic's (``data/scatter_north_atlantic.csv``: DNV-RP-C205 (2010) Table C-2, the same
 as IACS Recommendation No. 34; 1 m × 1 s classes, per 100 000 sea states). A CSV of your own
 has the columns ``hs_m,tz_s,occurrences`` (class centres, any units of occurrence), ``#`` lines
-above the header for its source.
+above the header for its source (``# table:``, ``# source:``; ``# total: N`` has the occurrences
+checked to add up to N within 0.1 %). It must be a grid: one row per (Hs, Tz) class of equally
+spaced Hs centres and equally spaced Tz centres, every class given once (zeros included), the
+lowest classes starting at or above 0.
 
 Yearly operability over a map: each scatter class (Hs, Tz) gets the peak period
 Tp = Tz / (Tz/Tp)(γ) of DNV-RP-C205 Sec. 3.5.5 (Tz/Tp = 0.6673 + 0.05037γ − 0.006230γ² +
@@ -88,9 +91,10 @@ def load_scatter(name: str | Path = "north_atlantic") -> ScatterDiagram:
     ResultFileNotFoundError
         No such diagram.
     ConfigurationError
-        Too large, not UTF-8 text ([`inertial_dr.core.inputs`][inertial_dr.core.inputs]), not in the format, or a value
+        Too large, not UTF-8 text ([`inertial_dr.core.inputs`][inertial_dr.core.inputs]), not in the format, a value
         no sea has (a non-finite, zero or negative Hs or Tz, or a negative or non-finite count of
-        occurrences).
+        occurrences), occurrences that do not add up (to nothing, to inf, or not to the ``# total:``
+        line's), or classes that are not a grid (see the module note).
     """
     if isinstance(name, str) and name in BUNDLED:
         text = resources.files("inertial_dr.data").joinpath(BUNDLED[name]).read_text(encoding="utf-8")
@@ -129,10 +133,47 @@ def load_scatter(name: str | Path = "north_atlantic") -> ScatterDiagram:
         raise ConfigurationError(f"{name}: the occurrences add up to inf; scale them down (any unit will do)")
     if total <= 0:
         raise ConfigurationError(f"{name}: the occurrences are all 0; some must be positive")
-    hs, tz = np.unique(data[:, 0]), np.unique(data[:, 1])
+    if "total" in meta:
+        try:
+            stated = float(meta["total"])
+        except ValueError:
+            raise ConfigurationError(f"{name}: its '# total:' line must be a number, got {meta['total']!r}") from None
+        if not abs(total - stated) <= 1e-3 * abs(stated):
+            raise ConfigurationError(f"{name}: the occurrences add up to {total:.10g}, not the {stated:g} its "
+                                     "'# total:' line says")
+    hs, tz = _class_centres(name, data[:, 0], "hs_m", "m"), _class_centres(name, data[:, 1], "tz_s", "s")
+    i, j = np.searchsorted(hs, data[:, 0]), np.searchsorted(tz, data[:, 1])
+    seen = np.full((hs.size, tz.size), -1)
+    for k, (a, b) in enumerate(zip(i, j)):
+        if seen[a, b] >= 0:
+            raise ConfigurationError(f"{name}: row {k + 1} gives the class hs_m {hs[a]:g}, tz_s {tz[b]:g} again "
+                                     f"(row {seen[a, b] + 1} gave it); give each class once")
+        seen[a, b] = k
+    if (seen < 0).any():
+        a, b = np.argwhere(seen < 0)[0]
+        raise ConfigurationError(f"{name}: the classes are not a grid: no row for hs_m {hs[a]:g}, tz_s {tz[b]:g} "
+                                 f"({int((seen < 0).sum())} of the {hs.size} x {tz.size} classes missing); give "
+                                 "every class, zeros included")
     grid = np.zeros((hs.size, tz.size))
-    np.add.at(grid, (np.searchsorted(hs, data[:, 0]), np.searchsorted(tz, data[:, 1])), data[:, 2])
+    grid[i, j] = data[:, 2]
     return ScatterDiagram(hs, tz, grid / grid.sum(), meta)
+
+
+def _class_centres(name, values: np.ndarray, label: str, unit: str) -> np.ndarray:
+    """The distinct class centres of one column, refused unless equally spaced with the lowest
+    class starting at or above 0."""
+    centres = np.unique(values)
+    if centres.size > 1:
+        steps = np.diff(centres)
+        if not np.allclose(steps, steps[0], rtol=1e-6, atol=0.0):
+            k = int(np.flatnonzero(~np.isclose(steps, steps[0], rtol=1e-6, atol=0.0))[0])
+            raise ConfigurationError(f"{name}: the classes are not a grid: {label} centres must be equally spaced; "
+                                     f"{centres[k]:g} to {centres[k + 1]:g} {unit} is not the {steps[0]:g} {unit} "
+                                     f"of {centres[0]:g} to {centres[1]:g}")
+        if centres[0] < steps[0] / 2 * (1 - 1e-9):
+            raise ConfigurationError(f"{name}: the lowest {label} class (centre {centres[0]:g} {unit}, "
+                                     f"{steps[0]:g} {unit} wide) reaches below 0")
+    return centres
 
 
 def tz_over_tp(gamma: float) -> float:

@@ -123,7 +123,7 @@ def test_pink_law_holds_the_tool_through_a_pan_step_as_the_dls_law_does(robot):
     follows the dls law's (same λ): the steps differ relatively by at most |u|/σ_min (the test
     above), so the errors may differ by that fraction of their peak, |u| the peak error."""
     step = math.radians(2.0)
-    base = idr.Scenario(duration_s=2.0, robot=robot, disturbance=Step("pan", step, t0_s=0.1))
+    base = idr.Scenario(duration_s=2.0, robot=robot, disturbance=Step("pan", step, start_s=0.1))
     held = idr.simulate(base.with_(law=None))
     pink = idr.simulate(base.with_(law=PinkLaw(damping=0.01)))
     dls = idr.simulate(base.with_(law=DlsLaw(damping=0.01)))

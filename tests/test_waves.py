@@ -79,4 +79,4 @@ def test_without_the_wave_library_a_sea_state_setup_is_refused_before_any_run(mo
     for name in {"wavespectra", *(m for m in sys.modules if m.startswith("wavespectra."))}:
         monkeypatch.setitem(sys.modules, name, None)  # as if the [marine] extra were not installed
     with pytest.raises(ConfigurationError, match=r'sea states need wavespectra: pip install "inertial_dr\[marine\]"'):
-        SeaStateSetup(duration_s=30.0)
+        SeaStateSetup(record_s=30.0)

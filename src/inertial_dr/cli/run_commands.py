@@ -125,6 +125,9 @@ def _cmd_simulate(args) -> int:
     print(f"  max |error| X {abs(e[:, 0]).max() * 100:.4g} cm, Y {abs(e[:, 1]).max() * 100:.4g} cm, "
           f"Z {abs(e[:, 2]).max() * 100:.4g} cm, phi_e {math.degrees(e[:, 3].max()):.4g} deg")
     print(f"  final |error| {np.linalg.norm(e[-1, :3]) * 1e3:.4g} mm, {math.degrees(e[-1, 3]):.4g} deg")
+    integration = result.meta.get("integration")
+    if integration:
+        print(f"  integration: {integration['scheme']}, its own error estimate {integration['error_estimate_rad']:.2g} rad")
     if args.save:
         print(f"saved {result.save(args.save)}")
     if args.csv:

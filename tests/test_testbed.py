@@ -13,7 +13,7 @@ import pytest
 from inertial_dr.control.interpolation import LinearInterpolator
 from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.robots import load_robot
-from inertial_dr.sim.friction import JointFriction
+from inertial_dr.sim.friction import FrictionStack, JointFriction
 from inertial_dr.sim.payload import PayloadPart, payload_inertia, with_payload
 from inertial_dr.sim.plant import FrictionPlant, RigidBodyPlant
 from inertial_dr.sim.scenario import Scenario
@@ -101,6 +101,29 @@ def test_friction_torque_is_viscous_plus_smoothed_coulomb():
     assert f.torque(np.array([0.0]))[0] == 0.0
     with pytest.raises(ConfigurationError):
         JointFriction([-1.0], [0.0], [0.0])
+
+
+def test_a_batch_of_frictions_gives_each_member_its_own_torque_bit_for_bit():
+    frictions = [T.puma_friction().scaled(k) for k in (0.5, 1.0, 1.7)]
+    frictions[2] = JointFriction(frictions[2].viscous, frictions[2].coulomb_forward, frictions[2].coulomb_backward, 0.03)
+    V = np.random.default_rng(3).normal(scale=0.05, size=(3, 6))
+    V[1, 2] = 0.0
+    stacked = FrictionStack(frictions).torque(V)
+    for row, f, v in zip(stacked, frictions, V):
+        assert np.array_equal(row, f.torque(v))
+
+
+def test_a_friction_plant_member_left_alone_keeps_its_own_friction():
+    """After the others leave the batch (diverged), the last member's dynamics are still its own."""
+    robot = load_robot()
+    frictions = [T.puma_friction().scaled(k) for k in (0.5, 1.0, 2.0)]
+    Q = np.tile(robot.nominal_q, (3, 1))
+    V = np.full((3, robot.nv), 0.2)
+    tau = np.linspace(-3, 3, robot.nv)
+    batch = FrictionPlant(robot, frictions, robot.arm_v)
+    batch.keep(np.array([2]))
+    alone = FrictionPlant(robot, frictions[2], robot.arm_v)
+    assert np.array_equal(batch.acceleration(Q[2:], V[2:], tau[None], 0.0), alone.acceleration(Q[2:], V[2:], tau[None], 0.0))
 
 
 def test_friction_plant_without_friction_is_the_rigid_body_plant():

@@ -87,6 +87,44 @@ class JointFriction:
         numpy.ndarray, shape (n,)
             N·m.
         """
-        s = np.tanh(v / self.smoothing_rad_s)
-        coulomb = np.where(v > 0, self.coulomb_forward, self.coulomb_backward) * s
-        return -(self.viscous * v + coulomb)
+        return _torque(v, self.viscous, self.coulomb_forward, self.coulomb_backward, self.smoothing_rad_s)
+
+
+class FrictionStack:
+    """The frictions of a batch's members as (N, n) stacks: every member's τ_f in one call,
+    element for element the arithmetic of [`JointFriction.torque`][inertial_dr.sim.friction.JointFriction.torque] (so bit for bit its values).
+
+    Parameters
+    ----------
+    frictions : sequence of JointFriction
+        One per member, all of ``n`` joints.
+    """
+
+    def __init__(self, frictions):
+        frictions = list(frictions)
+        self.viscous = np.stack([f.viscous for f in frictions])
+        self.coulomb_forward = np.stack([f.coulomb_forward for f in frictions])
+        self.coulomb_backward = np.stack([f.coulomb_backward for f in frictions])
+        self.smoothing_rad_s = np.array([[f.smoothing_rad_s] for f in frictions])
+
+    def torque(self, V: np.ndarray) -> np.ndarray:
+        """τ_f of each member's row.
+
+        Parameters
+        ----------
+        V : numpy.ndarray, shape (N, n)
+            Joint rates, rad/s, one row per member.
+
+        Returns
+        -------
+        numpy.ndarray, shape (N, n)
+            N·m.
+        """
+        return _torque(V, self.viscous, self.coulomb_forward, self.coulomb_backward, self.smoothing_rad_s)
+
+
+def _torque(v, viscous, forward, backward, smoothing):
+    """−(B v + C± tanh(v / v_s)) elementwise (one member's row or a batch's stack)."""
+    s = np.tanh(v / smoothing)
+    coulomb = np.where(v > 0, forward, backward) * s
+    return -(viscous * v + coulomb)

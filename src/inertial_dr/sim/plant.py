@@ -20,6 +20,7 @@ from inertial_dr.core.arrays import as_slice
 from inertial_dr.core.checks import check_int
 from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.robots import Robot
+from inertial_dr.sim.friction import FrictionStack
 from inertial_dr.sim.integrators import INTEGRATORS, STEPPERS, stepper_of
 
 
@@ -379,9 +380,19 @@ class FrictionPlant(RigidBodyPlant):
         if not self.vector_space:
             raise ConfigurationError(f"FrictionPlant needs a vector-space robot; {robot.name} is not one")
         self.frictions = frictions
-        self.friction = frictions[0]
         self._cols = as_slice(self.joints)  # a slice where the joints are consecutive (the arm's)
         self._tau = np.zeros((0, robot.nv))
+
+    @property
+    def frictions(self) -> list:
+        """Each member's friction (one for all when a single one is given)."""
+        return self._frictions
+
+    @frictions.setter
+    def frictions(self, frictions) -> None:
+        self._frictions = list(frictions)
+        self.friction = self._frictions[0]  # a batch of one's (or the one all members share)
+        self._stack = FrictionStack(self._frictions) if len(self._frictions) > 1 else None
 
     def advance(self, Q, V, TAU, t0, h, count):
         """As [`RigidBodyPlant.advance`][inertial_dr.sim.plant.RigidBodyPlant.advance], with the
@@ -465,11 +476,7 @@ class FrictionPlant(RigidBodyPlant):
         if TAU.ndim == 1:  # one member's row: the hot path of a single run
             total[cols] += self.friction.torque(V[cols])
             return pin.aba(self.model, self.data, Q, V, total)
-        if len(self.frictions) == 1:
-            total[:, cols] += self.friction.torque(V[:, cols])
-        else:
-            for j, f in enumerate(self.frictions):
-                total[j, cols] += f.torque(V[j, cols])
+        total[:, cols] += (self.friction if self._stack is None else self._stack).torque(V[:, cols])
         return super().acceleration(Q, V, total, t)
 
 

@@ -248,3 +248,28 @@ def test_a_batch_moves_the_bar_it_is_given_through_its_simulated_time():
     simulate_batch(scenarios, progress=bar)
     assert len(bar.seen) > 2 and 0.0 < bar.seen[1] < 2.0  # it moved within the run
     assert bar.n == pytest.approx(2.0) and bar.closed
+
+
+def test_simulate_many_batches_by_key_sets_refused_runs_aside_and_caps_the_batch(monkeypatch):
+    """Five runs of two durations (the law classes mixed) and a J‡ run on a UR5-like arm that
+    refuses it: the refused one gets its error, the others go in batches of at most two, one key
+    each, and each result is its own simulate() run."""
+    import inertial_dr.sim.batch as B
+    from inertial_dr.control.laws import DlsLaw
+    from inertial_dr.core.errors import NotSphericalWristError
+
+    sizes = []
+    real = B.simulate_batch
+    monkeypatch.setattr(B, "simulate_batch", lambda scs, *a, **k: sizes.append(len(scs)) or real(scs, *a, **k))
+    ur5 = load_robot("ur5")
+    base = Scenario(duration_s=0.3, robot=ur5, law=JdaggerLaw(), disturbance=Sine("pan", math.radians(5.0), 1.0))
+    runs = [base, base.with_(law=JddagLaw()), base.with_(duration_s=0.2), base.with_(law=DlsLaw()),
+            base.with_(disturbance=Step("pan", math.radians(5.0), 0.1)), base.with_(duration_s=0.2, law=None)]
+    out = dict(B.simulate_many(runs, batch_size=2))
+    assert sorted(out) == list(range(6))
+    assert isinstance(out[1], NotSphericalWristError)
+    assert sorted(sizes) == [1, 1, 1, 2]  # durations 0.3 (three runs, cap 2) and 0.2 with a law; 0.2 without
+    for i in (0, 2, 3, 4, 5):
+        _close(out[i], simulate(runs[i]))
+    with pytest.raises(ConfigurationError, match="batch_size"):
+        list(B.simulate_many(runs, batch_size=0))

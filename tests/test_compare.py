@@ -106,3 +106,27 @@ def test_a_law_that_refuses_the_arm_is_one_line_and_a_row_with_its_status(tmp_pa
     rows = [r for r in csv.DictReader(open(table)) if r["law"] == "jddag"]
     assert [(r["case"], r["metric"], r["value"], r["status"]) for r in rows] == [("sine_10deg_4s", "run", "", "refused")]
     assert rows[0]["message"].startswith("the J‡ law needs a spherical wrist") and "--law jdagger" in rows[0]["message"]
+
+
+def test_batched_rows_equal_the_rows_of_runs_one_at_a_time(monkeypatch):
+    """The closed-loop runs go in lockstep batches (of several cases), and the rows are those
+    of the runs made one at a time, to 1e-9; the law that refuses the arm is set aside with its
+    refused row (timings differ run to run and are not compared)."""
+    from inertial_dr.sim import batch
+
+    sizes = []
+    real = batch.simulate_batch
+    monkeypatch.setattr(batch, "simulate_batch", lambda scs, *a, **k: sizes.append(len(scs)) or real(scs, *a, **k))
+    kw = dict(robot="ur5", laws=["jddag", "jdagger"], cases=["sine_10deg_4s", "pan_step_40deg"], quick=True,
+              with_variants=False)
+    batched = compare(**kw)
+    assert sorted(sizes) == [1, 2]  # the sine without rejection; J† on both cases in one batch (J‡ set aside)
+    sizes.clear()
+    alone = compare(**kw, batch_size=1)
+    assert set(sizes) == {1}
+    assert batched.skipped == alone.skipped and len(batched.skipped) == 2
+    assert len(batched.rows) == len(alone.rows)
+    for a, b in zip(batched.rows, alone.rows):
+        assert {k: v for k, v in a.items() if k != "value"} == {k: v for k, v in b.items() if k != "value"}
+        if a["metric"] != "us_per_call":
+            assert a["value"] == pytest.approx(b["value"], abs=1e-9, nan_ok=True), a

@@ -8,17 +8,17 @@ Members may differ in every part that need not be shared: disturbance, base (of 
 nominal η0, start pose, law (class, gains, threshold), servo gains, inertia scaling and velocity
 estimator, torque limits, sensor (source, noise, rate, delay, seed), testbed effects and friction.
 [`SHARED_FIELDS`][inertial_dr.sim.batch.SHARED_FIELDS] fix the event pattern, the plant and the log; [`batch_key`][inertial_dr.sim.batch.batch_key] groups
-scenarios into batches by them.
+scenarios into batches by them, and [`simulate_many`][inertial_dr.sim.batch.simulate_many] runs any scenarios so grouped.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 
 from inertial_dr.core.checks import check_int
-from inertial_dr.core.errors import ConfigurationError, SimulationDivergedError
+from inertial_dr.core.errors import ConfigurationError, InertialDRError, SimulationDivergedError
 from inertial_dr.robots import Robot
-from inertial_dr.sim.engine import Run
+from inertial_dr.sim.engine import Run, setup_refusal
 from inertial_dr.sim.loop import check_robot_matches, robot_for, walk
 from inertial_dr.sim.result import SimResult
 from inertial_dr.sim.scenario import Scenario
@@ -103,6 +103,72 @@ def simulate_batch(scenarios: Sequence[Scenario], robot: Robot | None = None, *,
     run = Run(robot, scenarios, threads=threads)
     walk(run, first, progress)
     return run.results()
+
+
+#: The most members [`simulate_many`][inertial_dr.sim.batch.simulate_many] runs in one batch: each member
+#: holds its own log, so this bounds a batch's memory (32 runs of 32 s on the cart: ~0.1 GB).
+BATCH_SIZE = 32
+
+
+def simulate_many(scenarios: Sequence[Scenario], robot: Robot | None = None, *,
+                  batch_size: int = BATCH_SIZE) -> Iterator[tuple[int, SimResult | InertialDRError]]:
+    """Run scenarios batched where they may be: those that share a [`batch_key`][inertial_dr.sim.batch.batch_key], in batches
+    of up to ``batch_size`` ([`simulate_batch`][inertial_dr.sim.batch.simulate_batch]; members of different law classes
+    share one). A scenario refused at its start (a law that refuses the arm) is set aside with its
+    error; a batch that fails on the way runs its members one by one, so each gets its own.
+
+    Parameters
+    ----------
+    scenarios : sequence of Scenario
+    robot : Robot, optional
+        The robot every scenario names (default: each one's, [`robot_for`][inertial_dr.sim.loop.robot_for]).
+    batch_size : int
+        The most members per batch (1: every run on its own, as [`simulate`][inertial_dr.sim.loop.simulate]
+        runs it).
+
+    Yields
+    ------
+    tuple of (int, SimResult or InertialDRError)
+        A scenario's index and its result, a batch at a time: the result, the
+        [`SimulationDivergedError`][inertial_dr.core.errors.SimulationDivergedError] of a member that diverged (partial result in
+        ``.partial``), or the error ``simulate`` would raise for it.
+
+    Raises
+    ------
+    ConfigurationError
+        A ``batch_size`` below 1, or a non-Scenario.
+    """
+    batch_size = check_int(batch_size, "batch_size", minimum=1)
+    groups: dict[tuple, list[int]] = {}
+    for i, sc in enumerate(scenarios):
+        if not isinstance(sc, Scenario):
+            raise ConfigurationError(f"simulate_many needs Scenarios; member {i} is a {type(sc).__name__}")
+        groups.setdefault(batch_key(sc), []).append(i)
+    for members in groups.values():
+        own = robot_for(scenarios[members[0]]) if robot is None else robot
+        ready = []
+        for i in members:
+            refusal = setup_refusal(own, scenarios[i])
+            if refusal is None:
+                ready.append(i)
+            else:
+                yield i, refusal
+        for start in range(0, len(ready), batch_size):
+            yield from _run_chunk(scenarios, ready[start:start + batch_size], own)
+
+
+def _run_chunk(scenarios, rows: list[int], robot: Robot):
+    """(index, outcome) of one batch; a batch that fails runs its members alone."""
+    try:
+        outcomes = simulate_batch([scenarios[i] for i in rows], robot)
+    except InertialDRError as exc:
+        if len(rows) == 1:
+            yield rows[0], exc
+            return
+        for i in rows:
+            yield from _run_chunk(scenarios, [i], robot)
+        return
+    yield from zip(rows, outcomes)
 
 
 def _shown(name: str, sc: Scenario):

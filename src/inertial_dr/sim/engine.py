@@ -27,7 +27,7 @@ import pinocchio as pin
 from inertial_dr.control.interpolation import ArmSpace, LinearInterpolator
 from inertial_dr.control.joint_servo import JointServo
 from inertial_dr.core.arrays import as_slice
-from inertial_dr.core.errors import ConfigurationError, SimulationDivergedError
+from inertial_dr.core.errors import ConfigurationError, InertialDRError, SimulationDivergedError
 from inertial_dr.robots import Robot
 from inertial_dr.sim.integrators import ORDERS, SCHEMES
 from inertial_dr.sim.plant import Plant, plant_for, without_gravity
@@ -97,6 +97,28 @@ class Member:
         self.rng = np.random.default_rng(effects.seed)  # stale-message draws
         self.busy_until = -np.inf  # overrun: when the law's last computation ends
         self.log = Log(n_logs, robot.nq, robot.nv, robot.n_arm, T_des, run_meta(robot, sc))
+
+
+def setup_refusal(robot: Robot, scenario: Scenario) -> InertialDRError | None:
+    """What a run of ``scenario`` on ``robot`` would be refused with at its start (its own parts
+    set up as [`Member`][inertial_dr.sim.engine.Member] sets them up: a law that refuses the arm, unstable
+    gains, ...), or None when it would start.
+
+    Parameters
+    ----------
+    robot : Robot
+    scenario : Scenario
+
+    Returns
+    -------
+    InertialDRError or None
+    """
+    model = robot.model if scenario.gravity else without_gravity(robot.model)
+    try:
+        Member(robot, scenario, model, 1)
+    except InertialDRError as exc:
+        return exc
+    return None
 
 
 class Run:

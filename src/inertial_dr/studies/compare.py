@@ -22,9 +22,9 @@ message, and one line on screen. Metrics:
 The velocity estimators are also measured on their own (``noise_and_lag``: noise RMS and lag at
 5 Hz on quantised encoder readings), as rows with case ``encoder_5hz``.
 
-Variants the loop cannot run yet are listed in COMPARE.md as not run, with the reason: a servo
-velocity estimator needs a ``velocity_estimator`` field on the Scenario (passed to the
-JointServo); the base-IMU sensor needs the loop to pass the mount pose to ``read``.
+The closed-loop runs go in lockstep batches of the runs that share a
+[`batch_key`][inertial_dr.sim.batch.batch_key], whatever their law
+([`simulate_many`][inertial_dr.sim.batch.simulate_many]); a member's rows are those of its own run.
 """
 
 from __future__ import annotations
@@ -33,8 +33,9 @@ import csv
 import io
 import math
 import time
+from collections import Counter
 from collections.abc import Callable
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -50,7 +51,8 @@ from inertial_dr.core.files import atomic_write_text
 from inertial_dr.core.provenance import provenance
 from inertial_dr.metrics import a_mse_db, mse
 from inertial_dr.robots import Robot
-from inertial_dr.sim import Scenario, SimResult, simulate
+from inertial_dr.sim import Scenario, SimResult
+from inertial_dr.sim.batch import BATCH_SIZE, simulate_many
 from inertial_dr.sim.loop import robot_for
 from inertial_dr.sim.sensor import SensorModel
 from inertial_dr.studies.cirsse130.cases import OPEN_LOOP_ERROR
@@ -125,32 +127,21 @@ def _row(v: Variant, case: str, metric: str, axis: str, value: float, unit: str,
                 value=float(value), unit=unit, status=status, message=message)
 
 
-class _NotRunnable(Exception):
-    """A variant this loop cannot run (the reason is the message)."""
-
-
 def _scenario(case: CompareCase, v: Variant, robot: Robot, robot_name: str, quick: bool, rejection: bool) -> Scenario:
     duration = min(case.duration_s, QUICK_DURATION_S) if quick else case.duration_s
-    extra = {}
-    if v.servo != "report":
-        if "velocity_estimator" not in {f.name for f in fields(Scenario)}:
-            raise _NotRunnable("the loop takes no velocity estimator yet (Scenario.velocity_estimator → JointServo)")
-        extra["velocity_estimator"] = SERVOS[v.servo]
     return Scenario(duration_s=duration, disturbance=case.disturbance, robot=robot_name,
                     law=law_by_name(v.law) if rejection else None, theta0=start_angles(case, robot),
-                    sensor=SENSORS[v.sensor], name=f"{case.name}_{v.label}", **extra)
+                    sensor=SENSORS[v.sensor], velocity_estimator=SERVOS[v.servo], name=f"{case.name}_{v.label}")
 
 
-def _run(scenario: Scenario, robot: Robot) -> tuple[SimResult, bool]:
-    """The run's result and whether it completed (a diverged run gives its partial result)."""
-    try:
-        return simulate(scenario, robot), True
-    except SimulationDivergedError as exc:
-        return exc.partial, False
-    except ConfigurationError as exc:
-        if "needs the mount pose" in str(exc):
-            raise _NotRunnable("the loop passes no mount pose to the sensor (EndPointSensor.read(T, T_0_m))") from None
-        raise
+def _completed(outcome) -> tuple[SimResult, bool]:
+    """A run's result and whether it completed (a diverged run gives its partial result; a
+    refused one raises its error)."""
+    if _refused(outcome):
+        raise outcome
+    if isinstance(outcome, SimulationDivergedError):
+        return outcome.partial, False
+    return outcome, True
 
 
 def _time_law(law_name: str, robot: Robot, result: SimResult) -> float:
@@ -168,10 +159,10 @@ def _time_law(law_name: str, robot: Robot, result: SimResult) -> float:
     return float(np.median(times) * 1e6)
 
 
-def closed_loop_rows(case: CompareCase, v: Variant, robot: Robot, robot_name: str, quick: bool,
+def closed_loop_rows(case: CompareCase, v: Variant, robot: Robot, result: SimResult, completed: bool,
                      baseline: SimResult | None) -> list[dict]:
-    """The metrics of one closed-loop case for one variant (``baseline``: the run without rejection)."""
-    result, completed = _run(_scenario(case, v, robot, robot_name, quick, True), robot)
+    """The metrics of one closed-loop case for one variant: its run's ``result`` (``completed``:
+    it did not diverge) against ``baseline``, the run without rejection."""
     rows = []
     if completed and baseline is not None:
         ms_with, ms_without = mse(result.error), mse(baseline.error)
@@ -240,24 +231,29 @@ LATENCIES_S = (0.0, 0.005, 0.01, 0.02, 0.03, 0.04, 0.05)
 LATENCY_CASES = ("sine_10deg_16s", "sine_10deg_4s")
 
 
-def latency_rows(robot: Robot, robot_name: str, quick: bool) -> list[dict]:
+def latency_rows(robot: Robot, robot_name: str, quick: bool, batch_size: int = BATCH_SIZE) -> list[dict]:
     """A_MSE against the latency of a direct (base-blind, noise-free) end-point sensor, on the
     16 s and 4 s sines, with the robot's default law; the stand-in (forward kinematics, no delay)
-    is the reference row. Sensor labels ``direct_<ms>ms``."""
-    rows = []
+    is the reference row. Sensor labels ``direct_<ms>ms``. The runs go in batches of up to
+    ``batch_size`` ([`simulate_many`][inertial_dr.sim.batch.simulate_many])."""
     law = default_law(robot).name
-    for case in select_cases([c for c in LATENCY_CASES]):
-        base = Variant(law)
-        baseline = _run(_scenario(case, base, robot, robot_name, quick, False), robot)[0]
-        for delay in LATENCIES_S:
-            v = Variant(law, sensor=f"direct_{delay * 1e3:g}ms")
-            sc = _scenario(case, base, robot, robot_name, quick, True).with_(
-                sensor=SensorModel(source="direct", delay_s=delay))
-            result, completed = _run(sc, robot)
+    base = Variant(law)
+    cases = select_cases(list(LATENCY_CASES))
+    runs = []  # per case: its run without rejection, then one per latency
+    for case in cases:
+        runs.append(_scenario(case, base, robot, robot_name, quick, False))
+        with_law = _scenario(case, base, robot, robot_name, quick, True)
+        runs += [with_law.with_(sensor=SensorModel(source="direct", delay_s=delay)) for delay in LATENCIES_S]
+    outcomes = dict(simulate_many(runs, robot, batch_size=batch_size))
+    rows, per_case = [], 1 + len(LATENCIES_S)
+    for c, case in enumerate(cases):
+        baseline = _completed(outcomes[c * per_case])[0]
+        for k, delay in enumerate(LATENCIES_S, 1):
+            result, completed = _completed(outcomes[c * per_case + k])
             if not completed:
                 continue
-            ms_with, ms_without = mse(result.error), mse(baseline.error)
-            att = a_mse_db(ms_with, ms_without)
+            v = Variant(law, sensor=f"direct_{delay * 1e3:g}ms")
+            att = a_mse_db(mse(result.error), mse(baseline.error))
             rows += [_row(v, case.name, "a_mse_db", axis, att[i], "dB") for i, axis in enumerate(AXES)]
     return rows
 
@@ -276,7 +272,7 @@ def estimator_rows() -> list[dict]:
 
 
 def compare(robot: str = "cart_puma", laws=None, cases=None, *, quick: bool = False, with_variants: bool = True,
-            progress: Callable[[str], None] | None = None) -> Comparison:
+            progress: Callable[[str], None] | None = None, batch_size: int = BATCH_SIZE) -> Comparison:
     """Run the comparison.
 
     Parameters
@@ -293,6 +289,10 @@ def compare(robot: str = "cart_puma", laws=None, cases=None, *, quick: bool = Fa
         Also run the servo and sensor variants on the default law.
     progress : callable, optional
         Called with a line of text as each case finishes.
+    batch_size : int
+        The most closed-loop runs in one lockstep batch (runs that share a
+        [`batch_key`][inertial_dr.sim.batch.batch_key], whatever their law;
+        [`simulate_many`][inertial_dr.sim.batch.simulate_many]); 1 runs each on its own.
 
     Returns
     -------
@@ -311,38 +311,88 @@ def compare(robot: str = "cart_puma", laws=None, cases=None, *, quick: bool = Fa
     rob = robot_for(Scenario(duration_s=1.0, robot=robot))
     out = Comparison(robot=robot, quick=quick)
     law_period = Scenario(duration_s=1.0).schedule.law_period_s
-    baselines: dict[tuple[str, str], SimResult | None] = {}
+    say = progress or (lambda _line: None)
+    # the tables' order: per case, per variant, a slot (its rows, or why it was refused) or a skip
+    slots, measured, runs, baselines = [], {}, [], {}
     for case in selected:
         for v in variants(laws, rob, with_variants):
-            if v.label in out.skipped:
-                continue
-            try:
-                if case.kind == "sweep":
-                    if v.servo != "report" or v.sensor != "standin":
-                        continue  # open loop: no servo, no sensor
-                    if rob.name != "cart_puma":
-                        out.skipped.setdefault(f"sweeps on {rob.name}", "the singular sweeps use the PUMA's closed forms")
-                        continue
-                    out.rows += sweep_rows(case, v, rob, quick, law_period)
-                    continue
+            if case.kind != "sweep":
                 key = (case.name, v.servo)
                 if case.baseline and key not in baselines:
-                    baselines[key] = _run(_scenario(case, v, rob, robot, quick, False), rob)[0]
-                out.rows += closed_loop_rows(case, v, rob, robot, quick, baselines.get(key))
-            except _NotRunnable as exc:
-                out.skipped[v.label] = str(exc)
-            except InertialDRError as exc:  # e.g. J‡ on an arm without a spherical wrist
-                reason = str(exc).split("\n")[0]
-                out.skipped[f"{v.label} on {case.name}"] = reason
-                out.rows.append(_row(v, case.name, "run", "all", math.nan, "", status="refused", message=reason))
-        if progress is not None:
-            progress(f"{case.name} done")
+                    baselines[key] = len(runs)
+                    runs.append(_scenario(case, v, rob, robot, quick, False))
+                slots.append(_Slot(case, v, len(runs), baselines.get(key)))
+                runs.append(_scenario(case, v, rob, robot, quick, True))
+            elif v.servo != "report" or v.sensor != "standin":
+                continue  # open loop: no servo, no sensor
+            elif rob.name != "cart_puma":
+                slots.append((f"sweeps on {rob.name}", "the singular sweeps use the PUMA's closed forms"))
+            else:
+                slots.append(_Slot(case, v))
+                try:
+                    measured[len(slots) - 1] = sweep_rows(case, v, rob, quick, law_period)
+                except InertialDRError as exc:
+                    measured[len(slots) - 1] = exc
+        if case.kind == "sweep":
+            say(f"{case.name} done")
+    measured.update(_closed_loop(slots, runs, rob, batch_size, say))
+    for k, slot in enumerate(slots):
+        if isinstance(slot, tuple):
+            out.skipped.setdefault(*slot)
+        elif isinstance(measured[k], InertialDRError):  # e.g. J‡ on an arm without a spherical wrist
+            reason = str(measured[k]).split("\n")[0]
+            out.skipped[f"{slot.v.label} on {slot.case.name}"] = reason
+            out.rows.append(_row(slot.v, slot.case.name, "run", "all", math.nan, "", status="refused", message=reason))
+        else:
+            out.rows += measured[k]
     if with_variants:
-        out.rows += latency_rows(rob, robot, quick)
-        if progress is not None:
-            progress("latency sweep done")
+        out.rows += latency_rows(rob, robot, quick, batch_size)
+        say("latency sweep done")
     out.rows += estimator_rows()
     return out
+
+
+@dataclass(frozen=True, eq=False)
+class _Slot:
+    """A variant on a case in the tables; for a closed-loop case, its run and its run without
+    rejection (indices into the comparison's runs)."""
+
+    case: CompareCase
+    v: Variant
+    run: int | None = None
+    baseline: int | None = None
+
+
+def _closed_loop(slots: list, runs: list[Scenario], robot: Robot, batch_size: int, say) -> dict:
+    """Each closed-loop slot's rows, or the error that refused its run (or its baseline), by slot
+    index. The runs go batched, those without rejection first, so that each run's rows are taken
+    as it ends and its log let go."""
+    closed = {slot.run: k for k, slot in enumerate(slots) if isinstance(slot, _Slot) and slot.run is not None}
+    baselines = dict(_outcomes(runs, sorted({slots[k].baseline for k in closed.values()} - {None}), robot, batch_size))
+    left = Counter(slots[k].case.name for k in closed.values())
+    measured = {}
+    for i, outcome in _outcomes(runs, sorted(closed), robot, batch_size):
+        k = closed[i]
+        slot = slots[k]
+        baseline = None if slot.baseline is None else baselines[slot.baseline]
+        refused = [o for o in (baseline, outcome) if _refused(o)]
+        measured[k] = refused[0] if refused else closed_loop_rows(
+            slot.case, slot.v, robot, *_completed(outcome), None if baseline is None else _completed(baseline)[0])
+        left[slot.case.name] -= 1
+        if not left[slot.case.name]:
+            say(f"{slot.case.name} done")
+    return measured
+
+
+def _outcomes(runs: list[Scenario], indices: list[int], robot: Robot, batch_size: int):
+    """(index, outcome) of the runs at ``indices``, batched ([`simulate_many`][inertial_dr.sim.batch.simulate_many])."""
+    for k, outcome in simulate_many([runs[i] for i in indices], robot, batch_size=batch_size):
+        yield indices[k], outcome
+
+
+def _refused(outcome) -> bool:
+    """The run was refused at its start (not a run that diverged)."""
+    return isinstance(outcome, InertialDRError) and not isinstance(outcome, SimulationDivergedError)
 
 
 # ------------------------------------------------------------------------------ output

@@ -20,7 +20,7 @@ from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.sim.scenario import Scenario
 from inertial_dr.sim.scenario_file import scenario_from_dict, scenario_to_dict
 from inertial_dr.studies.orbit.cases import CASES, actuators_end_s, orbit_scenario
-from inertial_dr.studies.orbit.report import SPACE_KEYS, space_robot, space_study
+from inertial_dr.studies.orbit.report import JACOBIANS, SPACE_KEYS, jacobian_runs, space_robot, space_study
 from inertial_dr.viz.viewer.runs import load_run
 
 
@@ -91,6 +91,25 @@ def test_the_fixed_base_law_loses_the_tool_where_the_law_on_jstar_holds_it(tmp_p
     assert star["outcome"] == "held" and star["max_position_error_m"] < 0.015
     assert fixed["outcome"] != "held" and fixed["final_position_error_m"] > 0.05
     assert star["base_attitude_change_rad"] > np.radians(50)
+
+
+def test_the_two_laws_runs_share_a_batch_and_equal_their_runs_one_at_a_time(ur5, monkeypatch):
+    """J* and the fixed-base Jacobian in one lockstep batch: each run as the study made them one
+    at a time (the free-flyer's ABA is one call per member, so bit for bit)."""
+    from inertial_dr.sim import batch
+
+    sizes = []
+    real = batch.simulate_batch
+    monkeypatch.setattr(batch, "simulate_batch", lambda scs, *a, **k: sizes.append(len(scs)) or real(scs, *a, **k))
+    args = (ur5, "thruster", JdaggerLaw(), 1.0)
+    together = jacobian_runs(*args)
+    alone = jacobian_runs(*args, batch_size=1)
+    assert sizes == [2, 1, 1]
+    for jacobian in JACOBIANS:
+        (_, a, diverged_a), (_, b, diverged_b) = together[jacobian], alone[jacobian]
+        assert diverged_a == diverged_b
+        for name in ("t", "q", "v", "tau", "error", "delta_theta_d"):
+            np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=f"{jacobian} {name}")
 
 
 def test_a_free_floating_scenario_round_trips_through_a_scenario_file():

@@ -13,10 +13,12 @@ scenarios into batches by them, and [`simulate_many`][inertial_dr.sim.batch.simu
 
 from __future__ import annotations
 
+import time
 from collections.abc import Iterator, Sequence
 
 from inertial_dr.core.checks import check_int
 from inertial_dr.core.errors import ConfigurationError, InertialDRError, SimulationDivergedError
+from inertial_dr.core.provenance import provenance
 from inertial_dr.robots import Robot
 from inertial_dr.sim.engine import Run, setup_refusal
 from inertial_dr.sim.loop import check_robot_matches, robot_for, walk
@@ -73,7 +75,8 @@ def simulate_batch(scenarios: Sequence[Scenario], robot: Robot | None = None, *,
     Returns
     -------
     list of SimResult or SimulationDivergedError
-        One entry per scenario, in order: its result, or, for a member that diverged, the
+        One entry per scenario, in order: its result (its provenance recorded as ``simulate``
+        records it), or, for a member that diverged, the
         [`SimulationDivergedError`][inertial_dr.core.errors.SimulationDivergedError] that ``simulate`` would raise (partial result in
         ``.partial``). A diverged member is frozen; it does not stop the others.
 
@@ -100,9 +103,14 @@ def simulate_batch(scenarios: Sequence[Scenario], robot: Robot | None = None, *,
         robot = robot_for(first)
     else:
         check_robot_matches(first, robot)
+    started = time.time()
     run = Run(robot, scenarios, threads=threads)
     walk(run, first, progress)
-    return run.results()
+    results = run.results()
+    for result in results:
+        if isinstance(result, SimResult):  # as simulate records it
+            result.meta["provenance"] = provenance(started)
+    return results
 
 
 #: The most members [`simulate_many`][inertial_dr.sim.batch.simulate_many] runs in one batch: each member

@@ -14,14 +14,14 @@ import pinocchio as pin
 from inertial_dr.bases.spacecraft import FreeFloatingBase
 from inertial_dr.control.laws import law_named
 from inertial_dr.core.checks import check_bool, check_choice, check_number
-from inertial_dr.core.errors import ConfigurationError, SimulationDivergedError
+from inertial_dr.core.errors import ConfigurationError, InertialDRError, SimulationDivergedError
 from inertial_dr.core.files import atomic_write_text, check_writable
 from inertial_dr.kinematics.generalized_jacobian import centroidal_momentum, generalized_jacobian
 from inertial_dr.robots import Robot, load_robot
 from inertial_dr.robots.loading import arm_name
 from inertial_dr.robots.spacecraft import BODIES, SpacecraftBody, bus_inertia, check_bus_mass, with_inertia
+from inertial_dr.sim.batch import BATCH_SIZE, simulate_many
 from inertial_dr.sim.free_floating_plant import FreeFloatingPlant
-from inertial_dr.sim.loop import simulate
 from inertial_dr.sim.integrators import DEFAULT_INTEGRATOR, INTEGRATORS, SCHEMES
 from inertial_dr.studies.orbit.cases import (CASES, base_attitude_change, kinematic_loop_eigenvalues, orbit_scenario,
                                              run_measures)
@@ -150,19 +150,60 @@ def planar_closed_form_error(samples: int = 20, seed: int = 0) -> dict:
     return {"max_abs_error": worst, "q2_singular_rad": float(q2), "sigma_min_there": float(s[-1])}
 
 
-def _run(robot, scenario):
-    """(result, diverged_at_s or None): a diverged run keeps its partial result."""
-    try:
-        return simulate(scenario, robot=robot), None
-    except SimulationDivergedError as exc:
-        return exc.partial, exc.time_s
+#: The Jacobians the study's law inverts, one run each: J* and the fixed-base arm's.
+JACOBIANS = ("generalized", "fixed")
+
+
+def jacobian_runs(robot: Robot, case: str, law, duration_s: float, integrator: str = DEFAULT_INTEGRATOR, *,
+                  strength: float = 1.0, servo_inertia: str = "auto",
+                  batch_size: int = BATCH_SIZE) -> dict[str, tuple]:
+    """The study's closed-loop runs: ``case`` with ``law`` on each of [`JACOBIANS`][inertial_dr.studies.orbit.report.JACOBIANS], in one
+    lockstep batch ([`simulate_many`][inertial_dr.sim.batch.simulate_many]).
+
+    Parameters
+    ----------
+    robot : Robot
+        An arm on a spacecraft bus.
+    case : str
+    law : KinematicLaw
+    duration_s : float
+    integrator : str
+    strength : float
+    servo_inertia : {"auto", "diagonal", "full"}
+        As [`orbit_scenario`][inertial_dr.studies.orbit.cases.orbit_scenario].
+    batch_size : int
+        The most runs per batch (1: each on its own).
+
+    Returns
+    -------
+    dict
+        Jacobian → (scenario, result, diverged_at_s or None); a diverged run keeps its partial result.
+
+    Raises
+    ------
+    ConfigurationError
+        A run refused at its start (e.g. a law with no J* form).
+    """
+    scenarios = [orbit_scenario(robot, case, law, duration_s, jacobian, integrator, strength=strength,
+                                servo_inertia=servo_inertia) for jacobian in JACOBIANS]
+    outcomes = dict(simulate_many(scenarios, robot, batch_size=batch_size))
+    runs = {}
+    for i, (jacobian, scenario) in enumerate(zip(JACOBIANS, scenarios)):
+        outcome = outcomes[i]
+        if isinstance(outcome, SimulationDivergedError):
+            runs[jacobian] = (scenario, outcome.partial, outcome.time_s)
+        elif isinstance(outcome, InertialDRError):
+            raise outcome
+        else:
+            runs[jacobian] = (scenario, outcome, None)
+    return runs
 
 
 def space_study(robot_name: str, law_name: str, case: str, duration_s: float, out: str | Path, *,
                 bus: str = "microsat", bus_mass_kg: float | None = None, integrator: str = DEFAULT_INTEGRATOR,
                 kc: float | None = None, sigma_min: float | None = None, strength: float = 1.0,
                 servo_inertia: str = "auto", save: str | Path | None = None, quick: bool = False,
-                progress=None) -> dict:
+                progress=None, batch_size: int = BATCH_SIZE) -> dict:
     """Run the study and write ``out/space.json``, ``out/SPACE.md`` and the figures.
 
     Parameters
@@ -196,6 +237,9 @@ def space_study(robot_name: str, law_name: str, case: str, duration_s: float, ou
         A 2 s momentum check and a 15×15 map instead of 10 s and 41×41 (a smoke run).
     progress : callable, optional
         ``progress(message)`` between steps.
+    batch_size : int
+        The most runs in one lockstep batch (the two laws' runs share one;
+        [`simulate_many`][inertial_dr.sim.batch.simulate_many]); 1 runs each on its own.
 
     Returns
     -------
@@ -220,13 +264,11 @@ def space_study(robot_name: str, law_name: str, case: str, duration_s: float, ou
     law = law_named(law_name, robot, **gains)
     if law is None:
         raise ConfigurationError("the space study compares laws: --law none has nothing to compare")
-    runs, summary = {}, {}
-    for jacobian in ("generalized", "fixed"):
-        say(f"running {case} with {law.name} on the {jacobian} Jacobian")
-        scenario = orbit_scenario(robot, case, law, duration_s, jacobian, integrator, strength=strength,
-                                  servo_inertia=servo_inertia)
-        result, diverged = _run(robot, scenario)
-        runs[jacobian] = (scenario, result, diverged)
+    summary = {}
+    say(f"running {case} with {law.name} on the {' and the '.join(JACOBIANS)} Jacobians")
+    runs = jacobian_runs(robot, case, law, duration_s, integrator, strength=strength, servo_inertia=servo_inertia,
+                         batch_size=batch_size)
+    for jacobian, (scenario, result, diverged) in runs.items():
         measures = _measures(robot, scenario, result)
         lam = kinematic_loop_eigenvalues(robot, law, jacobian)
         summary[jacobian] = {"outcome": _outcome(measures, diverged), "diverged_at_s": diverged, **measures,

@@ -28,9 +28,10 @@ from inertial_dr.control.laws import LAWS
 from inertial_dr.control.velocity import BackwardDifference, KalmanVelocity, Tachometer
 from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.sim import Scenario, SensorModel, simulate
-from inertial_dr.sim.batch import simulate_batch
+from inertial_dr.sim.batch import batch_key, simulate_batch
+from inertial_dr.sim.payload import with_payload
 from inertial_dr.sim.testbed import TestbedEffects
-from inertial_dr.studies.cirsse130.testbed import encoder_resolution, puma_friction
+from inertial_dr.studies.cirsse130.testbed import PAYLOAD_PARTS, encoder_resolution, puma_friction
 
 DURATION = 0.25
 SENSORS = (SensorModel(), SensorModel(source="direct", rate_hz=20.0),
@@ -128,6 +129,24 @@ def test_testbed_effects_and_friction_batch_as_their_single_runs(testbed, fricti
                           friction=puma_friction().scaled(scale[k]) if friction else None,
                           law=LAWS[("jddag", "jdagger", "dls")[k]](), name=str(k)) for k in range(3)]
     _check(robot, members)
+
+
+@pytest.mark.parametrize("kind", ["cart", "ship", "spacecraft"])
+def test_members_with_their_own_payloads_share_a_batch_and_equal_their_single_runs(kind):
+    """Copies of one robot with other payloads (other mass properties, one kinematics) share a
+    batch key; each member integrates its own model (on the cart also with the testbed's effects
+    and friction), and the robot without a payload rides along."""
+    robot, fields = _base(kind)
+    robots = [robot] + [with_payload(robot, "joint_9", PAYLOAD_PARTS, scale) for scale in (0.5, 1.5)]
+    extra = [{}] * 3
+    if kind == "cart":
+        effects = TestbedEffects(encoder_resolution=tuple(encoder_resolution(robot)), latency_s=0.004, overrun=True)
+        extra = [{"testbed": effects, "friction": puma_friction().scaled(k)} for k in (0.5, 1.0, 2.0)]
+    members = [Scenario(duration_s=DURATION, robot=r, law=LAWS[name](), name=f"{kind}/{k}", **fields, **more)
+               for k, (r, name, more) in enumerate(zip(robots, ("jddag", "jdagger", "dls"), extra))]
+    assert len({batch_key(m) for m in members}) == 1
+    _check(robot, members)
+    assert batch_key(members[0].with_(robot=idr.load_robot("ur5"))) != batch_key(members[0])
 
 
 def test_a_robot_that_is_not_the_scenarios_is_refused():

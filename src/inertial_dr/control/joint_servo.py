@@ -114,13 +114,15 @@ class JointServo:
     Each member keeps its own gains, nominal base, inertia scaling, torque limits and velocity
     estimator; the PID bracket runs on the (N, nv) stacks in one
     [`pid_step`][inertial_dr.control.servo.pid_step]. M is evaluated per member; g per member for a
-    batch of one and in one ``pin.rneaInParallel`` call for more (the same values to rounding).
+    batch of one, or of members with their own models, and in one ``pin.rneaInParallel`` call
+    for more (the same values to rounding).
 
     Parameters
     ----------
     robot : Robot
-    model : pin.Model
-        The model the servo evaluates M and g on (the plant's, e.g. without gravity).
+    model : pin.Model or sequence of pin.Model
+        The model the servo evaluates M and g on (the plant's, e.g. without gravity), or each
+        member's own (robots of one kinematics whose mass properties differ: a payload).
     arm_gains, base_gains : PIDGains or sequence of PIDGains
         Gains for the arm joints (accelerations) and the base joints (torques): one for all
         members or one each.
@@ -154,6 +156,10 @@ class JointServo:
         each = lambda value: list(value) if isinstance(value, (list, tuple)) else [value] * n  # noqa: E731
         arm_gains, base_gains, limits = each(arm_gains), each(base_gains), each(torque_limits)
         inertia, estimators = each(inertia), each(velocity_estimator)
+        self._models = None if isinstance(model, pin.Model) else list(model)  # each member's own
+        if self._models is not None:
+            model = self._models[0]
+            self._datas = [m.createData() for m in self._models]
         self.robot, self._model, self._data = robot, model, model.createData()
         self._vector = robot.is_vector_space
         self._av, self._aq, bv = as_slice(robot.arm_v), as_slice(robot.arm_q), as_slice(robot.base_v)
@@ -202,6 +208,8 @@ class JointServo:
         for name in ("prev", "velocity", "integral", "q_nominal", "effort", "_neg_effort"):
             setattr(self, name, getattr(self, name)[rows])
         self.full = [self.full[i] for i in rows]
+        if self._models is not None:
+            self._models, self._datas = [self._models[i] for i in rows], [self._datas[i] for i in rows]
         self._estimators = [self._estimators[i] for i in rows]
         self._any_estimator = any(e is not None for e in self._estimators)
         c = self.coefficients
@@ -245,6 +253,8 @@ class JointServo:
         qn[:, self._aq] = Q[:, self._aq]
         np.copyto(out, u)
         for i, full in enumerate(self.full):
+            if self._models is not None:
+                m, d = self._models[i], self._datas[i]
             if full:
                 out[i, av] = arm_inertia(self.robot, m, d, qn[i], "full") @ u[i, av]
             else:
@@ -255,6 +265,9 @@ class JointServo:
     def _gravity(self, qn: np.ndarray) -> np.ndarray:
         """g(q) of each member, (N, nv) (or (nv,) for one)."""
         m = self._model
+        if self._models is not None:  # each member's own mass properties: one call each
+            return np.array([pin.computeGeneralizedGravity(mi, di, q).copy()
+                             for mi, di, q in zip(self._models, self._datas, qn)])
         if qn.shape[0] == 1:  # (nv,): it broadcasts over the batch of one
             return pin.computeGeneralizedGravity(m, self._data, qn[0])
         if self._zero.shape != qn.shape[:1] + (m.nv,):

@@ -4,7 +4,8 @@ is over one. A member's result equals its own ``simulate`` run to rounding (~1e-
 more than one evaluates the dynamics and gravity with Pinocchio's batched routines, which sum in
 another order).
 
-Members may differ in every part that need not be shared: disturbance, base (of one motion),
+Members may differ in every part that need not be shared: the robot's mass properties (copies of
+one robot with another payload: [`kinematics_key`][inertial_dr.sim.batch.kinematics_key]), disturbance, base (of one motion),
 nominal η0, start pose, law (class, gains, threshold), servo gains, inertia scaling and velocity
 estimator, torque limits, sensor (source, noise, rate, delay, seed), testbed effects and friction.
 [`SHARED_FIELDS`][inertial_dr.sim.batch.SHARED_FIELDS] fix the event pattern, the plant and the log; [`batch_key`][inertial_dr.sim.batch.batch_key] groups
@@ -13,8 +14,11 @@ scenarios into batches by them, and [`simulate_many`][inertial_dr.sim.batch.simu
 
 from __future__ import annotations
 
+import hashlib
 import time
 from collections.abc import Iterator, Sequence
+
+import pinocchio as pin
 
 from inertial_dr.core.checks import check_int
 from inertial_dr.core.errors import ConfigurationError, InertialDRError, SimulationDivergedError
@@ -27,7 +31,7 @@ from inertial_dr.sim.scenario import Scenario
 
 #: What all members of a batch share, by name and how it is read from a scenario.
 SHARED_FIELDS = {
-    "robot": lambda sc: sc.robot if isinstance(sc.robot, str) else id(sc.robot),
+    "robot": lambda sc: sc.robot if isinstance(sc.robot, str) else kinematics_key(sc.robot),
     "schedule": lambda sc: sc.schedule,
     "duration_s": lambda sc: sc.duration_s,
     "integrator": lambda sc: sc.integrator,
@@ -38,6 +42,29 @@ SHARED_FIELDS = {
     "law (one or none)": lambda sc: sc.law is None,
     "friction (on or off)": lambda sc: sc.friction is None,
 }
+
+
+def kinematics_key(robot: Robot) -> tuple:
+    """What robots must share to be one batch's: name, joints, frames, limits and gravity, all of
+    the model but the bodies' inertias (so a payload's copies share it). Kept in the robot's cache.
+
+    Parameters
+    ----------
+    robot : Robot
+
+    Returns
+    -------
+    tuple
+        Hashable: the name and a digest of the model without its inertias.
+    """
+    key = robot.cache.get("kinematics_key")
+    if key is None:
+        model = robot.model.copy()
+        for j in range(model.njoints):
+            model.inertias[j] = pin.Inertia.Zero()
+        digest = hashlib.sha256(model.saveToString().encode()).hexdigest()
+        key = robot.cache["kinematics_key"] = (robot.name, robot.roles, robot.base_joints, robot.arm_joints, digest)
+    return key
 
 
 def batch_key(scenario: Scenario) -> tuple:

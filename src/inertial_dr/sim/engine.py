@@ -8,6 +8,8 @@ setpoint ramp, testbed effects, log); the state and what acts on it every tick a
 leading member axis:
 
 * plant: the scenario's plant over the (N, nq)/(N, nv) stacks ([`inertial_dr.sim.plant`][inertial_dr.sim.plant]);
+  members whose robots differ in mass properties only (a payload) each integrate their own
+  model ([`member_models`][inertial_dr.sim.engine.member_models]), as their single runs do;
 * servo: one [`JointServo`][inertial_dr.control.joint_servo.JointServo] over the stacks;
 * law: one ``delta_theta_batch`` call per law class among the members, with the inputs each
   class declares ([`inputs`][inertial_dr.control.laws.base.BoundLaw.inputs]);
@@ -99,6 +101,48 @@ class Member:
         self.log = Log(n_logs, robot.nq, robot.nv, robot.n_arm, T_des, run_meta(robot, sc))
 
 
+def member_robots(robot: Robot, scenarios) -> list[Robot]:
+    """Each member's robot: the Robot its scenario holds, or (for a name) the batch's ``robot``.
+
+    Parameters
+    ----------
+    robot : Robot
+    scenarios : sequence of Scenario
+
+    Returns
+    -------
+    list of Robot
+    """
+    return [s.robot if isinstance(s.robot, Robot) else robot for s in scenarios]
+
+
+def member_models(robot: Robot, model: pin.Model, scenarios) -> list | None:
+    """Each member's own model (gravity as the scenarios have it), where some member's robot is
+    another Robot than ``robot`` (one kinematics, other mass properties: a payload); None when
+    every member integrates ``model``.
+
+    Parameters
+    ----------
+    robot : Robot
+        The batch's.
+    model : pinocchio.Model
+        ``robot``'s model, gravity as the scenarios have it.
+    scenarios : sequence of Scenario
+
+    Returns
+    -------
+    list of pinocchio.Model or None
+    """
+    robots = member_robots(robot, scenarios)
+    if all(r is robot for r in robots):
+        return None
+    own: dict[int, pin.Model] = {id(robot): model}
+    for r in robots:
+        if id(r) not in own:
+            own[id(r)] = r.model if scenarios[0].gravity else without_gravity(r.model)
+    return [own[id(r)] for r in robots]
+
+
 def setup_refusal(robot: Robot, scenario: Scenario) -> InertialDRError | None:
     """What a run of ``scenario`` on ``robot`` would be refused with at its start (its own parts
     set up as [`Member`][inertial_dr.sim.engine.Member] sets them up: a law that refuses the arm, unstable
@@ -160,10 +204,14 @@ class Run:
         self.robot, self.scenario, self.h = robot, sc, sched.base_dt_s
         self.model = model = robot.model if sc.gravity else without_gravity(robot.model)
         self.data = model.createData()
-        self.members = members = [Member(robot, s, model, n_logs) for s in scenarios]
+        models = member_models(robot, model, scenarios)  # None: all integrate `model`
+        self.members = members = [Member(r, s, m, n_logs) for r, s, m in
+                                  zip(member_robots(robot, scenarios), scenarios, models or [model] * n)]
         if plant is None:
             plant = plant_for(robot, [s.base for s in scenarios], sc.integrator, sc.gravity,
-                              friction=[s.friction for s in scenarios], threads=threads)
+                              friction=[s.friction for s in scenarios], threads=threads, models=models)
+        elif models is not None:
+            raise ConfigurationError(f"{type(plant).__name__} integrates one model: give it members of one robot")
         elif plant.max_members is not None and n > plant.max_members:
             raise ConfigurationError(f"{type(plant).__name__} advances {plant.max_members} run(s) at a time, "
                                      f"not a batch of {n}")
@@ -199,7 +247,7 @@ class Run:
         self.resolution = np.stack([m.resolution for m in members])
         self.quantised = bool(self.resolution.any())
         self.Q_enc = quantise(self.Q, self.resolution)
-        self.joint_servo = JointServo(robot, model, [m.arm_gains for m in members], [m.base_gains for m in members],
+        self.joint_servo = JointServo(robot, model if models is None else models, [m.arm_gains for m in members], [m.base_gains for m in members],
                                 sched.servo_period_s, self.Q, np.stack([m.base_integral0 for m in members]),
                                 [s.torque_limits for s in scenarios], [m.servo_inertia for m in members],
                                 [s.velocity_estimator for s in scenarios], threads)

@@ -112,8 +112,9 @@ class FreeFloatingPlant(Plant):
             t = min(max(t, lo + 1e-9 * (hi - lo)), hi - 1e-9 * (hi - lo))
         if self._out.shape != V.shape:
             self._out = np.zeros(V.shape)
-        out, model, data = self._out, self.model, self.data
+        out = self._out
         for j, base in enumerate(self.bases[: Q.shape[0]]):
+            model, data = self.dynamics(j)
             if base.actuators:
                 self._fext[self._joint] = pin.Force(base.wrench(t))
                 out[j] = pin.aba(model, data, Q[j], V[j], TAU[j], self._fext)
@@ -128,4 +129,5 @@ class FreeFloatingPlant(Plant):
         ----------
         rows : numpy.ndarray of int
         """
+        super().keep(rows)
         self.bases = [self.bases[i] for i in rows]

@@ -66,6 +66,9 @@ class Plant(ABC):
     time_grid_s : float or None
         The grid the run's steps and stages fall on, s (set by the run; None: the steps' own), for
         plants that tabulate time-dependent inputs (a prescribed base's trajectory).
+    member_models : list of pinocchio.Model or None
+        Each member's own model, where the members' robots differ in mass properties (a payload;
+        [`use_member_models`][inertial_dr.sim.plant.Plant.use_member_models]); None: every member integrates ``model``.
     """
 
     clock_s: float = 0.0
@@ -75,6 +78,38 @@ class Plant(ABC):
     integrator: str = "semi_implicit_euler"
     vector_space: bool = True
     max_members: int | None = None
+    member_models: list | None = None
+
+    def use_member_models(self, models, datas=None) -> None:
+        """Give each member its own model: robots of one kinematics whose mass properties differ
+        (a payload at the flange). ``model`` is then the first member's.
+
+        Parameters
+        ----------
+        models : sequence of pinocchio.Model
+            One per member, in the stacks' order (gravity as the scenario has it).
+        datas : sequence of pinocchio.Data, optional
+            Their workspaces (default: new ones).
+        """
+        self.member_models = list(models)
+        self._member_datas = [m.createData() for m in models] if datas is None else list(datas)
+        self.model, self.data = self.member_models[0], self._member_datas[0]
+
+    def dynamics(self, j: int) -> tuple:
+        """The model and workspace member row ``j`` integrates.
+
+        Parameters
+        ----------
+        j : int
+            Row of the stacks.
+
+        Returns
+        -------
+        tuple of (pinocchio.Model, pinocchio.Data)
+        """
+        if self.member_models is None:
+            return self.model, self.data
+        return self.member_models[j], self._member_datas[j]
 
     def acceleration(self, Q: np.ndarray, V: np.ndarray, TAU: np.ndarray, t: float) -> np.ndarray:
         """v̇ of each member at time ``t``.
@@ -174,12 +209,14 @@ class Plant(ABC):
 
     def keep(self, rows: np.ndarray) -> None:
         """Keep only the members ``rows`` (a batch whose other members stopped); plants with
-        per-member parts (bases, friction) drop the others'.
+        per-member parts (bases, friction, models) drop the others'.
 
         Parameters
         ----------
         rows : numpy.ndarray of int
         """
+        if self.member_models is not None:
+            self.use_member_models([self.member_models[i] for i in rows], [self._member_datas[i] for i in rows])
 
     def step(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, h: float, count: int) -> None:
         """One state advanced in place by ``count`` steps of ``h`` s, τ held: [`advance`][inertial_dr.sim.plant.Plant.advance] on a
@@ -329,6 +366,10 @@ class RigidBodyPlant(Plant):
             return pin.aba(self.model, self.data, Q, V, TAU)
         if self._a.shape != V.shape:
             self._a = np.empty(V.shape)
+        if self.member_models is not None:  # each member its own mass properties: one call each
+            for j in range(Q.shape[0]):
+                self._a[j] = pin.aba(*self.dynamics(j), Q[j], V[j], TAU[j])
+            return self._a
         if self._pool is None:
             self._pool = pin.ModelPool(self.model, self.threads)
         pin.abaInParallel(self.threads, self._pool, Q.T, V.T, TAU.T, self._a.T)
@@ -433,14 +474,19 @@ class FrictionPlant(RigidBodyPlant):
         if not near.any() or near.all():
             RigidBodyPlant.advance(self, Q, V, TAU, t0, h / m if near.all() else h, m if near.all() else 1)
             return
-        frictions = self.frictions
+        frictions, models = self.frictions, self.member_models
+        datas = None if models is None else self._member_datas
         for rows, sub, n in ((np.flatnonzero(near), h / m, m), (np.flatnonzero(~near), h, 1)):
             Qr, Vr = Q[rows], V[rows]
             if len(frictions) > 1:
                 self.frictions = [frictions[i] for i in rows]
+            if models is not None:
+                self.use_member_models([models[i] for i in rows], [datas[i] for i in rows])
             RigidBodyPlant.advance(self, Qr, Vr, np.ascontiguousarray(TAU[rows]), t0, sub, n)
             Q[rows], V[rows] = Qr, Vr
         self.frictions = frictions
+        if models is not None:
+            self.use_member_models(models, datas)
 
     def keep(self, rows):
         """As [`Plant.keep`][inertial_dr.sim.plant.Plant.keep]: each member's own friction.
@@ -449,6 +495,7 @@ class FrictionPlant(RigidBodyPlant):
         ----------
         rows : numpy.ndarray of int
         """
+        super().keep(rows)
         if len(self.frictions) > 1:
             self.frictions = [self.frictions[i] for i in rows]
 
@@ -481,7 +528,7 @@ class FrictionPlant(RigidBodyPlant):
 
 
 def plant_for(robot: Robot, bases, integrator: str = "semi_implicit_euler", gravity: bool = True, *,
-              friction=None, threads: int = 1) -> Plant:
+              friction=None, threads: int = 1, models=None) -> Plant:
     """The plant a run (or a batch of runs) on ``bases`` integrates: one rule per base motion (see
     [`inertial_dr.bases.base`][inertial_dr.bases.base]). A servoed base's joints are ordinary joints of the rigid-body
     model.
@@ -498,6 +545,9 @@ def plant_for(robot: Robot, bases, integrator: str = "semi_implicit_euler", grav
         Friction on the arm's joints (each member's own, or none).
     threads : int
         Threads of the batched ABA.
+    models : sequence of pinocchio.Model, optional
+        Each member's own model, where their robots differ in mass properties
+        ([`Plant.use_member_models`][inertial_dr.sim.plant.Plant.use_member_models]).
 
     Returns
     -------
@@ -509,6 +559,13 @@ def plant_for(robot: Robot, bases, integrator: str = "semi_implicit_euler", grav
         A base motion no plant here integrates, members on bases of different motions, friction on
         a base that is not servoed, gravity on a free-floating base, or an unknown ``integrator``.
     """
+    plant = _plant_for(robot, bases, integrator, gravity, friction, threads)
+    if models is not None:
+        plant.use_member_models(models)
+    return plant
+
+
+def _plant_for(robot: Robot, bases, integrator: str, gravity: bool, friction, threads: int) -> Plant:
     bases = list(bases) if isinstance(bases, (list, tuple)) else [bases]
     motion, kind = bases[0].motion, bases[0].kind
     if any(b.motion != motion for b in bases):

@@ -65,7 +65,8 @@ class PrescribedBasePlant(Plant):
         self._out = np.zeros((0, robot.nv))
         self._base_acc = np.zeros((len(self.bases), self.bv.stop - self.bv.start))
 
-    def arm_acceleration(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, base_acc: np.ndarray) -> np.ndarray:
+    def arm_acceleration(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, base_acc: np.ndarray,
+                         member: int = 0) -> np.ndarray:
         """a_a = M_aa⁻¹ (τ_a − RNEA(q, v, [a_b; 0])_a) (see the module note).
 
         Parameters
@@ -78,6 +79,8 @@ class PrescribedBasePlant(Plant):
             Torques (the base part is ignored).
         base_acc : numpy.ndarray, shape (n_base,)
             The base joints' prescribed accelerations.
+        member : int
+            The member's row (whose model it is, where members have their own).
 
         Returns
         -------
@@ -87,8 +90,9 @@ class PrescribedBasePlant(Plant):
         a, av = self._a, self.av
         a[self.bv] = base_acc
         a[av] = 0.0
-        rhs = tau[av] - pin.rnea(self.model, self.data, q, v, a)[av]
-        M = pin.crba(self.model, self.data, q)[av, av]  # CRBA fills the upper triangle, which the solve reads
+        model, data = self.dynamics(member)
+        rhs = tau[av] - pin.rnea(model, data, q, v, a)[av]
+        M = pin.crba(model, data, q)[av, av]  # CRBA fills the upper triangle, which the solve reads
         out = np.empty_like(rhs)
         if not solve_upper_spd(M, rhs, out):  # a non-finite state: NaN, which the loop reports as a divergence
             out[:] = np.nan
@@ -131,7 +135,7 @@ class PrescribedBasePlant(Plant):
         out = self._out
         for j in range(Q.shape[0]):
             out[j, self.bv] = self._base_acc[j]
-            out[j, self.av] = self.arm_acceleration(Q[j], V[j], TAU[j], self._base_acc[j])
+            out[j, self.av] = self.arm_acceleration(Q[j], V[j], TAU[j], self._base_acc[j], j)
         return out
 
     def advance(self, Q, V, TAU, t0, h, count):
@@ -175,6 +179,7 @@ class PrescribedBasePlant(Plant):
         ----------
         rows : numpy.ndarray of int
         """
+        super().keep(rows)
         self.bases = [self.bases[i] for i in rows]
         self._chunks = [self._chunks[i] for i in rows]
         self._base_acc = self._base_acc[rows]

@@ -96,3 +96,26 @@ def test_the_calibrate_command_writes_beside_the_user_unless_told_to_store(capsy
     with pytest.raises(SystemExit):
         parser.parse_args(["calibrate", "--store", "--out", "x"])
     assert "not allowed with argument" in capsys.readouterr().err
+
+
+def test_a_generation_runs_batched_and_fits_as_one_run_at_a_time(monkeypatch):
+    """The population's runs of one case go in one lockstep batch though every point's robot has
+    its own payload; the fit, its loss and its residuals are those of one run at a time."""
+    from inertial_dr.sim import batch
+
+    sizes = []
+    real = batch.simulate_batch
+    monkeypatch.setattr(batch, "simulate_batch", lambda scs, *a, **k: sizes.append(len(scs)) or real(scs, *a, **k))
+    tiny = dict(seed=3, maxiter=0, popsize=1, names=("arm_omega_rad_s", "payload_mass_scale"),
+                cases=("sine_10deg_16s",), overrides={"duration_s": 0.6})
+    batched = C.calibrate(**tiny)
+    assert max(sizes) == batched["evaluations"] == 5  # with, and without, rejection: five points each
+    sizes.clear()
+    alone = C.calibrate(**tiny, batch_size=1)
+    assert set(sizes) == {1}
+    for name, value in alone["parameters"].items():
+        assert batched["parameters"][name] == pytest.approx(value, abs=1e-9)
+    assert batched["loss"] == pytest.approx(alone["loss"], abs=1e-9)
+    assert batched["residuals"].keys() == alone["residuals"].keys()
+    for key, value in alone["residuals"].items():
+        assert batched["residuals"][key] == pytest.approx(value, abs=1e-9), key

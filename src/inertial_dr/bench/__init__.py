@@ -20,7 +20,7 @@ Sections (JSON keys in brackets):
 3. Peers (optional ``bench`` extra): [`rtb`][inertial_dr.bench.rtb], Robotics Toolbox for Python [rtb_over_ours_*];
    [`mujoco`][inertial_dr.bench.mujoco], the same closed loop on MuJoCo's plant [mujoco_over_ours_closed_loop].
 4. Sweeps: [`stability`][inertial_dr.bench.stability] [stability_vectorised_over_loop], [`sweep_scaling`][inertial_dr.bench.sweep_scaling]
-   [sweep_scaling_2_over_1].
+   [sweep_scaling_2_over_1], [`calibrate`][inertial_dr.bench.calibrate] [calibrate_speedup].
 5. [`memory`][inertial_dr.bench.memory]: long runs, in child processes [peak_rss_mb_60s, peak_rss_mb_1h].
 """
 
@@ -66,8 +66,10 @@ def _section(name: str, rep: Report, robot) -> None:
         from inertial_dr.bench.stability import bench_stability
         bench_stability(rep, robot)
     elif name == "sweep":
+        from inertial_dr.bench.calibrate import bench_calibrate
         from inertial_dr.bench.sweep_scaling import bench_sweep_scaling
         bench_sweep_scaling(rep)
+        bench_calibrate(rep)
     else:
         from inertial_dr.bench.memory import bench_memory
         bench_memory(rep)

@@ -31,6 +31,7 @@ TARGETS = {
     "batch_over_single_throughput_ship": (">=", 2.0),
     "batch_over_single_throughput_space": (">=", 2.0),
     "seastate_map_speedup": (">=", 2.0),
+    "calibrate_speedup": (">=", 2.0),
     "batch_over_floor": ("<=", 1.3),
     "batch_threads_2_over_1": (">=", 1.7),
     "ours_batch_over_mujoco_rollout": (">=", 1.0),

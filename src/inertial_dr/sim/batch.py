@@ -180,16 +180,16 @@ def simulate_many(scenarios: Sequence[Scenario], robot: Robot | None = None, *,
             raise ConfigurationError(f"simulate_many needs Scenarios; member {i} is a {type(sc).__name__}")
         groups.setdefault(batch_key(sc), []).append(i)
     for members in groups.values():
-        own = robot_for(scenarios[members[0]]) if robot is None else robot
         ready = []
         for i in members:
-            refusal = setup_refusal(own, scenarios[i])
+            refusal = setup_refusal(robot_for(scenarios[i]) if robot is None else robot, scenarios[i])
             if refusal is None:
                 ready.append(i)
             else:
                 yield i, refusal
         for start in range(0, len(ready), batch_size):
-            yield from _run_chunk(scenarios, ready[start:start + batch_size], own)
+            rows = ready[start:start + batch_size]
+            yield from _run_chunk(scenarios, rows, robot_for(scenarios[rows[0]]) if robot is None else robot)
 
 
 def _run_chunk(scenarios, rows: list[int], robot: Robot):

@@ -144,9 +144,10 @@ def member_models(robot: Robot, model: pin.Model, scenarios) -> list | None:
 
 
 def setup_refusal(robot: Robot, scenario: Scenario) -> InertialDRError | None:
-    """What a run of ``scenario`` on ``robot`` would be refused with at its start (its own parts
-    set up as [`Member`][inertial_dr.sim.engine.Member] sets them up: a law that refuses the arm, unstable
-    gains, ...), or None when it would start.
+    """What a run of ``scenario`` on ``robot`` (or on the Robot the scenario holds,
+    [`member_robots`][inertial_dr.sim.engine.member_robots]) would be refused with at its start: its own parts set up as
+    [`Member`][inertial_dr.sim.engine.Member] sets them up (a law that refuses the arm, unstable gains, ...), or None
+    when it would start.
 
     Parameters
     ----------
@@ -157,9 +158,10 @@ def setup_refusal(robot: Robot, scenario: Scenario) -> InertialDRError | None:
     -------
     InertialDRError or None
     """
-    model = robot.model if scenario.gravity else without_gravity(robot.model)
+    (own,) = member_robots(robot, [scenario])
+    model = own.model if scenario.gravity else without_gravity(own.model)
     try:
-        Member(robot, scenario, model, 1)
+        Member(own, scenario, model, 1)
     except InertialDRError as exc:
         return exc
     return None

@@ -71,6 +71,19 @@ def test_a_diverging_member_is_reported_and_frozen_the_others_run_to_the_end(mix
     assert all(len(r) == full for j, r in enumerate(mixed_results) if j != i)
 
 
+def test_an_exact_batch_is_bit_for_bit_its_single_runs(mixed):
+    """exact=True: each member, the diverging one's partial run and its time included, is its
+    simulate() run to the last bit (the batched ABA, gravity and J‡ kernel sum in other orders)."""
+    for sc, got in zip(mixed, simulate_batch(mixed, exact=True)):
+        try:
+            single = simulate(sc)
+        except SimulationDivergedError as exc:
+            assert isinstance(got, SimulationDivergedError) and got.time_s == exc.time_s
+            got, single = got.partial, exc.partial
+        for name in FIELDS:
+            np.testing.assert_array_equal(getattr(got, name), getattr(single, name), err_msg=f"{sc.name} {name}")
+
+
 def test_without_a_law_and_with_rk4_and_the_jdagger_law_members_still_equal_simulate():
     for base in (Scenario(duration_s=0.2, law=None, disturbance=Sine("pan", 0.05, 1.0)),
                  Scenario(duration_s=0.1, integrator="rk4", disturbance=Sine("tilt", 0.05, 1.0)),

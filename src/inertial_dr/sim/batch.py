@@ -83,8 +83,8 @@ def batch_key(scenario: Scenario) -> tuple:
     return tuple(read(scenario) for read in SHARED_FIELDS.values())
 
 
-def simulate_batch(scenarios: Sequence[Scenario], robot: Robot | None = None, *,
-                   threads: int = 1, progress=False) -> list[SimResult | SimulationDivergedError]:
+def simulate_batch(scenarios: Sequence[Scenario], robot: Robot | None = None, *, threads: int = 1,
+                   progress=False, exact: bool = False) -> list[SimResult | SimulationDivergedError]:
     """Run N scenarios of one robot in lockstep; each member's result is its
     [`simulate`][inertial_dr.sim.loop.simulate] result (to rounding, ~1e-12).
 
@@ -98,6 +98,10 @@ def simulate_batch(scenarios: Sequence[Scenario], robot: Robot | None = None, *,
         Threads for Pinocchio's batched dynamics and gravity (the rest runs on one).
     progress : bool or object
         As [`simulate`][inertial_dr.sim.loop.simulate]'s: a bar of the batch's simulated time.
+    exact : bool
+        Each member bit for bit its ``simulate`` run (its own Pinocchio calls and law call, no
+        parallel routine or vectorised kernel): for runs whose instability would grow the
+        batch's rounding until it decides what they log.
 
     Returns
     -------
@@ -131,7 +135,7 @@ def simulate_batch(scenarios: Sequence[Scenario], robot: Robot | None = None, *,
     else:
         check_robot_matches(first, robot)
     started = time.time()
-    run = Run(robot, scenarios, threads=threads)
+    run = Run(robot, scenarios, threads=threads, exact=exact)
     walk(run, first, progress)
     results = run.results()
     for result in results:
@@ -145,8 +149,8 @@ def simulate_batch(scenarios: Sequence[Scenario], robot: Robot | None = None, *,
 BATCH_SIZE = 32
 
 
-def simulate_many(scenarios: Sequence[Scenario], robot: Robot | None = None, *,
-                  batch_size: int = BATCH_SIZE) -> Iterator[tuple[int, SimResult | InertialDRError]]:
+def simulate_many(scenarios: Sequence[Scenario], robot: Robot | None = None, *, batch_size: int = BATCH_SIZE,
+                  exact: bool = False) -> Iterator[tuple[int, SimResult | InertialDRError]]:
     """Run scenarios batched where they may be: those that share a [`batch_key`][inertial_dr.sim.batch.batch_key], in batches
     of up to ``batch_size`` ([`simulate_batch`][inertial_dr.sim.batch.simulate_batch]; members of different law classes
     share one). A scenario refused at its start (a law that refuses the arm) is set aside with its
@@ -160,6 +164,8 @@ def simulate_many(scenarios: Sequence[Scenario], robot: Robot | None = None, *,
     batch_size : int
         The most members per batch (1: every run on its own, as [`simulate`][inertial_dr.sim.loop.simulate]
         runs it).
+    exact : bool
+        Each member bit for bit its single run ([`simulate_batch`][inertial_dr.sim.batch.simulate_batch]).
 
     Yields
     ------
@@ -189,19 +195,19 @@ def simulate_many(scenarios: Sequence[Scenario], robot: Robot | None = None, *,
                 yield i, refusal
         for start in range(0, len(ready), batch_size):
             rows = ready[start:start + batch_size]
-            yield from _run_chunk(scenarios, rows, robot_for(scenarios[rows[0]]) if robot is None else robot)
+            yield from _run_chunk(scenarios, rows, robot_for(scenarios[rows[0]]) if robot is None else robot, exact)
 
 
-def _run_chunk(scenarios, rows: list[int], robot: Robot):
+def _run_chunk(scenarios, rows: list[int], robot: Robot, exact: bool):
     """(index, outcome) of one batch; a batch that fails runs its members alone."""
     try:
-        outcomes = simulate_batch([scenarios[i] for i in rows], robot)
+        outcomes = simulate_batch([scenarios[i] for i in rows], robot, exact=exact)
     except InertialDRError as exc:
         if len(rows) == 1:
             yield rows[0], exc
             return
         for i in rows:
-            yield from _run_chunk(scenarios, [i], robot)
+            yield from _run_chunk(scenarios, [i], robot, exact)
         return
     yield from zip(rows, outcomes)
 

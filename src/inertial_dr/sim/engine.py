@@ -28,6 +28,7 @@ import pinocchio as pin
 
 from inertial_dr.control.interpolation import ArmSpace, LinearInterpolator
 from inertial_dr.control.joint_servo import JointServo
+from inertial_dr.control.laws.base import BoundLaw
 from inertial_dr.core.arrays import as_slice
 from inertial_dr.core.errors import ConfigurationError, InertialDRError, SimulationDivergedError
 from inertial_dr.robots import Robot
@@ -185,6 +186,9 @@ class Run:
         Threads for the batched dynamics.
     on_log : callable, optional
         ``on_log(t, q, T_0_E)`` at each logged sample of a batch of one (the live viewer).
+    exact : bool
+        Each member's arithmetic bit for bit its single run's: its own Pinocchio calls (no
+        parallel routine) and its own law call (no vectorised kernel), the rest stacked as always.
 
     Raises
     ------
@@ -194,7 +198,7 @@ class Run:
     """
 
     def __init__(self, robot: Robot, scenarios: list[Scenario], plant: Plant | None = None, threads: int = 1,
-                 on_log=None):
+                 on_log=None, exact: bool = False):
         sc, sched = scenarios[0], scenarios[0].schedule
         n = len(scenarios)
         n_logs = (sc.n_ticks - 1) // (sched.sensor_ticks * sc.log_every) + 1
@@ -207,6 +211,9 @@ class Run:
         self.model = model = robot.model if sc.gravity else without_gravity(robot.model)
         self.data = model.createData()
         models = member_models(robot, model, scenarios)  # None: all integrate `model`
+        if exact and models is None and n > 1:  # the member-by-member routines of a single run
+            models = [model] * n
+        self.exact = exact
         self.members = members = [Member(r, s, m, n_logs) for r, s, m in
                                   zip(member_robots(robot, scenarios), scenarios, models or [model] * n)]
         if plant is None:
@@ -436,7 +443,8 @@ class Run:
         if "base_velocity" in cls.inputs:  # the base encoders' filtered rate, as the servo estimates it
             inputs["base_velocity"] = self.joint_servo.velocity[js][:, self.base_v]
         laws = self._laws if isinstance(js, slice) else [self._live[j].law for j in js]
-        self.dtheta[js] = cls.delta_theta_batch(laws, self.theta_enc[js], T_used[js], **inputs)
+        call = BoundLaw.delta_theta_batch if self.exact else cls.delta_theta_batch  # the former: law by law
+        self.dtheta[js] = call(laws, self.theta_enc[js], T_used[js], **inputs)
 
     def _law_rows(self, t: float):
         """The live rows whose law runs at ``t`` (a slice for all): all but those whose last

@@ -24,7 +24,8 @@ The velocity estimators are also measured on their own (``noise_and_lag``: noise
 
 The closed-loop runs go in lockstep batches of the runs that share a
 [`batch_key`][inertial_dr.sim.batch.batch_key], whatever their law
-([`simulate_many`][inertial_dr.sim.batch.simulate_many]); a member's rows are those of its own run.
+([`simulate_many`][inertial_dr.sim.batch.simulate_many]), each member bit for bit its own run (``exact``: the
+unstable runs, such as the large steps, would grow a batch's rounding into their rows).
 """
 
 from __future__ import annotations
@@ -244,7 +245,7 @@ def latency_rows(robot: Robot, robot_name: str, quick: bool, batch_size: int = B
         runs.append(_scenario(case, base, robot, robot_name, quick, False))
         with_law = _scenario(case, base, robot, robot_name, quick, True)
         runs += [with_law.with_(sensor=SensorModel(source="direct", delay_s=delay)) for delay in LATENCIES_S]
-    outcomes = dict(simulate_many(runs, robot, batch_size=batch_size))
+    outcomes = dict(simulate_many(runs, robot, batch_size=batch_size, exact=True))
     rows, per_case = [], 1 + len(LATENCIES_S)
     for c, case in enumerate(cases):
         baseline = _completed(outcomes[c * per_case])[0]
@@ -386,7 +387,7 @@ def _closed_loop(slots: list, runs: list[Scenario], robot: Robot, batch_size: in
 
 def _outcomes(runs: list[Scenario], indices: list[int], robot: Robot, batch_size: int):
     """(index, outcome) of the runs at ``indices``, batched ([`simulate_many`][inertial_dr.sim.batch.simulate_many])."""
-    for k, outcome in simulate_many([runs[i] for i in indices], robot, batch_size=batch_size):
+    for k, outcome in simulate_many([runs[i] for i in indices], robot, batch_size=batch_size, exact=True):
         yield indices[k], outcome
 
 

@@ -130,7 +130,7 @@ def population_rows(configs, cases=TRAINING_CASES, *, batch_size: int = BATCH_SI
     by_case: list[dict] = [{} for _ in configs]  # per configuration: case → its rows
     pending: dict[tuple, dict] = {}  # (configuration, case) → the results of its conditions so far
     failed: dict[int, SimulationDivergedError] = {}
-    for i, outcome in simulate_many(scenarios, batch_size=batch_size):
+    for i, outcome in simulate_many(scenarios, batch_size=batch_size, exact=True):
         k, case, condition = plan[i]
         if isinstance(outcome, SimulationDivergedError):
             failed.setdefault(k, outcome)

@@ -186,7 +186,7 @@ def jacobian_runs(robot: Robot, case: str, law, duration_s: float, integrator: s
     """
     scenarios = [orbit_scenario(robot, case, law, duration_s, jacobian, integrator, strength=strength,
                                 servo_inertia=servo_inertia) for jacobian in JACOBIANS]
-    outcomes = dict(simulate_many(scenarios, robot, batch_size=batch_size))
+    outcomes = dict(simulate_many(scenarios, robot, batch_size=batch_size, exact=True))
     runs = {}
     for i, (jacobian, scenario) in enumerate(zip(JACOBIANS, scenarios)):
         outcome = outcomes[i]

@@ -3,7 +3,7 @@ semi-implicit Euler at its 0.3 ms tick, under Euler at half that tick, and under
 ([`DEFAULT_INTEGRATOR`][inertial_dr.sim.integrators.DEFAULT_INTEGRATOR]).
 
 Euler is of order 1, so Richardson's rule estimates its error at the tick as
-2·|E(h) − E(h/2)|; the default scheme (error ~1e-12 rad, [`IntegrationError`][inertial_dr.sim.engine.IntegrationError])
+2·|E(h) − E(h/2)|; the default scheme (error ~1e-12 rad, [`IntegrationError`][inertial_dr.sim.integration_error.IntegrationError])
 must move each metric from E(h) by no more than that estimate. The estimate is itself exact only
 to first order (E(h) = x + C·h + D·h² makes it C·h + 1.5·D·h² where the error is C·h + D·h²), so
 a scheme that lands on the exact value moves by the estimate times 1 + O(h): each row gives the

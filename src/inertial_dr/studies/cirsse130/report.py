@@ -30,7 +30,7 @@ from inertial_dr.viz.plots import chapter5 as P
 from inertial_dr.viz.plots import save_figure
 from inertial_dr.viz.plots.chapter2 import norm_sweep_figure
 from inertial_dr.sim import simulate
-from inertial_dr.sim.engine import integration_line
+from inertial_dr.sim.integration_error import integration_line
 from inertial_dr.sim.integrators import DEFAULT_INTEGRATOR
 
 COLUMNS = ("table", "case", "axis", "quantity", "condition", "value", "unit")

@@ -19,7 +19,7 @@ from inertial_dr.bases.rao import load_rao
 from inertial_dr.core.csv_files import write_csv_text
 from inertial_dr.core.files import atomic_write_text
 from inertial_dr.core.provenance import provenance_markdown
-from inertial_dr.sim.engine import integration_line
+from inertial_dr.sim.integration_error import integration_line
 from inertial_dr.studies.seastate.cells import SeaStateSetup
 from inertial_dr.studies.seastate.estimates import Cell
 from inertial_dr.studies.seastate.intervals import LEVEL, Interval

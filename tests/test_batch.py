@@ -71,6 +71,19 @@ def test_a_diverging_member_is_reported_and_frozen_the_others_run_to_the_end(mix
     assert all(len(r) == full for j, r in enumerate(mixed_results) if j != i)
 
 
+def test_an_exact_batch_is_bit_for_bit_its_single_runs(mixed):
+    """exact=True: each member, the diverging one's partial run and its time included, is its
+    simulate() run to the last bit (the batched ABA, gravity and J‡ kernel sum in other orders)."""
+    for sc, got in zip(mixed, simulate_batch(mixed, exact=True)):
+        try:
+            single = simulate(sc)
+        except SimulationDivergedError as exc:
+            assert isinstance(got, SimulationDivergedError) and got.time_s == exc.time_s
+            got, single = got.partial, exc.partial
+        for name in FIELDS:
+            np.testing.assert_array_equal(getattr(got, name), getattr(single, name), err_msg=f"{sc.name} {name}")
+
+
 def test_without_a_law_and_with_rk4_and_the_jdagger_law_members_still_equal_simulate():
     for base in (Scenario(duration_s=0.2, law=None, disturbance=Sine("pan", 0.05, 1.0)),
                  Scenario(duration_s=0.1, integrator="rk4", disturbance=Sine("tilt", 0.05, 1.0)),
@@ -218,3 +231,58 @@ def test_a_batch_whose_every_member_diverges_reports_each_one(robot):
         with pytest.raises(SimulationDivergedError) as alone:
             simulate(sc, robot)
         assert o.time_s == pytest.approx(alone.value.time_s) and len(o.partial) == len(alone.value.partial)
+
+
+def test_jobs_keep_a_groups_runs_together_whatever_its_size():
+    a = [Scenario(duration_s=0.1, disturbance=Sine("pan", 0.01 * k, 1.0)) for k in range(12)]
+    groups = [k // 3 for k in range(12)]  # four groups of three: too few each for a batch without groups
+    assert jobs(a, n_workers=2, batch_size=16, groups=groups) == [(0, 1, 2), (3, 4, 5), (6, 7, 8), (9, 10, 11)]
+    assert jobs(a, n_workers=2, batch_size=2, groups=groups)[:2] == [(0, 1), (2,)]  # cut at batch_size only
+    assert jobs(a, n_workers=2, batch_size=16) == [(k,) for k in range(12)]
+
+
+class _Bar:
+    """A progress bar that records what it was moved to."""
+
+    def __init__(self):
+        self.n, self.seen, self.closed = 0.0, [], False
+
+    def update(self, seconds):
+        self.n += seconds
+        self.seen.append(self.n)
+
+    def close(self):
+        self.closed = True
+
+
+def test_a_batch_moves_the_bar_it_is_given_through_its_simulated_time():
+    bar = _Bar()
+    scenarios = [Scenario(duration_s=2.0, disturbance=Sine("pan", 0.01 * k, 1.0)) for k in range(2)]
+    simulate_batch(scenarios, progress=bar)
+    assert len(bar.seen) > 2 and 0.0 < bar.seen[1] < 2.0  # it moved within the run
+    assert bar.n == pytest.approx(2.0) and bar.closed
+
+
+def test_simulate_many_batches_by_key_sets_refused_runs_aside_and_caps_the_batch(monkeypatch):
+    """Five runs of two durations (the law classes mixed) and a J‡ run on a UR5-like arm that
+    refuses it: the refused one gets its error, the others go in batches of at most two, one key
+    each, and each result is its own simulate() run."""
+    import inertial_dr.sim.batch as B
+    from inertial_dr.control.laws import DlsLaw
+    from inertial_dr.core.errors import NotSphericalWristError
+
+    sizes = []
+    real = B.simulate_batch
+    monkeypatch.setattr(B, "simulate_batch", lambda scs, *a, **k: sizes.append(len(scs)) or real(scs, *a, **k))
+    ur5 = load_robot("ur5")
+    base = Scenario(duration_s=0.3, robot=ur5, law=JdaggerLaw(), disturbance=Sine("pan", math.radians(5.0), 1.0))
+    runs = [base, base.with_(law=JddagLaw()), base.with_(duration_s=0.2), base.with_(law=DlsLaw()),
+            base.with_(disturbance=Step("pan", math.radians(5.0), 0.1)), base.with_(duration_s=0.2, law=None)]
+    out = dict(B.simulate_many(runs, batch_size=2))
+    assert sorted(out) == list(range(6))
+    assert isinstance(out[1], NotSphericalWristError)
+    assert sorted(sizes) == [1, 1, 1, 2]  # durations 0.3 (three runs, cap 2) and 0.2 with a law; 0.2 without
+    for i in (0, 2, 3, 4, 5):
+        _close(out[i], simulate(runs[i]))
+    with pytest.raises(ConfigurationError, match="batch_size"):
+        list(B.simulate_many(runs, batch_size=0))

@@ -11,10 +11,12 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
 from inertial_dr.core.checks import check_bool, check_choice, check_int, check_number
+from inertial_dr.core.deprecation import renamed_fields
 from inertial_dr.core.errors import ConfigurationError
 
 #: A RandomSteps drawing more samples than this (duration / sample period) is refused.
@@ -57,6 +59,27 @@ def platform_index(joint: str | int) -> int:
     raise ConfigurationError(f"unknown platform joint {joint!r}; expected one of {valid}")
 
 
+def is_rotation(joint: str | int) -> bool:
+    """Whether a platform joint turns (pan, tilt: its offsets in rad) rather than slides (the
+    track: in m).
+
+    Parameters
+    ----------
+    joint : str or int
+        A platform joint ([`platform_index`][inertial_dr.bases.disturbances.platform_index]).
+
+    Returns
+    -------
+    bool
+
+    Raises
+    ------
+    ConfigurationError
+        ``joint`` names no platform joint.
+    """
+    return platform_index(joint) != PLATFORM_AXES["track"]
+
+
 def _positive(value: float, name: str) -> float:
     return check_number(value, name, positive=True)
 
@@ -82,6 +105,9 @@ class Disturbance:
     offsets δ(t) = [track (m), pan (rad), tilt (rad)], shape (3,) or (N, 3). Two
     disturbances add with ``+``.
     """
+
+    #: The fields in the unit of the one joint it moves (m on the track, rad on pan and tilt).
+    joint_unit_fields: ClassVar[tuple[str, ...]] = ()
 
     def __call__(self, t):
         t_arr = np.asarray(t, dtype=float)
@@ -129,9 +155,10 @@ class Zero(Disturbance):
         return np.zeros((t.shape[0], 3))
 
 
+@renamed_fields(t0_s="start_s")
 @dataclass(frozen=True, eq=False)
 class Step(Disturbance):
-    """``amplitude`` (m or rad) on ``joint`` from time ``t0_s`` on.
+    """``amplitude`` (m or rad) on ``joint`` from time ``start_s`` on.
 
     Parameters
     ----------
@@ -139,8 +166,8 @@ class Step(Disturbance):
         Platform joint: ``"track"``, ``"pan"``, ``"tilt"``, ``"joint_1"``..``"joint_3"`` or 0..2.
     amplitude : float
         Step height (m for the track, rad for pan and tilt).
-    t0_s : float, optional
-        Step time (s; default 0.5).
+    start_s : float, optional
+        Step time (s; default 0.5; ``t0_s``, its old name, is deprecated).
 
     Raises
     ------
@@ -150,20 +177,22 @@ class Step(Disturbance):
 
     joint: str | int
     amplitude: float
-    t0_s: float = 0.5
+    start_s: float = 0.5
+    joint_unit_fields: ClassVar[tuple[str, ...]] = ("amplitude",)
 
     def __post_init__(self):
         platform_index(self.joint)
         _finite(self.amplitude, "amplitude")
-        _finite(self.t0_s, "t0_s")
+        _finite(self.start_s, "start_s")
 
     def _offsets(self, t):
-        return _single_axis(self.joint, np.where(t >= self.t0_s, self.amplitude, 0.0))
+        return _single_axis(self.joint, np.where(t >= self.start_s, self.amplitude, 0.0))
 
 
+@renamed_fields(t0_s="start_s")
 @dataclass(frozen=True, eq=False)
 class Sine(Disturbance):
-    """``amplitude · sin(2π (t − t0)/period + phase)`` on ``joint``, zero before ``t0_s``.
+    """``amplitude · sin(2π (t − start_s)/period + phase)`` on ``joint``, zero before ``start_s``.
 
     Parameters
     ----------
@@ -174,9 +203,9 @@ class Sine(Disturbance):
     period_s : float
         Period (s, > 0).
     phase_rad : float, optional
-        Phase at ``t0_s`` (rad; default 0).
-    t0_s : float, optional
-        Start time (s; default 0).
+        Phase at ``start_s`` (rad; default 0).
+    start_s : float, optional
+        Start time (s; default 0; ``t0_s``, its old name, is deprecated).
 
     Raises
     ------
@@ -188,7 +217,8 @@ class Sine(Disturbance):
     amplitude: float
     period_s: float
     phase_rad: float = 0.0
-    t0_s: float = 0.0
+    start_s: float = 0.0
+    joint_unit_fields: ClassVar[tuple[str, ...]] = ("amplitude",)
 
     def __post_init__(self):
         platform_index(self.joint)
@@ -197,10 +227,11 @@ class Sine(Disturbance):
         _finite(self.phase_rad, "phase_rad")
 
     def _offsets(self, t):
-        s = self.amplitude * np.sin(2 * np.pi * (t - self.t0_s) / self.period_s + self.phase_rad)
-        return _single_axis(self.joint, np.where(t >= self.t0_s, s, 0.0))
+        s = self.amplitude * np.sin(2 * np.pi * (t - self.start_s) / self.period_s + self.phase_rad)
+        return _single_axis(self.joint, np.where(t >= self.start_s, s, 0.0))
 
 
+@renamed_fields(t0_s="start_s")
 @dataclass(frozen=True, eq=False)
 class RandomSteps(Disturbance):
     """Seeded random disturbance sampled every ``sample_period_s`` and held in between.
@@ -226,8 +257,8 @@ class RandomSteps(Disturbance):
         Seed of ``numpy.random.default_rng`` (default 0).
     accumulate : bool, optional
         Samples are increments (a random walk; default) or positions.
-    t0_s : float, optional
-        Start time (s; default 0).
+    start_s : float, optional
+        Start time (s; default 0; ``t0_s``, its old name, is deprecated).
 
     Raises
     ------
@@ -243,7 +274,8 @@ class RandomSteps(Disturbance):
     duration_s: float
     seed: int = 0
     accumulate: bool = True
-    t0_s: float = 0.0
+    start_s: float = 0.0
+    joint_unit_fields: ClassVar[tuple[str, ...]] = ("scale",)
     _values: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self):
@@ -254,7 +286,7 @@ class RandomSteps(Disturbance):
         _positive(self.duration_s, "duration_s")
         check_int(self.seed, "seed", minimum=0)
         check_bool(self.accumulate, "accumulate")
-        _finite(self.t0_s, "t0_s")
+        _finite(self.start_s, "start_s")
         draws = self.duration_s / self.sample_period_s  # inf when the ratio overflows
         if not draws < MAX_RANDOM_SAMPLES:
             raise ConfigurationError(
@@ -270,9 +302,9 @@ class RandomSteps(Disturbance):
         object.__setattr__(self, "_values", values)
 
     def _offsets(self, t):
-        k = np.floor((t - self.t0_s) / self.sample_period_s).astype(int)
+        k = np.floor((t - self.start_s) / self.sample_period_s).astype(int)
         k = np.clip(k, 0, self._values.size - 1)
-        return _single_axis(self.joint, np.where(t >= self.t0_s, self._values[k], 0.0))
+        return _single_axis(self.joint, np.where(t >= self.start_s, self._values[k], 0.0))
 
 
 @dataclass(frozen=True, eq=False)

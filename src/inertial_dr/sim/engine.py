@@ -8,6 +8,8 @@ setpoint ramp, testbed effects, log); the state and what acts on it every tick a
 leading member axis:
 
 * plant: the scenario's plant over the (N, nq)/(N, nv) stacks ([`inertial_dr.sim.plant`][inertial_dr.sim.plant]);
+  members whose robots differ in mass properties only (a payload) each integrate their own
+  model ([`member_models`][inertial_dr.sim.engine.member_models]), as their single runs do;
 * servo: one [`JointServo`][inertial_dr.control.joint_servo.JointServo] over the stacks;
 * law: one ``delta_theta_batch`` call per law class among the members, with the inputs each
   class declares ([`inputs`][inertial_dr.control.laws.base.BoundLaw.inputs]);
@@ -26,9 +28,12 @@ import pinocchio as pin
 
 from inertial_dr.control.interpolation import ArmSpace, LinearInterpolator
 from inertial_dr.control.joint_servo import JointServo
+from inertial_dr.control.laws.base import BoundLaw
 from inertial_dr.core.arrays import as_slice
-from inertial_dr.core.errors import ConfigurationError, SimulationDivergedError
+from inertial_dr.core.errors import ConfigurationError, InertialDRError, SimulationDivergedError
 from inertial_dr.robots import Robot
+from inertial_dr.sim.integration_error import IntegrationError
+from inertial_dr.sim.integrators import ORDERS, SCHEMES
 from inertial_dr.sim.plant import Plant, plant_for, without_gravity
 from inertial_dr.sim.result import Log
 from inertial_dr.sim.scenario import Scenario
@@ -73,7 +78,7 @@ class Member:
         self.q0 = q0 = initial_configuration(robot, sc)
         pin.framesForwardKinematics(model, data, q0)
         self.T_desired = T_des = data.oMf[robot.frame_id(robot.roles.tool)].homogeneous.copy()
-        self.arm_gains, self.base_gains, self.base_integral0 = servo_setup(robot, sc, model, data, q0)
+        self.arm_gains, self.base_gains, self.base_integral0, self.servo_inertia = servo_setup(robot, sc, model, data, q0)
         self.law = None if sc.law is None else sc.law.bind(robot, q0, T_des)
         if self.law is not None:  # the Jacobian the law inverts is the base's to say (J* in orbit)
             self.law.use_jacobian(sc.base.law_jacobian)
@@ -95,6 +100,72 @@ class Member:
         self.log = Log(n_logs, robot.nq, robot.nv, robot.n_arm, T_des, run_meta(robot, sc))
 
 
+def member_robots(robot: Robot, scenarios) -> list[Robot]:
+    """Each member's robot: the Robot its scenario holds, or (for a name) the batch's ``robot``.
+
+    Parameters
+    ----------
+    robot : Robot
+    scenarios : sequence of Scenario
+
+    Returns
+    -------
+    list of Robot
+    """
+    return [s.robot if isinstance(s.robot, Robot) else robot for s in scenarios]
+
+
+def member_models(robot: Robot, model: pin.Model, scenarios) -> list | None:
+    """Each member's own model (gravity as the scenarios have it), where some member's robot is
+    another Robot than ``robot`` (one kinematics, other mass properties: a payload); None when
+    every member integrates ``model``.
+
+    Parameters
+    ----------
+    robot : Robot
+        The batch's.
+    model : pinocchio.Model
+        ``robot``'s model, gravity as the scenarios have it.
+    scenarios : sequence of Scenario
+
+    Returns
+    -------
+    list of pinocchio.Model or None
+    """
+    robots = member_robots(robot, scenarios)
+    if all(r is robot for r in robots):
+        return None
+    own: dict[int, pin.Model] = {id(robot): model}
+    for r in robots:
+        if id(r) not in own:
+            own[id(r)] = r.model if scenarios[0].gravity else without_gravity(r.model)
+    return [own[id(r)] for r in robots]
+
+
+def setup_refusal(robot: Robot, scenario: Scenario) -> InertialDRError | None:
+    """What a run of ``scenario`` on ``robot`` (or on the Robot the scenario holds,
+    [`member_robots`][inertial_dr.sim.engine.member_robots]) would be refused with at its start: its own parts set up as
+    [`Member`][inertial_dr.sim.engine.Member] sets them up (a law that refuses the arm, unstable gains, ...), or None
+    when it would start.
+
+    Parameters
+    ----------
+    robot : Robot
+    scenario : Scenario
+
+    Returns
+    -------
+    InertialDRError or None
+    """
+    (own,) = member_robots(robot, [scenario])
+    model = own.model if scenario.gravity else without_gravity(own.model)
+    try:
+        Member(own, scenario, model, 1)
+    except InertialDRError as exc:
+        return exc
+    return None
+
+
 class Run:
     """N runs' parts and stacked state, driven by [`walk`][inertial_dr.sim.schedule.Schedule.walk]
     (its [`Tasks`][inertial_dr.sim.schedule.Tasks]).
@@ -113,6 +184,9 @@ class Run:
         Threads for the batched dynamics.
     on_log : callable, optional
         ``on_log(t, q, T_0_E)`` at each logged sample of a batch of one (the live viewer).
+    exact : bool
+        Each member's arithmetic bit for bit its single run's: its own Pinocchio calls (no
+        parallel routine) and its own law call (no vectorised kernel), the rest stacked as always.
 
     Raises
     ------
@@ -122,7 +196,7 @@ class Run:
     """
 
     def __init__(self, robot: Robot, scenarios: list[Scenario], plant: Plant | None = None, threads: int = 1,
-                 on_log=None):
+                 on_log=None, exact: bool = False):
         sc, sched = scenarios[0], scenarios[0].schedule
         n = len(scenarios)
         n_logs = (sc.n_ticks - 1) // (sched.sensor_ticks * sc.log_every) + 1
@@ -134,14 +208,31 @@ class Run:
         self.robot, self.scenario, self.h = robot, sc, sched.base_dt_s
         self.model = model = robot.model if sc.gravity else without_gravity(robot.model)
         self.data = model.createData()
-        self.members = members = [Member(robot, s, model, n_logs) for s in scenarios]
+        models = member_models(robot, model, scenarios)  # None: all integrate `model`
+        if exact and models is None and n > 1:  # the member-by-member routines of a single run
+            models = [model] * n
+        self.exact = exact
+        self.members = members = [Member(r, s, m, n_logs) for r, s, m in
+                                  zip(member_robots(robot, scenarios), scenarios, models or [model] * n)]
         if plant is None:
             plant = plant_for(robot, [s.base for s in scenarios], sc.integrator, sc.gravity,
-                              friction=[s.friction for s in scenarios], threads=threads)
+                              friction=[s.friction for s in scenarios], threads=threads, models=models)
+        elif models is not None:
+            raise ConfigurationError(f"{type(plant).__name__} integrates one model: give it members of one robot")
         elif plant.max_members is not None and n > plant.max_members:
             raise ConfigurationError(f"{type(plant).__name__} advances {plant.max_members} run(s) at a time, "
                                      f"not a batch of {n}")
         self.plant = plant
+        stepper, layout = SCHEMES[sc.integrator]
+        self.per_event = layout == "event"
+        # steps end on ticks, so every stage lies on the tick grid (Euler) or, with an error check's
+        # half steps, the quarter-tick grid (RK4's midpoints); Euler's checks sample their half ticks
+        # one by one (one interval in ERROR_CHECK_EVERY)
+        plant.time_grid_s = (0.25 if stepper == "rk4" else 1.0) * self.h
+        self.pending = 0  # ticks not yet integrated (event steps run when a task reads the state)
+        # event steps also end where a base's motion is not smooth (shared by the members)
+        self.breakpoints = np.array(sc.base.breakpoints_s() if self.per_event else (), dtype=float)
+        self.error = IntegrationError(n, ORDERS[stepper], model, robot.is_vector_space)
         self.on_log, self.bar = on_log, None
         self.aq, self.bq = as_slice(robot.arm_q), as_slice(robot.base_q)
         self.base_v = as_slice(robot.base_v)
@@ -163,9 +254,9 @@ class Run:
         self.resolution = np.stack([m.resolution for m in members])
         self.quantised = bool(self.resolution.any())
         self.Q_enc = quantise(self.Q, self.resolution)
-        self.joint_servo = JointServo(robot, model, [m.arm_gains for m in members], [m.base_gains for m in members],
+        self.joint_servo = JointServo(robot, model if models is None else models, [m.arm_gains for m in members], [m.base_gains for m in members],
                                 sched.servo_period_s, self.Q, np.stack([m.base_integral0 for m in members]),
-                                [s.torque_limits for s in scenarios], [s.servo_inertia for s in scenarios],
+                                [s.torque_limits for s in scenarios], [m.servo_inertia for m in members],
                                 [s.velocity_estimator for s in scenarios], threads)
         self.lo = robot.lower_limits - DIVERGENCE_MARGIN
         self.hi = robot.upper_limits + DIVERGENCE_MARGIN
@@ -208,20 +299,59 @@ class Run:
         start, stop : int
             The block's base ticks, [start, stop).
         """
-        t = np.arange(start, stop, self.scenario.schedule.servo_ticks) * self.h
+        sched = self.scenario.schedule
+        if self.per_event:  # the block's step ends (the sensor's and servos' ticks), their midpoints and quarters
+            ends = np.array([start + e.tick for e in sched.events(False) if start + e.tick < stop] + [stop])
+            ends = np.r_[self.tick + self.pending, ends]
+            a, b = ends[:-1], ends[1:]
+            self.plant.prepare(np.concatenate([ends] + [a + f * (b - a) for f in (0.25, 0.5, 0.75)]) * self.h)
+        t = np.arange(start, stop, sched.servo_ticks) * self.h
         sps = [self.members[i].scenario.base.setpoints(self.members[i].scenario.disturbance, t) for i in self.live]
         self.base_sp = None if sps[0] is None else np.stack(sps)
 
     def advance(self, ticks: int) -> None:
-        """Integrate the live members' stacks ``ticks`` base ticks, torques held.
+        """Integrate the live members' stacks ``ticks`` base ticks, torques held; with event steps,
+        when a task next reads the state (the law reads only the sensor's and encoders' samples).
 
         Parameters
         ----------
         ticks : int
         """
-        if ticks:
-            self.plant.advance(self.Q, self.V, self.TAU, self.tick * self.h, self.h, ticks)
-            self.tick += ticks
+        if self.per_event:
+            self.pending += ticks
+        elif ticks:
+            self._integrate(ticks)
+
+    def _sync(self) -> None:
+        """Integrate the ticks advanced but not yet integrated, in one step."""
+        if self.pending:
+            self._integrate(self.pending)
+            self.pending = 0
+
+    def _integrate(self, ticks: int) -> None:
+        """``ticks`` base ticks: that many steps of the tick, or one step (event steps; cut at
+        the base's breakpoints inside)."""
+        t0 = self.tick * self.h
+        if not self.per_event:
+            self._step(t0, self.h, ticks)
+        else:
+            t1 = (self.tick + ticks) * self.h
+            bps = self.breakpoints  # sorted: a log's may be long
+            inside = bps[np.searchsorted(bps, t0 + 1e-12, "right"):np.searchsorted(bps, t1 - 1e-12, "left")]
+            for a, b in zip([t0, *inside], [*inside, t1]):
+                self._step(a, b - a, 1)
+        self.tick += ticks
+
+    def _step(self, t0: float, h: float, count: int) -> None:
+        """``count`` steps of ``h`` from ``t0``; one interval in ``ERROR_CHECK_EVERY`` is checked
+        by step doubling."""
+        if self.error.due():
+            Q, V = self.Q.copy(), self.V.copy()
+            self.plant.advance(self.Q, self.V, self.TAU, t0, h, count)
+            self.plant.advance(Q, V, self.TAU, t0, 0.5 * h, 2 * count)
+            self.error.record(self.Q, Q)
+        else:
+            self.plant.advance(self.Q, self.V, self.TAU, t0, h, count)
 
     def sensor(self, n: int) -> None:
         """Forward kinematics per live member, the logged sample, and each member's sensor.
@@ -231,6 +361,7 @@ class Run:
         n : int
             Base tick.
         """
+        self._sync()
         model, data, f, T_true = self.model, self.data, self.f_tool, self.T_true[: self.live.size]
         T_meas, mount = self.T_meas, self.mount_pose
         if self.any_stale:
@@ -310,7 +441,8 @@ class Run:
         if "base_velocity" in cls.inputs:  # the base encoders' filtered rate, as the servo estimates it
             inputs["base_velocity"] = self.joint_servo.velocity[js][:, self.base_v]
         laws = self._laws if isinstance(js, slice) else [self._live[j].law for j in js]
-        self.dtheta[js] = cls.delta_theta_batch(laws, self.theta_enc[js], T_used[js], **inputs)
+        call = BoundLaw.delta_theta_batch if self.exact else cls.delta_theta_batch  # the former: law by law
+        self.dtheta[js] = call(laws, self.theta_enc[js], T_used[js], **inputs)
 
     def _law_rows(self, t: float):
         """The live rows whose law runs at ``t`` (a slice for all): all but those whose last
@@ -357,6 +489,7 @@ class Run:
         k : int
             Index of this servo tick within the block (into the base setpoints).
         """
+        self._sync()
         if self.quantised:
             self.Q_enc = quantise(self.Q, self.resolution)
             q_read = self.Q_enc
@@ -390,6 +523,7 @@ class Run:
         AllDiverged
             No member is left.
         """
+        self._sync()
         Q = self.Q
         ok = ((Q >= self.lo) & (Q <= self.hi)).all(axis=1)  # NaN fails both comparisons
         if force is not None:
@@ -413,6 +547,7 @@ class Run:
         if self.base_sp is not None:
             self.base_sp = self.base_sp[rows]
         self.joint_servo.keep(rows)
+        self.error.keep(rows)
         self._live = [self.members[i] for i in self.live]
         self._laws = [m.law for m in self._live]
         if hasattr(self.plant, "keep"):
@@ -431,6 +566,7 @@ class Run:
                 out.append(self.errors[i])
             else:
                 m.log.k = self.log.k
+                m.log.meta["integration"] = self.error.summary(i, self.scenario.integrator)
                 out.append(m.log.result())
         return out
 

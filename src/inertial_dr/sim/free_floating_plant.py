@@ -16,10 +16,9 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from inertial_dr.core.checks import check_choice
 from inertial_dr.robots import Robot
-from inertial_dr.sim.integrators import STEPPERS
-from inertial_dr.sim.plant import INTEGRATORS, Plant, without_gravity
+from inertial_dr.sim.integrators import STEPPERS, stepper_of
+from inertial_dr.sim.plant import Plant, without_gravity
 
 
 class FreeFloatingPlant(Plant):
@@ -43,7 +42,7 @@ class FreeFloatingPlant(Plant):
     """
 
     def __init__(self, robot: Robot, bases, integrator: str = "semi_implicit_euler"):
-        self.integrator = check_choice(integrator, INTEGRATORS, "integrator")
+        self.integrator = stepper_of(integrator)
         self.model = without_gravity(robot.model)
         self.data = self.model.createData()
         self.vector_space = robot.is_vector_space
@@ -113,8 +112,9 @@ class FreeFloatingPlant(Plant):
             t = min(max(t, lo + 1e-9 * (hi - lo)), hi - 1e-9 * (hi - lo))
         if self._out.shape != V.shape:
             self._out = np.zeros(V.shape)
-        out, model, data = self._out, self.model, self.data
+        out = self._out
         for j, base in enumerate(self.bases[: Q.shape[0]]):
+            model, data = self.dynamics(j)
             if base.actuators:
                 self._fext[self._joint] = pin.Force(base.wrench(t))
                 out[j] = pin.aba(model, data, Q[j], V[j], TAU[j], self._fext)
@@ -129,4 +129,5 @@ class FreeFloatingPlant(Plant):
         ----------
         rows : numpy.ndarray of int
         """
+        super().keep(rows)
         self.bases = [self.bases[i] for i in rows]

@@ -10,16 +10,18 @@ joint friction ([`inertial_dr.sim.friction`][inertial_dr.sim.friction]) to the r
 
 from __future__ import annotations
 
+import math
 from abc import ABC
 
 import numpy as np
 import pinocchio as pin
 
 from inertial_dr.core.arrays import as_slice
-from inertial_dr.core.checks import check_choice, check_int
+from inertial_dr.core.checks import check_int
 from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.robots import Robot
-from inertial_dr.sim.integrators import INTEGRATORS, STEPPERS
+from inertial_dr.sim.friction import FrictionStack
+from inertial_dr.sim.integrators import INTEGRATORS, STEPPERS, stepper_of
 
 
 
@@ -61,14 +63,53 @@ class Plant(ABC):
         Some coordinates are prescribed ([`constrain`][inertial_dr.sim.plant.Plant.constrain] puts them on their values).
     clock_s : float
         The time of the state [`step`][inertial_dr.sim.plant.Plant.step] advances, s (from 0 at the plant's making).
+    time_grid_s : float or None
+        The grid the run's steps and stages fall on, s (set by the run; None: the steps' own), for
+        plants that tabulate time-dependent inputs (a prescribed base's trajectory).
+    member_models : list of pinocchio.Model or None
+        Each member's own model, where the members' robots differ in mass properties (a payload;
+        [`use_member_models`][inertial_dr.sim.plant.Plant.use_member_models]); None: every member integrates ``model``.
     """
 
     clock_s: float = 0.0
+    time_grid_s: float | None = None
     constrained: bool = False
     model: pin.Model
     integrator: str = "semi_implicit_euler"
     vector_space: bool = True
     max_members: int | None = None
+    member_models: list | None = None
+
+    def use_member_models(self, models, datas=None) -> None:
+        """Give each member its own model: robots of one kinematics whose mass properties differ
+        (a payload at the flange). ``model`` is then the first member's.
+
+        Parameters
+        ----------
+        models : sequence of pinocchio.Model
+            One per member, in the stacks' order (gravity as the scenario has it).
+        datas : sequence of pinocchio.Data, optional
+            Their workspaces (default: new ones).
+        """
+        self.member_models = list(models)
+        self._member_datas = [m.createData() for m in models] if datas is None else list(datas)
+        self.model, self.data = self.member_models[0], self._member_datas[0]
+
+    def dynamics(self, j: int) -> tuple:
+        """The model and workspace member row ``j`` integrates.
+
+        Parameters
+        ----------
+        j : int
+            Row of the stacks.
+
+        Returns
+        -------
+        tuple of (pinocchio.Model, pinocchio.Data)
+        """
+        if self.member_models is None:
+            return self.model, self.data
+        return self.member_models[j], self._member_datas[j]
 
     def acceleration(self, Q: np.ndarray, V: np.ndarray, TAU: np.ndarray, t: float) -> np.ndarray:
         """v̇ of each member at time ``t``.
@@ -117,6 +158,25 @@ class Plant(ABC):
             return Q + dQ
         return np.array([pin.integrate(self.model, q, dq) for q, dq in zip(Q, dQ)]).reshape(Q.shape)
 
+    def chart_rate(self, Q: np.ndarray, U: np.ndarray, V: np.ndarray) -> np.ndarray:
+        """dexp⁻¹ per member: the rate of U that moves Q ⊕ U at velocity V (Pinocchio's
+        ``dIntegrate`` in U, solved), V itself on a vector space.
+
+        Parameters
+        ----------
+        Q : numpy.ndarray, shape (N, nq)
+        U, V : numpy.ndarray, shape (N, nv)
+
+        Returns
+        -------
+        numpy.ndarray, shape (N, nv)
+        """
+        if self.vector_space:
+            return V.copy()
+        if Q.ndim == 1:
+            return np.linalg.solve(pin.dIntegrate(self.model, Q, U, pin.ARG1), V)
+        return np.array([np.linalg.solve(pin.dIntegrate(self.model, q, u, pin.ARG1), v) for q, u, v in zip(Q, U, V)])
+
     def advance(self, Q: np.ndarray, V: np.ndarray, TAU: np.ndarray, t0: float, h: float, count: int) -> None:
         """Advance the stacks in place by ``count`` steps of ``h`` s from time ``t0``, τ held.
 
@@ -137,14 +197,26 @@ class Plant(ABC):
         """
         STEPPERS[self.integrator](self, Q, V, TAU, t0, h, count, self.vector_space)
 
+    def prepare(self, times: np.ndarray) -> None:
+        """The instants the next steps will evaluate (step ends and midpoints), for plants that
+        tabulate time-dependent inputs; nothing here.
+
+        Parameters
+        ----------
+        times : numpy.ndarray
+            s, on ``time_grid_s``.
+        """
+
     def keep(self, rows: np.ndarray) -> None:
         """Keep only the members ``rows`` (a batch whose other members stopped); plants with
-        per-member parts (bases, friction) drop the others'.
+        per-member parts (bases, friction, models) drop the others'.
 
         Parameters
         ----------
         rows : numpy.ndarray of int
         """
+        if self.member_models is not None:
+            self.use_member_models([self.member_models[i] for i in rows], [self._member_datas[i] for i in rows])
 
     def step(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, h: float, count: int) -> None:
         """One state advanced in place by ``count`` steps of ``h`` s, τ held: [`advance`][inertial_dr.sim.plant.Plant.advance] on a
@@ -223,7 +295,7 @@ class RigidBodyPlant(Plant):
 
     def __init__(self, robot: Robot, integrator: str = "semi_implicit_euler", gravity: bool = True,
                  threads: int = 1):
-        self.integrator = check_choice(integrator, INTEGRATORS, "integrator")
+        self.integrator = stepper_of(integrator)
         model = robot.model if gravity else without_gravity(robot.model)
         self.model = model
         self.data = model.createData()
@@ -294,10 +366,23 @@ class RigidBodyPlant(Plant):
             return pin.aba(self.model, self.data, Q, V, TAU)
         if self._a.shape != V.shape:
             self._a = np.empty(V.shape)
+        if self.member_models is not None:  # each member its own mass properties: one call each
+            for j in range(Q.shape[0]):
+                self._a[j] = pin.aba(*self.dynamics(j), Q[j], V[j], TAU[j])
+            return self._a
         if self._pool is None:
             self._pool = pin.ModelPool(self.model, self.threads)
         pin.abaInParallel(self.threads, self._pool, Q.T, V.T, TAU.T, self._a.T)
         return self._a
+
+
+#: The friction rule of RK4 steps (see [`FrictionPlant.advance`][inertial_dr.sim.plant.FrictionPlant.advance]):
+#: a friction joint slower than this many v_s ...
+FRICTION_BAND = 3.0
+#: ... takes its step in sub-steps of at most this, s (four of the report's ticks: the
+#: smoothed Coulomb term's stiffness near v = 0, C/v_s, needs it; 8.8e-9 rad on the cart's
+#: 1 s sine with the testbed's friction against 1.4e-4 for Euler).
+FRICTION_SUBSTEP_S = 1.2e-3
 
 
 class FrictionPlant(RigidBodyPlant):
@@ -336,9 +421,72 @@ class FrictionPlant(RigidBodyPlant):
         if not self.vector_space:
             raise ConfigurationError(f"FrictionPlant needs a vector-space robot; {robot.name} is not one")
         self.frictions = frictions
-        self.friction = frictions[0]
         self._cols = as_slice(self.joints)  # a slice where the joints are consecutive (the arm's)
         self._tau = np.zeros((0, robot.nv))
+
+    @property
+    def frictions(self) -> list:
+        """Each member's friction (one for all when a single one is given)."""
+        return self._frictions
+
+    @frictions.setter
+    def frictions(self, frictions) -> None:
+        self._frictions = list(frictions)
+        self.friction = self._frictions[0]  # a batch of one's (or the one all members share)
+        self._stack = FrictionStack(self._frictions) if len(self._frictions) > 1 else None
+
+    def advance(self, Q, V, TAU, t0, h, count):
+        """As [`RigidBodyPlant.advance`][inertial_dr.sim.plant.RigidBodyPlant.advance], with the
+        non-smooth rule for RK4: a member with a friction joint slower than
+        ``FRICTION_BAND`` × its v_s at a step's start (where the smoothed Coulomb term turns, and
+        the velocity may reverse within the step) takes that step in sub-steps of at most
+        ``FRICTION_SUBSTEP_S``. Each member's steps depend on its own state only, so a batch's
+        members still equal their single runs.
+
+        Parameters
+        ----------
+        Q : numpy.ndarray, shape (N, nq)
+            Configurations, updated in place.
+        V : numpy.ndarray, shape (N, nv)
+            Velocities, updated in place.
+        TAU : numpy.ndarray, shape (N, nv)
+            Joint torques/forces (N·m, N), held.
+        t0 : float
+            Time at the start, s.
+        h : float
+            Step, s.
+        count : int
+            Number of steps.
+        """
+        if self.integrator != "rk4" or h <= FRICTION_SUBSTEP_S:
+            super().advance(Q, V, TAU, t0, h, count)
+        elif count > 1:  # the rule looks at each step's start
+            for i in range(count):
+                self.advance(Q, V, TAU, t0 + i * h, h, 1)
+        else:
+            self._substep_near_zero_speed(Q, V, TAU, t0, h)
+
+    def _substep_near_zero_speed(self, Q, V, TAU, t0, h):
+        """One step of ``h``, in sub-steps for the members near zero speed (the rule above)."""
+        band = np.array([FRICTION_BAND * f.smoothing_rad_s for f in self.frictions])[: V.shape[0], None]
+        near = (np.abs(V[:, self._cols]) < band).any(axis=1)
+        m = math.ceil(h / FRICTION_SUBSTEP_S - 1e-9)
+        if not near.any() or near.all():
+            RigidBodyPlant.advance(self, Q, V, TAU, t0, h / m if near.all() else h, m if near.all() else 1)
+            return
+        frictions, models = self.frictions, self.member_models
+        datas = None if models is None else self._member_datas
+        for rows, sub, n in ((np.flatnonzero(near), h / m, m), (np.flatnonzero(~near), h, 1)):
+            Qr, Vr = Q[rows], V[rows]
+            if len(frictions) > 1:
+                self.frictions = [frictions[i] for i in rows]
+            if models is not None:
+                self.use_member_models([models[i] for i in rows], [datas[i] for i in rows])
+            RigidBodyPlant.advance(self, Qr, Vr, np.ascontiguousarray(TAU[rows]), t0, sub, n)
+            Q[rows], V[rows] = Qr, Vr
+        self.frictions = frictions
+        if models is not None:
+            self.use_member_models(models, datas)
 
     def keep(self, rows):
         """As [`Plant.keep`][inertial_dr.sim.plant.Plant.keep]: each member's own friction.
@@ -347,6 +495,7 @@ class FrictionPlant(RigidBodyPlant):
         ----------
         rows : numpy.ndarray of int
         """
+        super().keep(rows)
         if len(self.frictions) > 1:
             self.frictions = [self.frictions[i] for i in rows]
 
@@ -374,16 +523,12 @@ class FrictionPlant(RigidBodyPlant):
         if TAU.ndim == 1:  # one member's row: the hot path of a single run
             total[cols] += self.friction.torque(V[cols])
             return pin.aba(self.model, self.data, Q, V, total)
-        if len(self.frictions) == 1:
-            total[:, cols] += self.friction.torque(V[:, cols])
-        else:
-            for j, f in enumerate(self.frictions):
-                total[j, cols] += f.torque(V[j, cols])
+        total[:, cols] += (self.friction if self._stack is None else self._stack).torque(V[:, cols])
         return super().acceleration(Q, V, total, t)
 
 
 def plant_for(robot: Robot, bases, integrator: str = "semi_implicit_euler", gravity: bool = True, *,
-              friction=None, threads: int = 1) -> Plant:
+              friction=None, threads: int = 1, models=None) -> Plant:
     """The plant a run (or a batch of runs) on ``bases`` integrates: one rule per base motion (see
     [`inertial_dr.bases.base`][inertial_dr.bases.base]). A servoed base's joints are ordinary joints of the rigid-body
     model.
@@ -400,6 +545,9 @@ def plant_for(robot: Robot, bases, integrator: str = "semi_implicit_euler", grav
         Friction on the arm's joints (each member's own, or none).
     threads : int
         Threads of the batched ABA.
+    models : sequence of pinocchio.Model, optional
+        Each member's own model, where their robots differ in mass properties
+        ([`Plant.use_member_models`][inertial_dr.sim.plant.Plant.use_member_models]).
 
     Returns
     -------
@@ -411,6 +559,13 @@ def plant_for(robot: Robot, bases, integrator: str = "semi_implicit_euler", grav
         A base motion no plant here integrates, members on bases of different motions, friction on
         a base that is not servoed, gravity on a free-floating base, or an unknown ``integrator``.
     """
+    plant = _plant_for(robot, bases, integrator, gravity, friction, threads)
+    if models is not None:
+        plant.use_member_models(models)
+    return plant
+
+
+def _plant_for(robot: Robot, bases, integrator: str, gravity: bool, friction, threads: int) -> Plant:
     bases = list(bases) if isinstance(bases, (list, tuple)) else [bases]
     motion, kind = bases[0].motion, bases[0].kind
     if any(b.motion != motion for b in bases):

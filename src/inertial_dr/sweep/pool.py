@@ -13,7 +13,8 @@ import sys
 
 from inertial_dr.core.errors import MainGuardError
 from inertial_dr.sweep.progress import _POLL_S, _Rows
-from inertial_dr.sweep.workers import _READY, _STALE, _LocalWorker, park_workers, pickled_run, take_workers
+from inertial_dr.sweep.workers import (_READY, _STALE, Progress, _LocalWorker, _PipeBar, park_workers,  # noqa: F401
+                                       pickled_run, take_workers)
 
 
 def _run_local(rows: _Rows, run, n_workers: int, max_retries: int, units: list[tuple[int, ...]]) -> None:
@@ -59,6 +60,8 @@ def _drive(rows: _Rows, pool: list[_LocalWorker], ctx, run_bytes: bytes, max_ret
             message = w.receive()
             if message == _READY:
                 startup_deaths = 0
+            elif isinstance(message, Progress):
+                rows.progress(message.unit, message.fraction)
             elif isinstance(message, tuple):
                 u, unit_rows = message
                 for i, row in zip(u, unit_rows):

@@ -16,11 +16,14 @@ import contextlib
 import os
 import pickle
 import threading
+import time
+from typing import NamedTuple
 from multiprocessing.reduction import ForkingPickler
 
 from inertial_dr.core.errors import InertialDRError
 from inertial_dr.core.processes import ignoring_sigint, worker_init
 from inertial_dr.sweep.grids import sine_grid
+from inertial_dr.sweep.progress import _POLL_S
 from inertial_dr.sweep.runs import Runner, _failure_row, run_batch, run_job
 
 #: How long (s) an idle worker waits for another sweep before it exits on its own.
@@ -30,6 +33,32 @@ _RUN, _UNIT, _IDLE = "run", "unit", "idle"  # what a worker is sent
 _READY, _ROWS = "ready", "rows"  # what it sends back
 #: What `_LocalWorker.receive` returns for a worker's answer to an earlier sweep's run.
 _STALE = "stale"
+
+
+class Progress(NamedTuple):
+    """A worker's word on how far its unit of work has run (the share of its simulated time)."""
+
+    unit: tuple
+    fraction: float
+
+
+class _PipeBar:
+    """The progress bar a worker's run moves (``n``, ``update``, ``close``, as tqdm's): its
+    simulated time goes to the sweep's process as [`Progress`][inertial_dr.sweep.workers.Progress], at most every ``_POLL_S``."""
+
+    def __init__(self, conn, unit: tuple, duration_s: float):
+        self.conn, self.unit, self.duration_s = conn, unit, max(float(duration_s), 1e-300)
+        self.n, self._sent = 0.0, time.monotonic()
+
+    def update(self, seconds: float) -> None:
+        self.n += seconds
+        if time.monotonic() - self._sent >= _POLL_S and self.n < self.duration_s:
+            self._sent = time.monotonic()
+            with contextlib.suppress(OSError):  # the parent reads it, or has gone
+                self.conn.send_bytes(pickle.dumps(Progress(self.unit, self.n / self.duration_s)))
+
+    def close(self) -> None:
+        """Nothing to close: the unit's rows follow."""
 
 
 class _LocalWorker:
@@ -67,11 +96,13 @@ class _LocalWorker:
         return ""
 
     def receive(self):
-        """``_READY`` (this sweep's run is loaded), ``(unit, rows)``, ``_STALE`` (the answer to an
-        earlier sweep's run), or None if the worker died."""
+        """``_READY`` (this sweep's run is loaded), a [`Progress`][inertial_dr.sweep.workers.Progress],
+        ``(unit, rows)``, ``_STALE`` (the answer to an earlier sweep's run), or None if the worker died."""
         try:
             if self.conn.poll():
                 message = pickle.loads(self.conn.recv_bytes())
+                if isinstance(message, Progress):
+                    return message
                 if message[0] == _READY:
                     if message[1] != self.loads:
                         return _STALE
@@ -227,18 +258,19 @@ def _worker_main(conn, parent_pid: int) -> None:
                 warm = True
             reply = pickle.dumps((_READY, message[1]))
         else:
-            reply = _unit_rows(message[1], message[2], run)
+            reply = _unit_rows(message[1], message[2], run, conn)
         try:
             conn.send_bytes(reply)
         except OSError:
             return
 
 
-def _unit_rows(unit: tuple[int, ...], scenarios: list, run) -> bytes:
+def _unit_rows(unit: tuple[int, ...], scenarios: list, run, conn) -> bytes:
     """``(_ROWS, unit, rows)`` pickled: a user's run that raises, or a row that cannot be pickled,
-    still gives a row per scenario."""
+    still gives a row per scenario. A toolkit run moves the sweep's bar as it goes (`Progress`)."""
+    bar = _PipeBar(conn, unit, getattr(scenarios[0], "duration_s", 0.0)) if isinstance(run, Runner) else None
     try:
-        rows = run_job(scenarios, run)
+        rows = run_job(scenarios, run, progress=bar)
     except Exception as exc:
         rows = [_failure_row(sc, "error", f"{type(exc).__name__}: {exc}") for sc in scenarios]
     try:

@@ -30,6 +30,8 @@ from inertial_dr.viz.plots import chapter5 as P
 from inertial_dr.viz.plots import save_figure
 from inertial_dr.viz.plots.chapter2 import norm_sweep_figure
 from inertial_dr.sim import simulate
+from inertial_dr.sim.integration_error import integration_line
+from inertial_dr.sim.integrators import DEFAULT_INTEGRATOR
 
 COLUMNS = ("table", "case", "axis", "quantity", "condition", "value", "unit")
 REPORT_STABILITY_LIMIT_DEG = 60.0
@@ -132,6 +134,8 @@ class Reproduction:
     other_reading_rows: list[dict] = field(default_factory=list)  # the metrics' other reading (testbed)
     ablation: dict[str, list[dict]] = field(default_factory=dict)  # effect switched off -> rows
     config: object = None  # the TestbedConfig of a testbed run
+    integrator: str = DEFAULT_INTEGRATOR
+    integration_errors: list = field(default_factory=list)  # each Chapter 5 run's own estimate, rad
 
 
 PROBE_DURATION_S = 8.0
@@ -151,14 +155,16 @@ def _probe_step(robot: Robot, amplitude_deg: float):
 PLANTS = ("testbed", "ideal")
 
 
-def _runner(plant: str, robot: Robot, config=None):
-    """``run(case, with_rejection) -> SimResult`` on the ideal plant or a testbed configuration."""
+def _runner(plant: str, robot: Robot, config=None, fields: dict | None = None):
+    """``run(case, with_rejection) -> SimResult`` on the ideal plant or a testbed configuration,
+    with the scenario ``fields`` (integrator, schedule) given."""
+    fields = fields or {}
     if plant == "ideal":
-        return lambda case, with_rejection: simulate(X.scenario(case, with_rejection), robot)
+        return lambda case, with_rejection: simulate(X.scenario(case, with_rejection, **fields), robot)
     from inertial_dr.studies.cirsse130 import testbed as T
 
     tb_robot = T.testbed_robot(config, robot)
-    return lambda case, with_rejection: T.run_case(case, with_rejection, config, tb_robot)
+    return lambda case, with_rejection: T.run_case(case, with_rejection, config, tb_robot, **fields)
 
 
 def _run_cases(run, runs, bar, label: str = "") -> dict:
@@ -176,14 +182,18 @@ def _metrics(all_cases, names, results, reading: str = "chosen") -> list[dict]:
 
 def reproduce(out_dir: str | Path, robot: Robot | None = None, cases: list[str] | None = None,
               progress: bool = True, probe_limit: bool = True, singularities: bool = True,
-              timings: bool = True, extra_sections=(), plant: str = "ideal", ablation: bool = True) -> Reproduction:
+              timings: bool = True, extra_sections=(), plant: str = "ideal", ablation: bool = True,
+              integrator: str | None = None, schedule=None) -> Reproduction:
     """Run the experiments and write everything into ``out_dir``. ``cases`` limits the run to some
     Chapter 5 cases (default: all); ``extra_sections`` are callables ``(out_dir) -> markdown``.
 
     ``plant="testbed"`` runs the cases on the calibrated testbed configuration
     ([`testbed`][inertial_dr.studies.cirsse130.testbed]; metrics.csv holds its rows), and also on the
     ideal plant for REPORT.md's third column, under the metrics' other reading, and, with
-    ``ablation``, once per effect switched off."""
+    ``ablation``, once per effect switched off. ``integrator`` is every run's scheme
+    ([`INTEGRATORS`][inertial_dr.sim.integrators.INTEGRATORS]; None: each plant's own, the default
+    scheme on the ideal plant and the calibration's on the testbed) and ``schedule`` its base tick
+    and rates (default the report's)."""
     from inertial_dr.core.checks import check_choice
 
     check_choice(plant, PLANTS, "plant")
@@ -209,13 +219,17 @@ def reproduce(out_dir: str | Path, robot: Robot | None = None, cases: list[str] 
         effects = config.effects if ablation else ()
     n_runs = len(runs) * (1 + (plant == "testbed") + len(effects))
     bar = _bar(n_runs + n_probe + (3 if singularities else 0), progress)
-    results = _run_cases(_runner(plant, robot, config), runs, bar)
+    fields = ({} if integrator is None else {"integrator": integrator}) | ({} if schedule is None else {"schedule": schedule})
+    results = _run_cases(_runner(plant, robot, config, fields), runs, bar)
+    rep.integrator = integrator or (config.integrator if config is not None else DEFAULT_INTEGRATOR)
+    rep.integration_errors = [r.meta.get("integration", {}).get("error_estimate_rad") for by in results.values()
+                              for r in by.values() if hasattr(r, "meta")]
     rep.rows += _metrics(all_cases, names, results)
     if plant == "testbed":
         rep.other_reading_rows = _metrics(all_cases, names, results, "other")
-        rep.ideal_rows = _metrics(all_cases, names, _run_cases(_runner("ideal", robot), runs, bar, "ideal: "))
+        rep.ideal_rows = _metrics(all_cases, names, _run_cases(_runner("ideal", robot, fields=fields), runs, bar, "ideal: "))
         for effect in effects:
-            off = _run_cases(_runner(plant, robot, config.without(effect)), runs, bar, f"no {effect}: ")
+            off = _run_cases(_runner(plant, robot, config.without(effect), fields), runs, bar, f"no {effect}: ")
             rep.ablation[effect] = _metrics(all_cases, names, off)
     _case_figures(all_cases, results, names, fig_dir, rep)
 
@@ -398,7 +412,9 @@ def render_markdown(rep: Reproduction) -> str:
         lines += ["## How this report was made", "",
                   f"Plant: {plant}. The step-limit probes and the stability analysis use the ideal plant. Random disturbances seeded with "
                   f"{X.RANDOM_SEED}. Table 2.2's times depend on this machine and on "
-                  f"whether the compiled kernels were used (below).", "", provenance_markdown(rep.provenance), ""]
+                  f"whether the compiled kernels were used (below).", "",
+                  f"* **Scheme**: {rep.integrator} (docs/integration.md).",
+                  integration_line(rep.integration_errors), "", provenance_markdown(rep.provenance), ""]
     return "\n".join(lines)
 
 

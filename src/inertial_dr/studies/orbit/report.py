@@ -12,16 +12,17 @@ import numpy as np
 import pinocchio as pin
 
 from inertial_dr.bases.spacecraft import FreeFloatingBase
-from inertial_dr.control.laws import default_law, law_by_name
+from inertial_dr.control.laws import law_named
 from inertial_dr.core.checks import check_bool, check_choice, check_number
-from inertial_dr.core.errors import ConfigurationError, SimulationDivergedError
+from inertial_dr.core.errors import ConfigurationError, InertialDRError, SimulationDivergedError
 from inertial_dr.core.files import atomic_write_text, check_writable
 from inertial_dr.kinematics.generalized_jacobian import centroidal_momentum, generalized_jacobian
 from inertial_dr.robots import Robot, load_robot
+from inertial_dr.robots.loading import arm_name
 from inertial_dr.robots.spacecraft import BODIES, SpacecraftBody, bus_inertia, check_bus_mass, with_inertia
+from inertial_dr.sim.batch import BATCH_SIZE, simulate_many
 from inertial_dr.sim.free_floating_plant import FreeFloatingPlant
-from inertial_dr.sim.loop import simulate
-from inertial_dr.sim.plant import INTEGRATORS
+from inertial_dr.sim.integrators import DEFAULT_INTEGRATOR, INTEGRATORS, SCHEMES
 from inertial_dr.studies.orbit.cases import (CASES, base_attitude_change, kinematic_loop_eigenvalues, orbit_scenario,
                                              run_measures)
 from inertial_dr.studies.orbit.planar import (PlanarFreeFloater, planar_configuration, planar_dynamic_singularity,
@@ -42,7 +43,9 @@ def space_robot(name: str, bus: str = "microsat", bus_mass_kg: float | None = No
     Parameters
     ----------
     name : str
-        ``"cart_puma"`` (the bundled PUMA on its locked cart) or a catalog arm.
+        ``"cart_puma"`` (the bundled PUMA on its locked cart), a catalog arm or a URDF path; a
+        registered name on another base (``"cart_ur5"``) is its arm
+        ([`arm_name`][inertial_dr.robots.loading.arm_name]).
     bus : str
         A key of [`BODIES`][inertial_dr.robots.spacecraft.BODIES].
     bus_mass_kg : float, optional
@@ -58,7 +61,7 @@ def space_robot(name: str, bus: str = "microsat", bus_mass_kg: float | None = No
         An unknown bus or robot, or a non-positive mass.
     """
     bus = check_choice(bus, tuple(BODIES), "bus")
-    robot = load_robot(None if name == "cart_puma" else name, base=bus)
+    robot = load_robot(arm_name(name), base=bus)
     if bus_mass_kg is None:
         return robot
     body = SpacecraftBody(check_bus_mass(bus_mass_kg, "bus_mass_kg"), BODIES[bus].size_m)
@@ -75,7 +78,9 @@ def free_drift(robot: Robot, integrator: str, seconds: float = 10.0, h: float = 
     ----------
     robot : Robot
         An arm on a free-flyer bus.
-    integrator : {"semi_implicit_euler", "rk4"}
+    integrator : str
+        A scheme ([`SCHEMES`][inertial_dr.sim.integrators.SCHEMES]); ``event_rk4`` steps once per
+        servo period.
     seconds : float
         Run length, s.
     h : float
@@ -89,6 +94,7 @@ def free_drift(robot: Robot, integrator: str, seconds: float = 10.0, h: float = 
         ``drift_rel``, ``drift`` [linear kg·m/s, angular kg·m²/s], ``scale`` (the same units).
     """
     plant = FreeFloatingPlant(robot, FreeFloatingBase(), integrator)
+    per_event = SCHEMES[integrator][1] == "event"  # one step per servo period, torques held
     model, data = robot.model, robot.model.createData()
     q, v, tau = robot.nominal_q.copy(), np.zeros(robot.nv), np.zeros(robot.nv)
     arm_v = robot.arm_v
@@ -99,7 +105,7 @@ def free_drift(robot: Robot, integrator: str, seconds: float = 10.0, h: float = 
         offset[arm_v] = 0.4 * np.sin(1.5 * k * h * ticks + phase)  # the target, a tangent offset from the start
         target = pin.integrate(model, q0, offset)
         tau[arm_v] = inertia * (64.0 * pin.difference(model, q, target)[arm_v] - 11.2 * v[arm_v])
-        plant.step(q, v, tau, h, ticks)
+        plant.step(q, v, tau, *((h * ticks, 1) if per_event else (h, ticks)))
         hm = pin.computeCentroidalMap(model, data, q)[:, arm_v] @ v[arm_v]
         scale = np.maximum(scale, [np.linalg.norm(hm[:3]), np.linalg.norm(hm[3:])])
     h_G = centroidal_momentum(model, data, q, v)
@@ -144,25 +150,66 @@ def planar_closed_form_error(samples: int = 20, seed: int = 0) -> dict:
     return {"max_abs_error": worst, "q2_singular_rad": float(q2), "sigma_min_there": float(s[-1])}
 
 
-def _run(robot, scenario):
-    """(result, diverged_at_s or None): a diverged run keeps its partial result."""
-    try:
-        return simulate(scenario, robot=robot), None
-    except SimulationDivergedError as exc:
-        return exc.partial, exc.time_s
+#: The Jacobians the study's law inverts, one run each: J* and the fixed-base arm's.
+JACOBIANS = ("generalized", "fixed")
+
+
+def jacobian_runs(robot: Robot, case: str, law, duration_s: float, integrator: str = DEFAULT_INTEGRATOR, *,
+                  strength: float = 1.0, servo_inertia: str = "auto",
+                  batch_size: int = BATCH_SIZE) -> dict[str, tuple]:
+    """The study's closed-loop runs: ``case`` with ``law`` on each of [`JACOBIANS`][inertial_dr.studies.orbit.report.JACOBIANS], in one
+    lockstep batch ([`simulate_many`][inertial_dr.sim.batch.simulate_many]).
+
+    Parameters
+    ----------
+    robot : Robot
+        An arm on a spacecraft bus.
+    case : str
+    law : KinematicLaw
+    duration_s : float
+    integrator : str
+    strength : float
+    servo_inertia : {"auto", "diagonal", "full"}
+        As [`orbit_scenario`][inertial_dr.studies.orbit.cases.orbit_scenario].
+    batch_size : int
+        The most runs per batch (1: each on its own).
+
+    Returns
+    -------
+    dict
+        Jacobian → (scenario, result, diverged_at_s or None); a diverged run keeps its partial result.
+
+    Raises
+    ------
+    ConfigurationError
+        A run refused at its start (e.g. a law with no J* form).
+    """
+    scenarios = [orbit_scenario(robot, case, law, duration_s, jacobian, integrator, strength=strength,
+                                servo_inertia=servo_inertia) for jacobian in JACOBIANS]
+    outcomes = dict(simulate_many(scenarios, robot, batch_size=batch_size, exact=True))
+    runs = {}
+    for i, (jacobian, scenario) in enumerate(zip(JACOBIANS, scenarios)):
+        outcome = outcomes[i]
+        if isinstance(outcome, SimulationDivergedError):
+            runs[jacobian] = (scenario, outcome.partial, outcome.time_s)
+        elif isinstance(outcome, InertialDRError):
+            raise outcome
+        else:
+            runs[jacobian] = (scenario, outcome, None)
+    return runs
 
 
 def space_study(robot_name: str, law_name: str, case: str, duration_s: float, out: str | Path, *,
-                bus: str = "microsat", bus_mass_kg: float | None = None, integrator: str = "rk4",
+                bus: str = "microsat", bus_mass_kg: float | None = None, integrator: str = DEFAULT_INTEGRATOR,
                 kc: float | None = None, sigma_min: float | None = None, strength: float = 1.0,
-                servo_inertia: str = "diagonal", save: str | Path | None = None, quick: bool = False,
-                progress=None) -> dict:
+                servo_inertia: str = "auto", save: str | Path | None = None, quick: bool = False,
+                progress=None, batch_size: int = BATCH_SIZE) -> dict:
     """Run the study and write ``out/space.json``, ``out/SPACE.md`` and the figures.
 
     Parameters
     ----------
     robot_name : str
-        ``"cart_puma"`` or a catalog arm.
+        ``"cart_puma"``, a catalog arm or a URDF path (as [`space_robot`][inertial_dr.studies.orbit.report.space_robot]).
     law_name : str
         A law name, or ``"auto"`` (J‡ for a spherical wrist, J† otherwise).
     case : str
@@ -175,21 +222,24 @@ def space_study(robot_name: str, law_name: str, case: str, duration_s: float, ou
         The bus ([`BODIES`][inertial_dr.robots.spacecraft.BODIES]).
     bus_mass_kg : float, optional
         Another bus mass ([`space_robot`][inertial_dr.studies.orbit.report.space_robot]).
-    integrator : {"rk4", "semi_implicit_euler"}
-        The runs' integrator.
+    integrator : str
+        The runs' scheme ([`INTEGRATORS`][inertial_dr.sim.integrators.INTEGRATORS]).
     kc, sigma_min : float, optional
         The law's gain and threshold (defaults: the law's).
     strength : float
         Scales the actuators ([`orbit_scenario`][inertial_dr.studies.orbit.cases.orbit_scenario]).
-    servo_inertia : {"diagonal", "full"}
-        The arm servo's inertia scaling (``"full"`` for arms such as the Panda whose diagonal
-        servo is unstable).
+    servo_inertia : {"auto", "diagonal", "full"}
+        The arm servo's inertia scaling (``Scenario.servo_inertia``; ``"auto"``: the diagonal M
+        where its loop is stable, the full one for arms such as the Panda).
     save : str or pathlib.Path, optional
         Also save the J* run (q and v included) as ``.npz``.
     quick : bool
         A 2 s momentum check and a 15×15 map instead of 10 s and 41×41 (a smoke run).
     progress : callable, optional
         ``progress(message)`` between steps.
+    batch_size : int
+        The most runs in one lockstep batch (the two laws' runs share one;
+        [`simulate_many`][inertial_dr.sim.batch.simulate_many]); 1 runs each on its own.
 
     Returns
     -------
@@ -211,16 +261,14 @@ def space_study(robot_name: str, law_name: str, case: str, duration_s: float, ou
     check_writable(out / "space.json")
     robot = space_robot(robot_name, bus, bus_mass_kg)
     gains = {k: v for k, v in (("Kc", kc), ("sigma_min", sigma_min)) if v is not None}
-    law = default_law(robot, **gains) if law_name == "auto" else law_by_name(law_name, **gains)
+    law = law_named(law_name, robot, **gains)
     if law is None:
         raise ConfigurationError("the space study compares laws: --law none has nothing to compare")
-    runs, summary = {}, {}
-    for jacobian in ("generalized", "fixed"):
-        say(f"running {case} with {law.name} on the {jacobian} Jacobian")
-        scenario = orbit_scenario(robot, case, law, duration_s, jacobian, integrator, strength=strength,
-                                  servo_inertia=servo_inertia)
-        result, diverged = _run(robot, scenario)
-        runs[jacobian] = (scenario, result, diverged)
+    summary = {}
+    say(f"running {case} with {law.name} on the {' and the '.join(JACOBIANS)} Jacobians")
+    runs = jacobian_runs(robot, case, law, duration_s, integrator, strength=strength, servo_inertia=servo_inertia,
+                         batch_size=batch_size)
+    for jacobian, (scenario, result, diverged) in runs.items():
         measures = _measures(robot, scenario, result)
         lam = kinematic_loop_eigenvalues(robot, law, jacobian)
         summary[jacobian] = {"outcome": _outcome(measures, diverged), "diverged_at_s": diverged, **measures,

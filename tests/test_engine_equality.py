@@ -45,10 +45,13 @@ SENSORS = {"ticks": (SensorModel(), SensorModel(source="base_imu", gyro_bias_rad
            "20 Hz": (SensorModel(source="direct", rate_hz=20.0),
                      SensorModel(source="direct", rate_hz=20.0, noise_position_m=1e-4, seed=3),
                      SensorModel(source="direct", rate_hz=20.0, delay_s=0.012, noise_angle_rad=1e-4, seed=4))}
-#: On the deck mount an MRU (an MRU 5 at 50 Hz with a 20 ms lag; it samples at the sensor ticks)
-#: takes the stand-in's turn in three-member batches; four members see all four.
-DECK_TICKS = (dataclasses.replace(SensorModel.mru("mru5", seed=3), rate_hz=50.0, lag_s=0.02),
-              *SENSORS["ticks"][1:], SENSORS["ticks"][0])
+#: On the deck mount an MRU takes the stand-in's turn in three-member batches (four members see all
+#: four): an MRU 5 with a 20 ms lag sampling at the sensor ticks (no rate of its own), or at its own
+#: 20 Hz task beside the direct sensors at 20 Hz, with a latency of its own.
+DECK = {"ticks": (dataclasses.replace(SensorModel.mru("mru5", seed=3), rate_hz=None, lag_s=0.02),
+                  *SENSORS["ticks"][1:], SENSORS["ticks"][0]),
+        "20 Hz": (dataclasses.replace(SensorModel.mru("mru5", seed=3), rate_hz=20.0, lag_s=0.02, delay_s=0.006),
+                  *SENSORS["20 Hz"][1:], SENSORS["20 Hz"][0])}
 ESTIMATORS = (None, BackwardDifference(), KalmanVelocity(), Tachometer())
 FIELDS = ("t", "q", "v", "tau", "q_setpoint", "T_0_E", "error", "delta_theta_d")
 
@@ -95,7 +98,7 @@ def _base(kind: str):
 def _members(kind: str, law_names, sensors: str = "ticks", **extra):
     """Three members on one base, each with its own law, sensor and velocity estimator."""
     robot, fields = _base(kind)
-    group = DECK_TICKS if sensors == "ticks" and kind in ("ship", "recorded") else SENSORS[sensors]
+    group = DECK[sensors] if kind in ("ship", "recorded") else SENSORS[sensors]
     out = []
     for k, name in enumerate(law_names):
         law = LAWS[name]()

@@ -1,7 +1,7 @@
 """The MRU sensor source against independent oracles: its noise and bias RMS within chi-square
 intervals of the stated figures (the deck reading recovered through matrix inverses and SciPy's
-Euler angles), its lag against the first-order step response in closed form, its sample and hold
-at its own rate against exact fractions, and a perfect MRU's run bit for bit the stand-in's."""
+Euler angles), its lag against the first-order response to a ramp and a sine in closed form, its
+own samples at k / rate against exact fractions (in a run, too: the deck's state there), and a perfect MRU's run bit for bit the stand-in's."""
 
 from __future__ import annotations
 
@@ -89,36 +89,128 @@ def test_the_bias_is_drawn_once_per_run_with_the_stated_spread():
     assert np.all((low < ratio) & (ratio < high)), ratio
 
 
+def _deck_at(c) -> np.ndarray:
+    """The deck pose of coordinates [roll, pitch, yaw, x, y, z] (SciPy's Euler angles)."""
+    return _pose(np.asarray(c)[2::-1], np.asarray(c)[3:])
+
+
+C0 = _deck_true(DECK)
+SLOPE = np.array([0.01, -0.02, 0.03, 0.05, -0.1, 0.2])  # per second: rad/s, m/s
+
+
 @pytest.mark.parametrize("lag_s", [0.005, 0.02])
-def test_the_lag_follows_the_first_order_step_response(lag_s):
-    """The deck steps at the first tick after t = 0; each axis of the reading moves as
-    1 − exp(−t / τ) of the step, at the sensor ticks (exact for an input held over each tick)."""
-    step = np.array([0.01, -0.02, 0.03, 0.05, -0.1, 0.2])
-    after = _pose(_deck_true(DECK)[2::-1] + step[2::-1], _deck_true(DECK)[3:] + step[3:])
+def test_the_lag_of_a_ramp_is_the_closed_form_first_order_response(lag_s):
+    """A deck at rest, then a ramp from t = 0 on, read at the sensor ticks (a sample each): each
+    axis lags as τ ẏ = c − y from y(0) = c(0), y(t) = c0 + a (t − τ (1 − e^{−t/τ})), to rounding.
+    A lag that held each tick's input over the interval before it would be off by 1.6e-4 m of
+    heave at the first tick, far beyond the 1e-12."""
     sensor = EndPointSensor(SensorModel(source="mru", lag_s=lag_s), np.eye(4), DT, TICKS)
-    sensor.read(TOOL, DECK)
-    tool_after = after @ np.linalg.inv(DECK) @ TOOL
-    for k in range(1, 40):
-        got = _deck_read(sensor.read(tool_after, after), after, tool_after) - _deck_true(DECK)
-        want = step * (1 - math.exp(-k * PERIOD / lag_s))
-        np.testing.assert_allclose(got, want, atol=1e-12, err_msg=f"tick {k}")
+    arm = np.linalg.inv(DECK) @ TOOL
+    for k in range(40):
+        t = k * PERIOD
+        deck = _deck_at(C0 + SLOPE * t)
+        got = _deck_read(sensor.read(deck @ arm, deck), deck, deck @ arm)
+        want = C0 + SLOPE * (t - lag_s * (1 - math.exp(-t / lag_s)))
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-12, err_msg=f"tick {k}")
 
 
-@pytest.mark.parametrize("rate_hz", [50.0, 120.0, 200.0])
-def test_the_mru_samples_and_holds_at_its_own_rate_while_the_encoders_stay_fresh(rate_hz):
-    """The deck moves every tick and so does the arm: the reading is the deck pose at the MRU's
-    newest sample (its first tick at or after j / rate) composed with the arm's part now."""
-    sensor = EndPointSensor(SensorModel(source="mru", rate_hz=rate_hz), np.eye(4), DT, TICKS)
+def test_the_lag_of_a_sine_at_the_mrus_own_rate_is_the_closed_form_response():
+    """A sine c = A sin ωt on each axis, sampled at 200 Hz (Δ = 5 ms) through τ = 20 ms:
+    y = A (sin ωt − ωτ cos ωt + ωτ e^{−t/τ}) / (1 + ω²τ²). The lag is exact for an input linear
+    between samples; the sine is off its chords by at most A ω² Δ² / 8, and a filter of unit DC
+    gain and positive impulse response passes at most that (the tolerance). Holding each
+    sample's input over the interval before it would be off by about A ω Δ / 2 = 1.6e-3."""
+    amplitude, omega, tau, rate = np.array([0.05, 0.1, 0.02, 0.1, 0.05, 0.1]), 2 * math.pi, 0.02, 200.0
+    model = SensorModel(source="mru", rate_hz=rate, lag_s=tau)
+    sensor = EndPointSensor(model, np.eye(4), DT, TICKS)
+    arm = np.linalg.inv(DECK) @ TOOL
+    bound = amplitude.max() * omega**2 / rate**2 / 8
+    for k in range(200):
+        t = k / rate
+        deck = _deck_at(C0 + amplitude * math.sin(omega * t))
+        sensor.sample(deck @ arm, t, deck)
+        got = _deck_read(sensor.read(deck @ arm, deck, t), deck, deck @ arm) - C0
+        wt = omega * tau
+        want = amplitude * (math.sin(omega * t) - wt * math.cos(omega * t) + wt * math.exp(-t / tau)) / (1 + wt**2)
+        np.testing.assert_allclose(got, want, rtol=0, atol=bound, err_msg=f"sample {k}")
+
+
+def test_the_lag_weights_are_the_integral_of_the_impulse_response():
+    """a and b against the convolution of e^{−s/τ}/τ with the chord, by SciPy's quadrature."""
+    from scipy.integrate import quad
+
+    from inertial_dr.sim.mru import lag_weights
+
+    for interval, tau in ((0.005, 0.005), (0.005, 0.02), (1e-6, 0.02), (0.1, 0.005)):
+        beta, a, b = lag_weights(interval, tau)
+        kernel = lambda s: math.exp(-(interval - s) / tau) / tau  # noqa: E731
+        want_a = quad(lambda s: kernel(s) * s / interval, 0, interval, epsabs=1e-14)[0]
+        want_b = quad(lambda s: kernel(s) * (1 - s / interval), 0, interval, epsabs=1e-14)[0]
+        assert (beta, a, b) == pytest.approx((math.exp(-interval / tau), want_a, want_b), rel=1e-9, abs=1e-14)
+
+
+@pytest.mark.parametrize("rate_hz, delay_s", [(50.0, 0.0), (120.0, 0.007), (200.0, 0.0), (1000.0, 0.0021)])
+def test_the_mru_reads_its_newest_own_sample_arrived_while_the_encoders_stay_fresh(rate_hz, delay_s):
+    """Own samples of the deck at j / rate (its task's instants), each arriving delay_s later; the
+    deck and the arm move every tick: a sensor tick at t_k reads the deck pose of the newest
+    sample arrived by then (exact in fractions) composed with the arm's part now, and the initial
+    pose before the first. Rates above the sensor tick's (277.8 Hz) sample between the ticks."""
+    model = SensorModel(source="mru", rate_hz=rate_hz, delay_s=delay_s)
+    (task,) = model.tasks()
+    assert task.period_s == 1.0 / rate_hz
+    start = _pose([0.0, 0.0, 0.0], [9.0, 9.0, 9.0])
+    sensor = EndPointSensor(model, start, DT, TICKS)
     period, rate = Fraction(3, 10000) * TICKS, Fraction(rate_hz).limit_denominator()
-    decks = [_pose([0.01 * k, 0.002 * k, -0.003 * k], [0.01 * k, 0.0, 0.02 * k]) for k in range(120)]
-    arms = [_pose([0.0, 0.01 * k, 0.0], [0.5, 0.0, 0.3 + 0.001 * k]) for k in range(120)]
-    first_tick_of = {}
+    delay = Fraction(delay_s).limit_denominator()
+    deck = lambda t: _deck_at(C0 + SLOPE * t + [0.0, 0.0, 0.0, 0.0, 0.3 * t * t, 0.0])  # noqa: E731
+    arm = lambda t: _pose([0.0, 0.5 * t, 0.0], [0.5, 0.0, 0.3 + t])  # noqa: E731
+    samples = iter(task.times(-1.0, 1.0))
+    tau = next(samples)
     for k in range(120):
-        j = math.floor(k * period * rate)  # exact: the newest own sample by tick k
-        first_tick_of.setdefault(j, k)
-        got = sensor.read(decks[k] @ arms[k], decks[k])
-        np.testing.assert_allclose(got, decks[first_tick_of[j]] @ arms[k], atol=1e-12, err_msg=f"tick {k}")
-    assert len(first_tick_of) == math.floor(119 * period * rate) + 1
+        t_k = k * period
+        while tau <= float(t_k) + 1e-12:  # the schedule runs each own sample before the tick's reading
+            sensor.sample(deck(tau) @ arm(tau), tau, deck(tau))
+            tau = next(samples)
+        got = sensor.read(deck(float(t_k)) @ arm(float(t_k)), deck(float(t_k)), float(t_k))
+        newest = math.floor((t_k - delay) * rate)
+        want = start if newest < 0 else deck(float(Fraction(newest) / rate)) @ arm(float(t_k))
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-12, err_msg=f"tick {k}")
+
+
+def _deck_samples(scenario, monkeypatch) -> dict:
+    """The true deck poses an MRU's own samples took in a run, by instant (exact to 1e-12)."""
+    from inertial_dr.sim.mru import MotionReference
+
+    seen, original = {}, MotionReference.sample
+
+    def record(self, T_0_m, t):
+        seen[t] = np.array(T_0_m)
+        return original(self, T_0_m, t)
+
+    monkeypatch.setattr(MotionReference, "sample", record)
+    simulate(scenario)
+    monkeypatch.undo()
+    return seen
+
+
+def test_in_a_run_the_mru_samples_the_deck_at_its_own_instants(monkeypatch):
+    """An MRU 5 at 200 Hz (5 ms: 16⅔ base ticks) samples at k / 200 s exactly (fractions) under event
+    steps, and the deck it samples equals a tick-RK4 reference's on a grid (1/3 of the tick) on
+    which the instants are ticks; Euler at the tick samples at the first tick at or after each."""
+    robot = idr.load_robot(base="ship")
+    sc = Scenario(duration_s=0.06, robot=robot, base=_ship(robot), law=LAWS["dls"](), sensor=SensorModel.mru("mru5"))
+    got = _deck_samples(sc, monkeypatch)
+    last_event = max(n for n in range(sc.n_ticks) if n % 12 == 0 or n % 15 == 0 or n % 17 == 0) * Fraction(3, 10000)
+    want = [k * Fraction(1, 200) for k in range(100) if k * Fraction(1, 200) <= last_event]
+    assert len(got) == len(want) == 12
+    np.testing.assert_allclose(sorted(got), [float(t) for t in want], rtol=0, atol=1e-12)
+    ref = _deck_samples(sc.with_(integrator="rk4", schedule=sc.schedule.refined(3)), monkeypatch)
+    for t, t_ref in zip(sorted(got), sorted(ref), strict=True):
+        assert t == pytest.approx(t_ref, abs=1e-12)
+        np.testing.assert_allclose(got[t], ref[t_ref], rtol=0, atol=1e-9)
+    assert np.abs(got[sorted(got)[1]] - got[0.0]).max() > 1e-6  # the deck moves between samples
+    euler = _deck_samples(sc.with_(integrator="semi_implicit_euler"), monkeypatch)
+    np.testing.assert_allclose(sorted(euler), [math.ceil(t / Fraction(3, 10000)) * 3e-4 for t in want], atol=1e-12)
 
 
 def _ship(robot):
@@ -167,14 +259,6 @@ def test_bad_mru_settings_are_refused_in_one_line(kwargs, message):
 def test_an_unknown_preset_is_refused():
     with pytest.raises(ConfigurationError, match="MRU preset must be one of mru5, mru5plus, mru3, got 'mru9'"):
         SensorModel.mru("mru9")
-
-
-def test_a_rate_above_the_sensor_tick_rate_is_refused():
-    robot = idr.load_robot(base="ship")
-    with pytest.raises(ConfigurationError, match=r"the MRU's rate_hz \(300 Hz\) must be at most the sensor tick "
-                                                 r"rate \(277.778 Hz\)"):
-        Scenario(duration_s=0.1, robot=robot, base=_ship(robot), sensor=SensorModel(source="mru", rate_hz=300.0))
-    Scenario(duration_s=0.1, robot=robot, base=_ship(robot), sensor=SensorModel(source="mru", rate_hz=1 / PERIOD))
 
 
 def test_an_mru_on_a_base_with_no_deck_is_refused():

@@ -78,9 +78,9 @@ def _samples(scenario, monkeypatch) -> dict:
     seen = {}
     original = EndPointSensor.sample
 
-    def record(self, T_true, t):
+    def record(self, T_true, t, T_0_m=None):
         seen[round(t, 9)] = np.array(T_true)
-        original(self, T_true, t)
+        original(self, T_true, t, T_0_m)
 
     monkeypatch.setattr(EndPointSensor, "sample", record)
     simulate(scenario)

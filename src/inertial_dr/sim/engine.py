@@ -377,11 +377,13 @@ class Run:
         self._periodic[name](t)
 
     def _sample(self, t: float) -> None:
-        """Each live member's sensor takes one of its own samples of the tool at ``t``."""
-        model, data, f = self.model, self.data, self.f_tool
+        """Each live member's sensor takes one of its own samples at ``t``: of the tool (a direct
+        sensor), of the deck (an MRU)."""
+        model, data, f, mount = self.model, self.data, self.f_tool, self.mount_pose
         for q, member in zip(self.Q, self._live):
             pin.forwardKinematics(model, data, q)
-            member.sensor.sample(pin.updateFramePlacement(model, data, f).homogeneous, t)
+            T_mount = pin.updateFramePlacement(model, data, self.f_mount).homogeneous if mount else None
+            member.sensor.sample(pin.updateFramePlacement(model, data, f).homogeneous, t, T_mount)
 
     def _step(self, t0: float, h: float, count: int) -> None:
         """``count`` steps of ``h`` from ``t0``; one interval in ``ERROR_CHECK_EVERY`` is checked

@@ -2,25 +2,29 @@
 
 The MRU reads the deck (mount) frame's six coordinates c = [roll, pitch, yaw, x, y, z]: the
 Z-Y-X Euler angles of its rotation, R = Rz(yaw) Ry(pitch) Rx(roll) (rad), and the position of the
-point it reports (the arm's mount, the MRU's monitoring point; surge, sway and heave, m). Per axis:
+point it reports (the arm's mount, the MRU's monitoring point; surge, sway and heave, m). Per axis,
+at the MRU's own output instants t_k = k / rate (a periodic task of the schedule, as a direct
+sensor's samples: [`SensorModel.tasks`][inertial_dr.sim.sensor.SensorModel.tasks]; at every sensor
+tick when it has no rate of its own):
 
-    y(t_k) = c(t_k) − β (c(t_k) − y(t_{k−1})),   β = exp(−Δ / τ),   y(0) = c(0),
-    ĉ_j = y(t_j) + b + n_j,                       b ~ N(0, bias²) once per run,  n_j ~ N(0, noise²),
+    τ ẏ = c − y,   y(0) = c(0),   the input c linear between two samples,
+    ĉ_k = y(t_k) + b + n_k,        b ~ N(0, bias²) once per run,  n_k ~ N(0, noise²),
 
-at the loop's sensor ticks t_k (period Δ), where the lag filter runs, with the reading ĉ_j taken
-for the MRU's own output instants j / rate (at the first sensor tick at or after each) and held
-until the next; the arm's encoders stay current at every tick. The noise is added after the lag, so the stated figure is the
-RMS of the output's error, which is what a datasheet quotes.
+the lag advanced exactly from one sample to the next
+([`lag_weights`][inertial_dr.sim.mru.lag_weights]): a ramp of the deck comes out of it as the
+closed form a (t − τ (1 − e^{−t/τ})) to rounding. At its own rate each sample arrives
+``delay_s`` after its instant, and each sensor tick reads the newest arrived, composed with the
+arm's encoders, which stay current at every tick (without a rate of its own, the whole reading is
+delayed, as the stand-in's). The noise is added after the lag, so the stated figure is the RMS of the
+output's error, which is what a datasheet quotes.
 
 **Why a first-order lag and not a delay.** An MRU's output comes from its Kalman (or
 complementary) filter; well inside its bandwidth, the filter's effect on the motion is a phase
 lag that grows with frequency, ωτ — the same as a delay τ at wave frequencies (at Tp = 8 s and
 τ = 5 ms, 0.2° of phase) — but it also rolls off above 1/τ, as a filter does and a delay does
 not. It keeps one state per axis where a delay line holds every sample in flight, and its
-response has a closed form: after a step of size s at t = 0⁺, y(t_k) = s (1 − e^{−t_k/τ}) exactly
-at the ticks (the update is the exact discretisation for an input held over each tick). A
-transport delay of the whole reading stays available as the sensor's ``delay_s``. τ = 0 is no
-lag (β = 0, y = c to the bit).
+response has a closed form. The latency of each output sample stays available as the sensor's
+``delay_s``. τ = 0 is no lag (y = c to the bit).
 
 **Presets** ([`MRU_PRESETS`][inertial_dr.sim.mru.MRU_PRESETS]): the figures Kongsberg Seatex gives
 for its fifth-generation MRUs (product overview "5th generation MRU products", Kongsberg Seatex,
@@ -167,8 +171,9 @@ def deck_angles(R: np.ndarray) -> np.ndarray:
 
 
 class MotionReference:
-    """A running MRU (module note): call [`step`][inertial_dr.sim.mru.MotionReference.step] once per
-    sensor tick, in order.
+    """A running MRU (module note): call [`sample`][inertial_dr.sim.mru.MotionReference.sample] at
+    each of its output instants, in order; [`error`][inertial_dr.sim.mru.MotionReference.error]
+    turns a held output into the deck reading's error against the true pose.
 
     Parameters
     ----------
@@ -176,29 +181,54 @@ class MotionReference:
         1σ per axis of [`MRU_AXES`][inertial_dr.sim.mru.MRU_AXES] (rad, rad, rad, m, m, m).
     lag_s : float
         The first-order lag τ, s (0: none).
-    period_s : float
-        The sensor tick, s.
     rng : numpy.random.Generator
         The run's generator: the bias is drawn from it here, the noise at each output sample.
     """
 
-    def __init__(self, noise, bias, lag_s: float, period_s: float, rng: np.random.Generator):
+    def __init__(self, noise, bias, lag_s: float, rng: np.random.Generator):
         self._noise = np.asarray(noise, dtype=float)
         self._rng = rng
-        self._beta = math.exp(-period_s / lag_s) if lag_s > 0 else 0.0
+        self._tau = float(lag_s)
         self.bias = rng.standard_normal(6) * np.asarray(bias, dtype=float)
-        self._lagged: np.ndarray | None = None
-        self._held: np.ndarray | None = None
+        self._lagged: np.ndarray | None = None  # y at the previous sample
+        self._input: np.ndarray | None = None  # c at the previous sample
+        self._t = 0.0
 
-    def step(self, T_0_m: np.ndarray, sample: bool) -> tuple[np.ndarray, np.ndarray]:
-        """The held reading's error against the deck's true pose now.
+    def sample(self, T_0_m: np.ndarray, t: float) -> np.ndarray:
+        """One output sample: the lag filter advanced from the previous sample to ``t``, then the
+        bias and a fresh noise draw.
 
         Parameters
         ----------
         T_0_m : numpy.ndarray, shape (4, 4)
-            The deck's true pose at this tick.
-        sample : bool
-            Whether the MRU outputs a new sample at this tick (always at the first).
+            The deck's true pose at ``t``.
+        t : float
+            The sample's instant, s (after the previous one's).
+
+        Returns
+        -------
+        numpy.ndarray, shape (6,)
+            ĉ, the output [roll, pitch, yaw, x, y, z] (rad, m).
+        """
+        c = np.concatenate([deck_angles(T_0_m[:3, :3]), T_0_m[:3, 3]])
+        if self._lagged is None or self._tau == 0.0:
+            self._lagged = c
+        elif t > self._t:  # else two samples at one tick of a tick scheme: the filter stays
+            beta, now, then = lag_weights(t - self._t, self._tau)
+            self._lagged = beta * self._lagged + now * c + then * self._input
+        self._input, self._t = c, t
+        return self._lagged + self.bias + self._rng.standard_normal(6) * self._noise
+
+    @staticmethod
+    def error(reading: np.ndarray, T_0_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """A held output's error against the deck's true pose now.
+
+        Parameters
+        ----------
+        reading : numpy.ndarray, shape (6,)
+            An output of [`sample`][inertial_dr.sim.mru.MotionReference.sample].
+        T_0_m : numpy.ndarray, shape (4, 4)
+            The deck's true pose now.
 
         Returns
         -------
@@ -209,14 +239,31 @@ class MotionReference:
         dp : numpy.ndarray, shape (3,)
             The reading's position minus the true one, m.
         """
-        c = np.concatenate([deck_angles(T_0_m[:3, :3]), T_0_m[:3, 3]])
-        self._lagged = c.copy() if self._lagged is None else c - self._beta * (c - self._lagged)
-        if sample or self._held is None:
-            self._held = self._lagged + self.bias + self._rng.standard_normal(6) * self._noise
-        delta = self._held - c
-        if delta[:3].any():
-            roll, pitch, yaw = self._held[:3]
+        angles = deck_angles(T_0_m[:3, :3])
+        if (reading[:3] - angles).any():
+            roll, pitch, yaw = reading[:3]
             dR = euler_zyx(yaw, pitch, roll) @ T_0_m[:3, :3].T
         else:
             dR = np.eye(3)
-        return dR, delta[3:]
+        return dR, reading[3:] - T_0_m[:3, 3]
+
+
+def lag_weights(interval_s: float, lag_s: float) -> tuple[float, float, float]:
+    """The weights of the input now and at the previous sample in the first-order lag's update
+    y_k = β y_{k−1} + a c_k + b c_{k−1}, β = e^{−Δ/τ}, exact for an input linear between the two
+    samples: a = 1 − τ (1 − β) / Δ, b = τ (1 − β) / Δ − β.
+
+    Parameters
+    ----------
+    interval_s : float
+        Δ, the time since the previous sample, s (> 0).
+    lag_s : float
+        τ, s (> 0).
+
+    Returns
+    -------
+    beta, a, b : float
+    """
+    beta = math.exp(-interval_s / lag_s)
+    spread = lag_s * -math.expm1(-interval_s / lag_s) / interval_s  # τ (1 − β) / Δ, accurate for small Δ / τ
+    return beta, 1.0 - spread, spread - beta

@@ -176,10 +176,6 @@ class Scenario:
         if self.log_every > most:
             raise ConfigurationError(f"log_every must be at most {most} for a {d:g} s run to log at least 2 samples, "
                                      f"got {self.log_every!r}")
-        if self.sensor.kind == "mru" and self.sensor.rate_hz is not None \
-                and self.sensor.rate_hz * sensor_period_s > 1.0 + 1e-9:  # it would run at the tick's rate, not its own
-            raise ConfigurationError(f"the MRU's rate_hz ({self.sensor.rate_hz:g} Hz) must be at most the sensor tick "
-                                     f"rate ({1.0 / sensor_period_s:g} Hz)")
         if self.sensor.delay_s > d:  # the delay line holds every reading in flight: bounded by the run
             raise ConfigurationError(f"sensor delay_s ({self.sensor.delay_s:g} s) must be at most the run's "
                                      f"duration_s ({d:g} s)")

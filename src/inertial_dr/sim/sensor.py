@@ -22,8 +22,9 @@ Three sources (the report's future-research item 1, "implement direct inertial e
 * ``"mru"`` — a ship's motion reference unit on the deck plus the arm encoders: the same
   composition T̂_0_E = T̂_0_m · T_m_E, the deck's pose T̂_0_m being the MRU's reading of it
   (per-axis white noise on roll, pitch, yaw, surge, sway and heave, a bias drawn once per run, a
-  first-order lag and its own output rate ``rate_hz``, sample and hold;
-  [`inertial_dr.sim.mru`][inertial_dr.sim.mru]). Presets from datasheets:
+  first-order lag and its own output rate ``rate_hz``: a task of the schedule, as a direct
+  sensor's, that samples the deck at k / rate_hz, each sensor tick reading the newest sample
+  arrived with the encoders current; [`inertial_dr.sim.mru`][inertial_dr.sim.mru]). Presets from datasheets:
   [`SensorModel.mru`][inertial_dr.sim.sensor.SensorModel.mru]. Robots on the deck mount only.
 """
 
@@ -68,7 +69,7 @@ class SensorModel:
         stand-in's description (and scenario file) is what it always was.
     rate_hz : float, optional
         ``"direct"`` and ``"mru"``: the sensor's own sample rate, Hz (None: a sample every sensor
-        tick); an MRU's at most the sensor tick rate (the scenario checks it).
+        tick).
     gyro_bias_rad_s, gyro_noise_rad_sqrt_s : float, optional
         ``"base_imu"``: gyro bias (1σ per axis, rad/s) and angle random walk (rad/√s); None: 0.
     accel_bias_m_s2, accel_noise_m_s_sqrt_s : float, optional
@@ -236,11 +237,12 @@ class SensorModel:
     def own_rate(self) -> bool:
         """Whether the sensor samples at its own rate (a task of the schedule) rather than at the
         sensor ticks."""
-        return self.kind == "direct" and self.rate_hz is not None
+        return self.kind in RATED_SOURCES and self.rate_hz is not None
 
     def tasks(self) -> tuple[PeriodicTask, ...]:
-        """The sensor's own periodic tasks: a direct sensor at its own rate samples the tool at
-        k / rate_hz (a [`SAMPLE_TASK`][inertial_dr.sim.sensor.SAMPLE_TASK]); the others none.
+        """The sensor's own periodic tasks: a direct sensor or an MRU at its own rate samples the
+        tool or the deck at k / rate_hz (a [`SAMPLE_TASK`][inertial_dr.sim.sensor.SAMPLE_TASK]);
+        the others none.
 
         Returns
         -------
@@ -333,19 +335,18 @@ class EndPointSensor:
         self._initial = T_initial.copy()
         self._period_s = base_dt_s * sensor_ticks
         self._k = 0  # readings so far
-        self._last_sample = -1  # "mru": index of the MRU's own newest output sample so far
-        self._held = T_initial.copy()
+        self._held = T_initial.copy()  # the newest own sample arrived (an MRU's: its output, shape (6,))
         if model.kind == "base_imu":
             self._imu = _StrapdownError(model, self._rng, self._period_s)
         if model.kind == "mru":
             v = model.mru_vector
             self._mru = MotionReference(np.r_[v("mru_noise_angle_rad"), v("mru_noise_position_m")],
                                         np.r_[v("mru_bias_angle_rad"), v("mru_bias_position_m")],
-                                        0.0 if model.lag_s is None else model.lag_s, self._period_s, self._rng)
+                                        0.0 if model.lag_s is None else model.lag_s, self._rng)
 
-    def sample(self, T_true: np.ndarray, t: float) -> None:
+    def sample(self, T_true: np.ndarray, t: float, T_0_m: np.ndarray | None = None) -> None:
         """Take one of the sensor's own samples (its [`SAMPLE_TASK`][inertial_dr.sim.sensor.SAMPLE_TASK]), arriving at
-        ``t + delay_s``.
+        ``t + delay_s``: a direct sensor's of the tool, an MRU's of the deck.
 
         Parameters
         ----------
@@ -353,9 +354,21 @@ class EndPointSensor:
             The true tool pose at ``t``.
         t : float
             s.
+        T_0_m : ndarray, shape (4, 4), optional
+            The true mount pose at ``t`` (an MRU's only).
+
+        Raises
+        ------
+        ConfigurationError
+            An MRU sampled without the mount pose.
         """
-        reading = self._noisy(T_true) if self.model.noisy else np.array(T_true, dtype=float)
-        self._arriving.append((t + self.model.delay_s, reading))
+        self._arriving.append((t + self.model.delay_s, np.array(self._reading(T_true, t, T_0_m), dtype=float)))
+
+    def _reading(self, T_true: np.ndarray, t: float, T_0_m: np.ndarray | None = None) -> np.ndarray:
+        """One sample: an MRU's output (shape (6,)), or the tool pose with the sensor's noise."""
+        if self.model.kind == "mru":
+            return self._mru.sample(self._mount(T_0_m), t)
+        return self._noisy(T_true) if self.model.noisy else T_true
 
     def read(self, T_true: np.ndarray, T_0_m: np.ndarray | None = None, t: float = 0.0) -> np.ndarray:
         """What the law sees at this sensor tick.
@@ -379,31 +392,22 @@ class EndPointSensor:
             A base-IMU or MRU sensor read without the mount pose.
         """
         source = self.model.kind
-        if source == "standin":
-            reading = self._noisy(T_true) if self.model.noisy else T_true
-        elif self.model.own_rate:
-            reading = self._newest_arrived(t)
-        elif source == "direct":
-            reading = self._noisy(T_true) if self.model.noisy else T_true
+        if source in ("standin", "direct"):
+            reading = self._newest_arrived(t) if self.model.own_rate else self._reading(T_true, t)
         elif source == "base_imu":
             dphi, dp = self._imu.step(self._k * self._period_s)
             reading = carried(T_true, self._mount(T_0_m), pin.exp3(dphi), dp)
         else:
             T_0_m = self._mount(T_0_m)
-            reading = carried(T_true, T_0_m, *self._mru.step(T_0_m, self._sample_due()))
+            own = self.model.own_rate  # else a sample at each sensor tick, k periods in
+            out = self._newest_arrived(t) if own else self._reading(T_true, self._k * self._period_s, T_0_m)
+            # a pose: no MRU sample has arrived yet, the law sees the initial pose
+            reading = out.copy() if out.ndim == 2 else carried(T_true, T_0_m, *self._mru.error(out, T_0_m))
         self._k += 1
         if not self._delay:
             return reading
         self._line.append(reading.copy())
         return self._line.popleft() if len(self._line) > self._delay else self._initial.copy()
-
-    def _sample_due(self) -> bool:
-        """Whether the MRU's newest output sample (due at j / rate_hz, output at the first sensor
-        tick at or after it, where its lag filter runs) is new at this tick."""
-        rate = self.model.rate_hz
-        j = self._k if rate is None else int(np.floor(self._k * self._period_s * rate + 1e-9))
-        due, self._last_sample = j != self._last_sample, j
-        return due
 
     def _newest_arrived(self, t: float) -> np.ndarray:
         arriving = self._arriving

@@ -4,6 +4,7 @@ options: the header is the first line, and the provenance is in the sidecar ``NA
 from __future__ import annotations
 
 import csv
+import io
 import json
 
 import numpy as np
@@ -44,11 +45,12 @@ def _reproduce_metrics(path):
 
 
 def _seastate(path):
+    from inertial_dr.studies.seastate.cells import SeaStateSetup
     from inertial_dr.studies.seastate.report import Cell, metrics_csv, operability_csv
 
     cells = [Cell("ur5", "jdagger", 1.0, 8.0, 180.0, ({"status": "ok", "seastate": {"within_tolerance_pct": 99.0}},)),
              Cell("ur5", "jdagger", 2.0, 8.0, 180.0, ({"status": "lost"},))]
-    write_csv_text(path.with_name("operability.csv"), operability_csv(cells), provenance=provenance())
+    write_csv_text(path.with_name("operability.csv"), operability_csv(cells, SeaStateSetup()), provenance=provenance())
     return write_csv_text(path, metrics_csv(cells), provenance=provenance()), 2, "robot"
 
 
@@ -87,6 +89,19 @@ def test_the_seastate_operability_csv_is_plain_too(tmp_path):
     _seastate(tmp_path / "metrics.csv")
     frame = pd.read_csv(tmp_path / "operability.csv")
     assert list(frame["status"]) == ["ok", "lost"] and read_sidecar(tmp_path / "operability.csv")["provenance"]
+
+
+@pytest.mark.parametrize("fields, named", [({}, ("mru5", "none", "nominal")),
+                                           (dict(sensor="mru3", platform="hexapod", theta0=(0.1, -0.2, 0.3)),
+                                            ("mru3", "hexapod", "sea"))])
+def test_the_seastate_operability_csv_names_the_sensor_platform_and_pose(fields, named):
+    from inertial_dr.studies.seastate.cells import SeaStateSetup
+    from inertial_dr.studies.seastate.report import Cell, operability_csv
+
+    cells = [Cell("ur5", "dls", 1.0, 8.0, 180.0, ({"status": "ok", "seastate": {"within_tolerance_pct": 99.0}},))]
+    frame = pd.read_csv(io.StringIO(operability_csv(cells, SeaStateSetup(**fields))), keep_default_na=False)
+    assert tuple(frame.loc[0, ["sensor", "platform", "pose"]]) == named
+    assert list(frame.columns[:8]) == ["robot", "law", "sensor", "platform", "pose", "hs_m", "tp_s", "heading_deg"]
 
 
 def test_the_sidecar_is_the_csvs_full_name_with_json_appended(tmp_path):

@@ -131,8 +131,9 @@ def test_the_seastate_command_writes_the_map_of_two_short_cells(tmp_path, capsys
     with open(out / "operability.csv") as f:
         rows = list(csv.reader(f))
     assert tuple(rows[0]) == COLUMNS
-    assert [(r[1], r[2], r[3], r[4], r[5]) for r in rows[1:]] == [("jddag", "1", "8", "180", "2"),
-                                                                   ("jddag", "2", "8", "180", "2")]
+    assert rows[0][:9] == ["robot", "law", "sensor", "platform", "pose", "hs_m", "tp_s", "heading_deg", "records"]
+    assert [tuple(r[1:9]) for r in rows[1:]] == [("jddag", "perfect", "none", "nominal", "1", "8", "180", "2"),
+                                                 ("jddag", "perfect", "none", "nominal", "2", "8", "180", "2")]
     first = dict(zip(COLUMNS, rows[1]))
     assert first["status"] == "ok" and float(first["within_tolerance_pct"]) > 90
     assert float(first["within_tolerance_pct_low"]) <= float(first["within_tolerance_pct"]) <= float(

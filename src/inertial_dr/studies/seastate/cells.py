@@ -182,6 +182,11 @@ class SeaStateSetup:
         """
         return SensorModel() if self.sensor == PERFECT else SensorModel.mru(self.sensor, seed=self.seed + int(record))
 
+    @property
+    def start_pose(self) -> str:
+        """The records' start pose by name: ``"nominal"`` (no ``theta0``) or ``"sea"``."""
+        return "nominal" if self.theta0 is None else "sea"
+
     def sensor_summary(self) -> str:
         """The sensor in one line, for the reports.
 

@@ -32,7 +32,7 @@ __all__ = ["COLUMNS", "HS_LIMITS_M", "Cell", "check_required_pct", "metrics_csv"
            "seastate_markdown", "write_outputs"]
 
 #: operability.csv's columns, in order.
-COLUMNS = ("robot", "law", "hs_m", "tp_s", "heading_deg", "records", "hs_realised_m", "efficiency_pct",
+COLUMNS = ("robot", "law", "sensor", "platform", "pose", "hs_m", "tp_s", "heading_deg", "records", "hs_realised_m", "efficiency_pct",
            "p95_position_cm", "p95_position_cm_low", "p95_position_cm_high",
            "p95_angle_deg", "p95_angle_deg_low", "p95_angle_deg_high",
            "within_tolerance_pct", "within_tolerance_pct_low", "within_tolerance_pct_high", "error_within_pct",
@@ -68,12 +68,15 @@ def _coordinates(c: Cell) -> list[str]:
     return [c.robot, c.law, f"{c.hs_m:g}", f"{c.tp_s:g}", f"{c.heading_deg:g}"]
 
 
-def operability_csv(cells: list[Cell], required_pct: float = 90.0) -> str:
-    """operability.csv's text (header [`COLUMNS`][inertial_dr.studies.seastate.report.COLUMNS]): per cell, its estimates and 90 % bounds.
+def operability_csv(cells: list[Cell], setup: SeaStateSetup, required_pct: float = 90.0) -> str:
+    """operability.csv's text (header [`COLUMNS`][inertial_dr.studies.seastate.report.COLUMNS]): per cell, what
+    ran it (the sensor, the platform and the start pose of ``setup``), its estimates and 90 % bounds.
 
     Parameters
     ----------
     cells : list of Cell
+    setup : SeaStateSetup
+        The map's setup.
     required_pct : float
         For the ``operable`` and ``decided_by`` columns.
 
@@ -91,7 +94,8 @@ def operability_csv(cells: list[Cell], required_pct: float = 90.0) -> str:
             values += [_num(iv.estimate, scale), _num(iv.low, scale), _num(iv.high, scale)]
         values += [_num(c.interval("error_within_pct").estimate), str(c.operable(required_pct)).lower(),
                    c.decided_by(required_pct), c.total("limit_hits"), c.status]
-        w.writerow(_coordinates(c) + values)
+        coordinates = _coordinates(c)
+        w.writerow(coordinates[:2] + [setup.sensor, setup.platform, setup.start_pose] + coordinates[2:] + values)
     return out.getvalue()
 
 
@@ -223,7 +227,7 @@ def seastate_markdown(cells: list[Cell], scatter: ScatterDiagram, setup: SeaStat
         "(ship axes: x forward, y port, z up); the ship's reaction to the arm is neglected."
         + ("" if setup.platform == "none" else f" The arm stands on a motion-compensated {setup.platform} there "
            "(its stated design: docs/seastate.md, 'A two-stage system')."),
-        "* **Start pose**: " + ("the robot's nominal pose." if setup.theta0 is None else
+        "* **Start pose**: " + ("the robot's nominal pose." if setup.start_pose == "nominal" else
                                 "the sea pose (arm coordinates " + ", ".join(f"{v:.4g}" for v in setup.theta0)
                                 + "; `inertial-dr seastate --pose sea`)."),
         f"* **Sea**: JONSWAP, γ = {setup.gamma:g} (wavespectra), "
@@ -333,7 +337,7 @@ def write_outputs(cells: list[Cell], out_dir: str | Path, scatter: ScatterDiagra
     operability_heatmaps(_heatmap_panels(cells), out / "operability.png",
                          label=f"time within tolerance, lower bound of the {round(100 * LEVEL)} % interval (%)")
     convergence_plot(_convergence_panels(cells, setup), required_pct, out / "convergence.png")
-    return [write_csv_text(out / "operability.csv", operability_csv(cells, required_pct), provenance=prov),
+    return [write_csv_text(out / "operability.csv", operability_csv(cells, setup, required_pct), provenance=prov),
             write_csv_text(out / "metrics.csv", metrics_csv(cells), provenance=prov),
             out / "operability.png", out / "convergence.png",
             atomic_write_text(out / "SEASTATE.md", seastate_markdown(cells, scatter, setup, required_pct, prov))]

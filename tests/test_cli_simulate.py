@@ -138,6 +138,9 @@ def no_run(monkeypatch):
     (["--hs", "2"], "--hs is an option of --base ship; this run's base is cart"),
     (["--base", "microsat", "--deck-position", "0", "0", "1"],
      "--deck-position is an option of --base ship or log; this run's base is spacecraft"),
+    (["--sensor", "mru5"], "--sensor is an option of --base ship; this run's base is cart"),
+    (["--base", "log", "--motion-log", "{tmp}/log.csv", "--sensor", "perfect"],
+     "--sensor is an option of --base ship; this run's base is log"),
     (["--base", "ship", "--strength", "2"], "--strength is an option of --base microsat or spacecraft; this run's "
                                             "base is ship"),
     (["--base", "ship", "--case", "step_10deg"], "--case step_10deg is not a case of the ship base, which takes no "
@@ -223,6 +226,31 @@ def test_sea_options_beside_a_ship_scenario_change_its_sea(tmp_path, capsys):
     assert (sc.base.sea.seed, sc.base.sea.hs_m, sc.sensor.seed) == (4, 1.0, 4)
     assert sc.name == ("aft deck [base.sea.tp_s=6, base.sea.heading_deg=45, base.sea.spreading_s=2, "
                        f"base.sea.n_directions={WIND_SEA_DIRECTIONS}] [seed=4]")
+
+
+def test_a_ship_run_measures_through_the_sensor_seastate_names(tmp_path, capsys):
+    """`--sensor mru5` runs the Python API's ship scenario with an MRU 5 (the run equal to the
+    bit), `--sensor perfect` is the default run; beside a ship's scenario file it changes the
+    file's sensor, and `--seed` its seed."""
+    from inertial_dr.sim import SensorModel
+
+    ship = ["--base", "ship", "--hs", "2", "--frequencies", "10", "--ramp", "0.5", "--duration", "2"]
+    saved = tmp_path / "mru.npz"
+    assert main(["simulate", "--quiet", *ship, "--sensor", "mru5", "--save", str(saved)]) == 0
+    assert "sensor: mru5: Kongsberg Seatex MRU 5 (datasheet: roll and pitch 0.02°" in capsys.readouterr().out
+    sea = SeaState(hs_m=2.0, tp_s=8.0, n_frequencies=10)
+    expected = Scenario(duration_s=2.0, base=ShipBase(sea, ramp_s=0.5), law=JddagLaw(), robot="ship_cart_puma",
+                        sensor=SensorModel.mru("mru5"))
+    run = SimResult.load(saved)
+    assert run.scenario().sensor == SensorModel.mru("mru5") and run.t[-1] > 1.99
+    np.testing.assert_array_equal(run.q, simulate(expected).q)
+    assert not np.array_equal(run.q, simulate(expected.with_(sensor=SensorModel())).q)  # the MRU moved the run
+    short = [*ship[:-1], "0.2"]
+    assert _saved(tmp_path, capsys, *short, "--sensor", "perfect").sensor == SensorModel() == \
+        _saved(tmp_path, capsys, *short).sensor
+    path = save_scenario(expected.with_(duration_s=0.2, name="aft deck"), tmp_path / "ship.toml")
+    sc = _saved(tmp_path, capsys, "--scenario", str(path), "--sensor", "mru3", "--seed", "7")
+    assert sc.sensor == SensorModel.mru("mru3", seed=7)
 
 
 def test_set_changes_a_scenario_file_or_the_options_run_in_degrees_where_the_key_says(tmp_path, capsys):

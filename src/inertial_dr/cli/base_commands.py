@@ -9,9 +9,9 @@ from pathlib import Path
 
 from inertial_dr.control.laws import DEFAULT_SIGMA_MIN
 from inertial_dr.cli.options import (add_case_argument, add_integrator_argument, add_law_argument, add_out_argument,
-                                     add_robot_argument, add_servo_inertia_argument, add_ship_arguments,
-                                     add_strength_argument, file_path, positive_float, say_servo_inertia,
-                                     warn_deprecated)
+                                     add_robot_argument, add_sensor_argument, add_servo_inertia_argument,
+                                     add_ship_arguments, add_strength_argument, file_path, positive_float,
+                                     say_servo_inertia, warn_deprecated)
 
 #: ``seastate``'s exit code when a cell's record could not run (an error, or lost): the maps are
 #: written, but a cell has no estimate. A cell that diverged is a result (exit code 0).
@@ -39,12 +39,9 @@ def add_commands(sub) -> None:
                           "none: off)")
     add_servo_inertia_argument(p)
     add_ship_arguments(p, several=True)
-    from inertial_dr.studies.seastate.cells import DEFAULT_SENSOR, SEASTATE_SENSORS
+    from inertial_dr.studies.seastate.cells import DEFAULT_SENSOR
 
-    p.add_argument("--sensor", default=DEFAULT_SENSOR, choices=SEASTATE_SENSORS,
-                   help=f"what the law measures the tool with (default {DEFAULT_SENSOR}): a motion reference unit "
-                        "on the deck with the arm encoders (mru5, mru5plus, mru3: Kongsberg Seatex datasheets), or "
-                        "perfect (the tool's true pose)")
+    add_sensor_argument(p, DEFAULT_SENSOR)
     p.add_argument("--record", type=positive_float, default=1200.0, metavar="S",
                    help="each record's scored length (s, default 1200; each run is the ramp longer)")
     p.add_argument("--records", type=int, default=9, metavar="N",

@@ -302,6 +302,18 @@ def add_ship_arguments(p: argparse.ArgumentParser, several: bool) -> None:
                    help="the sea's smooth start" + (", not scored" if several else "") + " (s, default 20)")
 
 
+def add_sensor_argument(p: argparse.ArgumentParser, default: str | None, where: str = "") -> None:
+    """--sensor: what the law measures the tool with, by the names of
+    [`SEASTATE_SENSORS`][inertial_dr.studies.seastate.cells.SEASTATE_SENSORS] (`seastate`'s map,
+    `simulate --base ship`'s run; None: the scenario's own, the perfect sensor)."""
+    from inertial_dr.studies.seastate.cells import PERFECT, SEASTATE_SENSORS
+
+    p.add_argument("--sensor", default=default, choices=SEASTATE_SENSORS,
+                   help=f"{where}what the law measures the tool with (default {default or PERFECT}): a motion "
+                        "reference unit on the deck with the arm encoders (mru5, mru5plus, mru3: Kongsberg Seatex "
+                        "datasheets), or perfect (the tool's true pose)")
+
+
 def add_strength_argument(p: argparse.ArgumentParser, default: float | None = 1.0) -> None:
     """--strength: the scale of an orbit case's bus actuators (`space`, `simulate` on a bus)."""
     p.add_argument("--strength", type=float, default=default,
@@ -336,6 +348,7 @@ def add_scenario_arguments(p: argparse.ArgumentParser) -> None:
                    help="--base log: the 6-DOF motion log, CSV with columns t,x,y,z,roll,pitch,yaw (s, m, rad; or "
                         "roll_deg, pitch_deg, yaw_deg)")
     add_ship_arguments(p, several=False)
+    add_sensor_argument(p, None, where="--base ship: ")
     add_strength_argument(p, default=None)
 
 

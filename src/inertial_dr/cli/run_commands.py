@@ -118,6 +118,10 @@ def _cmd_simulate(args) -> int:
     if args.save_scenario:
         print(f"saved {save_scenario(scenario, args.save_scenario)}")
     say_servo_inertia(scenario)
+    if args.sensor is not None:
+        from inertial_dr.studies.seastate.cells import sensor_line
+
+        print(f"sensor: {sensor_line(args.sensor)}")
     result = simulate(scenario, progress=not args.quiet)
     e = result.error
     print(f"{scenario.name} on {scenario.robot} ({'no law' if scenario.law is None else scenario.law.name}): "

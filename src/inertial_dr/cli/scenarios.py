@@ -2,7 +2,8 @@
 scenario file.
 
 ``--base`` puts the arm on the report's cart (a Chapter 5 ``--case``), a ship's deck in a sea
-state (``--hs``, ``--tp``, ``--heading``, ...), a free-floating microsat or spacecraft bus (an orbit
+state (``--hs``, ``--tp``, ``--heading``, ..., and ``--sensor``, what the law measures the tool with,
+as in ``seastate``), a free-floating microsat or spacecraft bus (an orbit
 ``--case``, in zero gravity) or a recorded motion (``--motion-log``). ``--robot`` names the arm (or
 a URDF file); on another base it is that arm on that base (``ur5`` on the ship is ``ship_ur5``).
 The law ``auto`` (the default) is chosen by the wrist of the robot on its base.
@@ -40,6 +41,12 @@ BASE_FIELD_OPTIONS = {
 
 def _flag(dest: str) -> str:
     return "--" + dest.replace("_", "-")
+
+
+def _other_base(dest: str, kinds: tuple, kind: str) -> ConfigurationError:
+    """The refusal of an option of the bases ``kinds`` given for a run on a ``kind`` base."""
+    names = " or ".join(b for b, (k, _) in BASE_KINDS.items() if k in kinds)
+    return ConfigurationError(f"{_flag(dest)} is an option of --base {names}; this run's base is {_base_named(kind)}")
 
 
 def _base_named(kind: str) -> str:
@@ -112,9 +119,7 @@ def base_field_overrides(args, scenario) -> list[tuple[str, object]]:
         if value is None:
             continue
         if kind not in kinds:
-            names = " or ".join(b for b, (k, _) in BASE_KINDS.items() if k in kinds)
-            raise ConfigurationError(f"{_flag(dest)} is an option of --base {names}; this run's base is "
-                                     f"{_base_named(kind)}")
+            raise _other_base(dest, kinds, kind)
         out.append((path, value))
     if args.spreading is not None and args.directions is None:  # a spread sea needs its directions, a long-crested one
         directions = scenario.base.sea.n_directions
@@ -123,6 +128,35 @@ def base_field_overrides(args, scenario) -> list[tuple[str, object]]:
 
             out.append(("base.sea.n_directions", 1 if args.spreading == 0 else WIND_SEA_DIRECTIONS))
     return out
+
+
+def sensor_overrides(args, scenario) -> list[tuple[str, object]]:
+    """The change ``--sensor`` makes to a ship run's sensor (none when not given), as
+    (path, value) for [`with_overrides`][inertial_dr.sim.scenario_file.with_overrides]: the sensor
+    ``seastate --sensor`` names ([`sensor_named`][inertial_dr.studies.seastate.cells.sensor_named]).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+    scenario : Scenario
+
+    Returns
+    -------
+    list of (str, object)
+
+    Raises
+    ------
+    ConfigurationError
+        ``--sensor`` on a base that is not a ship.
+    """
+    if args.sensor is None:
+        return []
+    if scenario.base.kind != "ship":
+        raise _other_base("sensor", ("ship",), scenario.base.kind)
+    from inertial_dr.sim.scenario_file import part_to_dict
+    from inertial_dr.studies.seastate.cells import sensor_named
+
+    return [("sensor", part_to_dict(sensor_named(args.sensor, scenario.sensor.seed)))]
 
 
 def _field_overrides(args, scenario) -> list[tuple[str, object]]:
@@ -147,7 +181,7 @@ def _field_overrides(args, scenario) -> list[tuple[str, object]]:
     for dest, path in (("integrator", "integrator"), ("duration", "duration_s")):
         if getattr(args, dest) is not None:
             out.append((path, getattr(args, dest)))
-    return out + base_field_overrides(args, scenario)
+    return out + base_field_overrides(args, scenario) + sensor_overrides(args, scenario)
 
 
 def overrides_from_args(args, scenario) -> list[tuple[str, object]]:
@@ -237,7 +271,7 @@ def scenario_from_args(args):
         log = RecordedMotionBase(args.motion_log)
         scenario = Scenario(duration_s=log.max_duration_s if args.duration is None else args.duration, base=log,
                             law=law, name=f"log {Path(args.motion_log).name}", **common)
-    changes = base_field_overrides(args, scenario)
+    changes = base_field_overrides(args, scenario) + sensor_overrides(args, scenario)
     if changes:
         scenario = with_overrides(scenario, changes, rename=False)
     if kind == "ship":

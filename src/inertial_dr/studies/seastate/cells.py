@@ -45,6 +45,56 @@ PERFECT = "perfect"
 SEASTATE_SENSORS = (*MRU_PRESETS, PERFECT)
 #: The map's default sensor.
 DEFAULT_SENSOR = "mru5"
+
+
+def sensor_named(name: str, seed: int = 0) -> SensorModel:
+    """The sensor a name of [`SEASTATE_SENSORS`][inertial_dr.studies.seastate.cells.SEASTATE_SENSORS]
+    stands for: an MRU preset on the deck with the arm encoders
+    ([`SensorModel.mru`][inertial_dr.sim.sensor.SensorModel.mru]), or the perfect sensor (the
+    stand-in without noise or delay).
+
+    Parameters
+    ----------
+    name : str
+    seed : int
+        An MRU's seed (≥ 0).
+
+    Returns
+    -------
+    SensorModel
+
+    Raises
+    ------
+    ConfigurationError
+        An unknown name.
+    """
+    check_choice(name, SEASTATE_SENSORS, "sensor")
+    return SensorModel() if name == PERFECT else SensorModel.mru(name, seed=seed)
+
+
+def sensor_line(name: str) -> str:
+    """A sensor of [`SEASTATE_SENSORS`][inertial_dr.studies.seastate.cells.SEASTATE_SENSORS] in one
+    line, for the reports.
+
+    Parameters
+    ----------
+    name : str
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    ConfigurationError
+        An unknown name.
+    """
+    check_choice(name, SEASTATE_SENSORS, "sensor")
+    if name == PERFECT:
+        return "perfect: the law sees the tool's true pose, no noise and no delay"
+    return f"{name}: {preset_summary(name)}, with the arm encoders and kinematics"
+
+
 #: What the arm may stand on, on the deck: the deck itself, or a motion-compensated hexapod
 #: ([`HexapodBase`][inertial_dr.bases.hexapod.HexapodBase], its stated design) on it.
 PLATFORMS = ("none", "hexapod")
@@ -180,7 +230,7 @@ class SeaStateSetup:
         -------
         SensorModel
         """
-        return SensorModel() if self.sensor == PERFECT else SensorModel.mru(self.sensor, seed=self.seed + int(record))
+        return sensor_named(self.sensor, self.seed + int(record))
 
     @property
     def start_pose(self) -> str:
@@ -194,9 +244,7 @@ class SeaStateSetup:
         -------
         str
         """
-        if self.sensor == PERFECT:
-            return "perfect: the law sees the tool's true pose, no noise and no delay"
-        return f"{self.sensor}: {preset_summary(self.sensor)}, with the arm encoders and kinematics"
+        return sensor_line(self.sensor)
 
     def seeds(self) -> list[int]:
         """The records' seeds, in order.

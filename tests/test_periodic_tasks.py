@@ -120,3 +120,30 @@ def test_a_task_no_part_runs_is_refused_at_the_start(monkeypatch):
     monkeypatch.setattr(Scenario, "periodic_tasks", lambda self: (PeriodicTask("logger.flush", 0.1),))
     with pytest.raises(ConfigurationError, match=r"no part of the loop runs the periodic task\(s\) \['logger.flush'\]"):
         simulate(Scenario(duration_s=0.01))
+
+
+def test_a_prescribed_base_is_sampled_once_per_block_at_the_steps_an_own_rate_sample_ends(monkeypatch):
+    """An MRU at 200 Hz ends event steps off the tick grid: each block announces those instants
+    (and the stages of the steps they end), so the ship's trajectory is evaluated once per block,
+    never instant by instant; the run equals one with no instants announced (every instant
+    evaluated on its own) to rounding."""
+    from inertial_dr.sim.prescribed_plant import PrescribedBasePlant
+
+    sea = SeaState(hs_m=2.0, tp_s=6.0, n_frequencies=20, seed=4)
+    sc = Scenario(duration_s=0.4, robot="ship_cart_puma", base=ShipBase(sea, ramp_s=1.0), law=JdaggerLaw(),
+                  sensor=SensorModel.mru("mru5"))
+    sizes, original = [], ShipBase.trajectory
+
+    def counted(self, t):
+        sizes.append(np.size(t))
+        return original(self, t)
+
+    monkeypatch.setattr(ShipBase, "trajectory", counted)
+    announced = simulate(sc)
+    blocks = -(-sc.n_ticks // sc.schedule.hyperperiod_ticks)
+    assert len(sizes) == blocks and min(sizes) > 100
+    monkeypatch.setattr(PrescribedBasePlant, "prepare", lambda self, times: None)
+    sizes.clear()
+    each = simulate(sc)
+    assert sizes.count(1) > 100  # the oracle did evaluate instant by instant
+    np.testing.assert_allclose(announced.q, each.q, rtol=0, atol=1e-12)

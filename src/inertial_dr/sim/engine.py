@@ -309,11 +309,13 @@ class Run:
             The block's base ticks, [start, stop).
         """
         sched = self.scenario.schedule
-        if self.per_event:  # the block's step ends (the sensor's and servos' ticks), their midpoints and quarters
-            ends = np.array([start + e.tick for e in sched.events(False) if start + e.tick < stop] + [stop])
-            ends = np.r_[self.target, ends]
+        if self.per_event:  # the block's step ends (the tasks' ticks and the periodic tasks' instants), their
+            # midpoints and quarters
+            ticks = np.array([start + e.tick for e in sched.events(False) if start + e.tick < stop] + [stop])
+            own = [task.times(self.target * self.h, stop * self.h) for task in self.periodic_tasks]
+            ends = np.unique(np.concatenate([np.r_[self.target, ticks] * self.h, *own]))
             a, b = ends[:-1], ends[1:]
-            self.plant.prepare(np.concatenate([ends] + [a + f * (b - a) for f in (0.25, 0.5, 0.75)]) * self.h)
+            self.plant.prepare(np.concatenate([ends] + [a + f * (b - a) for f in (0.25, 0.5, 0.75)]))
         t = np.arange(start, stop, sched.servo_ticks) * self.h
         sps = [self.members[i].scenario.base.setpoints(self.members[i].scenario.disturbance, t) for i in self.live]
         self.base_sp = None if sps[0] is None else np.stack(sps)
@@ -364,12 +366,12 @@ class Run:
         t : float
             s.
         """
-        self._sync()
         if not self.per_event:  # t is a tick's: step on to it
+            self._sync()
             ticks = round(t / self.h) - self.tick
             if ticks > 0:
                 self._integrate(ticks)
-        else:
+        else:  # one step to t, past the ticks advanced that no task read (their steps' ends: ``block``)
             t_state = self.tick * self.h if self.t_off is None else self.t_off
             if t > t_state + 1e-12:
                 self._span(t_state, t)

@@ -33,6 +33,9 @@ from inertial_dr.sim.plant import Plant, without_gravity
 
 #: Samples of base trajectory evaluated at once.
 CHUNK_TICKS = 4096
+#: How near (in grid steps) an instant must be to a grid point, or to an instant announced off
+#: the grid, to be read as it.
+_ON_GRID = 1e-6
 
 
 def arm_model(model: pin.Model, first_arm_joint: int) -> pin.Model:
@@ -171,10 +174,14 @@ class PrescribedBasePlant(Plant):
         """
         n = Q.shape[0]
         if self._prepared is not None:
-            dt, index, q, v, a = self._prepared
+            dt, index, off, q, v, a = self._prepared
             k = t / dt
             i = round(k)
-            j = index.get(i) if abs(k - i) < 1e-6 else None
+            if abs(k - i) < _ON_GRID:
+                j = index.get(i)
+            else:  # off the grid (a periodic task's instant): announced to within a rounding
+                u = round(k / _ON_GRID)
+                j = next((off[x] for x in (u, u - 1, u + 1) if x in off), None)
             if j is not None:  # every member's sample at once
                 Q[:, self.bq], V[:, self.bv], self._base_acc[:n] = q[:n, j], v[:n, j], a[:n, j]
                 return
@@ -243,12 +250,17 @@ class PrescribedBasePlant(Plant):
         Parameters
         ----------
         times : numpy.ndarray
-            s, on ``time_grid_s``.
+            s: on ``time_grid_s``, or between its points (a periodic task's instants, and the
+            stages of the steps they end).
         """
         dt = self.time_grid_s
-        index = np.unique(np.round(np.asarray(times) / dt).astype(np.int64))
-        samples = [base.trajectory(index * dt) for base in self.bases]
+        k = np.asarray(times, dtype=float) / dt
+        on = np.abs(k - np.round(k)) < _ON_GRID
+        index = np.unique(np.round(k[on]).astype(np.int64))
+        off = np.unique(np.asarray(times, dtype=float)[~on])  # between the grid's points: at their own instants
+        samples = [base.trajectory(np.r_[index * dt, off]) for base in self.bases]
         self._prepared = (dt, {int(i): j for j, i in enumerate(index)},
+                          {round(t / dt / _ON_GRID): index.size + j for j, t in enumerate(off)},
                           *(np.stack([s[k] for s in samples]) for k in range(3)))
 
     def keep(self, rows: np.ndarray) -> None:
@@ -263,7 +275,7 @@ class PrescribedBasePlant(Plant):
         self._chunks = [self._chunks[i] for i in rows]
         self._base_acc = self._base_acc[rows]
         if self._prepared is not None:
-            self._prepared = (*self._prepared[:2], *(x[rows] for x in self._prepared[2:]))
+            self._prepared = (*self._prepared[:3], *(x[rows] for x in self._prepared[3:]))
 
 
 class _Trajectory:
@@ -282,7 +294,7 @@ class _Trajectory:
         if self.dt is not None:
             k = t / self.dt
             i = round(k)
-            if abs(k - i) < 1e-6:  # on the grid
+            if abs(k - i) < _ON_GRID:  # on the grid
                 j = i - self._first
                 if self._chunk is None or not 0 <= j < CHUNK_TICKS:
                     self._first, j = i, 0

@@ -22,8 +22,8 @@ from inertial_dr.kinematics.dynamics import mass_matrix
 from inertial_dr.sim import Scenario, simulate
 from inertial_dr.sim.free_floating_plant import FreeFloatingPlant
 from inertial_dr.sim.friction import JointFriction
-from inertial_dr.sim.mujoco_plant import (MIN_MASS_KG, mjcf_from_model, mujoco_plant_for, physical_model,
-                                          pinocchio_twin)
+from inertial_dr.sim.mjcf import MIN_MASS_KG, mjcf_from_model, physical_model, pinocchio_twin
+from inertial_dr.sim.mujoco_plant import mujoco_plant_for
 from inertial_dr.sim.plant import INTEGRATORS, RigidBodyPlant
 from inertial_dr.sim.prescribed_plant import PrescribedBasePlant
 from inertial_dr.sim.schedule import Schedule

@@ -4,7 +4,7 @@ Only the plant differs: ``simulate(scenario, robot, plant=MujocoPlant(robot))`` 
 ``simulate(scenario, robot)``, so the schedule, sensor, J‡ law and servos are the toolkit's own
 in both runs, and the ratio measures MuJoCo's ``mj_step`` against Pinocchio's ABA and integration
 inside the same loop. MuJoCo is given the robot's Pinocchio model written as MJCF
-([`mjcf_from_model`][inertial_dr.sim.mujoco_plant.mjcf_from_model]), its one non-physical body made physical; the oracle,
+([`mjcf_from_model`][inertial_dr.sim.mjcf.mjcf_from_model]), its one non-physical body made physical; the oracle,
 ``pinocchio_twin``, is the robot with that same model.
 """
 
@@ -40,7 +40,8 @@ def bench_mujoco(rep: Report, robot: Robot) -> None:
         return
     from inertial_dr.kinematics.dynamics import mass_matrix
     from inertial_dr.sim.loop import simulate
-    from inertial_dr.sim.mujoco_plant import MujocoPlant, pinocchio_twin
+    from inertial_dr.sim.mjcf import pinocchio_twin
+    from inertial_dr.sim.mujoco_plant import MujocoPlant
     from inertial_dr.sim.plant import RigidBodyPlant
 
     sc = bench_scenario(2.0 if rep.quick else 10.0)

@@ -1,10 +1,10 @@
 """MuJoCo as the peer plant of a free-floating arm: the same rigid-body tree
-([`mjcf_from_model`][inertial_dr.sim.mujoco_plant.mjcf_from_model]) with a free joint at its root and gravity off, integrated by
+([`mjcf_from_model`][inertial_dr.sim.mjcf.mjcf_from_model]) with a free joint at its root and gravity off, integrated by
 MuJoCo's own dynamics and integrator.
 
 The bus's actuators ([`wrench`][inertial_dr.bases.spacecraft.FreeFloatingBase.wrench]: force and torque about the bus's centre,
 in bus coordinates) drive six MuJoCo motors on a site at the bus's centre, along the bus's axes
-([`mjcf_from_model`][inertial_dr.sim.mujoco_plant.mjcf_from_model]'s ``wrench_on``): the wrench turns with the bus inside a step, as
+([`mjcf_from_model`][inertial_dr.sim.mjcf.mjcf_from_model]'s ``wrench_on``): the wrench turns with the bus inside a step, as
 Pinocchio's ``fext`` in the free-flyer's frame does.
 
 MuJoCo holds its controls over a step, where Pinocchio's
@@ -21,7 +21,8 @@ import numpy as np
 
 from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.robots import Robot
-from inertial_dr.sim.mujoco_plant import MujocoPeer, joint_kind, mjcf_from_model
+from inertial_dr.sim.mjcf import joint_kind, mjcf_from_model
+from inertial_dr.sim.mujoco_plant import MujocoPeer
 
 __all__ = ["MujocoFreeFloatingPlant", "mjcf_from_model"]
 

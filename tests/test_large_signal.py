@@ -14,7 +14,7 @@ from inertial_dr.control.servo import PIDGains
 from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.robots import load_robot
 from inertial_dr.sim.friction import JointFriction
-from inertial_dr.sim.plant import FRICTION_BAND, FrictionPlant
+from inertial_dr.sim.friction_plant import FRICTION_BAND, FrictionPlant
 from inertial_dr.studies.cirsse130 import testbed as T
 
 H = 3e-4

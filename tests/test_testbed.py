@@ -15,7 +15,8 @@ from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.robots import load_robot
 from inertial_dr.sim.friction import FrictionStack, JointFriction
 from inertial_dr.sim.payload import PayloadPart, payload_inertia, with_payload
-from inertial_dr.sim.plant import FrictionPlant, RigidBodyPlant
+from inertial_dr.sim.friction_plant import FrictionPlant
+from inertial_dr.sim.plant import RigidBodyPlant
 from inertial_dr.sim.scenario import Scenario
 from inertial_dr.sim.engine import Run
 from inertial_dr.sim.testbed import DelayedSetpoint, TestbedEffects, quantise

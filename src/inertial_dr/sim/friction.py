@@ -9,7 +9,7 @@ chatters around v = 0 on a discontinuous sign, and for |v| ≫ v_s the two agree
 
 Stiction (optional): a joint given breakaway torques S⁺ ≥ C⁺, S⁻ ≥ C⁻ sticks while it is slow
 and the friction that would hold it still is within its breakaway torque; the plant applies that
-rule ([`FrictionPlant`][inertial_dr.sim.plant.FrictionPlant]). Without breakaway torques a joint has
+rule ([`FrictionPlant`][inertial_dr.sim.friction_plant.FrictionPlant]). Without breakaway torques a joint has
 viscous and Coulomb friction only.
 """
 

@@ -18,7 +18,7 @@
 
 Each is a field of [`TestbedEffects`][inertial_dr.sim.testbed.TestbedEffects], a scenario's ``testbed`` part, applied by the loop's
 one body ([`inertial_dr.sim.engine`][inertial_dr.sim.engine]). Friction and the payload belong to the plant and the
-model (the scenario's ``friction`` ([`FrictionPlant`][inertial_dr.sim.plant.FrictionPlant],
+model (the scenario's ``friction`` ([`FrictionPlant`][inertial_dr.sim.friction_plant.FrictionPlant],
 [`inertial_dr.sim.payload`][inertial_dr.sim.payload]); the servo's gains to the scenario.
 """
 

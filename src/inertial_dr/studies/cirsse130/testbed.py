@@ -27,7 +27,7 @@ gives the reasoning. The calibrated values (``inertial-dr calibrate``) are store
   reachable here, so no lower, amplifier-side limit is modelled.
 * **stiction** (off by default) — a slow joint is held while the friction that holds it is within
   its breakaway torque, ``breakaway_ratio`` times its Coulomb torque
-  ([`FrictionPlant`][inertial_dr.sim.plant.FrictionPlant]). Breakaway above Coulomb friction on the
+  ([`FrictionPlant`][inertial_dr.sim.friction_plant.FrictionPlant]). Breakaway above Coulomb friction on the
   PUMA is reported by Armstrong-Hélouvry (1991, "Control of machines with friction"); no published
   PUMA breakaway torque was found in a source reachable here, so the ratio has no measured value:
   its default 1 (breakaway at the Coulomb level) is the least stiction, and REPORT.md shows larger

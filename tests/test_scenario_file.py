@@ -15,7 +15,8 @@ from inertial_dr.cli import main
 from inertial_dr.control import JdaggerLaw, PIDGains, default_arm_gains
 from inertial_dr.core.errors import ConfigurationError, ResultFileNotFoundError
 from inertial_dr.sim import Scenario, Schedule, SensorModel, SimResult, simulate
-from inertial_dr.sim.scenario_file import load_scenario, save_scenario, scenario_to_dict, with_seed
+from inertial_dr.sim.scenario_file import load_scenario, save_scenario, scenario_to_dict
+from inertial_dr.sim.scenario_overrides import with_seed
 from inertial_dr.studies.cirsse130 import cases as X
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples" / "scenarios"

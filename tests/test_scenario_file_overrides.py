@@ -15,8 +15,8 @@ from inertial_dr.bases.waves import SeaState
 from inertial_dr.core.errors import ConfigurationError
 from inertial_dr.core.toml_writer import dumps
 from inertial_dr.sim import Scenario
-from inertial_dr.sim.scenario_file import (load_scenario, parse_override, save_scenario, scenario_to_dict,
-                                           with_overrides, with_seed)
+from inertial_dr.sim.scenario_file import load_scenario, save_scenario, scenario_to_dict
+from inertial_dr.sim.scenario_overrides import parse_override, with_overrides, with_seed
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples" / "scenarios"
 STEP = EXAMPLES / "step_10deg_with.toml"

@@ -90,7 +90,7 @@ def robot_on(name: str, mount: str) -> str:
 
 def base_field_overrides(args, scenario) -> list[tuple[str, object]]:
     """The changes the base options given (not None) make to ``scenario``'s base, as
-    (path, value) for [`with_overrides`][inertial_dr.sim.scenario_file.with_overrides].
+    (path, value) for [`with_overrides`][inertial_dr.sim.scenario_overrides.with_overrides].
 
     Parameters
     ----------
@@ -163,7 +163,7 @@ def overrides_from_args(args, scenario) -> list[tuple[str, object]]:
     Returns
     -------
     list of (str, object)
-        (path, value) pairs for [`with_overrides`][inertial_dr.sim.scenario_file.with_overrides].
+        (path, value) pairs for [`with_overrides`][inertial_dr.sim.scenario_overrides.with_overrides].
 
     Raises
     ------
@@ -198,7 +198,7 @@ def scenario_from_args(args):
     import math
 
     from inertial_dr.sim import Scenario, load_cached
-    from inertial_dr.sim.scenario_file import with_overrides
+    from inertial_dr.sim.scenario_overrides import with_overrides
     from inertial_dr.studies.cirsse130 import cases as X
     from inertial_dr.studies.orbit import cases as orbit
 
@@ -267,7 +267,8 @@ def scenario_for_simulate(args):
         An option refused beside the file, a field set twice (by an option and by ``--set``), a
         bad ``--set`` key or value (read as the file is), or a bad scenario.
     """
-    from inertial_dr.sim.scenario_file import load_scenario, parse_override, renamed, with_overrides, with_seed
+    from inertial_dr.sim.scenario_file import load_scenario
+    from inertial_dr.sim.scenario_overrides import parse_override, renamed, with_overrides, with_seed
 
     sets = [parse_override(text) for text in args.set or ()]
     if args.scenario:

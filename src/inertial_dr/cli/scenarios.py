@@ -132,7 +132,7 @@ def base_field_overrides(args, scenario) -> list[tuple[str, object]]:
 
 def sensor_overrides(args, scenario) -> list[tuple[str, object]]:
     """The change ``--sensor`` makes to a ship run's sensor (none when not given), as
-    (path, value) for [`with_overrides`][inertial_dr.sim.scenario_file.with_overrides]: the sensor
+    (path, value) for [`with_overrides`][inertial_dr.sim.scenario_overrides.with_overrides]: the sensor
     ``seastate --sensor`` names ([`sensor_named`][inertial_dr.studies.seastate.cells.sensor_named]).
 
     Parameters

@@ -1,7 +1,8 @@
 """The MRU sensor source against independent oracles: its noise and bias RMS within chi-square
 intervals of the stated figures (the deck reading recovered through matrix inverses and SciPy's
 Euler angles), its lag against the first-order response to a ramp and a sine in closed form, its
-own samples at k / rate against exact fractions (in a run, too: the deck's state there), and a perfect MRU's run bit for bit the stand-in's."""
+own samples at k / rate against exact fractions (in a run, too: the deck's state there), and a
+perfect MRU's run bit for bit the stand-in's."""
 
 from __future__ import annotations
 

@@ -32,7 +32,8 @@ __all__ = ["COLUMNS", "HS_LIMITS_M", "Cell", "check_required_pct", "metrics_csv"
            "seastate_markdown", "write_outputs"]
 
 #: operability.csv's columns, in order.
-COLUMNS = ("robot", "law", "sensor", "platform", "pose", "hs_m", "tp_s", "heading_deg", "records", "hs_realised_m", "efficiency_pct",
+COLUMNS = ("robot", "law", "sensor", "platform", "pose", "hs_m", "tp_s", "heading_deg", "records", "hs_realised_m",
+           "efficiency_pct",
            "p95_position_cm", "p95_position_cm_low", "p95_position_cm_high",
            "p95_angle_deg", "p95_angle_deg_low", "p95_angle_deg_high",
            "within_tolerance_pct", "within_tolerance_pct_low", "within_tolerance_pct_high", "error_within_pct",

@@ -74,6 +74,54 @@ def test_the_noise_rms_of_many_samples_is_the_stated_one_on_each_axis():
     assert np.abs(r).max() < 4 / math.sqrt(n)
 
 
+def test_slow_noise_is_the_gauss_markov_recurrence_sampled_at_its_own_instants():
+    """A second implementation: the exact recurrence written out on the generator's own draws
+    (the bias first, then one standard normal per axis per sample), at uneven instants."""
+    from inertial_dr.sim.mru import MotionReference
+
+    tau_n = 0.4
+    t = np.cumsum(np.r_[0.0, np.random.default_rng(3).uniform(0.001, 0.05, 300)])
+    mru = MotionReference(NOISE, np.zeros(6), 0.0, np.random.default_rng(8), correlation_s=tau_n)
+    got = np.array([mru.sample(DECK, tk) for tk in t]) - C0_OF_DECK
+    draws = np.random.default_rng(8)
+    draws.standard_normal(6)  # the bias draw (times a zero bias)
+    n = draws.standard_normal(6) * NOISE
+    expected = [n]
+    for dt in np.diff(t):
+        phi = math.exp(-dt / tau_n)
+        n = phi * n + math.sqrt(1 - phi**2) * draws.standard_normal(6) * NOISE
+        expected.append(n)
+    np.testing.assert_allclose(got, np.array(expected), rtol=0, atol=1e-12)
+
+
+def test_slow_noise_keeps_its_rms_and_decorrelates_as_exp_minus_lag_over_tau():
+    """Stationary statistics, against the closed forms: RMS = noise (χ² interval on the
+    effective number of independent samples) and the lag-k autocorrelation exp(−kΔ/τ_n)."""
+    from inertial_dr.sim.mru import MotionReference
+
+    tau_n, dt, n = 0.05, 0.005, 60_000
+    mru = MotionReference(NOISE, np.zeros(6), 0.0, np.random.default_rng(21), correlation_s=tau_n)
+    e = np.array([mru.sample(DECK, k * dt) for k in range(n)]) - C0_OF_DECK
+    phi = math.exp(-dt / tau_n)
+    independent = int(n * (1 - phi) / (1 + phi))  # the AR(1) variance's effective sample size
+    low, high = _chi2_bounds(independent)
+    ratio = np.sqrt((e**2).mean(axis=0)) / NOISE
+    assert np.all((low < ratio) & (ratio < high)), ratio
+    for k in (1, 10, 20):
+        r = np.array([np.corrcoef(e[:-k, i], e[k:, i])[0, 1] for i in range(6)])
+        assert np.abs(r - phi**k).max() < 0.06, (k, r, phi**k)  # Bartlett: 1σ ≈ 0.013 here
+
+
+def test_presets_take_the_slow_noise_and_zero_correlation_is_the_white_model():
+    from inertial_dr.sim.mru import PRESET_CORRELATION_S, MotionReference
+
+    assert SensorModel.mru("mru5").mru_noise_correlation_s == PRESET_CORRELATION_S == 2.0
+    white = MotionReference(NOISE, NOISE, 0.0, np.random.default_rng(5))
+    zero = MotionReference(NOISE, NOISE, 0.0, np.random.default_rng(5), correlation_s=0.0)
+    for k in range(20):
+        np.testing.assert_array_equal(white.sample(DECK, k * 0.005), zero.sample(DECK, k * 0.005))
+
+
 def test_the_bias_is_drawn_once_per_run_with_the_stated_spread():
     bias = np.array([2e-4, 4e-4, 1e-3, 0.01, 0.02, 0.03])
     model = lambda seed: SensorModel(source="mru", mru_bias_angle_rad=bias[:3],  # noqa: E731
@@ -96,6 +144,7 @@ def _deck_at(c) -> np.ndarray:
 
 
 C0 = _deck_true(DECK)
+C0_OF_DECK = C0  # what MotionReference reads from DECK exactly, as SciPy's Euler angles give it
 SLOPE = np.array([0.01, -0.02, 0.03, 0.05, -0.1, 0.2])  # per second: rad/s, m/s
 
 
@@ -247,6 +296,8 @@ def test_presets_have_the_datasheet_figures():
     (dict(source="mru", mru_bias_angle_rad=(0.01, 0.02)), r"mru_bias_angle_rad must have shape \(3,\)"),
     (dict(source="mru", mru_noise_angle_rad=(0.0, math.nan, 0.0)), "mru_noise_angle_rad contains NaN"),
     (dict(source="mru", lag_s=-0.01), "lag_s must be >= 0"),
+    (dict(source="mru", mru_noise_correlation_s=-1.0), "mru_noise_correlation_s must be >= 0"),
+    (dict(source="direct", mru_noise_correlation_s=1.0), "MRU parameters apply to the 'mru' sensor source"),
     (dict(source="direct", lag_s=0.01), "MRU parameters apply to the 'mru' sensor source, not 'direct'"),
     (dict(mru_noise_angle_rad=(0.0, 0.0, 0.0)), "MRU parameters apply to the 'mru' sensor source, not 'standin'"),
     (dict(source="mru", noise_position_m=0.01), "an MRU's is mru_noise_position_m and mru_noise_angle_rad"),

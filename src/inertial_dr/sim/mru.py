@@ -9,6 +9,7 @@ tick when it has no rate of its own):
 
     τ ẏ = c − y,   y(0) = c(0),   the input c linear between two samples,
     ĉ_k = y(t_k) + b + n_k,        b ~ N(0, bias²) once per run,  n_k ~ N(0, noise²),
+    n_k = φ_k n_{k−1} + √(1 − φ_k²) noise w_k,   φ_k = exp(−(t_k − t_{k−1}) / τ_n),   w_k ~ N(0, 1),
 
 the lag advanced exactly from one sample to the next
 ([`lag_weights`][inertial_dr.sim.mru.lag_weights]): a ramp of the deck comes out of it as the
@@ -16,7 +17,28 @@ closed form a (t − τ (1 − e^{−t/τ})) to rounding. At its own rate each s
 ``delay_s`` after its instant, and each sensor tick reads the newest arrived, composed with the
 arm's encoders, which stay current at every tick (without a rate of its own, the whole reading is
 delayed, as the stand-in's). The noise is added after the lag, so the stated figure is the RMS of the
-output's error, which is what a datasheet quotes.
+output's error, which is what a datasheet quotes. The noise is a first-order Gauss–Markov
+process of correlation time τ_n, sampled exactly at the output instants (its RMS is ``noise``
+whatever the instants; n_0 is drawn from that stationary law); τ_n = 0 is white noise, a fresh
+draw per sample.
+
+**Why the noise is slow.** An MRU's heave is its accelerometers integrated twice and high-pass
+filtered at periods longer than the waves': its error is smooth, at and below wave frequencies,
+not a jitter from one 5 ms sample to the next. The difference decides what reaches the tool. The
+loop filters a white error (the servos do not follow a 200 Hz jitter), but it follows a slow one,
+so the tool moves by the error itself. UR5, DLS, Hs 1 m, Tp 8 s, head seas, one 120 s record
+through the MRU 5 figures, the position error of the tool after the ramp:
+
+| noise | RMS | p95 | within 5 cm |
+|---|---|---|---|
+| perfect sensor | 0.35 cm | 0.59 cm | 100 % |
+| white (τ_n = 0) | 1.87 cm | 3.03 cm | 100 % |
+| slow, τ_n = 0.5 / 2 / 8 s | 9.45 / 9.38 / 9.13 cm | 16.0 / 15.3 / 14.1 cm | 17 / 14 / 15 % |
+| slow, τ_n = 2 s, heave alone (surge and sway exact) | 6.13 cm | 11.5 cm | 53 % |
+
+So a sensor whose position error is 5 cm RMS cannot hold the tool within 5 cm, whatever the arm:
+once the noise is slow, its correlation time hardly matters (0.5–8 s above), and its RMS sets
+the floor.
 
 **Why a first-order lag and not a delay.** An MRU's output comes from its Kalman (or
 complementary) filter; well inside its bandwidth, the filter's effect on the motion is a phase
@@ -44,10 +66,10 @@ accuracy, 5 cm or 5 %. What the sources do not give is assumed, and said so:
   misalignment); none on surge, sway and heave, which an MRU high-pass filters to zero mean
   (SBG's knowledge base: they return to zero in static conditions).
 * *Lag*: τ = 5 ms, one output period at 200 Hz; no latency figure was at hand.
-* *White noise at the full figure on every output sample* is pessimistic for heave, whose
-  datasheet figure is a total error that is mostly slow (the heave filter's phase and amplitude
-  error at wave periods): the perfect sensor is the optimistic bound, this model the
-  pessimistic one.
+* *The noise's correlation time*: τ_n = 2 s (``PRESET_CORRELATION_S``), about 1/ω at wave
+  periods of 6–12 s; the datasheets give the error's size, not its spectrum. The table above
+  shows that the tool's error hardly depends on it between 0.5 and 8 s. White noise
+  (``mru_noise_correlation_s=0``) is the optimistic reading for the tool, not the pessimistic one.
 """
 
 from __future__ import annotations
@@ -64,6 +86,9 @@ from inertial_dr.core.errors import ConfigurationError, ShapeError
 MRU_AXES = ("roll", "pitch", "yaw", "surge", "sway", "heave")
 #: The assumed lag of every preset, s (module note: no latency figure was at hand).
 PRESET_LAG_S = 0.005
+#: The assumed correlation time of every preset's noise, s (module note: slow, as a heave
+#: filter's error is; the datasheets give no spectrum).
+PRESET_CORRELATION_S = 2.0
 #: The presets' datasheet figures (module note): roll and pitch accuracy (deg, 1σ), heave
 #: accuracy (m, 1σ), output data rate (Hz). Yaw, surge, sway, bias and lag are assumptions.
 MRU_PRESETS = {
@@ -99,7 +124,8 @@ def preset_fields(name: str) -> dict:
     angle = math.radians(sheet["roll_pitch_deg"])
     return {"rate_hz": sheet["rate_hz"], "lag_s": PRESET_LAG_S,
             "mru_noise_angle_rad": (angle,) * 3, "mru_noise_position_m": (sheet["heave_m"],) * 3,
-            "mru_bias_angle_rad": (angle,) * 3, "mru_bias_position_m": (0.0,) * 3}
+            "mru_bias_angle_rad": (angle,) * 3, "mru_bias_position_m": (0.0,) * 3,
+            "mru_noise_correlation_s": PRESET_CORRELATION_S}
 
 
 def preset_summary(name: str) -> str:
@@ -124,7 +150,7 @@ def preset_summary(name: str) -> str:
     return (f"{sheet['label']} (datasheet: roll and pitch {sheet['roll_pitch_deg']:g}°, heave "
             f"{100 * sheet['heave_m']:g} cm, {sheet['rate_hz']:g} Hz; assumed: yaw {sheet['roll_pitch_deg']:g}°, "
             f"surge and sway {100 * sheet['heave_m']:g} cm, angle bias {sheet['roll_pitch_deg']:g}° (1σ, once per "
-            f"record), a {1000 * PRESET_LAG_S:g} ms first-order lag)")
+            f"record), a {1000 * PRESET_LAG_S:g} ms first-order lag, noise correlated over {PRESET_CORRELATION_S:g} s)")
 
 
 def check_axes(value, name: str) -> tuple:
@@ -183,20 +209,24 @@ class MotionReference:
         The first-order lag τ, s (0: none).
     rng : numpy.random.Generator
         The run's generator: the bias is drawn from it here, the noise at each output sample.
+    correlation_s : float
+        The noise's correlation time τ_n, s (0: white).
     """
 
-    def __init__(self, noise, bias, lag_s: float, rng: np.random.Generator):
+    def __init__(self, noise, bias, lag_s: float, rng: np.random.Generator, correlation_s: float = 0.0):
         self._noise = np.asarray(noise, dtype=float)
         self._rng = rng
         self._tau = float(lag_s)
+        self._tau_n = float(correlation_s)
         self.bias = rng.standard_normal(6) * np.asarray(bias, dtype=float)
         self._lagged: np.ndarray | None = None  # y at the previous sample
         self._input: np.ndarray | None = None  # c at the previous sample
+        self._n: np.ndarray | None = None  # the noise at the previous sample
         self._t = 0.0
 
     def sample(self, T_0_m: np.ndarray, t: float) -> np.ndarray:
         """One output sample: the lag filter advanced from the previous sample to ``t``, then the
-        bias and a fresh noise draw.
+        bias and the noise (a fresh draw, or its Gauss–Markov step from the previous sample).
 
         Parameters
         ----------
@@ -211,13 +241,20 @@ class MotionReference:
             ĉ, the output [roll, pitch, yaw, x, y, z] (rad, m).
         """
         c = np.concatenate([deck_angles(T_0_m[:3, :3]), T_0_m[:3, 3]])
-        if self._lagged is None or self._tau == 0.0:
+        first = self._lagged is None
+        if first or self._tau == 0.0:
             self._lagged = c
         elif t > self._t:  # else two samples at one tick of a tick scheme: the filter stays
             beta, now, then = lag_weights(t - self._t, self._tau)
             self._lagged = beta * self._lagged + now * c + then * self._input
+        fresh = self._rng.standard_normal(6) * self._noise
+        if first or self._tau_n == 0.0:
+            self._n = fresh
+        else:  # the exact Gauss–Markov step over the interval: the RMS stays ``noise``
+            phi = math.exp(-(t - self._t) / self._tau_n)
+            self._n = phi * self._n + math.sqrt(1.0 - phi * phi) * fresh
         self._input, self._t = c, t
-        return self._lagged + self.bias + self._rng.standard_normal(6) * self._noise
+        return self._lagged + self.bias + self._n
 
     @staticmethod
     def error(reading: np.ndarray, T_0_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

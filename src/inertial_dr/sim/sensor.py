@@ -82,6 +82,9 @@ class SensorModel:
     mru_noise_position_m, mru_bias_position_m : array_like, shape (3,), optional
         ``"mru"``: white noise and bias (1σ) on surge, sway and heave (x, y, z of the deck point), m;
         None: 0.
+    mru_noise_correlation_s : float, optional
+        ``"mru"``: the correlation time of its noise (a first-order Gauss–Markov process), s; None
+        or 0: white noise, a fresh draw per sample.
     """
 
     noise_position_m: float = 0.0
@@ -99,6 +102,7 @@ class SensorModel:
     mru_noise_position_m: tuple | np.ndarray | None = None
     mru_bias_angle_rad: tuple | np.ndarray | None = None
     mru_bias_position_m: tuple | np.ndarray | None = None
+    mru_noise_correlation_s: float | None = None
 
     def __post_init__(self):
         for name in ("noise_position_m", "noise_angle_rad", "delay_s"):
@@ -115,13 +119,15 @@ class SensorModel:
             check_number(self.rate_hz, "sensor rate_hz", positive=True)
         if self.kind != "base_imu" and any(getattr(self, f) is not None for f in _IMU_FIELDS):
             raise ConfigurationError(f"IMU parameters apply to the 'base_imu' sensor source, not {self.kind!r}")
-        if self.kind != "mru" and any(getattr(self, f) is not None for f in ("lag_s", *_MRU_VECTORS)):
+        if self.kind != "mru" and any(getattr(self, f) is not None for f in ("lag_s", "mru_noise_correlation_s",
+                                                                      *_MRU_VECTORS)):
             raise ConfigurationError(f"MRU parameters apply to the 'mru' sensor source, not {self.kind!r}")
         if self.kind == "mru" and self.noisy:  # the tool's own noise: an MRU reads the deck, not the tool
             raise ConfigurationError("noise_position_m and noise_angle_rad are a tool sensor's noise; an MRU's is "
                                      "mru_noise_position_m and mru_noise_angle_rad, per axis")
-        if self.lag_s is not None:
-            check_number(self.lag_s, "sensor lag_s", minimum=0.0)
+        for name in ("lag_s", "mru_noise_correlation_s"):
+            if getattr(self, name) is not None:
+                check_number(getattr(self, name), f"sensor {name}", minimum=0.0)
         for name in _MRU_VECTORS:
             if getattr(self, name) is not None:
                 object.__setattr__(self, name, check_axes(getattr(self, name), f"sensor {name}"))
@@ -187,8 +193,8 @@ class SensorModel:
         """A motion reference unit on the deck with the arm encoders, from a datasheet: ``"mru5"``
         (Kongsberg Seatex MRU 5: roll and pitch 0.02°, heave 5 cm, 200 Hz), ``"mru5plus"`` (MRU 5+:
         0.01°) or ``"mru3"`` (MRU 3: 0.08°), per Kongsberg Seatex's "5th generation MRU products"
-        (2013). Yaw, surge and sway noise, the bias and the 5 ms lag are assumptions, stated in
-        [`inertial_dr.sim.mru`][inertial_dr.sim.mru].
+        (2013). Yaw, surge and sway noise, the bias, the 5 ms lag and the noise's 2 s correlation
+        time are assumptions, stated in [`inertial_dr.sim.mru`][inertial_dr.sim.mru].
 
         Parameters
         ----------
@@ -305,6 +311,7 @@ class SensorModel:
             out.update({f: self.imu(f) for f in _IMU_FIELDS})
         if self.kind == "mru":
             out["lag_s"] = 0.0 if self.lag_s is None else float(self.lag_s)
+            out["mru_noise_correlation_s"] = float(self.mru_noise_correlation_s or 0.0)
             out.update({f: self.mru_vector(f).tolist() for f in _MRU_VECTORS})
         return out
 
@@ -342,7 +349,8 @@ class EndPointSensor:
             v = model.mru_vector
             self._mru = MotionReference(np.r_[v("mru_noise_angle_rad"), v("mru_noise_position_m")],
                                         np.r_[v("mru_bias_angle_rad"), v("mru_bias_position_m")],
-                                        0.0 if model.lag_s is None else model.lag_s, self._rng)
+                                        0.0 if model.lag_s is None else model.lag_s, self._rng,
+                                        float(model.mru_noise_correlation_s or 0.0))
 
     def sample(self, T_true: np.ndarray, t: float, T_0_m: np.ndarray | None = None) -> None:
         """Take one of the sensor's own samples (its [`SAMPLE_TASK`][inertial_dr.sim.sensor.SAMPLE_TASK]), arriving at

@@ -19,12 +19,12 @@ import numpy as np
 from inertial_dr.studies.cirsse130 import cases as X
 from inertial_dr.studies.cirsse130.chapter2 import FIGURES as CHAPTER2_FIGURES
 from inertial_dr.studies.cirsse130.chapter2 import REPORT_HALF_WIDTH_DEG, chapter2_sweeps
-from inertial_dr.control.laws import DEFAULT_SIGMA_MIN
 from inertial_dr.core.csv_files import write_csv_text
 from inertial_dr.core.provenance import provenance, provenance_markdown
 from inertial_dr.core.errors import ConfigurationError, SimulationDivergedError
 from inertial_dr.core.files import atomic_write_text
 from inertial_dr.studies.cirsse130.closed_forms import SINGULARITIES
+from inertial_dr.studies.cirsse130.table_2_2 import ratios_markdown as table_2_2_ratios, table_2_2_rows
 from inertial_dr.studies.cirsse130 import large_signal as LS
 from inertial_dr.studies.cirsse130 import random_readings as RR
 from inertial_dr.robots import Robot, load_robot
@@ -80,45 +80,6 @@ def write_metrics(path: str | Path, rows: list[dict], record: dict) -> Path:
     pathlib.Path
     """
     return write_csv_text(path, rows_to_csv(rows), provenance=record)
-
-
-TABLE_2_2_QUANTITIES = {"inverse": "inverse_time", "pseudo_inverse": "pseudoinverse_time",
-                        "approx_pseudo_inverse": "approx_pseudoinverse_time"}
-
-
-def table_2_2_rows(robot: Robot, sigma_min: float = DEFAULT_SIGMA_MIN, number: int = 2000, rounds: int = 7) -> list[dict]:
-    """Table 2.2 on this machine: one call of ᵏJ⁻¹_{3,E}, ᵏJ†_{3,E} and ᵏJ‡_{3,E} for k = 0 and 6, in
-    ms (median over interleaved rounds; the Jacobians are computed beforehand). As in the
-    benchmark, each map is its lean form without input validation: LAPACK's inverse, the
-    thresholded SVD pseudoinverse, the fast J‡. The rows keep the reference table's keys
-    (condition ``mc68030``) so they join it row by row; the values are ours."""
-    from inertial_dr.core.timing import interleaved
-    from inertial_dr.inverses.reference import pseudo_inverse_unchecked as pseudo_inverse
-    from inertial_dr.inverses.fast import approx_pseudo_inverse_3_E
-    from inertial_dr.kinematics.jacobians import jacobian
-    from inertial_dr.kinematics.poses import relative_pose
-
-    inverse = np.linalg.inv
-
-    q = np.r_[0.0, 0.0, 0.0, np.radians(X.NOMINAL_THETA_DEG)]
-    J_3_9_in_6 = jacobian(robot, q, "3", "9", "6")
-    T_6_E, T_6_9 = relative_pose(robot, q, "6", "E"), relative_pose(robot, q, "6", "9")
-    p_9_E_in_6 = T_6_E[:3, 3] - T_6_9[:3, 3]
-    rows = []
-    for k in ("0", "6"):
-        J = jacobian(robot, q, "3", "E", k)
-        R_6_k = relative_pose(robot, q, "6", k)[:3, :3]
-        funcs = {
-            "inverse": lambda J=J: inverse(J),
-            "pseudo_inverse": lambda J=J: pseudo_inverse(J, sigma_min),
-            "approx_pseudo_inverse": lambda R=R_6_k: approx_pseudo_inverse_3_E(J_3_9_in_6, p_9_E_in_6, R, sigma_min),
-        }
-        for f in funcs.values():
-            f()  # warm up (the compiled J‡ kernel loads on first use)
-        times = interleaved(funcs, number, rounds)
-        for name, quantity in TABLE_2_2_QUANTITIES.items():
-            rows.append(X.metric_row("2.2", f"frame_{k}", "-", quantity, "mc68030", float(np.median(times[name])) * 1e3, "ms"))
-    return rows
 
 
 @dataclass
@@ -399,7 +360,7 @@ def render_markdown(rep: Reproduction) -> str:
             lines.append(f"| {r['case']} | {r['axis']} | {r['quantity']} | {r['condition']} | {cells} | {r['unit']} |")
         lines.append("")
         if table == "2.2":
-            lines += _table_2_2_ratios(ref_by_key, ours_by_key)
+            lines += table_2_2_ratios(ref_by_key, ours_by_key)
     if testbed:
         lines += _testbed_sections(rep, ref)
     lines += ["## Figures", ""]
@@ -604,24 +565,6 @@ def _testbed_sections(rep: Reproduction, ref: list[dict]) -> list[str]:
             lines.append(f"| {r['table']} | {r['case']} | {r['axis']} | {r['quantity']} | {r['condition']} | "
                          f"{_fmt(paper['value']) if paper else '—'} | {_fmt(r['value'])} | {_fmt(other[_key(r)])} |")
     return lines + [""]
-
-
-def _table_2_2_ratios(ref, ours) -> list[str]:
-    def ratio(src, k, a, b):
-        ka, kb = ("2.2", f"frame_{k}", "-", a, "mc68030"), ("2.2", f"frame_{k}", "-", b, "mc68030")
-        return src[ka]["value"] / src[kb]["value"]
-
-    out = []
-    for k in ("0", "6"):
-        out.append(
-            f"Frame {k}: J†/J‡ ours {ratio(ours, k, 'pseudoinverse_time', 'approx_pseudoinverse_time'):.2f} "
-            f"(report {ratio(ref, k, 'pseudoinverse_time', 'approx_pseudoinverse_time'):.2f}), "
-            f"J‡/J⁻¹ ours {ratio(ours, k, 'approx_pseudoinverse_time', 'inverse_time'):.2f} "
-            f"(report {ratio(ref, k, 'approx_pseudoinverse_time', 'inverse_time'):.2f}).")
-    return out + ["", "For Table 2.2 the *condition* column keeps the report's `mc68030` so the rows join; *ours*"
-                      " is one call on this machine in Python (median of interleaved rounds; LAPACK's inverse, the"
-                      " thresholded SVD pseudoinverse, and J‡ on the compiled kernel when numba is installed). `inertial-dr bench` measures the same side by side,"
-                      " single and batched.", ""]
 
 
 def _conclusions(rep: Reproduction, ref, ours) -> list[str]:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 
 import pytest
 
@@ -74,3 +75,51 @@ def test_an_output_folder_that_cannot_be_created_is_a_one_line_error_before_any_
     assert main([command[0], "--out", str(blocker / "out"), *command[1:]]) == 2
     err = capsys.readouterr().err
     assert err.startswith("inertial-dr: error:") and "Traceback" not in err and "a_file" in err
+
+
+def _intervals_on(rows):
+    """An intervals result for ``rows``' held-out non-Z rows whose i-th interval holds the report's value
+    well inside, ends exactly on it, or starts one ulp past it, in turn."""
+    from inertial_dr.studies.cirsse130 import uncertainty as U
+    from inertial_dr.studies.cirsse130.heldout import KEY, is_training
+
+    report = {tuple(r[k] for k in KEY): r["value"] for r in reference_rows()}
+    out = []
+    for r in rows:
+        key = tuple(r[k] for k in KEY)
+        if not r["table"].startswith("5.") or r["axis"] == "Z" or is_training(r) or key not in report:
+            continue
+        p, i = report[key], len(out)
+        low, high = [(p - abs(p), p + abs(p)), (p - abs(p), p), (math.nextafter(p, math.inf), p + 2 * abs(p))][i % 3]
+        out.append({**dict(zip(KEY, key)), "ours": r["value"], "report": p,
+                    **{f"{c}: {t}": {"low": low, "high": high} for c in (U.LINEARISED, U.WITH_RANGES) for t in U.TERMS}})
+    return {"rows": out, "seeds": list(U.SEEDS), "training_residuals": 21, "residual_variance": 0.1, "dof": 13,
+            "wall_time_s": 1.0, "parameters": {}, "standard_errors": {U.LINEARISED: {}, U.WITH_RANGES: {}}, "gradient": {}}
+
+
+def test_report_shows_each_held_out_rows_interval_and_counts_the_rows_inside(reproduction):
+    from dataclasses import replace
+
+    from inertial_dr.studies.cirsse130 import testbed as T
+
+    result = _intervals_on(reproduction.rows)
+    rows = result["rows"]
+    assert len(rows) >= 9  # the 20° and 30° steps and the 4 s sine
+    text = render_markdown(replace(reproduction, plant="testbed", config=T.testbed_config(), intervals=result))
+    lines = text.splitlines()
+    full = "ranges as prior: parameters + seeds + scatter"
+    for r in rows:
+        iv = r[full]
+        inside = iv["low"] <= r["report"] <= iv["high"]
+        line, = [s for s in lines if s.startswith(f"| {r['case']} | {r['axis']} | {r['quantity']} | {r['condition']} |")]
+        assert line.endswith(f"| [{iv['low']:.3g}, {iv['high']:.3g}] | {'yes' if inside else '**no**'} |")
+    inside = sum(r[full]["low"] <= r["report"] <= r[full]["high"] for r in rows)
+    assert inside == len(rows) - len(rows) // 3  # the one-ulp-short rows are out, the ones ending on it in
+    n = len(rows)
+    assert f"**{inside} of {n} ({100 * inside / n:.0f} %) non-Z held-out rows have the report's value inside" in text
+    steps = [r for r in rows if r["case"].startswith("step")]
+    k = sum(r[full]["low"] <= r["report"] <= r[full]["high"] for r in steps)
+    assert f"| steps | {k} of {len(steps)} ({100 * k / len(steps):.0f} %) | {k} of {len(steps)}" in text
+    assert 'covariance and terms "ranges as prior: parameters + seeds + scatter"' in text
+    training = next(s for s in lines if s.startswith("| step_10deg | X | max_overshoot | with_rejection |"))
+    assert training.endswith("| — | — |")  # a training row has no interval

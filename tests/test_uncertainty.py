@@ -104,3 +104,41 @@ def test_the_command_refuses_a_training_case_in_one_line(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "not held-out cases: ['step_10deg']" in err
     assert not (tmp_path / "intervals.json").exists()
+
+
+def test_reused_centre_rows_give_the_same_intervals_without_running_the_centre_or_its_seed(monkeypatch):
+    from inertial_dr.studies.cirsse130 import calibrate as C
+
+    config = T.testbed_config()
+    kw = dict(names=("latency_s",), cases=("random_normal_0.25deg",), seeds=(130, 131), duration_s=1.0)
+    plain = U.intervals(config, **kw)
+    center = C.case_rows(config, tuple(C.TRAINING_CASES) + kw["cases"], duration_s=1.0)
+    points, runs = [], []
+    population_rows, run_cases = C.population_rows, T.run_cases
+    monkeypatch.setattr(C, "population_rows", lambda configs, *a, **k: points.extend(configs) or population_rows(configs, *a, **k))
+    monkeypatch.setattr(T, "run_cases", lambda r, **k: runs.extend(r) or run_cases(r, **k))
+    reused = U.intervals(config, center_rows=center, **kw)
+    assert len(points) == 2 and config not in points  # the two stepped points only
+    assert {case.disturbance.seed for case, *_ in runs} == {131}  # seed 130 is the centre rows'
+    np.testing.assert_array_equal(reused["values"], plain["values"])
+    np.testing.assert_array_equal(reused["jacobian"], plain["jacobian"])
+    assert [r["variance"] for r in reused["rows"]] == [r["variance"] for r in plain["rows"]]
+    with pytest.raises(ConfigurationError, match="the centre rows lack"):
+        U.intervals(config, center_rows=[r for r in center if r["case"] != "random_normal_0.25deg"], **kw)
+
+
+def test_a_known_value_skips_the_centre_of_the_central_jacobian():
+    A = np.array([[1.0, 2.0], [3.0, -1.0]])
+    seen = []
+    value, J = U.central_jacobian(lambda pts: seen.extend(pts) or [A @ p for p in pts], np.ones(2), np.full(2, 0.1),
+                                  value=np.array([7.0, 7.0]))
+    assert len(seen) == 4 and value.tolist() == [7.0, 7.0]
+    np.testing.assert_allclose(J, A, rtol=1e-12)
+
+
+def test_groups_split_the_held_out_rows_by_case_kind_and_a_mse():
+    assert U.group_of({"case": "step_20deg", "quantity": "max_overshoot"}) == "steps"
+    assert U.group_of({"case": "sine_10deg_8s", "quantity": "mse"}) == "sines"
+    assert U.group_of({"case": "sine_10deg_4s", "quantity": "a_mse"}) == "sine A_MSE"
+    assert U.group_of({"case": "random_uniform_0.5deg", "quantity": "mse"}) == "random magnitudes"
+    assert U.group_of({"case": "random_normal_0.25deg", "quantity": "a_mse"}) == "random A_MSE"

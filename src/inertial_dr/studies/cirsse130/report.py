@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import csv
 import io
+import json
 import math
 import time
 from dataclasses import dataclass, field
@@ -98,6 +99,7 @@ class Reproduction:
     ablation: dict[str, list[dict]] = field(default_factory=dict)  # effect switched off -> rows
     large_signal: dict[str, list[dict]] = field(default_factory=dict)  # configuration -> held-out step rows
     random_readings: dict = field(default_factory=dict)  # (kind, period) -> random-case rows
+    intervals: dict = field(default_factory=dict)  # the held-out rows' 90 % intervals (uncertainty.intervals)
     config: object = None  # the TestbedConfig of a testbed run
     integrator: str = DEFAULT_INTEGRATOR
     integration_errors: list = field(default_factory=list)  # each Chapter 5 run's own estimate, rad
@@ -184,8 +186,9 @@ def reproduce(out_dir: str | Path, robot: Robot | None = None, cases: list[str] 
         effects = tuple(e for e in config.effects if e not in T.LARGE_SIGNAL_EFFECTS) if ablation else ()
     large_steps = [n for n in LS.HELD_OUT_STEPS if n in names] if effects else []
     readings = set(RR.RANDOM_CASES) <= set(names) and bool(effects)
+    intervals = set(all_cases) <= set(names) and bool(effects)  # every training and held-out case
     n_runs = len(runs) * (1 + (plant == "testbed") + len(effects)) + len(large_steps) * (len(LS.BREAKAWAY_RATIOS) + 1) \
-        + readings * (len(RR.readings()) - 1) * 4
+        + readings * (len(RR.readings()) - 1) * 4 + intervals * _interval_runs(len(runs))
     bar = _bar(n_runs + n_probe + (3 if singularities else 0), progress)
     fields = ({} if integrator is None else {"integrator": integrator}) | ({} if schedule is None else {"schedule": schedule})
     results = _run_cases(_runner(plant, robot, config, fields), runs, bar)
@@ -207,6 +210,13 @@ def reproduce(out_dir: str | Path, robot: Robot | None = None, cases: list[str] 
             bar.set_description("random readings")
             rep.random_readings = RR.reading_rows(config, robot, rep.rows, **fields)
             bar.update((len(RR.readings()) - 1) * 4)
+        if intervals:
+            from inertial_dr.studies.cirsse130 import uncertainty as U
+
+            bar.set_description("held-out intervals")  # the centre point and seed are this run's own
+            rep.intervals = U.intervals(config, center_rows=rep.rows, **fields)
+            atomic_write_text(out / "intervals.json", json.dumps(rep.intervals, indent=2) + "\n")
+            bar.update(_interval_runs(len(runs)))
     _case_figures(all_cases, results, names, fig_dir, rep)
 
     if probe_limit:
@@ -236,6 +246,16 @@ def reproduce(out_dir: str | Path, robot: Robot | None = None, cases: list[str] 
     write_metrics(out / "metrics.csv", rep.rows, rep.provenance)
     atomic_write_text(out / "REPORT.md", render_markdown(rep))
     return rep
+
+
+def _interval_runs(n_runs: int) -> int:
+    """The runs ``uncertainty.intervals`` adds to a reproduction's ``n_runs``: two per parameter, and the
+    other seeds of the random cases."""
+    from inertial_dr.studies.cirsse130 import uncertainty as U
+    from inertial_dr.studies.cirsse130.calibrate import calibrated_names
+
+    random_runs = sum(len(X.get_case(n).conditions) for n in U.HELDOUT_CASES if X.get_case(n).kind == "random")
+    return 2 * len(calibrated_names()) * n_runs + (len(U.SEEDS) - 1) * random_runs
 
 
 def _bar(total: int, enabled: bool):
@@ -310,6 +330,13 @@ def _mean_attenuation(rows, case: str) -> float:
     return float(np.mean(vals)) if vals else math.nan
 
 
+def _interval_cells(rep: Reproduction) -> dict:
+    """Row key → its interval's two table cells (empty without intervals)."""
+    from inertial_dr.studies.cirsse130.uncertainty import interval_cells
+
+    return {_key(r): interval_cells(r) for r in rep.intervals.get("rows", ())}
+
+
 def render_markdown(rep: Reproduction) -> str:
     ref = reference_rows()
     ref_by_key = {_key(r): r for r in ref}
@@ -346,10 +373,17 @@ def render_markdown(rep: Reproduction) -> str:
         lines += ["*testbed* is this run's plant (metrics.csv); *ideal* the rigid-body plant with exact sensing "
                   "(`inertial-dr reproduce --plant ideal`). Rows of Tables 5.1, 5.4 and the 16 s column of 5.7 are "
                   "the calibration's training set.", ""]
+    intervals = _interval_cells(rep)
+    if intervals:
+        from inertial_dr.studies.cirsse130.uncertainty import HEADLINE
+
+        lines += [f"*90 % interval*: the testbed's, covariance and terms \"{HEADLINE}\" (section \"Prediction intervals of the held-out "
+                  "rows\"); *inside*: whether the report's value lies in it. Training and Z rows have none.", ""]
     tables = sorted({r["table"] for r in rep.rows}, key=lambda s: [int(x) for x in s.split(".")])
     for table in tables:
         head = "| case | axis | quantity | condition | report | testbed | ideal | unit |" if testbed and \
             table != "2.2" else "| case | axis | quantity | condition | report | ours | unit |"
+        head += " 90 % interval | inside |" if intervals and table != "2.2" else ""
         lines += [f"### Table {table}", "", head, "|---" * (head.count("|") - 1) + "|"]
         for r in (r for r in rep.rows if r["table"] == table):
             paper = ref_by_key.get(_key(r))
@@ -357,12 +391,17 @@ def render_markdown(rep: Reproduction) -> str:
             if testbed and table != "2.2":
                 ideal = ideal_by_key.get(_key(r))
                 cells += f" | {_fmt(ideal['value']) if ideal else '—'}"
-            lines.append(f"| {r['case']} | {r['axis']} | {r['quantity']} | {r['condition']} | {cells} | {r['unit']} |")
+            tail = f" {intervals.get(_key(r), '— | —')} |" if intervals and table != "2.2" else ""
+            lines.append(f"| {r['case']} | {r['axis']} | {r['quantity']} | {r['condition']} | {cells} | {r['unit']} |{tail}")
         lines.append("")
         if table == "2.2":
             lines += table_2_2_ratios(ref_by_key, ours_by_key)
     if testbed:
         lines += _testbed_sections(rep, ref)
+    if rep.intervals:
+        from inertial_dr.studies.cirsse130.uncertainty import report_section
+
+        lines += report_section(rep.intervals)
     lines += ["## Figures", ""]
     for name, path in rep.figures.items():
         lines += [f"![Figure {name}]({rel(path)})", ""]

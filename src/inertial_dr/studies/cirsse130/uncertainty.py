@@ -27,6 +27,7 @@ import argparse
 import json
 import math
 import sys
+import time
 from dataclasses import replace
 from pathlib import Path
 
@@ -52,9 +53,13 @@ COVERAGE = 0.90
 LINEARISED, WITH_RANGES = "linearised", "ranges as prior"
 #: The variance terms an interval adds up, in turn.
 TERMS = ("parameters", "parameters + seeds", "parameters + seeds + scatter")
+#: The interval REPORT.md shows and counts first: the ranges as prior, every term.
+HEADLINE = f"{WITH_RANGES}: {TERMS[2]}"
+#: The groups the held-out rows are counted in.
+GROUPS = ("steps", "sines", "sine A_MSE", "random magnitudes", "random A_MSE")
 
 
-def central_jacobian(f, x, steps) -> tuple[np.ndarray, np.ndarray]:
+def central_jacobian(f, x, steps, value=None) -> tuple[np.ndarray, np.ndarray]:
     """Central-difference Jacobian of a batched vector function.
 
     Parameters
@@ -65,6 +70,8 @@ def central_jacobian(f, x, steps) -> tuple[np.ndarray, np.ndarray]:
         Where to differentiate.
     steps : array_like, shape (p,)
         Positive step of each coordinate.
+    value : array_like, shape (m,), optional
+        f at ``x`` if already known: then ``f`` is called on the stepped points only.
 
     Returns
     -------
@@ -83,14 +90,18 @@ def central_jacobian(f, x, steps) -> tuple[np.ndarray, np.ndarray]:
         raise ConfigurationError(f"steps of shape {steps.shape} for a point of shape {x.shape}")
     if not np.all(np.isfinite(steps) & (steps > 0)):
         raise ConfigurationError(f"central-difference steps must be positive and finite, got {steps.tolist()}")
-    points = [x]
+    points = []
     for i, h in enumerate(steps):
         e = np.zeros_like(x)
         e[i] = h
         points += [x + e, x - e]
-    values = np.asarray(f(points), dtype=float)
-    plus, minus = values[1::2], values[2::2]
-    return values[0], ((plus - minus) / (2.0 * steps[:, None])).T
+    if value is None:
+        values = np.asarray(f([x] + points), dtype=float)
+        value, values = values[0], values[1:]
+    else:
+        value, values = np.asarray(value, dtype=float), np.asarray(f(points), dtype=float)
+    plus, minus = values[0::2], values[1::2]
+    return value, ((plus - minus) / (2.0 * steps[:, None])).T
 
 
 def gauss_newton_covariance(jacobian, residuals, prior_variance=None) -> tuple[np.ndarray, float]:
@@ -190,6 +201,61 @@ def _on_scale(row: dict, value: float) -> float:
     return math.log(value) if value > 0 and math.isfinite(value) else math.nan
 
 
+def group_of(row: dict) -> str:
+    """The group of ``GROUPS`` a Chapter 5 row belongs to: its case's kind, A_MSE rows apart.
+
+    Parameters
+    ----------
+    row : dict
+        With ``case`` and ``quantity``.
+
+    Returns
+    -------
+    str
+    """
+    kind = X.get_case(row["case"]).kind
+    if kind == "step":
+        return GROUPS[0]
+    a_mse = row["quantity"] == "a_mse"
+    return {"sine": GROUPS[2] if a_mse else GROUPS[1], "random": GROUPS[4] if a_mse else GROUPS[3]}[kind]
+
+
+def contains(interval: dict, value: float) -> bool:
+    """Whether ``value`` lies in the closed interval ``[low, high]`` (never for a NaN bound).
+
+    Parameters
+    ----------
+    interval : dict
+        With ``low`` and ``high``.
+    value : float
+
+    Returns
+    -------
+    bool
+    """
+    return bool(interval["low"] <= value <= interval["high"])
+
+
+def count_inside(rows, key: str = HEADLINE, group: str | None = None) -> tuple[int, int]:
+    """How many of ``rows`` hold the report's value inside their interval ``key``.
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        [`intervals`][inertial_dr.studies.cirsse130.uncertainty.intervals]' rows.
+    key : str
+        ``"COVARIANCE: TERMS"``.
+    group : str, optional
+        Only this group's rows (``GROUPS``).
+
+    Returns
+    -------
+    (inside, rows) : tuple of int
+    """
+    chosen = [r for r in rows if group is None or group_of(r) == group]
+    return sum(contains(r[key], r["report"]) for r in chosen), len(chosen)
+
+
 def steps_of(names, center: dict) -> np.ndarray:
     """Each parameter's step: ``STEP_FRACTION`` of its range, shrunk to stay inside it.
 
@@ -231,7 +297,8 @@ def _seed_case(name: str, seed: int) -> X.Case:
     return replace(case, disturbance=replace(case.disturbance, seed=seed))
 
 
-def seed_spread(config: T.TestbedConfig, seeds=SEEDS, cases=HELDOUT_CASES, **overrides) -> dict[tuple, float]:
+def seed_spread(config: T.TestbedConfig, seeds=SEEDS, cases=HELDOUT_CASES, known=None,
+                **overrides) -> dict[tuple, float]:
     """Each random-case row's variance over ``seeds`` of its disturbance, on its scale.
 
     Parameters
@@ -241,6 +308,9 @@ def seed_spread(config: T.TestbedConfig, seeds=SEEDS, cases=HELDOUT_CASES, **ove
         At least two.
     cases : sequence of str
         Its random ones are run.
+    known : dict, optional
+        Seed → metrics rows of the random cases already run at ``config`` with that seed and these
+        overrides: those seeds are not run again.
     **overrides
         Scenario fields of every run.
 
@@ -252,21 +322,25 @@ def seed_spread(config: T.TestbedConfig, seeds=SEEDS, cases=HELDOUT_CASES, **ove
     seeds = tuple(seeds)
     if len(seeds) < 2 or len(set(seeds)) != len(seeds):
         raise ConfigurationError(f"a seed spread needs two or more distinct seeds, got {list(seeds)}")
+    known = known or {}
     names = [n for n in cases if X.get_case(n).kind == "random"]
     robot = T.testbed_robot(config)
-    runs = [(_seed_case(n, s), c) for s in seeds for n in names for c in X.get_case(n).conditions]
-    results = iter(T.run_cases([(case, c, config, robot) for case, c in runs], **overrides))
+    runs = [(_seed_case(n, s), c) for s in seeds if s not in known for n in names for c in X.get_case(n).conditions]
+    results = iter(T.run_cases([(case, c, config, robot) for case, c in runs], **overrides) if runs else [])
     samples: dict[tuple, list[float]] = {}
     for s in seeds:
-        for n in names:
-            case = _seed_case(n, s)
-            for row in X.case_metrics(case, {c: next(results) for c in case.conditions}):
-                samples.setdefault(tuple(row[k] for k in KEY), []).append(_on_scale(row, row["value"]))
+        if s in known:
+            rows = [r for r in known[s] if r["case"] in names]
+        else:
+            rows = [row for n in names for case in [_seed_case(n, s)]
+                    for row in X.case_metrics(case, {c: next(results) for c in case.conditions})]
+        for row in rows:
+            samples.setdefault(tuple(row[k] for k in KEY), []).append(_on_scale(row, row["value"]))
     return {k: float(np.var(v, ddof=1)) for k, v in samples.items()}
 
 
 def intervals(config: T.TestbedConfig | None = None, names=None, seeds=SEEDS, cases=HELDOUT_CASES,
-              **overrides) -> dict:
+              center_rows=None, **overrides) -> dict:
     """The parameters' covariance at ``config`` and every held-out row's 90 % interval.
 
     Parameters
@@ -279,6 +353,10 @@ def intervals(config: T.TestbedConfig | None = None, names=None, seeds=SEEDS, ca
         Seeds of the random disturbance for its spread (None: no seed term).
     cases : sequence of str
         Held-out cases to give intervals for (a subset runs faster).
+    center_rows : list of dict, optional
+        Metrics rows already run at ``config`` with these overrides and the disturbance's own seed
+        (``cases.RANDOM_SEED``), e.g. a reproduction's: the centre point is not run again, nor that
+        seed of the spread. They must hold every training and held-out row.
     **overrides
         Scenario fields of every run.
 
@@ -286,11 +364,17 @@ def intervals(config: T.TestbedConfig | None = None, names=None, seeds=SEEDS, ca
     -------
     dict
         ``parameters``, ``steps``, ``covariance``, ``standard_errors``, ``residual_variance``,
-        ``gradient`` (of the loss, per parameter), ``rows`` (each with its terms and interval) and
-        ``counts`` (rows inside their interval, per set of terms).
+        ``gradient`` (of the loss, per parameter), ``rows`` (each with its terms and interval),
+        ``counts`` (rows inside their interval, per set of terms) and ``wall_time_s``.
+
+    Raises
+    ------
+    ConfigurationError
+        A case that is not held out, or ``center_rows`` without some row the intervals need.
     """
     from inertial_dr.studies.cirsse130.report import reference_rows
 
+    started = time.perf_counter()
     config = T.testbed_config() if config is None else config
     names = C.calibrated_names() if names is None else tuple(names)
     bad = [n for n in cases if n not in HELDOUT_CASES]
@@ -305,18 +389,27 @@ def intervals(config: T.TestbedConfig | None = None, names=None, seeds=SEEDS, ca
     all_cases = tuple(C.TRAINING_CASES) + tuple(cases)
     train_keys: list[str] = []
 
+    def vector(rows):
+        res = C.residuals(rows, reference)
+        train_keys[:] = sorted(res)
+        ours = {tuple(r[k] for k in KEY): r for r in rows}
+        held_values = [_on_scale(r, ours[tuple(r[k] for k in KEY)]["value"]) for r in held]
+        return [res[k] for k in train_keys] + held_values
+
     def f(points):
         configs = [config.with_values(**dict(zip(names, map(float, x)))) for x in points]
-        out = []
-        for rows in _rows_of(configs, all_cases, **overrides):
-            res = C.residuals(rows, reference)
-            train_keys[:] = sorted(res)
-            ours = {tuple(r[k] for k in KEY): r for r in rows}
-            held_values = [_on_scale(r, ours[tuple(r[k] for k in KEY)]["value"]) for r in held]
-            out.append([res[k] for k in train_keys] + held_values)
-        return out
+        return [vector(rows) for rows in _rows_of(configs, all_cases, **overrides)]
 
-    value, jac = central_jacobian(f, x0, steps)
+    known, at_center = {}, None
+    if center_rows is not None:
+        have = {tuple(r[k] for k in KEY) for r in center_rows}
+        missing = [k for r in reference if r["case"] in all_cases and r["table"].startswith("5.") and r["axis"] != "Z"
+                   for k in [tuple(r[c] for c in KEY)] if k not in have]
+        if missing:
+            raise ConfigurationError(f"the centre rows lack {len(missing)} rows the intervals need, e.g. {missing[0]}")
+        at_center = vector(center_rows)
+        known = {X.RANDOM_SEED: center_rows}
+    value, jac = central_jacobian(f, x0, steps, at_center)
     m = len(train_keys)
     r0, Jr = value[:m], jac[:m]
     prior = np.array([(T.PARAMETERS[n].high - T.PARAMETERS[n].low) ** 2 / 12.0 for n in names])
@@ -324,8 +417,7 @@ def intervals(config: T.TestbedConfig | None = None, names=None, seeds=SEEDS, ca
     covariances[LINEARISED], s2 = gauss_newton_covariance(Jr, r0)
     covariances[WITH_RANGES], _ = gauss_newton_covariance(Jr, r0, prior)
     dof = m - len(names)
-    spread = seed_spread(config, seeds, cases, **overrides) if seeds is not None else {}
-    counts = {f"{c}: {t}": 0 for c in covariances for t in TERMS}
+    spread = seed_spread(config, seeds, cases, known, **overrides) if seeds is not None else {}
     rows = []
     for i, r in enumerate(held):
         u, g = value[m + i], jac[m + i]
@@ -341,10 +433,10 @@ def intervals(config: T.TestbedConfig | None = None, names=None, seeds=SEEDS, ca
                 total = row["variance"][c] + (t != TERMS[0]) * row["variance"]["seeds"] + (t == TERMS[2]) * scatter
                 lo, hi = (prediction_interval(ours, scale_of(r), total, dof=dof) if math.isfinite(total)
                           else (math.nan, math.nan))  # no interval: a non-finite value at some point
-                inside = bool(lo <= report <= hi)
-                row[f"{c}: {t}"] = {"low": lo, "high": hi, "inside": inside}
-                counts[f"{c}: {t}"] += inside
+                row[f"{c}: {t}"] = {"low": lo, "high": hi}
+                row[f"{c}: {t}"]["inside"] = contains(row[f"{c}: {t}"], report)
         rows.append(row)
+    counts = {f"{c}: {t}": count_inside(rows, f"{c}: {t}")[0] for c in covariances for t in TERMS}
     return {
         "parameters": center, "steps": dict(zip(names, steps.tolist())),
         "covariance": {c: v.tolist() for c, v in covariances.items()},
@@ -355,11 +447,74 @@ def intervals(config: T.TestbedConfig | None = None, names=None, seeds=SEEDS, ca
         "seeds": list(seeds) if seeds is not None else None, "cases": list(cases),
         "rows": rows, "counts": {**counts, "rows": len(rows)},
         "jacobian": jac.tolist(), "values": value.tolist(),
+        "center_reused": center_rows is not None, "wall_time_s": time.perf_counter() - started,
     }
 
 
-def markdown(result: dict) -> list[str]:
-    """The parameters' standard errors and each held-out row's interval, as markdown.
+def interval_cells(row: dict, key: str = HEADLINE) -> str:
+    """A row's interval ``key`` and whether the report's value lies in it, as two markdown cells.
+
+    Parameters
+    ----------
+    row : dict
+        One of [`intervals`][inertial_dr.studies.cirsse130.uncertainty.intervals]' rows.
+    key : str
+        ``"COVARIANCE: TERMS"``.
+
+    Returns
+    -------
+    str
+        ``[low, high] | yes`` (or ``**no**``; ``none`` for an interval with a non-finite bound).
+    """
+    iv = row[key]
+    span = f"[{iv['low']:.3g}, {iv['high']:.3g}]" if math.isfinite(iv["low"]) and math.isfinite(iv["high"]) else "none"
+    return f"{span} | {'yes' if contains(iv, row['report']) else '**no**'}"
+
+
+def _share(inside: int, rows: int) -> str:
+    return f"{inside} of {rows} ({100 * inside / rows:.0f} %)" if rows else "0 of 0"
+
+
+def headline(result: dict) -> str:
+    """One sentence: the held-out rows whose report value lies inside their ``HEADLINE`` interval.
+
+    Parameters
+    ----------
+    result : dict
+        [`intervals`][inertial_dr.studies.cirsse130.uncertainty.intervals]' result.
+
+    Returns
+    -------
+    str
+    """
+    return (f"{_share(*count_inside(result['rows']))} non-Z held-out rows have the report's value inside their "
+            f"90 % interval ({WITH_RANGES}, {TERMS[2]}).")
+
+
+def counts_markdown(result: dict) -> list[str]:
+    """Rows inside their interval per set of terms and covariance, then per group, as markdown.
+
+    Parameters
+    ----------
+    result : dict
+        [`intervals`][inertial_dr.studies.cirsse130.uncertainty.intervals]' result.
+
+    Returns
+    -------
+    list of str
+    """
+    rows, covs = result["rows"], (LINEARISED, WITH_RANGES)
+    lines = [f"| terms in the interval | {' | '.join(covs)} |", "|---|---|---|"]
+    lines += [f"| {t} | " + " | ".join(_share(*count_inside(rows, f"{c}: {t}")) for c in covs) + " |" for t in TERMS]
+    lines += ["", f"| group | {' | '.join(f'{c}, {TERMS[2]}' for c in covs)} |", "|---|---|---|"]
+    for group in GROUPS + (None,):
+        lines.append(f"| {group or 'all held-out'} | "
+                     + " | ".join(_share(*count_inside(rows, f"{c}: {TERMS[2]}", group)) for c in covs) + " |")
+    return lines
+
+
+def parameters_markdown(result: dict) -> list[str]:
+    """The parameters' values, standard errors under both covariances, the loss's gradient and ranges.
 
     Parameters
     ----------
@@ -377,20 +532,55 @@ def markdown(result: dict) -> list[str]:
         p = T.PARAMETERS[n]
         lines.append(f"| {n} | {v:.4g} | {se[LINEARISED][n]:.3g} | {se[WITH_RANGES][n]:.3g} | "
                      f"{result['gradient'][n]:.3g} | [{p.low:g}, {p.high:g}] |")
+    return lines
+
+
+def markdown(result: dict) -> list[str]:
+    """The parameters' standard errors, each held-out row's intervals and the counts, as markdown.
+
+    Parameters
+    ----------
+    result : dict
+        [`intervals`][inertial_dr.studies.cirsse130.uncertainty.intervals]' result.
+
+    Returns
+    -------
+    list of str
+    """
+    lines = parameters_markdown(result)
     full = [f"{c}: {TERMS[2]}" for c in (LINEARISED, WITH_RANGES)]
-    lines += ["", f"| table | case | axis | quantity | condition | report | ours | 90 % interval, {LINEARISED} | "
-              f"90 % interval, {WITH_RANGES} |", "|---|---|---|---|---|---|---|---|---|"]
-
-    def cell(iv):
-        return f"[{iv['low']:.3g}, {iv['high']:.3g}] {'in' if iv['inside'] else '**out**'}"
-
+    lines += ["", f"| table | case | axis | quantity | condition | report | ours | 90 % interval, {LINEARISED} | inside | "
+              f"90 % interval, {WITH_RANGES} | inside |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in result["rows"]:
         lines.append(f"| {r['table']} | {r['case']} | {r['axis']} | {r['quantity']} | {r['condition']} | "
-                     f"{r['report']:.3g} | {r['ours']:.3g} | {cell(r[full[0]])} | {cell(r[full[1]])} |")
-    c = result["counts"]
-    lines += ["", f"Inside their 90 % interval, of {c['rows']} held-out rows ({', '.join(result['cases'])}):"]
-    lines += [f"- {cov}: " + "; ".join(f"{t} {c[f'{cov}: {t}']}" for t in TERMS) for cov in (LINEARISED, WITH_RANGES)]
-    return lines
+                     f"{r['report']:.3g} | {r['ours']:.3g} | {interval_cells(r, full[0])} | {interval_cells(r, full[1])} |")
+    lines += ["", f"Inside their 90 % interval, of {len(result['rows'])} held-out rows ({', '.join(result['cases'])}):", ""]
+    return lines + counts_markdown(result) + ["", headline(result)]
+
+
+def report_section(result: dict) -> list[str]:
+    """REPORT.md's section on the intervals: the headline count, how they were made, the
+    parameters' standard errors and the counts (each row's interval stands in the tables).
+
+    Parameters
+    ----------
+    result : dict
+        [`intervals`][inertial_dr.studies.cirsse130.uncertainty.intervals]' result.
+
+    Returns
+    -------
+    list of str
+    """
+    seeds = result["seeds"]
+    spread = f", the random rows' spread over the disturbance's seeds {', '.join(map(str, seeds))}" if seeds else ""
+    return ["## Prediction intervals of the held-out rows", "", f"**{headline(result)}**", "",
+            f"Module `uncertainty` (docs/reproduction.md): the calibrated parameters' covariance, linearised on the "
+            f"{result['training_residuals']} training residuals (s² = {result['residual_variance']:.3g}, "
+            f"{result['dof']} degrees of freedom), once as the fit's own ({LINEARISED}) and once with each range as a "
+            f"prior ({WITH_RANGES}); each held-out row's 90 % interval adds, in turn, the parameters{spread} and the "
+            f"scatter s². Computed in this run from this configuration ({result['wall_time_s']:.0f} s; every row's "
+            "terms in `intervals.json`); each row's interval stands beside it in the tables above.", ""] \
+        + parameters_markdown(result) + [""] + counts_markdown(result) + [""]
 
 
 def main(argv=None) -> int:
@@ -424,7 +614,7 @@ def main(argv=None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out / "intervals.json", json.dumps(result, indent=2) + "\n")
     atomic_write_text(out / "intervals.md", "\n".join(markdown(result)) + "\n")
-    print("\n".join(markdown(result)[-3:]))
+    print(headline(result))
     return 0
 
 

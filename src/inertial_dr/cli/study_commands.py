@@ -46,7 +46,9 @@ def add_commands(sub) -> None:
     p.add_argument("--plant", default="testbed", choices=["testbed", "ideal"],
                    help="the plant model: testbed (the calibrated testbed configuration; the default) or ideal "
                         "(rigid bodies, exact sensor)")
-    p.add_argument("--no-ablation", action="store_true", help="testbed: skip the runs with each effect switched off")
+    p.add_argument("--no-ablation", action="store_true",
+                   help="testbed: skip the runs with each effect switched off, the large-signal and random-reading "
+                        "runs and the held-out rows' 90 %% intervals (a quick run)")
     p.add_argument("--no-limit", action="store_true", help="skip the step probes of the stability limit")
     p.add_argument("--no-stability", action="store_true", help="leave the stability analysis out of REPORT.md")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -187,8 +189,9 @@ def _cmd_reproduce(args) -> int:
     testbed = args.plant == "testbed"
     if not args.quiet:  # the first screen: what runs, where it writes, about how long
         n_cases = f"{len(args.case)} of the 8" if args.case else "the 8"
-        runs = ("on the testbed and the ideal plant" + ("" if args.no_ablation else ", and once per testbed effect "
-                "switched off") + " (about 3 min)") if testbed else "(about 20 s)"
+        runs = ("on the testbed and the ideal plant" + ("" if args.no_ablation else ", once per testbed effect "
+                "switched off, and around the calibration for the held-out rows' intervals") + " (about 3 min)") \
+            if testbed else "(about 20 s)"
         print(f"inertial-dr reproduce: CIRSSE #130 on the bundled cart + PUMA 560, plant {args.plant}\n"
               f"  {n_cases} Chapter 5 cases with and without rejection {runs}"
               + ("" if args.no_limit else ", the step-limit probes (about 20 s)")

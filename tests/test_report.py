@@ -94,7 +94,7 @@ def _intervals_on(rows):
         out.append({**dict(zip(KEY, key)), "ours": r["value"], "report": p,
                     **{f"{c}: {t}": {"low": low, "high": high} for c in (U.LINEARISED, U.WITH_RANGES) for t in U.TERMS}})
     return {"rows": out, "seeds": list(U.SEEDS), "training_residuals": 21, "residual_variance": 0.1, "dof": 13,
-            "wall_time_s": 1.0, "parameters": {}, "standard_errors": {U.LINEARISED: {}, U.WITH_RANGES: {}}, "gradient": {}}
+            "wall_time_s": 1.0, "cpu_time_s": 1.0, "parameters": {}, "standard_errors": {U.LINEARISED: {}, U.WITH_RANGES: {}}, "gradient": {}}
 
 
 def test_report_shows_each_held_out_rows_interval_and_counts_the_rows_inside(reproduction):

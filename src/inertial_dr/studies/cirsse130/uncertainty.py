@@ -365,7 +365,7 @@ def intervals(config: T.TestbedConfig | None = None, names=None, seeds=SEEDS, ca
     dict
         ``parameters``, ``steps``, ``covariance``, ``standard_errors``, ``residual_variance``,
         ``gradient`` (of the loss, per parameter), ``rows`` (each with its terms and interval),
-        ``counts`` (rows inside their interval, per set of terms) and ``wall_time_s``.
+        ``counts`` (rows inside their interval, per set of terms), ``wall_time_s`` and ``cpu_time_s``.
 
     Raises
     ------
@@ -374,7 +374,7 @@ def intervals(config: T.TestbedConfig | None = None, names=None, seeds=SEEDS, ca
     """
     from inertial_dr.studies.cirsse130.report import reference_rows
 
-    started = time.perf_counter()
+    started, cpu = time.perf_counter(), time.process_time()
     config = T.testbed_config() if config is None else config
     names = C.calibrated_names() if names is None else tuple(names)
     bad = [n for n in cases if n not in HELDOUT_CASES]
@@ -448,6 +448,7 @@ def intervals(config: T.TestbedConfig | None = None, names=None, seeds=SEEDS, ca
         "rows": rows, "counts": {**counts, "rows": len(rows)},
         "jacobian": jac.tolist(), "values": value.tolist(),
         "center_reused": center_rows is not None, "wall_time_s": time.perf_counter() - started,
+        "cpu_time_s": time.process_time() - cpu,
     }
 
 
@@ -578,7 +579,8 @@ def report_section(result: dict) -> list[str]:
             f"{result['training_residuals']} training residuals (s² = {result['residual_variance']:.3g}, "
             f"{result['dof']} degrees of freedom), once as the fit's own ({LINEARISED}) and once with each range as a "
             f"prior ({WITH_RANGES}); each held-out row's 90 % interval adds, in turn, the parameters{spread} and the "
-            f"scatter s². Computed in this run from this configuration ({result['wall_time_s']:.0f} s; every row's "
+            f"scatter s². Computed in this run from this configuration ({result['wall_time_s']:.0f} s, "
+            f"{result['cpu_time_s']:.0f} s of CPU; every row's "
             "terms in `intervals.json`); each row's interval stands beside it in the tables above.", ""] \
         + parameters_markdown(result) + [""] + counts_markdown(result) + [""]
 

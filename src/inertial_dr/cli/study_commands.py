@@ -189,9 +189,9 @@ def _cmd_reproduce(args) -> int:
     testbed = args.plant == "testbed"
     if not args.quiet:  # the first screen: what runs, where it writes, about how long
         n_cases = f"{len(args.case)} of the 8" if args.case else "the 8"
-        runs = ("on the testbed and the ideal plant" + ("" if args.no_ablation else ", once per testbed effect "
-                "switched off, and around the calibration for the held-out rows' intervals") + " (about 3 min)") \
-            if testbed else "(about 20 s)"
+        runs = ("on the testbed and the ideal plant" + (" (about 3 min)" if args.no_ablation else
+                ", once per testbed effect switched off (about 3 min)" + ("" if args.case else ", and around the "
+                "calibration for the held-out rows' intervals (2-3 min)"))) if testbed else "(about 20 s)"
         print(f"inertial-dr reproduce: CIRSSE #130 on the bundled cart + PUMA 560, plant {args.plant}\n"
               f"  {n_cases} Chapter 5 cases with and without rejection {runs}"
               + ("" if args.no_limit else ", the step-limit probes (about 20 s)")

@@ -309,11 +309,13 @@ class Run:
             The block's base ticks, [start, stop).
         """
         sched = self.scenario.schedule
-        if self.per_event:  # the block's step ends (the sensor's and servos' ticks), their midpoints and quarters
-            ends = np.array([start + e.tick for e in sched.events(False) if start + e.tick < stop] + [stop])
-            ends = np.r_[self.target, ends]
+        if self.per_event:  # the block's step ends (the tasks' ticks and the periodic tasks' instants), their
+            # midpoints and quarters
+            ticks = np.array([start + e.tick for e in sched.events(False) if start + e.tick < stop] + [stop])
+            own = [task.times(self.target * self.h, stop * self.h) for task in self.periodic_tasks]
+            ends = np.unique(np.concatenate([np.r_[self.target, ticks] * self.h, *own]))
             a, b = ends[:-1], ends[1:]
-            self.plant.prepare(np.concatenate([ends] + [a + f * (b - a) for f in (0.25, 0.5, 0.75)]) * self.h)
+            self.plant.prepare(np.concatenate([ends] + [a + f * (b - a) for f in (0.25, 0.5, 0.75)]))
         t = np.arange(start, stop, sched.servo_ticks) * self.h
         sps = [self.members[i].scenario.base.setpoints(self.members[i].scenario.disturbance, t) for i in self.live]
         self.base_sp = None if sps[0] is None else np.stack(sps)
@@ -364,12 +366,12 @@ class Run:
         t : float
             s.
         """
-        self._sync()
         if not self.per_event:  # t is a tick's: step on to it
+            self._sync()
             ticks = round(t / self.h) - self.tick
             if ticks > 0:
                 self._integrate(ticks)
-        else:
+        else:  # one step to t, past the ticks advanced that no task read (their steps' ends: ``block``)
             t_state = self.tick * self.h if self.t_off is None else self.t_off
             if t > t_state + 1e-12:
                 self._span(t_state, t)
@@ -377,11 +379,13 @@ class Run:
         self._periodic[name](t)
 
     def _sample(self, t: float) -> None:
-        """Each live member's sensor takes one of its own samples of the tool at ``t``."""
-        model, data, f = self.model, self.data, self.f_tool
+        """Each live member's sensor takes one of its own samples at ``t``: of the tool (a direct
+        sensor), of the deck (an MRU)."""
+        model, data, f, mount = self.model, self.data, self.f_tool, self.mount_pose
         for q, member in zip(self.Q, self._live):
             pin.forwardKinematics(model, data, q)
-            member.sensor.sample(pin.updateFramePlacement(model, data, f).homogeneous, t)
+            T_mount = pin.updateFramePlacement(model, data, self.f_mount).homogeneous if mount else None
+            member.sensor.sample(pin.updateFramePlacement(model, data, f).homogeneous, t, T_mount)
 
     def _step(self, t0: float, h: float, count: int) -> None:
         """``count`` steps of ``h`` from ``t0``; one interval in ``ERROR_CHECK_EVERY`` is checked

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import csv
 import io
+import json
 import math
 import time
 from dataclasses import dataclass, field
@@ -19,12 +20,12 @@ import numpy as np
 from inertial_dr.studies.cirsse130 import cases as X
 from inertial_dr.studies.cirsse130.chapter2 import FIGURES as CHAPTER2_FIGURES
 from inertial_dr.studies.cirsse130.chapter2 import REPORT_HALF_WIDTH_DEG, chapter2_sweeps
-from inertial_dr.control.laws import DEFAULT_SIGMA_MIN
 from inertial_dr.core.csv_files import write_csv_text
 from inertial_dr.core.provenance import provenance, provenance_markdown
 from inertial_dr.core.errors import ConfigurationError, SimulationDivergedError
 from inertial_dr.core.files import atomic_write_text
 from inertial_dr.studies.cirsse130.closed_forms import SINGULARITIES
+from inertial_dr.studies.cirsse130.table_2_2 import ratios_markdown as table_2_2_ratios, table_2_2_rows
 from inertial_dr.studies.cirsse130 import large_signal as LS
 from inertial_dr.studies.cirsse130 import random_readings as RR
 from inertial_dr.robots import Robot, load_robot
@@ -82,45 +83,6 @@ def write_metrics(path: str | Path, rows: list[dict], record: dict) -> Path:
     return write_csv_text(path, rows_to_csv(rows), provenance=record)
 
 
-TABLE_2_2_QUANTITIES = {"inverse": "inverse_time", "pseudo_inverse": "pseudoinverse_time",
-                        "approx_pseudo_inverse": "approx_pseudoinverse_time"}
-
-
-def table_2_2_rows(robot: Robot, sigma_min: float = DEFAULT_SIGMA_MIN, number: int = 2000, rounds: int = 7) -> list[dict]:
-    """Table 2.2 on this machine: one call of ᵏJ⁻¹_{3,E}, ᵏJ†_{3,E} and ᵏJ‡_{3,E} for k = 0 and 6, in
-    ms (median over interleaved rounds; the Jacobians are computed beforehand). As in the
-    benchmark, each map is its lean form without input validation: LAPACK's inverse, the
-    thresholded SVD pseudoinverse, the fast J‡. The rows keep the reference table's keys
-    (condition ``mc68030``) so they join it row by row; the values are ours."""
-    from inertial_dr.core.timing import interleaved
-    from inertial_dr.inverses.reference import pseudo_inverse_unchecked as pseudo_inverse
-    from inertial_dr.inverses.fast import approx_pseudo_inverse_3_E
-    from inertial_dr.kinematics.jacobians import jacobian
-    from inertial_dr.kinematics.poses import relative_pose
-
-    inverse = np.linalg.inv
-
-    q = np.r_[0.0, 0.0, 0.0, np.radians(X.NOMINAL_THETA_DEG)]
-    J_3_9_in_6 = jacobian(robot, q, "3", "9", "6")
-    T_6_E, T_6_9 = relative_pose(robot, q, "6", "E"), relative_pose(robot, q, "6", "9")
-    p_9_E_in_6 = T_6_E[:3, 3] - T_6_9[:3, 3]
-    rows = []
-    for k in ("0", "6"):
-        J = jacobian(robot, q, "3", "E", k)
-        R_6_k = relative_pose(robot, q, "6", k)[:3, :3]
-        funcs = {
-            "inverse": lambda J=J: inverse(J),
-            "pseudo_inverse": lambda J=J: pseudo_inverse(J, sigma_min),
-            "approx_pseudo_inverse": lambda R=R_6_k: approx_pseudo_inverse_3_E(J_3_9_in_6, p_9_E_in_6, R, sigma_min),
-        }
-        for f in funcs.values():
-            f()  # warm up (the compiled J‡ kernel loads on first use)
-        times = interleaved(funcs, number, rounds)
-        for name, quantity in TABLE_2_2_QUANTITIES.items():
-            rows.append(X.metric_row("2.2", f"frame_{k}", "-", quantity, "mc68030", float(np.median(times[name])) * 1e3, "ms"))
-    return rows
-
-
 @dataclass
 class Reproduction:
     out_dir: Path
@@ -137,6 +99,7 @@ class Reproduction:
     ablation: dict[str, list[dict]] = field(default_factory=dict)  # effect switched off -> rows
     large_signal: dict[str, list[dict]] = field(default_factory=dict)  # configuration -> held-out step rows
     random_readings: dict = field(default_factory=dict)  # (kind, period) -> random-case rows
+    intervals: dict = field(default_factory=dict)  # the held-out rows' 90 % intervals (uncertainty.intervals)
     config: object = None  # the TestbedConfig of a testbed run
     integrator: str = DEFAULT_INTEGRATOR
     integration_errors: list = field(default_factory=list)  # each Chapter 5 run's own estimate, rad
@@ -223,8 +186,9 @@ def reproduce(out_dir: str | Path, robot: Robot | None = None, cases: list[str] 
         effects = tuple(e for e in config.effects if e not in T.LARGE_SIGNAL_EFFECTS) if ablation else ()
     large_steps = [n for n in LS.HELD_OUT_STEPS if n in names] if effects else []
     readings = set(RR.RANDOM_CASES) <= set(names) and bool(effects)
+    intervals = set(all_cases) <= set(names) and bool(effects)  # every training and held-out case
     n_runs = len(runs) * (1 + (plant == "testbed") + len(effects)) + len(large_steps) * (len(LS.BREAKAWAY_RATIOS) + 1) \
-        + readings * (len(RR.readings()) - 1) * 4
+        + readings * (len(RR.readings()) - 1) * 4 + intervals * _interval_runs(len(runs))
     bar = _bar(n_runs + n_probe + (3 if singularities else 0), progress)
     fields = ({} if integrator is None else {"integrator": integrator}) | ({} if schedule is None else {"schedule": schedule})
     results = _run_cases(_runner(plant, robot, config, fields), runs, bar)
@@ -246,6 +210,13 @@ def reproduce(out_dir: str | Path, robot: Robot | None = None, cases: list[str] 
             bar.set_description("random readings")
             rep.random_readings = RR.reading_rows(config, robot, rep.rows, **fields)
             bar.update((len(RR.readings()) - 1) * 4)
+        if intervals:
+            from inertial_dr.studies.cirsse130 import uncertainty as U
+
+            bar.set_description("held-out intervals")  # the centre point and seed are this run's own
+            rep.intervals = U.intervals(config, center_rows=rep.rows, **fields)
+            atomic_write_text(out / "intervals.json", json.dumps(rep.intervals, indent=2) + "\n")
+            bar.update(_interval_runs(len(runs)))
     _case_figures(all_cases, results, names, fig_dir, rep)
 
     if probe_limit:
@@ -275,6 +246,16 @@ def reproduce(out_dir: str | Path, robot: Robot | None = None, cases: list[str] 
     write_metrics(out / "metrics.csv", rep.rows, rep.provenance)
     atomic_write_text(out / "REPORT.md", render_markdown(rep))
     return rep
+
+
+def _interval_runs(n_runs: int) -> int:
+    """The runs ``uncertainty.intervals`` adds to a reproduction's ``n_runs``: two per parameter, and the
+    other seeds of the random cases."""
+    from inertial_dr.studies.cirsse130 import uncertainty as U
+    from inertial_dr.studies.cirsse130.calibrate import calibrated_names
+
+    random_runs = sum(len(X.get_case(n).conditions) for n in U.HELDOUT_CASES if X.get_case(n).kind == "random")
+    return 2 * len(calibrated_names()) * n_runs + (len(U.SEEDS) - 1) * random_runs
 
 
 def _bar(total: int, enabled: bool):
@@ -349,6 +330,13 @@ def _mean_attenuation(rows, case: str) -> float:
     return float(np.mean(vals)) if vals else math.nan
 
 
+def _interval_cells(rep: Reproduction) -> dict:
+    """Row key → its interval's two table cells (empty without intervals)."""
+    from inertial_dr.studies.cirsse130.uncertainty import interval_cells
+
+    return {_key(r): interval_cells(r) for r in rep.intervals.get("rows", ())}
+
+
 def render_markdown(rep: Reproduction) -> str:
     ref = reference_rows()
     ref_by_key = {_key(r): r for r in ref}
@@ -385,10 +373,17 @@ def render_markdown(rep: Reproduction) -> str:
         lines += ["*testbed* is this run's plant (metrics.csv); *ideal* the rigid-body plant with exact sensing "
                   "(`inertial-dr reproduce --plant ideal`). Rows of Tables 5.1, 5.4 and the 16 s column of 5.7 are "
                   "the calibration's training set.", ""]
+    intervals = _interval_cells(rep)
+    if intervals:
+        from inertial_dr.studies.cirsse130.uncertainty import HEADLINE
+
+        lines += [f"*90 % interval*: the testbed's, covariance and terms \"{HEADLINE}\" (section \"Prediction intervals of the held-out "
+                  "rows\"); *inside*: whether the report's value lies in it. Training and Z rows have none.", ""]
     tables = sorted({r["table"] for r in rep.rows}, key=lambda s: [int(x) for x in s.split(".")])
     for table in tables:
         head = "| case | axis | quantity | condition | report | testbed | ideal | unit |" if testbed and \
             table != "2.2" else "| case | axis | quantity | condition | report | ours | unit |"
+        head += " 90 % interval | inside |" if intervals and table != "2.2" else ""
         lines += [f"### Table {table}", "", head, "|---" * (head.count("|") - 1) + "|"]
         for r in (r for r in rep.rows if r["table"] == table):
             paper = ref_by_key.get(_key(r))
@@ -396,12 +391,17 @@ def render_markdown(rep: Reproduction) -> str:
             if testbed and table != "2.2":
                 ideal = ideal_by_key.get(_key(r))
                 cells += f" | {_fmt(ideal['value']) if ideal else '—'}"
-            lines.append(f"| {r['case']} | {r['axis']} | {r['quantity']} | {r['condition']} | {cells} | {r['unit']} |")
+            tail = f" {intervals.get(_key(r), '— | —')} |" if intervals and table != "2.2" else ""
+            lines.append(f"| {r['case']} | {r['axis']} | {r['quantity']} | {r['condition']} | {cells} | {r['unit']} |{tail}")
         lines.append("")
         if table == "2.2":
-            lines += _table_2_2_ratios(ref_by_key, ours_by_key)
+            lines += table_2_2_ratios(ref_by_key, ours_by_key)
     if testbed:
         lines += _testbed_sections(rep, ref)
+    if rep.intervals:
+        from inertial_dr.studies.cirsse130.uncertainty import report_section
+
+        lines += report_section(rep.intervals)
     lines += ["## Figures", ""]
     for name, path in rep.figures.items():
         lines += [f"![Figure {name}]({rel(path)})", ""]
@@ -604,24 +604,6 @@ def _testbed_sections(rep: Reproduction, ref: list[dict]) -> list[str]:
             lines.append(f"| {r['table']} | {r['case']} | {r['axis']} | {r['quantity']} | {r['condition']} | "
                          f"{_fmt(paper['value']) if paper else '—'} | {_fmt(r['value'])} | {_fmt(other[_key(r)])} |")
     return lines + [""]
-
-
-def _table_2_2_ratios(ref, ours) -> list[str]:
-    def ratio(src, k, a, b):
-        ka, kb = ("2.2", f"frame_{k}", "-", a, "mc68030"), ("2.2", f"frame_{k}", "-", b, "mc68030")
-        return src[ka]["value"] / src[kb]["value"]
-
-    out = []
-    for k in ("0", "6"):
-        out.append(
-            f"Frame {k}: J†/J‡ ours {ratio(ours, k, 'pseudoinverse_time', 'approx_pseudoinverse_time'):.2f} "
-            f"(report {ratio(ref, k, 'pseudoinverse_time', 'approx_pseudoinverse_time'):.2f}), "
-            f"J‡/J⁻¹ ours {ratio(ours, k, 'approx_pseudoinverse_time', 'inverse_time'):.2f} "
-            f"(report {ratio(ref, k, 'approx_pseudoinverse_time', 'inverse_time'):.2f}).")
-    return out + ["", "For Table 2.2 the *condition* column keeps the report's `mc68030` so the rows join; *ours*"
-                      " is one call on this machine in Python (median of interleaved rounds; LAPACK's inverse, the"
-                      " thresholded SVD pseudoinverse, and J‡ on the compiled kernel when numba is installed). `inertial-dr bench` measures the same side by side,"
-                      " single and batched.", ""]
 
 
 def _conclusions(rep: Reproduction, ref, ours) -> list[str]:

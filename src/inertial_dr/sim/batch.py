@@ -24,7 +24,8 @@ from inertial_dr.core.checks import check_int
 from inertial_dr.core.errors import ConfigurationError, InertialDRError, SimulationDivergedError
 from inertial_dr.core.provenance import provenance
 from inertial_dr.robots import Robot
-from inertial_dr.sim.engine import Run, setup_refusal
+from inertial_dr.sim.engine import Run
+from inertial_dr.sim.member import setup_refusal
 from inertial_dr.sim.loop import check_robot_matches, robot_for, walk
 from inertial_dr.sim.result import SimResult
 from inertial_dr.sim.scenario import Scenario

@@ -3,13 +3,13 @@
 
 [`simulate`][inertial_dr.sim.loop.simulate] is a batch of one through this code and
 [`simulate_batch`][inertial_dr.sim.batch.simulate_batch] a batch of many, so a member's result is its single
-run's. Each member is set up from its own scenario ([`Member`][inertial_dr.sim.engine.Member]: start pose, law, sensor,
+run's. Each member is set up from its own scenario ([`Member`][inertial_dr.sim.member.Member]: start pose, law, sensor,
 setpoint ramp, testbed effects, log); the state and what acts on it every tick are stacks with a
 leading member axis:
 
 * plant: the scenario's plant over the (N, nq)/(N, nv) stacks ([`inertial_dr.sim.plant`][inertial_dr.sim.plant]);
   members whose robots differ in mass properties only (a payload) each integrate their own
-  model ([`member_models`][inertial_dr.sim.engine.member_models]), as their single runs do;
+  model ([`member_models`][inertial_dr.sim.member.member_models]), as their single runs do;
 * servo: one [`JointServo`][inertial_dr.control.joint_servo.JointServo] over the stacks;
 * law: one ``delta_theta_batch`` call per law class among the members, with the inputs each
   class declares ([`inputs`][inertial_dr.control.laws.base.BoundLaw.inputs]);
@@ -26,145 +26,28 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from inertial_dr.control.interpolation import ArmSpace, LinearInterpolator
 from inertial_dr.control.joint_servo import JointServo
-from inertial_dr.control.laws.base import BoundLaw, LoopTiming
+from inertial_dr.control.laws.base import BoundLaw
 from inertial_dr.core.arrays import as_slice
-from inertial_dr.core.errors import ConfigurationError, InertialDRError, SimulationDivergedError
+from inertial_dr.core.errors import ConfigurationError, SimulationDivergedError
 from inertial_dr.robots import Robot
 from inertial_dr.sim.integration_error import IntegrationError
 from inertial_dr.sim.integrators import ORDERS, SCHEMES
+from inertial_dr.sim.member import Member, coordinate_names, member_models, member_robots
 from inertial_dr.sim.plant import Plant, plant_for, without_gravity
 from inertial_dr.sim.result import Log
 from inertial_dr.sim.scenario import Scenario
-from inertial_dr.sim.sensor import SAMPLE_TASK, EndPointSensor
-from inertial_dr.sim.servo_setup import initial_configuration, servo_setup
-from inertial_dr.sim.testbed import DelayedSetpoint, TestbedEffects, quantise
+from inertial_dr.sim.sensor import SAMPLE_TASK
+from inertial_dr.sim.testbed import quantise
 
 #: A joint this far past its limit (rad, or m for a prismatic joint) means the run has diverged.
 DIVERGENCE_MARGIN = 0.5
 #: The most memory a run's (or a batch's) log may take; longer runs must log less often.
 MAX_LOG_BYTES = 4 * 2**30
-_NO_EFFECTS = TestbedEffects()
 
 
 class AllDiverged(Exception):
     """Every member of the batch has diverged: the walk stops early."""
-
-
-class Member:
-    """One scenario's own parts in a batch: its start, bound law, sensor, setpoint ramp, testbed
-    effects and log.
-
-    Parameters
-    ----------
-    robot : Robot
-    scenario : Scenario
-    model : pinocchio.Model
-        The model the servo and sensor evaluate (gravity as the scenario has it).
-    n_logs : int
-        Rows of the log.
-
-    Raises
-    ------
-    ConfigurationError
-        The scenario does not fit the robot (base, law, gains, encoder resolutions).
-    """
-
-    def __init__(self, robot: Robot, scenario: Scenario, model: pin.Model, n_logs: int):
-        sc, sched = scenario, scenario.schedule
-        data = model.createData()
-        self.scenario = sc
-        self.q0 = q0 = initial_configuration(robot, sc)
-        pin.framesForwardKinematics(model, data, q0)
-        self.T_desired = T_des = data.oMf[robot.frame_id(robot.roles.tool)].homogeneous.copy()
-        self.arm_gains, self.base_gains, self.base_integral0, self.servo_inertia = servo_setup(robot, sc, model, data, q0)
-        self.law = None if sc.law is None else sc.law.bind(robot, q0, T_des)
-        self.effects = effects = sc.testbed or _NO_EFFECTS
-        if self.law is not None:  # the Jacobian the law inverts is the base's to say (J* in orbit)
-            self.law.use_jacobian(sc.base.law_jacobian)
-            self.law.use_timing(LoopTiming(sched.law_period_s, sched.servo_period_s, effects.latency_s, self.arm_gains))
-        self.theta0 = q0[as_slice(robot.arm_q)].copy()
-        self.space = None if robot.is_vector_space else ArmSpace(robot, q0)
-        ramp = LinearInterpolator(self.theta0, sched.law_period_s, self.space)
-        self.ramp = DelayedSetpoint(ramp, effects.latency_s) if effects.latency_s > 0 else ramp
-        self.sensor = EndPointSensor(sc.sensor, T_des, sched.base_dt_s, sched.sensor_ticks)
-        self.resolution = np.zeros(robot.nq)
-        if effects.encoder_resolution is not None:
-            self.resolution = np.asarray(effects.encoder_resolution, dtype=float)
-            if self.resolution.size != robot.nq:
-                raise ConfigurationError(f"encoder_resolution has {self.resolution.size} values; "
-                                         f"{robot.name} has {robot.nq} coordinates")
-        self.reference = sc.reference  # None: hold T_desired
-        self.rng = np.random.default_rng(effects.seed)  # stale-message draws
-        self.busy_until = -np.inf  # overrun: when the law's last computation ends
-        self.log = Log(n_logs, robot.nq, robot.nv, robot.n_arm, T_des, run_meta(robot, sc))
-
-
-def member_robots(robot: Robot, scenarios) -> list[Robot]:
-    """Each member's robot: the Robot its scenario holds, or (for a name) the batch's ``robot``.
-
-    Parameters
-    ----------
-    robot : Robot
-    scenarios : sequence of Scenario
-
-    Returns
-    -------
-    list of Robot
-    """
-    return [s.robot if isinstance(s.robot, Robot) else robot for s in scenarios]
-
-
-def member_models(robot: Robot, model: pin.Model, scenarios) -> list | None:
-    """Each member's own model (gravity as the scenarios have it), where some member's robot is
-    another Robot than ``robot`` (one kinematics, other mass properties: a payload); None when
-    every member integrates ``model``.
-
-    Parameters
-    ----------
-    robot : Robot
-        The batch's.
-    model : pinocchio.Model
-        ``robot``'s model, gravity as the scenarios have it.
-    scenarios : sequence of Scenario
-
-    Returns
-    -------
-    list of pinocchio.Model or None
-    """
-    robots = member_robots(robot, scenarios)
-    if all(r is robot for r in robots):
-        return None
-    own: dict[int, pin.Model] = {id(robot): model}
-    for r in robots:
-        if id(r) not in own:
-            own[id(r)] = r.model if scenarios[0].gravity else without_gravity(r.model)
-    return [own[id(r)] for r in robots]
-
-
-def setup_refusal(robot: Robot, scenario: Scenario) -> InertialDRError | None:
-    """What a run of ``scenario`` on ``robot`` (or on the Robot the scenario holds,
-    [`member_robots`][inertial_dr.sim.engine.member_robots]) would be refused with at its start: its own parts set up as
-    [`Member`][inertial_dr.sim.engine.Member] sets them up (a law that refuses the arm, unstable gains, ...), or None
-    when it would start.
-
-    Parameters
-    ----------
-    robot : Robot
-    scenario : Scenario
-
-    Returns
-    -------
-    InertialDRError or None
-    """
-    (own,) = member_robots(robot, [scenario])
-    model = own.model if scenario.gravity else without_gravity(own.model)
-    try:
-        Member(own, scenario, model, 1)
-    except InertialDRError as exc:
-        return exc
-    return None
 
 
 class Run:
@@ -658,43 +541,3 @@ def diverged(robot: Robot, q: np.ndarray, t: float, log: Log, lo: np.ndarray, hi
     return SimulationDivergedError(
         f"simulation diverged at t = {t:.4f} s: {where}; the partial result "
         f"({log.k} samples) is in the exception's .partial", partial=log.result(), time_s=t)
-
-
-def run_meta(robot: Robot, scenario: Scenario) -> dict:
-    """What a saved run records besides its arrays: the scenario, the robot and the column names.
-
-    Parameters
-    ----------
-    robot : Robot
-    scenario : Scenario
-
-    Returns
-    -------
-    dict
-    """
-    v_names = coordinate_names(robot, "v")
-    return {"scenario": scenario.describe(), "robot": scenario.robot_name, "q_names": coordinate_names(robot, "q"),
-            "v_names": v_names, "arm_v_names": [v_names[i] for i in robot.arm_v]}
-
-
-def coordinate_names(robot: Robot, space: str = "q") -> list[str]:
-    """A name per configuration (``"q"``) or velocity (``"v"``) coordinate; a joint with several
-    gets ``[k]`` suffixes.
-
-    Parameters
-    ----------
-    robot : Robot
-    space : {"q", "v"}
-
-    Returns
-    -------
-    list of str
-    """
-    n = robot.nq if space == "q" else robot.nv
-    names = [""] * n
-    for j in range(1, robot.model.njoints):
-        joint = robot.model.joints[j]
-        size, start = (joint.nq, joint.idx_q) if space == "q" else (joint.nv, joint.idx_v)
-        for k in range(size):
-            names[start + k] = robot.model.names[j] + (f"[{k}]" if size > 1 else "")
-    return names

@@ -8,6 +8,7 @@ import pytest
 import scipy.stats
 
 from inertial_dr.core.errors import ConfigurationError
+from inertial_dr.studies.cirsse130 import least_squares as L
 from inertial_dr.studies.cirsse130 import testbed as T
 from inertial_dr.studies.cirsse130 import uncertainty as U
 
@@ -23,7 +24,7 @@ def _linear_problem(m=40, p=4, seed=3):
 def test_covariance_of_a_linear_fit_is_sigma2_inverse_normal_matrix():
     A, y, beta = _linear_problem()
     r = A @ beta - y
-    cov, s2 = U.gauss_newton_covariance(A, r)
+    cov, s2 = L.gauss_newton_covariance(A, r)
     sigma2 = np.sum(r**2) / (A.shape[0] - A.shape[1])
     assert s2 == pytest.approx(sigma2, rel=1e-12)
     np.testing.assert_allclose(cov, sigma2 * np.linalg.inv(A.T @ A), rtol=1e-10)
@@ -31,7 +32,7 @@ def test_covariance_of_a_linear_fit_is_sigma2_inverse_normal_matrix():
 
 def test_covariance_through_the_finite_difference_jacobian_of_a_linear_model():
     A, y, beta = _linear_problem()
-    _, J = U.central_jacobian(lambda pts: [A @ x - y for x in pts], beta, np.full(4, 0.3))
+    _, J = L.central_jacobian(lambda pts: [A @ x - y for x in pts], beta, np.full(4, 0.3))
     np.testing.assert_allclose(J, A, rtol=1e-9, atol=1e-12)  # central differences are exact on a linear map
 
 
@@ -40,7 +41,7 @@ def test_central_jacobian_matches_the_analytic_one_on_a_toy_model():
         return np.array([math.sin(x[0]) * x[1], math.exp(x[1]), x[0] ** 2 * x[1] ** 3])
 
     x = np.array([0.7, -0.4])
-    value, J = U.central_jacobian(lambda pts: [f(p) for p in pts], x, np.array([1e-5, 1e-5]))
+    value, J = L.central_jacobian(lambda pts: [f(p) for p in pts], x, np.array([1e-5, 1e-5]))
     analytic = np.array([[math.cos(x[0]) * x[1], math.sin(x[0])],
                          [0.0, math.exp(x[1])],
                          [2 * x[0] * x[1] ** 3, 3 * x[0] ** 2 * x[1] ** 2]])
@@ -49,9 +50,9 @@ def test_central_jacobian_matches_the_analytic_one_on_a_toy_model():
 
 
 def test_interval_is_scipys_t_interval_on_its_scale():
-    lo, hi = U.prediction_interval(3.0, "linear", 0.25, 0.9, dof=13)
+    lo, hi = L.prediction_interval(3.0, "linear", 0.25, 0.9, dof=13)
     assert (lo, hi) == pytest.approx(scipy.stats.t.interval(0.9, 13, loc=3.0, scale=0.5), rel=1e-12)
-    lo, hi = U.prediction_interval(3.0, "log", 0.25, 0.9, dof=13)
+    lo, hi = L.prediction_interval(3.0, "log", 0.25, 0.9, dof=13)
     ref = scipy.stats.t.interval(0.9, 13, loc=math.log(3.0), scale=0.5)
     assert (math.log(lo), math.log(hi)) == pytest.approx(ref, rel=1e-12)
 
@@ -64,17 +65,17 @@ def test_interval_is_scipys_t_interval_on_its_scale():
 ])
 def test_bad_covariance_input_is_a_one_line_error(J, r, match):
     with pytest.raises(ConfigurationError, match=match):
-        U.gauss_newton_covariance(J, r)
+        L.gauss_newton_covariance(J, r)
 
 
 def test_bad_steps_and_bounds_are_one_line_errors():
     with pytest.raises(ConfigurationError, match="positive and finite"):
-        U.central_jacobian(lambda pts: pts, np.zeros(2), np.array([1e-3, 0.0]))
+        L.central_jacobian(lambda pts: pts, np.zeros(2), np.array([1e-3, 0.0]))
     low = T.PARAMETERS["friction_scale"].low
     with pytest.raises(ConfigurationError, match="at a bound"):
         U.steps_of(["friction_scale"], {"friction_scale": low})
     with pytest.raises(ConfigurationError, match="variance"):
-        U.prediction_interval(1.0, "log", -1.0)
+        L.prediction_interval(1.0, "log", -1.0)
     with pytest.raises(ConfigurationError, match="not held-out cases"):
         U.intervals(cases=("step_10deg",))
     with pytest.raises(ConfigurationError, match="two or more distinct seeds"):
@@ -91,12 +92,12 @@ def test_covariance_with_a_prior_is_the_posteriors_by_numpy():
     A, y, beta = _linear_problem()
     r = A @ beta - y
     v = np.array([0.5, 2.0, 0.01, 1.0])
-    cov, s2 = U.gauss_newton_covariance(A, r, v)
+    cov, s2 = L.gauss_newton_covariance(A, r, v)
     np.testing.assert_allclose(cov, np.linalg.inv(A.T @ A / s2 + np.diag(1 / v)), rtol=1e-10)
-    flat, _ = U.gauss_newton_covariance(A, r, np.full(4, math.inf))  # no prior: the fit's own
+    flat, _ = L.gauss_newton_covariance(A, r, np.full(4, math.inf))  # no prior: the fit's own
     np.testing.assert_allclose(flat, s2 * np.linalg.inv(A.T @ A), rtol=1e-10)
     with pytest.raises(ConfigurationError, match="prior variances"):
-        U.gauss_newton_covariance(A, r, np.array([1.0, -1.0, 1.0, 1.0]))
+        L.gauss_newton_covariance(A, r, np.array([1.0, -1.0, 1.0, 1.0]))
 
 
 def test_the_command_refuses_a_training_case_in_one_line(tmp_path, capsys):
@@ -130,7 +131,7 @@ def test_reused_centre_rows_give_the_same_intervals_without_running_the_centre_o
 def test_a_known_value_skips_the_centre_of_the_central_jacobian():
     A = np.array([[1.0, 2.0], [3.0, -1.0]])
     seen = []
-    value, J = U.central_jacobian(lambda pts: seen.extend(pts) or [A @ p for p in pts], np.ones(2), np.full(2, 0.1),
+    value, J = L.central_jacobian(lambda pts: seen.extend(pts) or [A @ p for p in pts], np.ones(2), np.full(2, 0.1),
                                   value=np.array([7.0, 7.0]))
     assert len(seen) == 4 and value.tolist() == [7.0, 7.0]
     np.testing.assert_allclose(J, A, rtol=1e-12)

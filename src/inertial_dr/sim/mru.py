@@ -24,21 +24,10 @@ draw per sample.
 
 **Why the noise is slow.** An MRU's heave is its accelerometers integrated twice and high-pass
 filtered at periods longer than the waves': its error is smooth, at and below wave frequencies,
-not a jitter from one 5 ms sample to the next. The difference decides what reaches the tool. The
-loop filters a white error (the servos do not follow a 200 Hz jitter), but it follows a slow one,
-so the tool moves by the error itself. UR5, DLS, Hs 1 m, Tp 8 s, head seas, one 120 s record
-through the MRU 5 figures, the position error of the tool after the ramp:
-
-| noise | RMS | p95 | within 5 cm |
-|---|---|---|---|
-| perfect sensor | 0.35 cm | 0.59 cm | 100 % |
-| white (τ_n = 0) | 1.87 cm | 3.03 cm | 100 % |
-| slow, τ_n = 0.5 / 2 / 8 s | 9.45 / 9.38 / 9.13 cm | 16.0 / 15.3 / 14.1 cm | 17 / 14 / 15 % |
-| slow, τ_n = 2 s, heave alone (surge and sway exact) | 6.13 cm | 11.5 cm | 53 % |
-
-So a sensor whose position error is 5 cm RMS cannot hold the tool within 5 cm, whatever the arm:
-once the noise is slow, its correlation time hardly matters (0.5–8 s above), and its RMS sets
-the floor.
+not a jitter from one 5 ms sample to the next. The difference decides what reaches the tool: the
+loop filters a white error, but it follows a slow one, so the tool moves by the error itself
+(measured in docs/seastate.md, "The sensor: a motion reference unit": a slow 5 cm error leaves
+the UR5's tool within 5 cm 14–17 % of the time, a white one 100 %).
 
 **Why a first-order lag and not a delay.** An MRU's output comes from its Kalman (or
 complementary) filter; well inside its bandwidth, the filter's effect on the motion is a phase

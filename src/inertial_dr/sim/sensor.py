@@ -21,8 +21,8 @@ Three sources (the report's future-research item 1, "implement direct inertial e
   ``T_0_m``).
 * ``"mru"`` — a ship's motion reference unit on the deck plus the arm encoders: the same
   composition T̂_0_E = T̂_0_m · T_m_E, the deck's pose T̂_0_m being the MRU's reading of it
-  (per-axis white noise on roll, pitch, yaw, surge, sway and heave, a bias drawn once per run, a
-  first-order lag and its own output rate ``rate_hz``: a task of the schedule, as a direct
+  (per-axis noise, slow or white, on roll, pitch, yaw, surge, sway and heave, a bias drawn once
+  per run, a first-order lag and its own output rate ``rate_hz``: a task of the schedule, as a direct
   sensor's, that samples the deck at k / rate_hz, each sensor tick reading the newest sample
   arrived with the encoders current; [`inertial_dr.sim.mru`][inertial_dr.sim.mru]). Presets from datasheets:
   [`SensorModel.mru`][inertial_dr.sim.sensor.SensorModel.mru]. Robots on the deck mount only.
@@ -78,9 +78,9 @@ class SensorModel:
     lag_s : float, optional
         ``"mru"``: the first-order lag τ of the deck reading, s; None: 0.
     mru_noise_angle_rad, mru_bias_angle_rad : array_like, shape (3,), optional
-        ``"mru"``: white noise and bias (1σ) on roll, pitch and yaw, rad; None: 0. Stored as tuples.
+        ``"mru"``: noise and bias (1σ) on roll, pitch and yaw, rad; None: 0. Stored as tuples.
     mru_noise_position_m, mru_bias_position_m : array_like, shape (3,), optional
-        ``"mru"``: white noise and bias (1σ) on surge, sway and heave (x, y, z of the deck point), m;
+        ``"mru"``: noise and bias (1σ) on surge, sway and heave (x, y, z of the deck point), m;
         None: 0.
     mru_noise_correlation_s : float, optional
         ``"mru"``: the correlation time of its noise (a first-order Gauss–Markov process), s; None

@@ -240,7 +240,7 @@ def test_bad_input_is_refused_in_one_line(heave_band, robot):
 
 
 def test_seastate_pose_sea_starts_every_record_from_the_sea_pose(capsys, monkeypatch, ur5):
-    from inertial_dr.cli import base_commands, build_parser
+    from inertial_dr.cli import build_parser, seastate_map
     from inertial_dr.studies.seastate import sea_pose
     from inertial_dr.studies.seastate.cells import SeaStateSetup, cell_scenario
     from inertial_dr.studies.seastate.envelope import Envelope
@@ -257,7 +257,8 @@ def test_seastate_pose_sea_starts_every_record_from_the_sea_pose(capsys, monkeyp
     monkeypatch.setattr(sea_pose, "find_sea_pose", found)
     args = build_parser().parse_args(["seastate", "--robot", "ur5", "--tp", "7", "9", "--heading", "510", "--pose",
                                       "sea", "--deck-position", "-10", "0", "3"])
-    theta0 = base_commands._sea_pose(args)
+    theta0 = seastate_map.sea_pose(args.robot, args.vessel, tuple(args.deck_position), tuple(args.tp),
+                                   tuple(args.heading), args.gamma)
     assert asked == {"robot": "ship_ur5", "periods": (7.0, 9.0), "headings": (150.0,), "deck": (-10.0, 0.0, 3.0)}
     assert capsys.readouterr().out.startswith("sea pose: deck-motion envelope 0.500 m of regular-wave amplitude "
                                               "(nominal pose 0.300 m)")

@@ -122,7 +122,7 @@ def test_the_study_is_short_crested_by_default_and_long_crested_on_request():
     assert SeaStateSetup(record_s=1.0, spreading_s=2.0, n_directions=9).n_directions == 9
     sea = cell_scenario(ship_robot("ur5"), "dls", 1.0, 8.0, 180.0, setup).base.sea
     assert (sea.spreading_s, sea.n_directions) == (WIND_SEA_SPREADING_S, WIND_SEA_DIRECTIONS)
-    from inertial_dr.cli.base_commands import _spreading
+    from inertial_dr.cli.seastate_map import _spreading
 
     parse = cli.build_parser().parse_args
     assert _spreading(parse(["seastate"])) == {}
@@ -145,7 +145,7 @@ LONG_CRESTED = [((1.0, 8.0, 180.0, 0), "dcc027de07a64c53"), ((2.0, 8.0, 90.0, 3)
 
 @pytest.mark.parametrize("cell, waves_digest", LONG_CRESTED)
 def test_the_long_crested_option_is_bit_identical_to_the_earlier_seas(cell, waves_digest):
-    from inertial_dr.cli.base_commands import _spreading
+    from inertial_dr.cli.seastate_map import _spreading
 
     hs, tp, heading_deg, seed = cell
     setup = SeaStateSetup(record_s=1.0, seed=seed, **_spreading(cli.build_parser().parse_args(["seastate",

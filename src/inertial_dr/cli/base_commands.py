@@ -3,19 +3,14 @@
 from __future__ import annotations
 
 import argparse
-import math
-import sys
 from pathlib import Path
 
 from inertial_dr.control.laws import DEFAULT_SIGMA_MIN
 from inertial_dr.cli.options import (add_case_argument, add_integrator_argument, add_law_argument, add_out_argument,
                                      add_robot_argument, add_servo_inertia_argument, add_ship_arguments,
-                                     add_strength_argument, file_path, positive_float, say_servo_inertia,
-                                     warn_deprecated)
+                                     add_strength_argument, file_path, positive_float, say_servo_inertia, Given)
+from inertial_dr.cli.seastate_map import CELL_ERROR_EXIT, plan_map, run_map
 
-#: ``seastate``'s exit code when a cell's record could not run (an error, or lost): the maps are
-#: written, but a cell has no estimate. A cell that diverged is a result (exit code 0).
-CELL_ERROR_EXIT = 3
 
 
 def add_commands(sub) -> None:
@@ -41,34 +36,41 @@ def add_commands(sub) -> None:
     add_ship_arguments(p, several=True)
     from inertial_dr.studies.seastate.cells import DEFAULT_SENSOR, SEASTATE_SENSORS
 
-    p.add_argument("--sensor", default=DEFAULT_SENSOR, choices=SEASTATE_SENSORS,
+    p.add_argument("--sensor", action=Given, default=DEFAULT_SENSOR, choices=SEASTATE_SENSORS,
                    help=f"what the law measures the tool with (default {DEFAULT_SENSOR}): a motion reference unit "
                         "on the deck with the arm encoders (mru5, mru5plus, mru3: Kongsberg Seatex datasheets), or "
                         "perfect (the tool's true pose)")
-    p.add_argument("--record", type=positive_float, default=1200.0, metavar="S",
+    p.add_argument("--record", action=Given, type=positive_float, default=1200.0, metavar="S",
                    help="each record's scored length (s, default 1200; each run is the ramp longer)")
-    p.add_argument("--records", type=int, default=9, metavar="N",
+    p.add_argument("--records", action=Given, type=int, default=9, metavar="N",
                    help="independent records per cell, seeds --seed to --seed + N - 1 (default 9)")
     p.add_argument("--duration", type=positive_float, default=None, help=argparse.SUPPRESS)  # the old spelling
     add_out_argument(p, "seastate")
-    p.add_argument("--platform", default="none", choices=list(PLATFORMS),
+    p.add_argument("--platform", action=Given, default="none", choices=list(PLATFORMS),
                    help="what the arm stands on: none (the deck, the default) or hexapod (a motion-compensated "
                         "Stewart platform on the deck, which the arm then corrects)")
-    p.add_argument("--seed", type=int, default=0, help="the first record's seed (default 0)")
-    p.add_argument("--pose", default="nominal", choices=("nominal", "sea"),
+    p.add_argument("--seed", action=Given, type=int, default=0, help="the first record's seed (default 0)")
+    p.add_argument("--pose", action=Given, default="nominal", choices=("nominal", "sea"),
                    help="the arm's start pose: nominal (the robot's, as on the cart) or sea (searched for the largest "
                         "deck-motion envelope over this map's --tp and --heading at this vessel and deck point; a few "
                         "minutes)")
-    p.add_argument("--tolerance-cm", type=positive_float, default=5.0, help="position tolerance (cm, default 5)")
-    p.add_argument("--tolerance-deg", type=positive_float, default=2.0, help="angle tolerance (deg, default 2)")
-    p.add_argument("--limit-share-pct", type=float, default=0.0, metavar="PCT",
+    p.add_argument("--tolerance-cm", action=Given, type=positive_float, default=5.0, help="position tolerance (cm, default 5)")
+    p.add_argument("--tolerance-deg", action=Given, type=positive_float, default=2.0, help="angle tolerance (deg, default 2)")
+    p.add_argument("--limit-share-pct", action=Given, type=float, default=0.0, metavar="PCT",
                    help="the share of a record's samples that may sit at a joint position, speed or torque limit and "
                         "still count as within tolerance (%%, default 0: every such sample is out; 100: limits ignored)")
-    p.add_argument("--required-pct", type=float, default=90.0,
+    p.add_argument("--required-pct", action=Given, type=float, default=90.0,
                    help="a cell is operable when the lower bound of the 90 %% interval on its time within tolerance is "
                         "at least this (%%, at most 100; default 90)")
-    p.add_argument("--scatter", type=file_path, default="north_atlantic", metavar="NAME_OR_CSV",
+    p.add_argument("--scatter", action=Given, type=file_path, default="north_atlantic", metavar="NAME_OR_CSV",
                    help="wave scatter diagram for the yearly operability (default north_atlantic: DNV-RP-C205 Table C-2)")
+    p.add_argument("--posture-gain", action=Given, type=float, default=0.0, metavar="K",
+                   help="the J† law's null-space posture gain k (default 0: none), which holds a 7-DOF arm's "
+                        "self-motion at its start pose (0.1 at a sea pose)")
+    p.add_argument("--configurations", type=file_path, default=None, metavar="FILE.toml",
+                   help="run each configuration of FILE.toml (robot, law, pose, deck position, platform, sensor, ...) "
+                        "as its own map into DIR/<name>/, and rank them by yearly operability in "
+                        "DIR/CONFIGURATIONS.md; the options given here override the file's")
     p.add_argument("--save", type=file_path, default=None, metavar="DIR",
                    help="also save each cell's first record into DIR as .npz, for `inertial-dr view --load`")
     p.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count)")
@@ -111,119 +113,16 @@ def add_commands(sub) -> None:
 def _cmd_seastate(args) -> int:
     import time
 
-    from inertial_dr.core.checks import check_int, check_number
-    from inertial_dr.core.files import check_writable, exclusive_lock
-    from inertial_dr.studies.seastate.yearly import check_required_pct
-    from inertial_dr.sweep import check_scheduler_address
+    from inertial_dr.core.files import exclusive_lock
 
     started = time.time()
-    if args.workers is not None:
-        check_int(args.workers, "--workers", minimum=1)
-    if args.scheduler is not None:
-        check_scheduler_address(args.scheduler, "--scheduler")
-    check_required_pct(args.required_pct, "--required-pct")
-    check_number(args.limit_share_pct, "--limit-share-pct", minimum=0.0, maximum=100.0)
-    check_int(args.records, "--records", minimum=1)
-    if args.duration is not None:  # the old spelling: each run's length, the ramp included
-        warn_deprecated("--duration", "use --record (the scored length: --record = --duration - --ramp)")
-        if args.duration <= args.ramp:
-            from inertial_dr.core.errors import ConfigurationError
+    if args.configurations is not None:
+        from inertial_dr.cli.configurations import run_configurations
 
-            raise ConfigurationError(f"--duration ({args.duration:g} s) must be longer than the sea's ramp "
-                                     f"({args.ramp:g} s)")
-        args.record = args.duration - args.ramp
-    out = Path(args.out)
-    check_writable(out / "SEASTATE.md")  # before the runs, not after them
-    if args.save:
-        check_writable(Path(args.save) / "x.npz")
-    with exclusive_lock(out / "seastate.lock", "inertial-dr seastate"):  # one command per --out at a time
-        return _seastate_into(args, out, started)
-
-
-def _seastate_into(args, out: Path, started: float) -> int:
-    """The seastate command's work, once it holds its --out: run (or resume) the map, write the
-    outputs, and say what they hold."""
-    from inertial_dr.core.provenance import provenance
-    from inertial_dr.studies.seastate.cells import SeaStateSetup, cell_scenario, ship_robot
-    from inertial_dr.studies.seastate.metrics import Tolerance
-    from inertial_dr.studies.seastate.report import write_outputs
-    from inertial_dr.studies.seastate.scatter import load_scatter
-    from inertial_dr.studies.seastate.yearly import yearly_table
-    from inertial_dr.sweep import SweepInterrupted
-    from inertial_dr.sweep.seastate import operability_map
-
-    scatter = load_scatter(args.scatter)
-    tolerance = Tolerance(args.tolerance_cm / 100.0, math.radians(args.tolerance_deg), args.limit_share_pct / 100.0)
-    theta0 = _sea_pose(args) if args.pose == "sea" else None
-    setup = SeaStateSetup(record_s=args.record, records=args.records, gamma=args.gamma, **_spreading(args),
-                          n_frequencies=args.frequencies, seed=args.seed, vessel=args.vessel,
-                          deck_position_m=tuple(args.deck_position), ramp_s=args.ramp, tolerance=tolerance,
-                          servo_inertia=args.servo_inertia, sensor=args.sensor, theta0=theta0,
-                          platform=args.platform)
-    # every cell starts alike: the first one says what the servo is (and a bad robot or sea is refused now)
-    say_servo_inertia(cell_scenario(ship_robot(args.robot), "none", args.hs[0], args.tp[0], args.heading[0], setup))
-    print(f"sensor: {setup.sensor_summary()}")
-    journal = out / "seastate.partial.jsonl"  # the finished records; a rerun of the same map resumes from them
-    try:
-        cells = operability_map(args.robot, args.law, args.hs, args.tp, args.heading, setup, executor=args.scheduler,
-                                workers=args.workers, progress=not args.quiet, journal=journal,
-                                stall_timeout_s=args.stall_timeout, resume=True, save_dir=args.save)
-    except SweepInterrupted as exc:
-        print(f"inertial-dr: {exc}; the finished rows are in {journal}: rerun the same command to resume",
-              file=sys.stderr)
-        return 128 + exc.signum
-    for path in write_outputs(cells, out, scatter, setup, args.required_pct, provenance(started)):
-        print(f"wrote {path}")
-    journal.unlink(missing_ok=True)
-    if args.save:
-        print(f"saved each cell's first record (seed {args.seed}) into {args.save}: inertial-dr view --load FILE.npz")
-    for r in yearly_table(cells, scatter, setup.gamma, args.required_pct):
-        head = f"{cells[0].robot} {r['law']} heading {r['heading_deg']:g} deg"
-        if r["missing"]:
-            print(f"{head}: no yearly operability: {r['missing']}")
-        else:
-            print(f"{head}: yearly operability {100 * r['operability']:.1f} % (on the estimates "
-                  f"{100 * r['estimate']:.1f} %, at most {100 * r['high']:.1f} %), Hs limit {r['hs_limit_m']:g} m")
-    diverged = [c for c in cells if c.diverged]
-    if diverged:
-        print(f"{sum(c.diverged for c in diverged)} records of {len(diverged)} cells diverged (a result: their missing "
-              "time counts as out of tolerance; SEASTATE.md says what decided each cell)")
-    failed = [c for c in cells if c.status in ("error", "lost")]
-    for c in failed:
-        print(f"inertial-dr: cell {c.law} Hs {c.hs_m:g} Tp {c.tp_s:g} heading {c.heading_deg:g}: {c.status}: "
-              f"{c.message.splitlines()[0][:300] if c.message else 'no message'}", file=sys.stderr)
-    return CELL_ERROR_EXIT if failed else 0
-
-
-def _spreading(args) -> dict:
-    """The sea's spreading from --spreading, --long-crested and --directions, as SeaStateSetup's
-    fields (those not given keep the setup's defaults: the short-crested wind sea)."""
-    from inertial_dr.core.errors import ConfigurationError
-
-    fields = {} if args.directions is None else {"n_directions": args.directions}
-    if args.long_crested:
-        if args.spreading not in (None, 0):
-            raise ConfigurationError(f"--long-crested is --spreading 0; give one of them, not --spreading "
-                                     f"{args.spreading:g} beside it")
-        return {**fields, "spreading_s": 0.0}
-    return fields if args.spreading is None else {**fields, "spreading_s": args.spreading}
-
-
-def _sea_pose(args) -> tuple:
-    """The arm coordinates of the robot's sea pose for the map's periods, headings, vessel and deck
-    point, and a line on what it gains."""
-    from inertial_dr.studies.seastate.cells import ship_robot
-    from inertial_dr.studies.seastate.envelope import Band
-    from inertial_dr.studies.seastate.sea_pose import find_sea_pose
-
-    robot = ship_robot(args.robot)
-    band = Band(vessel=args.vessel, deck_position_m=tuple(args.deck_position), periods_s=tuple(args.tp),
-                headings_deg=tuple(h % 360.0 for h in args.heading), gamma=args.gamma)
-    found = find_sea_pose(robot, band)
-    e, n = found.envelope, found.nominal
-    print(f"sea pose: deck-motion envelope {e.amplitude_m:.3f} m of regular-wave amplitude (nominal pose "
-          f"{n.amplitude_m:.3f} m), then {e.joint} {e.kind} at {e.period_s:g} s", flush=True)
-    return tuple(float(x) for x in found.arm_q(robot))
+        return run_configurations(args, started)
+    plan = plan_map(args, Path(args.out))
+    with exclusive_lock(plan.out / "seastate.lock", "inertial-dr seastate"):  # one command per --out at a time
+        return run_map(plan, started).code
 
 
 def _cmd_space(args) -> int:

@@ -83,12 +83,22 @@ def _given_key(dest: str) -> str:
     return f"_given_{dest}"
 
 
-class _Given(argparse.Action):
+class Given(argparse.Action):
     """Stores an option's one value and records that it was given ([`given`][inertial_dr.cli.options.given])."""
 
     def __call__(self, parser, namespace, values, option_string=None):
         setattr(namespace, self.dest, values)
         setattr(namespace, _given_key(self.dest), True)
+
+
+class GivenFlag(Given):
+    """A flag (``store_true``) that records that it was given ([`given`][inertial_dr.cli.options.given])."""
+
+    def __init__(self, option_strings, dest, default=False, **kwargs):
+        super().__init__(option_strings, dest, nargs=0, default=default, **kwargs)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        super().__call__(parser, namespace, True, option_string)
 
 
 class _NameChoices(list):
@@ -173,14 +183,14 @@ def add_case_argument(p: argparse.ArgumentParser, cases, *, many: bool = False, 
 
 def add_robot_argument(p: argparse.ArgumentParser, default: str = "cart_puma", carried: str = "on the cart") -> None:
     """``--robot``: a registered name or a URDF path."""
-    p.add_argument("--robot", action=_Given, type=robot_spec, default=default, metavar="NAME_OR_URDF",
+    p.add_argument("--robot", action=Given, type=robot_spec, default=default, metavar="NAME_OR_URDF",
                    help=f"the robot {carried}: cart_puma (the bundled PUMA 560), an example-robot-data arm (ur5, "
                         f"panda, ...) or a URDF file (default {default})")
 
 
 def add_servo_inertia_argument(p: argparse.ArgumentParser) -> None:
     """``--servo-inertia``, on every command that runs the closed loop."""
-    p.add_argument("--servo-inertia", action=_Given, default="auto", choices=SERVO_INERTIA_CHOICES,
+    p.add_argument("--servo-inertia", action=Given, default="auto", choices=SERVO_INERTIA_CHOICES,
                    help="the arm servo scales by diag M (Eq. 4.1) or the full arm inertia; auto (default): diag M "
                         "where its sampled loop is stable, otherwise full (the choice is printed)")
 
@@ -269,36 +279,36 @@ def add_ship_arguments(p: argparse.ArgumentParser, several: bool) -> None:
         return value if several else None
 
     many = {"nargs": "+"} if several else {}
-    p.add_argument("--hs", type=positive_float, default=default([1.0, 2.0, 3.0]), **many,
+    p.add_argument("--hs", action=Given, type=positive_float, default=default([1.0, 2.0, 3.0]), **many,
                    help="significant wave heights (m)" if several else "significant wave height (m, default 2)")
-    p.add_argument("--tp", type=positive_float, default=default([6.0, 8.0, 10.0]), **many,
+    p.add_argument("--tp", action=Given, type=positive_float, default=default([6.0, 8.0, 10.0]), **many,
                    help="peak periods (s)" if several else "peak period (s, default 8)")
-    p.add_argument("--heading", type=float, default=default([180.0]), **many,
+    p.add_argument("--heading", action=Given, type=float, default=default([180.0]), **many,
                    help=("wave directions" if several else "the waves' direction") + " of travel relative to the bow "
                         "(deg, taken modulo 360; 180 head seas" + ("" if several else ", the default") + ", 90 beam "
                         "seas to port)")
-    p.add_argument("--gamma", type=float, default=default(3.3),
+    p.add_argument("--gamma", action=Given, type=float, default=default(3.3),
                    help="JONSWAP peak enhancement (default 3.3; 1: Pierson-Moskowitz)")
     if several:
-        p.add_argument("--spreading", type=float, default=None, metavar="S",
+        p.add_argument("--spreading", action=Given, type=float, default=None, metavar="S",
                        help=f"cos-2s directional spreading exponent (default {WIND_SEA_SPREADING_S:.3g}: short-crested, "
                             f"the directional spread of a cos^{WIND_SEA_COS_N:g} wind sea; 0: long-crested)")
-        p.add_argument("--long-crested", action="store_true",
+        p.add_argument("--long-crested", action=GivenFlag,
                        help="long-crested seas, one direction (the same as --spreading 0)")
     else:
-        p.add_argument("--spreading", type=float, default=None, metavar="S",
+        p.add_argument("--spreading", action=Given, type=float, default=None, metavar="S",
                        help="cos-2s directional spreading exponent (default 0: long-crested)")
-    p.add_argument("--directions", type=int, default=None,
+    p.add_argument("--directions", action=Given, type=int, default=None,
                    help=f"directions of a spread sea (odd, default {WIND_SEA_DIRECTIONS})")
-    p.add_argument("--frequencies", type=int, default=default(200), help="frequency components (default 200)")
-    p.add_argument("--vessel", type=file_path, default=default("supply"), metavar="NAME_OR_CSV",
+    p.add_argument("--frequencies", action=Given, type=int, default=default(200), help="frequency components (default 200)")
+    p.add_argument("--vessel", action=Given, type=file_path, default=default("supply"), metavar="NAME_OR_CSV",
                    help="RAO table (default supply: MSS supply vessel)")
     deck = " ".join(f"{x:g}" for x in DEFAULT_DECK_POSITION_M)
-    p.add_argument("--deck-position", type=float, nargs=3, default=default(list(DEFAULT_DECK_POSITION_M)),
+    p.add_argument("--deck-position", action=Given, type=float, nargs=3, default=default(list(DEFAULT_DECK_POSITION_M)),
                    metavar=("X", "Y", "Z"),
                    help="the arm's mount from the motion centre, ship axes x fwd, y port, z up (m; default "
                         + (deck if several else f"{deck} on a ship, 0 0 0 on a motion log's reference point") + ")")
-    p.add_argument("--ramp", type=positive_float, default=default(20.0),
+    p.add_argument("--ramp", action=Given, type=positive_float, default=default(20.0),
                    help="the sea's smooth start" + (", not scored" if several else "") + " (s, default 20)")
 
 

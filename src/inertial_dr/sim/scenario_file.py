@@ -487,19 +487,41 @@ def load_scenario(path: str | Path) -> Scenario:
         Not a file, too large or not UTF-8 ([`inertial_dr.core.inputs`][inertial_dr.core.inputs]), not TOML, nested
         too deeply, or not a valid scenario (the message names the field).
     """
+    return scenario_from_dict(read_toml_file(path, "scenario file"))
+
+
+def read_toml_file(path: str | Path, what: str) -> dict:
+    """The tables of a TOML file the user named, read within the input limits.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+    what : str
+        What the file is, for the messages.
+
+    Returns
+    -------
+    dict
+
+    Raises
+    ------
+    ResultFileNotFoundError
+        No such file.
+    ConfigurationError
+        Not a file, too large or not UTF-8, not TOML, or nested too deeply.
+    """
     path = Path(path)
-    text = read_input_text(path, "scenario file")
+    text = read_input_text(path, what)
     deepest = max((m.group(1).count(".") for m in _HEADER.finditer(text)), default=0)
     if deepest > MAX_HEADER_KEYS:
         raise ConfigurationError(f"{path} is nested too deeply: a table header of {deepest + 1} keys "
                                  f"(at most {MAX_HEADER_KEYS + 1})")
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigurationError(f"{path} is not a TOML file: {exc}") from None
     except RecursionError:  # the parser recurses once per nested array or inline table
         raise ConfigurationError(f"{path} is nested too deeply to read (arrays or inline tables)") from None
-    return scenario_from_dict(data)
 
 
 def parse_override(text: str) -> tuple[str, object]:

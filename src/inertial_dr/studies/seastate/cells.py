@@ -119,6 +119,10 @@ class SeaStateSetup:
         the robot's nominal pose.
     platform : str
         One of [`PLATFORMS`][inertial_dr.studies.seastate.cells.PLATFORMS]: what the arm stands on.
+    posture_gain : float
+        The law's null-space posture gain k ([`JdaggerLaw`][inertial_dr.control.laws.jdagger.JdaggerLaw]'s
+        ``posture_gain``: it holds a 7-DOF arm's self-motion at its start pose); 0: none. A law
+        without a posture term is refused beside k > 0.
 
     Raises
     ------
@@ -147,8 +151,10 @@ class SeaStateSetup:
     sensor: str = DEFAULT_SENSOR
     theta0: tuple | None = None
     platform: str = "none"
+    posture_gain: float = 0.0
 
     def __post_init__(self):
+        check_number(self.posture_gain, "posture_gain", minimum=0.0)
         check_choice(self.sensor, SEASTATE_SENSORS, "sensor")
         check_choice(self.platform, PLATFORMS, "platform")
         check_number(self.record_s, "record_s", positive=True)
@@ -262,6 +268,11 @@ def cell_scenario(robot: Robot, law: str, hs_m: float, tp_s: float, heading_deg:
         raise ConfigurationError(f"{exc} (a direction of the short-crested sea about heading {heading_deg:g} deg; "
                                  "a long-crested sea has its heading only)") from None
     kinematic_law = law_named(law, robot)
+    if setup.posture_gain > 0:
+        if not hasattr(kinematic_law, "posture_gain"):
+            raise ConfigurationError(f"law {law!r} has no posture term; a posture gain ({setup.posture_gain:g}) "
+                                     "takes jdagger")
+        kinematic_law = kinematic_law.with_(posture_gain=setup.posture_gain)
     law = "none" if kinematic_law is None else kinematic_law.name  # "auto" resolved
     on = "" if setup.platform == "none" else f" on {setup.platform}"
     name = f"{robot.name}{on} {law} Hs {hs_m:g} m Tp {tp_s:g} s {heading_deg:g} deg record {record}"

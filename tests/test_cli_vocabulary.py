@@ -89,6 +89,8 @@ VOCABULARY = {
     "--sensor": "what the law measures the tool with: a motion reference unit preset, or perfect",
     "--pose": "the arm's start pose: nominal (the robot's) or sea (the largest deck-motion envelope)",
     "--platform": "what carries the arm on the deck: nothing, or a motion-compensated hexapod",
+    "--posture-gain": "the J† law's null-space posture gain",
+    "--configurations": "a file (TOML) of configurations, each run as its own map and ranked",
     # a spacecraft in orbit
     "--bus": "the spacecraft bus",
     "--bus-mass": "another bus mass, kg",

@@ -197,3 +197,17 @@ def test_the_example_file_reads_as_the_issues_configurations(tmp_path):
     ns = read_configurations(example, args)[0]
     assert (ns.hs, ns.tp, ns.heading, ns.deck_position, ns.records, ns.record) == (
         [0.5, 1.0, 1.5, 2.0, 2.5, 3.0], [6.0, 8.0, 10.0, 12.0], [180.0], [-20.0, 0.0, 4.0], 9, 1200.0)
+
+
+def test_a_posture_gain_reaches_every_cells_jdagger_law_and_is_refused_without_one():
+    from inertial_dr.core.errors import ConfigurationError
+    from inertial_dr.studies.seastate.cells import SeaStateSetup, cell_scenario, ship_robot
+
+    robot = ship_robot("ur5")
+    setup = SeaStateSetup(record_s=1.0, n_frequencies=20, spreading_s=0.0, posture_gain=0.1)
+    assert cell_scenario(robot, "jdagger", 1.0, 8.0, 180.0, setup).law.posture_gain == 0.1
+    assert cell_scenario(robot, "jdagger", 1.0, 8.0, 180.0, SeaStateSetup(record_s=1.0)).law.posture_gain == 0.0
+    with pytest.raises(ConfigurationError, match="law 'dls' has no posture term"):
+        cell_scenario(robot, "dls", 1.0, 8.0, 180.0, setup)
+    with pytest.raises(ConfigurationError, match="posture_gain"):
+        SeaStateSetup(record_s=1.0, posture_gain=-0.1)

@@ -165,8 +165,10 @@ def _shared(plans: list) -> str:
     def one(values, text):
         return text(values[0]) if all(v == values[0] for v in values) else None
 
+    def nums(xs) -> str:
+        return " ".join(f"{x:g}" for x in xs)
+
     a = [p.args for p in plans]
-    nums = lambda xs: " ".join(f"{x:g}" for x in xs)  # noqa: E731
     parts = [one([x.vessel for x in a], lambda v: f"vessel {v}"),
              one([tuple(x.deck_position) for x in a], lambda v: f"deck point ({nums(v)}) m"),
              one([tuple(x.hs) for x in a], lambda v: f"Hs {nums(v)} m"),
@@ -176,8 +178,8 @@ def _shared(plans: list) -> str:
              one([x.sensor for x in a], lambda v: f"sensor {v}"),
              one([x.seed for x in a], lambda v: f"seed {v}")]
     shared = [p for p in parts if p]
-    return "Shared: " + ", ".join(shared) + (". " if shared else "") + (
-        "" if len(shared) == len(parts) else "The others are per configuration (each folder's SEASTATE.md).")
+    return ("Shared: " + ", ".join(shared) + (". " if shared else "") + (
+        "" if len(shared) == len(parts) else "The others are per configuration (each folder's SEASTATE.md).")).strip()
 
 
 def run_configurations(args: argparse.Namespace, started: float) -> int:
@@ -222,8 +224,8 @@ def run_configurations(args: argparse.Namespace, started: float) -> int:
             maps.append((plan.args.name, _describe(plan.args), run.cells, run.setup.gamma, plan.args.required_pct))
         tables = {n: rank_rows(maps, s, n) for n, s in scatters.items()}
         titles = {n: s.meta.get("table", n) for n, s in scatters.items()}
-        records = {(p.args.records, p.args.record) for p in plans}
-        (n_records, record_s), = records if len(records) == 1 else [min(records, key=lambda r: r[0] * r[1])]
+        # the statistic CONFIGURATIONS.md states: the configurations' least sea state per cell
+        n_records, record_s = min(((p.args.records, p.args.record) for p in plans), key=lambda r: r[0] * r[1])
         required = {p.args.required_pct for p in plans}
         for path in write_ranking(tables, titles, out, _shared(plans), n_records, record_s,
                                   required.pop() if len(required) == 1 else None):
@@ -233,5 +235,5 @@ def run_configurations(args: argparse.Namespace, started: float) -> int:
                   f"{100 * r.operability:.1f} % ({100 * r.estimate:.1f} / {100 * r.high:.1f} %)")
         print(f"{r.name} heading {r.heading_deg:g}: {figure}, map Hs limit {r.hs_limit_m:g} m, {r.limiting}")
     if code:
-        print(f"inertial-dr: a cell of a configuration could not run (its SEASTATE.md says which)", file=sys.stderr)
+        print("inertial-dr: a cell of a configuration could not run (its SEASTATE.md says which)", file=sys.stderr)
     return code

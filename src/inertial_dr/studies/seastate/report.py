@@ -226,6 +226,9 @@ def seastate_markdown(cells: list[Cell], scatter: ScatterDiagram, setup: SeaStat
         "* **Start pose**: " + ("the robot's nominal pose." if setup.theta0 is None else
                                 "the sea pose (arm coordinates " + ", ".join(f"{v:.4g}" for v in setup.theta0)
                                 + "; `inertial-dr seastate --pose sea`)."),
+        *([] if setup.posture_gain == 0 else
+          [f"* **Posture term** of the law: k = {setup.posture_gain:g}, k (I − J†J)(θ0 − θ) added to each step "
+           "(it holds a 7-DOF arm's self-motion at its start pose; `--posture-gain`)."]),
         f"* **Sea**: JONSWAP, γ = {setup.gamma:g} (wavespectra), "
         + spreading_text(setup.spreading_s, setup.n_directions) + f", {setup.n_frequencies} frequency components, {seeds}; "
         f"each record starts with a {setup.ramp_s:g} s smooth ramp, scored after it.",

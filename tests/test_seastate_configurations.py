@@ -13,7 +13,8 @@ from inertial_dr.cli import main
 from inertial_dr.studies.seastate.estimates import Cell
 
 #: The map of the tests: 2 Hs x 2 Tp, head seas.
-GRID = "hs = [1.0, 2.0]\ntp = [6.0, 8.0]\nrecords = 2\nrecord = 1.0\nramp = 0.5\nfrequencies = 20\nlong-crested = true\n"
+GRID = ("hs = [1.0, 2.0]\ntp = [6.0, 8.0]\nrecords = 2\nrecord = 1.0\nramp = 0.5\nfrequencies = 20\n"
+        "long-crested = true\n")
 #: Three configurations, told apart by robot and law.
 CONFIGS = [("ur5-dls", "ur5", "dls", []), ("ur5-jdagger", "ur5", "jdagger", []),
            ("puma-midship", "cart_puma", "jddag", ["--deck-position", "0", "0", "4"])]
@@ -82,7 +83,8 @@ def _configurations() -> str:
 def _plain(tmp_path, capsys, robot, law, extra) -> tuple[float, float, float, float]:
     """The plain command on one configuration: its printed yearly figures and Hs limit."""
     argv = ["seastate", "--robot", robot, "--law", law, "--hs", "1", "2", "--tp", "6", "8", "--records", "2",
-            "--record", "1", "--ramp", "0.5", "--frequencies", "20", "--long-crested", "--quiet", *extra, "--out", str(tmp_path / law)]
+            "--record", "1", "--ramp", "0.5", "--frequencies", "20", "--long-crested", "--quiet", *extra,
+            "--out", str(tmp_path / law)]
     assert main(argv) == 0
     line = next(x for x in capsys.readouterr().out.splitlines() if "yearly operability" in x)
     m = re.search(r"yearly operability ([\d.]+) % \(on the estimates ([\d.]+) %, at most ([\d.]+) %\), "

@@ -8,9 +8,9 @@ from pathlib import Path
 from inertial_dr.control.laws import DEFAULT_SIGMA_MIN
 from inertial_dr.cli.options import (add_case_argument, add_integrator_argument, add_law_argument, add_out_argument,
                                      add_robot_argument, add_servo_inertia_argument, add_ship_arguments,
-                                     add_strength_argument, file_path, positive_float, say_servo_inertia, Given)
+                                     add_strength_argument, file_path, positive_float, say_servo_inertia,
+                                     Given)
 from inertial_dr.cli.seastate_map import CELL_ERROR_EXIT, plan_map, run_map
-
 
 
 def add_commands(sub) -> None:
@@ -66,7 +66,7 @@ def add_commands(sub) -> None:
                    help="wave scatter diagram for the yearly operability (default north_atlantic: DNV-RP-C205 Table C-2)")
     p.add_argument("--posture-gain", action=Given, type=float, default=0.0, metavar="K",
                    help="the J† law's null-space posture gain k (default 0: none), which holds a 7-DOF arm's "
-                        "self-motion at its start pose (0.1 at a sea pose)")
+                        "self-motion at its start pose (0.1 for a 7-DOF arm at its sea pose)")
     p.add_argument("--configurations", type=file_path, default=None, metavar="FILE.toml",
                    help="run each configuration of FILE.toml (robot, law, pose, deck position, platform, sensor, ...) "
                         "as its own map into DIR/<name>/, and rank them by yearly operability in "

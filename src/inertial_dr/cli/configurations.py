@@ -174,7 +174,8 @@ def _shared(plans: list) -> str:
              one([tuple(x.hs) for x in a], lambda v: f"Hs {nums(v)} m"),
              one([tuple(x.tp) for x in a], lambda v: f"Tp {nums(v)} s"),
              one([tuple(x.heading) for x in a], lambda v: f"heading {nums(v)} deg"),
-             one([p.setup.spreading_s for p in plans], lambda v: "long-crested" if v == 0 else f"short-crested (cos-2s, s = {v:.3g})"),
+             one([p.setup.spreading_s for p in plans],
+                 lambda v: "long-crested" if v == 0 else f"short-crested (cos-2s, s = {v:.3g})"),
              one([x.sensor for x in a], lambda v: f"sensor {v}"),
              one([x.seed for x in a], lambda v: f"seed {v}")]
     shared = [p for p in parts if p]

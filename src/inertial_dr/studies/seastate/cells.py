@@ -122,7 +122,7 @@ class SeaStateSetup:
     posture_gain : float
         The law's null-space posture gain k ([`JdaggerLaw`][inertial_dr.control.laws.jdagger.JdaggerLaw]'s
         ``posture_gain``: it holds a 7-DOF arm's self-motion at its start pose); 0: none. A law
-        without a posture term is refused beside k > 0.
+        without a posture term is refused beside k > 0 (``"none"``, no law, has none to add).
 
     Raises
     ------
@@ -268,7 +268,7 @@ def cell_scenario(robot: Robot, law: str, hs_m: float, tp_s: float, heading_deg:
         raise ConfigurationError(f"{exc} (a direction of the short-crested sea about heading {heading_deg:g} deg; "
                                  "a long-crested sea has its heading only)") from None
     kinematic_law = law_named(law, robot)
-    if setup.posture_gain > 0:
+    if setup.posture_gain > 0 and kinematic_law is not None:  # "none": no law, no posture term
         if not hasattr(kinematic_law, "posture_gain"):
             raise ConfigurationError(f"law {law!r} has no posture term; a posture gain ({setup.posture_gain:g}) "
                                      "takes jdagger")

@@ -213,3 +213,13 @@ def test_a_posture_gain_reaches_every_cells_jdagger_law_and_is_refused_without_o
         cell_scenario(robot, "dls", 1.0, 8.0, 180.0, setup)
     with pytest.raises(ConfigurationError, match="posture_gain"):
         SeaStateSetup(record_s=1.0, posture_gain=-0.1)
+
+
+def test_a_map_with_a_posture_gain_runs_and_says_so(tmp_path, capsys, fake_map):
+    """The servo line's scenario has no law ("none"): the posture gain must leave it alone."""
+    argv = ["seastate", "--robot", "ur5", "--law", "jdagger", "--posture-gain", "0.1", "--hs", "1", "2", "--tp", "6",
+            "8", "--records", "2", "--record", "1", "--ramp", "0.5", "--frequencies", "20", "--long-crested", "--quiet",
+            "--out", str(tmp_path)]
+    assert main(argv) == 0
+    assert [setup.posture_gain for _, _, setup in fake_map] == [0.1]
+    assert "* **Posture term** of the law: k = 0.1," in (tmp_path / "SEASTATE.md").read_text()

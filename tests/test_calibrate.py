@@ -73,6 +73,10 @@ def test_held_out_counts_split_training_from_held_out_and_leave_z_out():
     assert s["all Chapter 5 rows", "held-out"] == H.GroupScore(3, 0, 2)  # 1.5 is within 2×, 2.5 and -60/-40 not
     assert s["with rejection", "held-out"] == H.GroupScore(2, 0, 1)
     assert s["A_MSE", "held-out"] == H.GroupScore(1, 0, 1)
+    assert s["sines", "held-out"] == H.GroupScore(3, 0, 2)  # the 8 s sine's X, Y and A_MSE rows
+    assert s["steps with rejection", "training"] == H.GroupScore(1, 1, 1)
+    assert s["steps with rejection", "held-out"] == H.GroupScore(0, 0, 0)
+    assert s["random cases", "held-out"] == H.GroupScore(0, 0, 0)
     assert H.within(1.29, 1.0, 0.3) and not H.within(math.inf, 1.0, 0.3)
     assert H.within_factor(-20.0, -40.0) and not H.within_factor(1.0, -1.0)
 

@@ -25,6 +25,9 @@ GROUPS = {
     "all Chapter 5 rows": lambda r: True,
     "with rejection": lambda r: r["condition"] == "with_rejection",
     "A_MSE": lambda r: r["quantity"] == "a_mse",
+    "sines": lambda r: r["case"].startswith("sine_"),
+    "steps with rejection": lambda r: r["case"].startswith("step_") and r["condition"] == "with_rejection",
+    "random cases": lambda r: r["case"].startswith("random_"),
 }
 KEY = ("table", "case", "axis", "quantity", "condition")
 

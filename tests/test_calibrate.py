@@ -77,6 +77,9 @@ def test_held_out_counts_split_training_from_held_out_and_leave_z_out():
     assert s["steps with rejection", "training"] == H.GroupScore(1, 1, 1)
     assert s["steps with rejection", "held-out"] == H.GroupScore(0, 0, 0)
     assert s["random cases", "held-out"] == H.GroupScore(0, 0, 0)
+    lines = H.scores_markdown(s)
+    assert "| sines | held-out | 3 | 0 (0 %) | 2 (67 %) |" in lines
+    assert not any("random cases" in line or "nan" in line for line in lines)  # no row: no line
     assert H.within(1.29, 1.0, 0.3) and not H.within(math.inf, 1.0, 0.3)
     assert H.within_factor(-20.0, -40.0) and not H.within_factor(1.0, -1.0)
 

@@ -181,6 +181,8 @@ def scores_markdown(table: dict[tuple[str, str], GroupScore]) -> list[str]:
     """
     lines = ["| group | split | rows | within ±30 % | within 2× |", "|---|---|---|---|---|"]
     for (name, split), s in table.items():
+        if not s.rows:  # a group with no row in this split (the random cases train nothing)
+            continue
         lines.append(f"| {name} | {split} | {s.rows} | {s.within_30} ({100 * s.share('within_30'):.0f} %) | "
                      f"{s.within_2x} ({100 * s.share('within_2x'):.0f} %) |")
     return lines
